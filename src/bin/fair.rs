@@ -1,0 +1,68 @@
+//! The `fair` command line: fairing (the default command), hole filling, energies,
+//! mesh information, format conversion and scene generation.
+//!
+//! Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage.
+
+#[path = "fair/common.rs"]
+mod common;
+#[path = "fair/convert.rs"]
+mod convert;
+#[path = "fair/energy.rs"]
+mod energy;
+#[path = "fair/flow.rs"]
+mod flow;
+#[path = "fair/info.rs"]
+mod info;
+#[path = "fair/scene.rs"]
+mod scene;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Fair triangle meshes and fill their holes with an implicit Willmore flow driven by the
+/// strongly consistent Laplace–Beltrami operator of Hildebrandt & Polthier (2011).
+///
+/// Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage.
+#[derive(Parser, Debug)]
+#[command(
+    name = "fair",
+    version,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    fair: flow::FairArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print counts, topology and size measures of a mesh.
+    Info(info::InfoArgs),
+    /// Convert a mesh between formats (chosen by extension).
+    Convert(convert::ConvertArgs),
+    /// Mean curvature and Willmore energy of a mesh.
+    Energy(energy::EnergyArgs),
+    /// Generate a test mesh (sphere, torus, noisy or with holes).
+    Scene(scene::SceneArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Some(Command::Info(args)) => info::run(args),
+        Some(Command::Convert(args)) => convert::run(args),
+        Some(Command::Energy(args)) => energy::run(args),
+        Some(Command::Scene(args)) => scene::run(args),
+        None => flow::run(&cli.fair),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fair: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

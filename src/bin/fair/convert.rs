@@ -1,0 +1,32 @@
+//! `fair convert IN -o OUT`.
+
+use super::common::{check_output, load};
+use clap::Args;
+use fair::Result;
+use std::path::PathBuf;
+
+/// Arguments of `fair convert`.
+#[derive(Args, Debug)]
+pub struct ConvertArgs {
+    /// Input mesh (.obj .ply .off .stl .gltf .glb).
+    pub input: PathBuf,
+    /// Output mesh; the format follows the extension (.obj .ply .off .stl .glb).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Remove zero-area faces, duplicate faces and unreferenced vertices.
+    #[arg(long)]
+    pub repair: bool,
+    /// Allow the output to replace the input file.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// No warnings on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Run `fair convert`.
+pub fn run(args: &ConvertArgs) -> Result<()> {
+    check_output(&args.input, &args.output, args.overwrite)?;
+    let mesh = load(&args.input, args.repair, args.quiet)?;
+    fair::io::write_mesh(&args.output, &mesh)
+}

@@ -1,0 +1,117 @@
+//! `fair info MESH [--json]`.
+
+use super::common::print_json;
+use clap::Args;
+use fair::io::{read_mesh, ReadMesh};
+use fair::mesh::{MeshMeasures, Topology};
+use fair::Result;
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Arguments of `fair info`.
+#[derive(Args, Debug)]
+pub struct InfoArgs {
+    /// Input mesh (.obj .ply .off .stl .gltf .glb).
+    pub mesh: PathBuf,
+    /// Print one JSON object on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run `fair info`.
+pub fn run(args: &InfoArgs) -> Result<()> {
+    let ReadMesh { mesh, report } = read_mesh(&args.mesh)?;
+    let topology = Topology::build(&mesh);
+    let measures = MeshMeasures::compute(&mesh, &topology);
+    let genus = topology.genus(&mesh);
+    let loops = &topology.boundary_component_lengths;
+    let value = json!({
+        "file": args.mesh.display().to_string(),
+        "vertices": mesh.num_vertices(),
+        "referenced_vertices": topology.num_referenced_vertices,
+        "unreferenced_vertices": report.unreferenced_vertices,
+        "faces": mesh.num_faces(),
+        "edges": topology.edges.len(),
+        "boundary_edges": topology.num_boundary_edges(),
+        "boundary_loops": loops.len(),
+        "boundary_loop_lengths": loops,
+        "components": topology.num_components,
+        "euler_characteristic": topology.euler_characteristic(),
+        "genus": genus,
+        "component_genera": topology.component_genera(&mesh),
+        "closed": topology.is_closed(),
+        "manifold": topology.is_manifold(),
+        "non_manifold_edges": topology.non_manifold_edges.len(),
+        "pinched_vertices": topology.pinched_vertices.len(),
+        "consistently_oriented": topology.is_consistently_oriented(),
+        "inconsistent_edges": topology.inconsistent_edges.len(),
+        "zero_area_faces": report.zero_area_faces,
+        "duplicate_faces": report.duplicate_faces,
+        "mesh_size_h": measures.mesh_size_h,
+        "mean_edge_length": measures.mean_edge_length,
+        "min_angle_deg": measures.min_angle_deg,
+        "area": measures.area,
+        "volume": if topology.is_closed() { Some(measures.signed_volume) } else { None },
+        "bbox": {
+            "min": [measures.bbox_min.x, measures.bbox_min.y, measures.bbox_min.z],
+            "max": [measures.bbox_max.x, measures.bbox_max.y, measures.bbox_max.z],
+        },
+    });
+    if args.json {
+        print_json(&value);
+        return Ok(());
+    }
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    println!("file                  {}", args.mesh.display());
+    println!(
+        "vertices              {} ({} unreferenced)",
+        mesh.num_vertices(),
+        report.unreferenced_vertices
+    );
+    println!("faces                 {}", mesh.num_faces());
+    println!("edges                 {}", topology.edges.len());
+    println!(
+        "boundary              {} edges in {} loop(s) {:?}",
+        topology.num_boundary_edges(),
+        loops.len(),
+        loops
+    );
+    println!("components            {}", topology.num_components);
+    println!("euler characteristic  {}", topology.euler_characteristic());
+    match genus {
+        Some(g) => println!("genus                 {g}"),
+        None => println!("genus                 - (not a closed, oriented manifold)"),
+    }
+    println!(
+        "manifold              {} ({} non-manifold edges, {} pinched vertices)",
+        yes_no(topology.is_manifold()),
+        topology.non_manifold_edges.len(),
+        topology.pinched_vertices.len()
+    );
+    println!(
+        "oriented              {} ({} inconsistent edges)",
+        yes_no(topology.is_consistently_oriented()),
+        topology.inconsistent_edges.len()
+    );
+    println!(
+        "warnings              {} zero-area faces, {} duplicate faces",
+        report.zero_area_faces, report.duplicate_faces
+    );
+    println!("mesh size h           {:.6e}", measures.mesh_size_h);
+    println!("mean edge length      {:.6e}", measures.mean_edge_length);
+    println!("min angle             {:.3} deg", measures.min_angle_deg);
+    println!("area                  {:.6e}", measures.area);
+    if topology.is_closed() {
+        println!("volume                {:.6e}", measures.signed_volume);
+    }
+    println!(
+        "bbox                  [{:.6}, {:.6}, {:.6}] .. [{:.6}, {:.6}, {:.6}]",
+        measures.bbox_min.x,
+        measures.bbox_min.y,
+        measures.bbox_min.z,
+        measures.bbox_max.x,
+        measures.bbox_max.y,
+        measures.bbox_max.z
+    );
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! Mean curvature vectors, Willmore energies and their exact gradients.

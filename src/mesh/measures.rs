@@ -1,0 +1,102 @@
+//! Size and quality measures: mesh size h (largest circumradius), edge lengths, angles,
+//! bounding box, area and volume.
+
+use super::topology::Topology;
+use crate::{TriMesh, Vec3};
+use rayon::prelude::*;
+
+/// Circumradius `abc / (4·area)` of a triangle; infinite for a degenerate one.
+#[inline]
+pub fn circumradius(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
+    let (la, lb, lc) = ((b - c).norm(), (c - a).norm(), (a - b).norm());
+    let twice_area = (b - a).cross(&(c - a)).norm();
+    if twice_area > 0.0 {
+        la * lb * lc / (2.0 * twice_area)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The three interior angles (radians) of a triangle, at `a`, `b` and `c`; zeros for a
+/// triangle with a zero-length edge.
+#[inline]
+pub fn triangle_angles(a: &Vec3, b: &Vec3, c: &Vec3) -> [f64; 3] {
+    let angle = |p: &Vec3, q: &Vec3, r: &Vec3| {
+        let (u, v) = (q - p, r - p);
+        u.cross(&v).norm().atan2(u.dot(&v))
+    };
+    [angle(a, b, c), angle(b, c, a), angle(c, a, b)]
+}
+
+/// Mesh size h: the largest circumradius over the non-degenerate triangles (the paper's
+/// definition). Zero for a mesh without a non-degenerate triangle.
+pub fn mesh_size(mesh: &TriMesh) -> f64 {
+    (0..mesh.num_faces())
+        .into_par_iter()
+        .map(|f| {
+            let [a, b, c] = mesh.triangle(f);
+            circumradius(&a, &b, &c)
+        })
+        .filter(|r| r.is_finite())
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Mean length of the undirected edges.
+pub fn mean_edge_length(mesh: &TriMesh, topology: &Topology) -> f64 {
+    if topology.edges.is_empty() {
+        return 0.0;
+    }
+    let total: f64 = topology
+        .edges
+        .par_iter()
+        .map(|&[a, b]| (mesh.positions[a] - mesh.positions[b]).norm())
+        .sum();
+    total / topology.edges.len() as f64
+}
+
+/// Size and quality figures of a mesh, as `fair info` reports them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshMeasures {
+    /// Largest circumradius over the non-degenerate triangles.
+    pub mesh_size_h: f64,
+    /// Mean undirected edge length.
+    pub mean_edge_length: f64,
+    /// Smallest interior angle over all triangles, in degrees.
+    pub min_angle_deg: f64,
+    /// Bounding box corner with the smallest coordinates.
+    pub bbox_min: Vec3,
+    /// Bounding box corner with the largest coordinates.
+    pub bbox_max: Vec3,
+    /// Total area.
+    pub area: f64,
+    /// Signed enclosed volume (meaningful for closed meshes).
+    pub signed_volume: f64,
+}
+
+impl MeshMeasures {
+    /// Compute all measures (in parallel over faces and edges).
+    pub fn compute(mesh: &TriMesh, topology: &Topology) -> Self {
+        let min_angle = (0..mesh.num_faces())
+            .into_par_iter()
+            .map(|f| {
+                let [a, b, c] = mesh.triangle(f);
+                let t = triangle_angles(&a, &b, &c);
+                t[0].min(t[1]).min(t[2])
+            })
+            .reduce(|| f64::INFINITY, f64::min);
+        let (bbox_min, bbox_max) = mesh.bounding_box();
+        MeshMeasures {
+            mesh_size_h: mesh_size(mesh),
+            mean_edge_length: mean_edge_length(mesh, topology),
+            min_angle_deg: if min_angle.is_finite() {
+                min_angle.to_degrees()
+            } else {
+                0.0
+            },
+            bbox_min,
+            bbox_max,
+            area: mesh.area(),
+            signed_volume: mesh.signed_volume(),
+        }
+    }
+}

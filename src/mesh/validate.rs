@@ -1,0 +1,165 @@
+//! Validation of a freshly read mesh: hard errors (non-finite coordinates, indices out of
+//! range, faces with a repeated vertex, no faces) and counted warnings (zero-area faces,
+//! duplicate faces, unreferenced vertices) with an opt-in repair.
+
+use crate::{Error, Result, TriMesh};
+use std::collections::HashSet;
+
+/// Relative threshold under which a triangle counts as zero-area:
+/// `|(b−a)×(c−a)| ≤ ZERO_AREA_RELATIVE · (longest edge)²`.
+pub const ZERO_AREA_RELATIVE: f64 = 1e-12;
+
+/// Counted, non-fatal problems of a mesh.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ValidationReport {
+    /// Faces whose area is zero up to [`ZERO_AREA_RELATIVE`].
+    pub zero_area_faces: usize,
+    /// Faces using the same three vertices as an earlier face (either orientation).
+    pub duplicate_faces: usize,
+    /// Vertices no face uses.
+    pub unreferenced_vertices: usize,
+}
+
+impl ValidationReport {
+    /// One line per non-zero count, for stderr.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.zero_area_faces > 0 {
+            w.push(format!("{} zero-area face(s)", self.zero_area_faces));
+        }
+        if self.duplicate_faces > 0 {
+            w.push(format!("{} duplicate face(s)", self.duplicate_faces));
+        }
+        if self.unreferenced_vertices > 0 {
+            w.push(format!(
+                "{} unreferenced vertex(es) (kept, in file order)",
+                self.unreferenced_vertices
+            ));
+        }
+        w
+    }
+}
+
+/// Which problems [`repair`] removes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RepairOptions {
+    /// Remove zero-area faces.
+    pub zero_area_faces: bool,
+    /// Remove duplicate faces (the first occurrence is kept).
+    pub duplicate_faces: bool,
+    /// Remove unreferenced vertices (renumbers the rest, keeping their order).
+    pub unreferenced_vertices: bool,
+}
+
+impl RepairOptions {
+    /// Repair everything.
+    pub fn all() -> Self {
+        RepairOptions {
+            zero_area_faces: true,
+            duplicate_faces: true,
+            unreferenced_vertices: true,
+        }
+    }
+}
+
+/// True when face `f` has zero area up to [`ZERO_AREA_RELATIVE`].
+pub fn is_zero_area(mesh: &TriMesh, f: usize) -> bool {
+    let [a, b, c] = mesh.triangle(f);
+    let longest = (b - a)
+        .norm_squared()
+        .max((c - b).norm_squared())
+        .max((a - c).norm_squared());
+    (b - a).cross(&(c - a)).norm() <= ZERO_AREA_RELATIVE * longest
+}
+
+/// Check `mesh` (read from `source`, used in messages) and count its warnings.
+pub fn validate(mesh: &TriMesh, source: &str) -> Result<ValidationReport> {
+    let n = mesh.num_vertices();
+    if n == 0 {
+        return Err(Error::BadInput(format!(
+            "{source}: no vertices (empty mesh)"
+        )));
+    }
+    if mesh.faces.is_empty() {
+        return Err(Error::BadInput(format!(
+            "{source}: {n} vertices but no faces"
+        )));
+    }
+    if let Some(v) = mesh
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(Error::BadInput(format!(
+            "{source}: vertex {v} has a non-finite coordinate ({}, {}, {})",
+            mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z
+        )));
+    }
+    for (f, face) in mesh.faces.iter().enumerate() {
+        if let Some(&v) = face.iter().find(|&&v| v >= n) {
+            return Err(Error::BadInput(format!(
+                "{source}: face {f} refers to vertex {v}, but there are only {n} vertices"
+            )));
+        }
+        if face[0] == face[1] || face[1] == face[2] || face[2] == face[0] {
+            return Err(Error::BadInput(format!(
+                "{source}: face {f} repeats a vertex ({} {} {})",
+                face[0], face[1], face[2]
+            )));
+        }
+    }
+    Ok(count_warnings(mesh))
+}
+
+fn sorted(face: &[usize; 3]) -> [usize; 3] {
+    let mut s = *face;
+    s.sort_unstable();
+    s
+}
+
+/// Count zero-area faces, duplicate faces and unreferenced vertices.
+pub fn count_warnings(mesh: &TriMesh) -> ValidationReport {
+    let zero_area_faces = (0..mesh.num_faces())
+        .filter(|&f| is_zero_area(mesh, f))
+        .count();
+    let mut seen = HashSet::with_capacity(mesh.num_faces());
+    let duplicate_faces = mesh
+        .faces
+        .iter()
+        .filter(|f| !seen.insert(sorted(f)))
+        .count();
+    let unreferenced_vertices = mesh.referenced_vertices().iter().filter(|&&u| !u).count();
+    ValidationReport {
+        zero_area_faces,
+        duplicate_faces,
+        unreferenced_vertices,
+    }
+}
+
+/// Remove what `options` asks for; returns what was removed.
+pub fn repair(mesh: &mut TriMesh, options: RepairOptions) -> ValidationReport {
+    let mut removed = ValidationReport::default();
+    if options.zero_area_faces {
+        let zero: Vec<bool> = (0..mesh.num_faces())
+            .map(|f| is_zero_area(mesh, f))
+            .collect();
+        removed.zero_area_faces = zero.iter().filter(|&&z| z).count();
+        let mut f = 0;
+        mesh.faces.retain(|_| {
+            f += 1;
+            !zero[f - 1]
+        });
+    }
+    if options.duplicate_faces {
+        let mut seen = HashSet::with_capacity(mesh.num_faces());
+        let before = mesh.faces.len();
+        mesh.faces.retain(|f| seen.insert(sorted(f)));
+        removed.duplicate_faces = before - mesh.faces.len();
+    }
+    if options.unreferenced_vertices {
+        let before = mesh.num_vertices();
+        mesh.compact_vertices();
+        removed.unreferenced_vertices = before - mesh.num_vertices();
+    }
+    removed
+}

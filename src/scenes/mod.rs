@@ -1,0 +1,12 @@
+//! Generators for test, example and benchmark meshes: icospheres, UV spheres, tori of
+//! revolution (optionally jittered), seeded noise, and meshes with holes cut out.
+
+mod holes;
+mod noise;
+mod sphere;
+mod torus;
+
+pub use holes::{remove_caps, sphere_without_cap, torus_with_hole};
+pub use noise::{add_noise, NoiseKind};
+pub use sphere::{icosphere, icosphere_level_for_vertices, uv_sphere};
+pub use torus::{torus, torus_mean_curvature, torus_point, TorusParams};
