@@ -222,7 +222,7 @@ impl Topology {
         let mut component_of_root = vec![NONE; n];
         let mut num_components = 0;
         let mut num_referenced_vertices = 0;
-        for v in 0..n {
+        for (v, component) in vertex_component.iter_mut().enumerate() {
             if vertex_faces.of(v).is_empty() {
                 continue;
             }
@@ -232,7 +232,7 @@ impl Topology {
                 component_of_root[r] = num_components;
                 num_components += 1;
             }
-            vertex_component[v] = component_of_root[r];
+            *component = component_of_root[r];
         }
 
         // Boundary: vertices on boundary edges, components of the boundary-edge graph.
