@@ -1,25 +1,771 @@
-//! glTF 2.0 / GLB (to be implemented).
+//! glTF 2.0 (`.gltf` JSON) and binary glTF (`.glb`).
+//!
+//! Reading parses and validates the document with the `gltf` crate
+//! ([`gltf::Gltf::from_slice`]; no `import` feature) and reads the accessors itself, with
+//! every offset, stride and count checked against the bytes present, so a malformed file is
+//! an error and never a panic or a huge allocation. Buffers come from the GLB `BIN` chunk,
+//! base64 `data:` URIs, or external files relative to the glTF file's folder.
+//!
+//! Every triangle primitive (`TRIANGLES`, and `TRIANGLE_STRIP`/`TRIANGLE_FAN` converted to
+//! triangles) of every mesh instance is read, with the node transforms of the scene graph
+//! applied: the default scene, else all scenes, else every mesh untransformed. A transform
+//! with negative determinant reverses the triangles, keeping them oriented outward.
+//! Primitives of one mesh instance that share a `POSITION` accessor share vertices.
+//! Missing indices mean sequential ones.
+//!
+//! Writing produces a GLB with one mesh: f32 positions (with accessor min/max), u32
+//! indices, and optionally `NORMAL` and `COLOR_0` (linear RGB floats converted from the
+//! sRGB bytes).
 
 use super::VertexAttributes;
-use crate::{Error, Result, TriMesh};
+use crate::{Error, Result, TriMesh, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::json;
+use gltf::mesh::Mode;
+use nalgebra::{Matrix4, Quaternion, Translation3, UnitQuaternion};
+use std::borrow::Cow;
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
 
 /// Parse a glTF or GLB file; `base` is the folder external buffers are relative to.
-pub fn read(_bytes: &[u8], source: &str, _base: &Path) -> Result<TriMesh> {
-    Err(Error::BadInput(format!(
-        "{source}: glTF reading is not implemented yet"
-    )))
+pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
+    let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
+    let document_bytes = if bytes.starts_with(b"glTF") {
+        glb_extent(bytes, source)?
+    } else {
+        let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+        if first != Some(&b'{') {
+            return Err(bad(
+                "not a glTF file (neither the GLB magic 'glTF' nor a JSON object)".into(),
+            ));
+        }
+        bytes
+    };
+    let gltf = gltf::Gltf::from_slice(document_bytes)
+        .map_err(|e| bad(format!("invalid glTF: {}", one_line(&e.to_string()))))?;
+    let buffers = load_buffers(&gltf, source, base)?;
+    let doc = &gltf.document;
+
+    let instances = mesh_instances(doc, source)?;
+    let mut out = TriMesh::default();
+    let mut triangle_primitives = 0usize;
+    for (mesh_index, matrix) in instances {
+        let Some(mesh) = doc.meshes().nth(mesh_index) else {
+            continue;
+        };
+        let flip = matrix.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
+        // Position accessor → (first vertex, vertex count) within this instance.
+        let mut shared: HashMap<usize, (usize, usize)> = HashMap::new();
+        for primitive in mesh.primitives() {
+            let mode = primitive.mode();
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue;
+            }
+            triangle_primitives += 1;
+            let at = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+            let Some(accessor) = primitive.get(&gltf::Semantic::Positions) else {
+                return Err(bad(format!("{at} has no POSITION attribute")));
+            };
+            let (first, count) = match shared.get(&accessor.index()) {
+                Some(&known) => known,
+                None => {
+                    let values = read_accessor(&accessor, &buffers, source, 3)?;
+                    let first = out.positions.len();
+                    for (k, p) in values.chunks_exact(3).enumerate() {
+                        let q = matrix.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
+                        if !(q.x.is_finite() && q.y.is_finite() && q.z.is_finite()) {
+                            return Err(bad(format!(
+                                "{at}: vertex {k} has a non-finite coordinate ({} {} {})",
+                                q.x, q.y, q.z
+                            )));
+                        }
+                        out.positions.push(Vec3::new(q.x, q.y, q.z));
+                    }
+                    let known = (first, values.len() / 3);
+                    shared.insert(accessor.index(), known);
+                    known
+                }
+            };
+            let indices: Vec<usize> = match primitive.indices() {
+                Some(acc) => {
+                    let raw = read_accessor(&acc, &buffers, source, 1)?;
+                    let mut indices = Vec::with_capacity(raw.len());
+                    for (k, &v) in raw.iter().enumerate() {
+                        if !(v >= 0.0 && v < count as f64) {
+                            return Err(bad(format!(
+                                "{at}: index {k} is {v}, out of range ({count} vertices)"
+                            )));
+                        }
+                        indices.push(v as usize);
+                    }
+                    indices
+                }
+                None => (0..count).collect(),
+            };
+            let mut push = |t: usize, [a, b, c]: [usize; 3], strict: bool| -> Result<()> {
+                if a == b || b == c || c == a {
+                    if strict {
+                        return Err(bad(format!(
+                            "{at}: triangle {t} repeats a vertex ({a} {b} {c})"
+                        )));
+                    }
+                    return Ok(()); // strips and fans use degenerate triangles as joints
+                }
+                let face = if flip { [a, c, b] } else { [a, b, c] };
+                out.faces.push(face.map(|v| v + first));
+                Ok(())
+            };
+            match mode {
+                Mode::Triangles => {
+                    if indices.len() % 3 != 0 {
+                        return Err(bad(format!(
+                            "{at}: {} indices is not a whole number of triangles",
+                            indices.len()
+                        )));
+                    }
+                    for (t, tri) in indices.chunks_exact(3).enumerate() {
+                        push(t, [tri[0], tri[1], tri[2]], true)?;
+                    }
+                }
+                Mode::TriangleStrip => {
+                    for t in 0..indices.len().saturating_sub(2) {
+                        let (a, b, c) = (indices[t], indices[t + 1], indices[t + 2]);
+                        let tri = if t % 2 == 0 { [a, b, c] } else { [b, a, c] };
+                        push(t, tri, false)?;
+                    }
+                }
+                _ => {
+                    for t in 1..indices.len().saturating_sub(1) {
+                        push(t - 1, [indices[0], indices[t], indices[t + 1]], false)?;
+                    }
+                }
+            }
+        }
+    }
+    if triangle_primitives == 0 {
+        return Err(bad(format!(
+            "no triangle primitives in the scene ({} meshes in the file)",
+            doc.meshes().len()
+        )));
+    }
+    Ok(out)
 }
 
-/// Write a GLB file.
+/// Collapse a possibly multi-line message to one line.
+fn one_line(s: &str) -> String {
+    let s = s.split_whitespace().collect::<Vec<_>>().join(" ");
+    if s.chars().count() > 300 {
+        let cut: String = s.chars().take(300).collect();
+        format!("{cut}…")
+    } else {
+        s
+    }
+}
+
+/// Check the GLB header and return the bytes it declares.
+fn glb_extent<'a>(bytes: &'a [u8], source: &str) -> Result<&'a [u8]> {
+    let word = |o: usize| {
+        bytes
+            .get(o..o + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    };
+    let (Some(version), Some(length)) = (word(4), word(8)) else {
+        return Err(Error::BadInput(format!(
+            "{source}: truncated GLB: {} bytes, the header alone needs 12",
+            bytes.len()
+        )));
+    };
+    if version != 2 {
+        return Err(Error::BadInput(format!(
+            "{source}: unsupported GLB version {version} (only 2 is supported)"
+        )));
+    }
+    let length = length as usize;
+    if length > bytes.len() {
+        return Err(Error::BadInput(format!(
+            "{source}: truncated GLB: the header declares {length} bytes, the file has {}",
+            bytes.len()
+        )));
+    }
+    if length < 20 {
+        return Err(Error::BadInput(format!(
+            "{source}: bad GLB: the header declares {length} bytes, too short for a JSON chunk"
+        )));
+    }
+    Ok(&bytes[..length])
+}
+
+/// The data of every buffer, cut to its declared length.
+fn load_buffers<'a>(gltf: &'a gltf::Gltf, source: &str, base: &Path) -> Result<Vec<Cow<'a, [u8]>>> {
+    let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
+    let mut out = Vec::new();
+    for buffer in gltf.document.buffers() {
+        let b = buffer.index();
+        let data: Cow<[u8]> = match buffer.source() {
+            gltf::buffer::Source::Bin => match gltf.blob.as_deref() {
+                Some(blob) => Cow::Borrowed(blob),
+                None => {
+                    return Err(bad(format!(
+                        "buffer {b} has no URI and the file has no GLB binary chunk"
+                    )))
+                }
+            },
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                let Some(k) = uri.find(";base64,") else {
+                    return Err(bad(format!(
+                        "buffer {b}: only base64 data: URIs are supported"
+                    )));
+                };
+                use base64::Engine;
+                let payload = &uri[k + ";base64,".len()..];
+                Cow::Owned(
+                    base64::engine::general_purpose::STANDARD
+                        .decode(payload.trim())
+                        .map_err(|e| bad(format!("buffer {b}: bad base64 data URI: {e}")))?,
+                )
+            }
+            gltf::buffer::Source::Uri(uri) => {
+                if has_scheme(uri) {
+                    return Err(bad(format!(
+                        "buffer {b}: unsupported URI '{}' (only relative file paths and \
+                         data: URIs)",
+                        one_line(uri)
+                    )));
+                }
+                let path = base.join(percent_decode(uri));
+                Cow::Owned(std::fs::read(&path).map_err(|e| {
+                    bad(format!("buffer {b}: cannot read '{}': {e}", path.display()))
+                })?)
+            }
+        };
+        let declared = buffer.length();
+        if data.len() < declared {
+            return Err(bad(format!(
+                "buffer {b} has {} bytes, but its byteLength is {declared} (truncated)",
+                data.len()
+            )));
+        }
+        out.push(match data {
+            Cow::Borrowed(d) => Cow::Borrowed(&d[..declared]),
+            Cow::Owned(mut d) => {
+                d.truncate(declared);
+                Cow::Owned(d)
+            }
+        });
+    }
+    Ok(out)
+}
+
+/// True for URIs like `http://…` (a scheme of two or more letters; `C:` is a drive).
+fn has_scheme(uri: &str) -> bool {
+    match uri.find(':') {
+        Some(k) if k >= 2 => uri[..k]
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c)),
+        _ => false,
+    }
+}
+
+/// Decode `%XX` escapes of a relative URI.
+fn percent_decode(uri: &str) -> String {
+    let bytes = uri.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut k = 0;
+    while k < bytes.len() {
+        if bytes[k] == b'%' && k + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[k + 1..k + 3]).ok();
+            if let Some(v) = hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
+                out.push(v);
+                k += 3;
+                continue;
+            }
+        }
+        out.push(bytes[k]);
+        k += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The local transform of a node as an f64 matrix.
+fn local_matrix(node: &gltf::Node) -> Matrix4<f64> {
+    match node.transform() {
+        gltf::scene::Transform::Matrix { matrix } => Matrix4::from_fn(|r, c| matrix[c][r] as f64),
+        gltf::scene::Transform::Decomposed {
+            translation: t,
+            rotation: q,
+            scale: s,
+        } => {
+            let q = Quaternion::new(q[3] as f64, q[0] as f64, q[1] as f64, q[2] as f64);
+            let r = if q.norm() > 0.0 {
+                UnitQuaternion::from_quaternion(q).to_homogeneous()
+            } else {
+                Matrix4::identity()
+            };
+            let t = Translation3::new(t[0] as f64, t[1] as f64, t[2] as f64).to_homogeneous();
+            let s = Matrix4::new_nonuniform_scaling(&nalgebra::Vector3::new(
+                s[0] as f64,
+                s[1] as f64,
+                s[2] as f64,
+            ));
+            t * r * s
+        }
+    }
+}
+
+/// Every mesh instance to read with its world transform: the default scene, else all
+/// scenes, else every mesh with the identity.
+fn mesh_instances(doc: &gltf::Document, source: &str) -> Result<Vec<(usize, Matrix4<f64>)>> {
+    let scenes: Vec<gltf::Scene> = match doc.default_scene() {
+        Some(scene) => vec![scene],
+        None => doc.scenes().collect(),
+    };
+    if scenes.is_empty() {
+        return Ok(doc
+            .meshes()
+            .map(|m| (m.index(), Matrix4::identity()))
+            .collect());
+    }
+    let mut instances = Vec::new();
+    for scene in scenes {
+        let mut visited = vec![false; doc.nodes().len()];
+        // Depth first, in document order (the stack pops the last pushed first).
+        let mut stack: Vec<(gltf::Node, Matrix4<f64>)> =
+            scene.nodes().map(|n| (n, Matrix4::identity())).collect();
+        stack.reverse();
+        while let Some((node, parent)) = stack.pop() {
+            let seen = visited.get_mut(node.index());
+            match seen {
+                Some(seen) if !*seen => *seen = true,
+                _ => {
+                    return Err(Error::BadInput(format!(
+                        "{source}: scene {}: node {} is reached twice (the node graph has a \
+                         cycle or a node with two parents)",
+                        scene.index(),
+                        node.index()
+                    )))
+                }
+            }
+            let world = parent * local_matrix(&node);
+            if let Some(mesh) = node.mesh() {
+                instances.push((mesh.index(), world));
+            }
+            let first_child = stack.len();
+            stack.extend(node.children().map(|child| (child, world)));
+            stack[first_child..].reverse();
+        }
+    }
+    Ok(instances)
+}
+
+/// Size in bytes of one component.
+fn component_size(t: DataType) -> usize {
+    match t {
+        DataType::I8 | DataType::U8 => 1,
+        DataType::I16 | DataType::U16 => 2,
+        DataType::U32 | DataType::F32 => 4,
+    }
+}
+
+/// One component at the start of `b` (long enough), normalised if asked.
+#[inline]
+fn component(b: &[u8], t: DataType, normalized: bool) -> f64 {
+    match t {
+        DataType::I8 => {
+            let v = b[0] as i8 as f64;
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
+        }
+        DataType::U8 => {
+            let v = b[0] as f64;
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
+        }
+        DataType::I16 => {
+            let v = i16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
+        }
+        DataType::U16 => {
+            let v = u16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
+        }
+        DataType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        DataType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+    }
+}
+
+/// The bytes of a buffer view.
+fn view_bytes<'b>(
+    view: &gltf::buffer::View,
+    buffers: &'b [Cow<[u8]>],
+    source: &str,
+) -> Result<&'b [u8]> {
+    let buffer = view.buffer().index();
+    let data = buffers.get(buffer).map(|d| d.as_ref()).unwrap_or(&[]);
+    view.offset()
+        .checked_add(view.length())
+        .and_then(|end| data.get(view.offset()..end))
+        .ok_or_else(|| {
+            Error::BadInput(format!(
+                "{source}: buffer view {} (offset {}, length {}) exceeds buffer {buffer} ({} bytes)",
+                view.index(),
+                view.offset(),
+                view.length(),
+                data.len()
+            ))
+        })
+}
+
+/// `count` elements of `size` bytes, `stride` apart, from `offset` in `data`: checks that
+/// they fit.
+fn fits(data: &[u8], offset: usize, stride: usize, size: usize, count: usize) -> bool {
+    if count == 0 {
+        return offset <= data.len();
+    }
+    (count - 1)
+        .checked_mul(stride)
+        .and_then(|s| s.checked_add(offset))
+        .and_then(|s| s.checked_add(size))
+        .is_some_and(|end| end <= data.len())
+}
+
+/// Read an accessor of `dims` components per element as f64 values (flattened),
+/// sparse substitution included; every access is bounds-checked first.
+fn read_accessor(
+    accessor: &gltf::Accessor,
+    buffers: &[Cow<[u8]>],
+    source: &str,
+    dims: usize,
+) -> Result<Vec<f64>> {
+    let a = accessor.index();
+    let bad = |msg: String| Error::BadInput(format!("{source}: accessor {a}: {msg}"));
+    let found = match accessor.dimensions() {
+        Dimensions::Scalar => 1,
+        Dimensions::Vec2 => 2,
+        Dimensions::Vec3 => 3,
+        Dimensions::Vec4 => 4,
+        _ => 0,
+    };
+    if found != dims {
+        return Err(bad(format!(
+            "has type {:?}, expected {}",
+            accessor.dimensions(),
+            if dims == 1 { "SCALAR" } else { "VEC3" }
+        )));
+    }
+    let t = accessor.data_type();
+    let normalized = accessor.normalized();
+    let size = component_size(t) * dims;
+    let count = accessor.count();
+    let total_bytes: usize = buffers.iter().map(|b| b.len()).sum();
+
+    let mut values = match accessor.view() {
+        Some(view) => {
+            let data = view_bytes(&view, buffers, source)?;
+            let stride = view.stride().unwrap_or(size);
+            if stride < size {
+                return Err(bad(format!(
+                    "byte stride {stride} is smaller than an element ({size} bytes)"
+                )));
+            }
+            if !fits(data, accessor.offset(), stride, size, count) {
+                return Err(bad(format!(
+                    "claims {count} elements from offset {} (stride {stride}), but buffer view \
+                     {} has only {} bytes (truncated file or absurd count)",
+                    accessor.offset(),
+                    view.index(),
+                    data.len()
+                )));
+            }
+            let mut values = Vec::with_capacity(count * dims);
+            let c = component_size(t);
+            for e in 0..count {
+                let start = accessor.offset() + e * stride;
+                let element = &data[start..start + size];
+                for k in 0..dims {
+                    values.push(component(&element[k * c..], t, normalized));
+                }
+            }
+            values
+        }
+        None => {
+            // No data: all zeros plus sparse values. Bound the count by the input size.
+            if count > total_bytes {
+                return Err(bad(format!(
+                    "claims {count} elements without a buffer view, more than the {total_bytes} \
+                     bytes of buffer data (absurd count)"
+                )));
+            }
+            vec![0.0; count * dims]
+        }
+    };
+
+    if let Some(sparse) = accessor.sparse() {
+        let n = sparse.count();
+        if n > count {
+            return Err(bad(format!(
+                "sparse count {n} exceeds the accessor's count {count}"
+            )));
+        }
+        let indices = sparse.indices();
+        let index_size = match indices.index_type() {
+            gltf::accessor::sparse::IndexType::U8 => 1,
+            gltf::accessor::sparse::IndexType::U16 => 2,
+            gltf::accessor::sparse::IndexType::U32 => 4,
+        };
+        let index_data = view_bytes(&indices.view(), buffers, source)?;
+        let value_view = sparse.values().view();
+        let value_data = view_bytes(&value_view, buffers, source)?;
+        if !fits(index_data, indices.offset(), index_size, index_size, n)
+            || !fits(value_data, sparse.values().offset(), size, size, n)
+        {
+            return Err(bad(format!(
+                "sparse data for {n} elements exceeds its buffer views"
+            )));
+        }
+        let c = component_size(t);
+        for k in 0..n {
+            let o = indices.offset() + k * index_size;
+            let b = &index_data[o..o + index_size];
+            let e = match index_size {
+                1 => b[0] as usize,
+                2 => u16::from_le_bytes([b[0], b[1]]) as usize,
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+            };
+            if e >= count {
+                return Err(bad(format!(
+                    "sparse index {e} out of range ({count} elements)"
+                )));
+            }
+            let start = sparse.values().offset() + k * size;
+            let element = &value_data[start..start + size];
+            for j in 0..dims {
+                values[e * dims + j] = component(&element[j * c..], t, normalized);
+            }
+        }
+    }
+    Ok(values)
+}
+
+/// sRGB byte to linear float (glTF vertex colours are linear).
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = c as f64 / 255.0;
+    let l = if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    };
+    l as f32
+}
+
+fn invalid(msg: String) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidInput, msg)
+}
+
+/// The JSON document and binary chunk of a GLB being written.
+struct Builder {
+    root: json::Root,
+    bin: Vec<u8>,
+}
+
+impl Builder {
+    /// Append `data` to the binary chunk (padded to 4 bytes) as a buffer view of buffer 0,
+    /// and describe it by an accessor.
+    fn add(
+        &mut self,
+        data: &[u8],
+        count: usize,
+        component: json::accessor::ComponentType,
+        type_: json::accessor::Type,
+        target: json::buffer::Target,
+        bounds: Option<([f32; 3], [f32; 3])>,
+    ) -> json::Index<json::Accessor> {
+        use json::validation::Checked::Valid;
+        use json::validation::USize64;
+        let offset = self.bin.len();
+        self.bin.extend_from_slice(data);
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        let view = self.root.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64::from(data.len()),
+            byte_offset: Some(USize64::from(offset)),
+            byte_stride: None,
+            extensions: Default::default(),
+            extras: Default::default(),
+            target: Some(Valid(target)),
+        });
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: Some(USize64(0)),
+            count: USize64::from(count),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: Default::default(),
+            extras: Default::default(),
+            type_: Valid(type_),
+            min: bounds.map(|(lo, _)| json::Value::from(lo.to_vec())),
+            max: bounds.map(|(_, hi)| json::Value::from(hi.to_vec())),
+            normalized: false,
+            sparse: None,
+        })
+    }
+}
+
+/// Write a GLB with one mesh, one node and one scene: f32 positions (accessor min/max),
+/// u32 triangle indices, and optionally `NORMAL` and `COLOR_0` (linear RGB floats).
 pub fn write_glb(
-    _w: &mut dyn Write,
-    _mesh: &TriMesh,
-    _attributes: &VertexAttributes,
+    w: &mut dyn Write,
+    mesh: &TriMesh,
+    attributes: &VertexAttributes,
 ) -> std::io::Result<()> {
-    Err(std::io::Error::new(
-        std::io::ErrorKind::Unsupported,
-        "GLB writing is not implemented yet",
-    ))
+    use json::validation::Checked::Valid;
+    use json::validation::USize64;
+
+    let n = mesh.num_vertices();
+    if u32::try_from(n).is_err() {
+        return Err(invalid(format!("{n} vertices do not fit glTF u32 indices")));
+    }
+    let mut builder = Builder {
+        root: json::Root {
+            asset: json::Asset {
+                generator: Some(format!("fair {}", env!("CARGO_PKG_VERSION"))),
+                ..Default::default()
+            },
+            ..Default::default()
+        },
+        bin: Vec::new(),
+    };
+    use json::accessor::{ComponentType as C, Type as T};
+    use json::buffer::Target::{ArrayBuffer, ElementArrayBuffer};
+
+    let mut data = Vec::with_capacity(12 * n);
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for (v, p) in mesh.positions.iter().enumerate() {
+        let q = [p.x as f32, p.y as f32, p.z as f32];
+        if !q.iter().all(|x| x.is_finite()) {
+            return Err(invalid(format!(
+                "vertex {v} ({}, {}, {}) does not fit f32",
+                p.x, p.y, p.z
+            )));
+        }
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+            data.extend_from_slice(&q[k].to_le_bytes());
+        }
+    }
+    if n == 0 {
+        lo = [0.0; 3];
+        hi = [0.0; 3];
+    }
+    let positions = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, Some((lo, hi)));
+    let mut attributes_map = std::collections::BTreeMap::new();
+    attributes_map.insert(Valid(json::mesh::Semantic::Positions), positions);
+
+    if let Some(normals) = attributes.normals {
+        data.clear();
+        for nrm in normals {
+            for x in [nrm.x, nrm.y, nrm.z] {
+                data.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        }
+        let acc = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, None);
+        attributes_map.insert(Valid(json::mesh::Semantic::Normals), acc);
+    }
+    if let Some(colors) = attributes.colors {
+        data.clear();
+        for rgb in colors {
+            for &c in rgb {
+                data.extend_from_slice(&srgb_to_linear(c).to_le_bytes());
+            }
+        }
+        let acc = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, None);
+        attributes_map.insert(Valid(json::mesh::Semantic::Colors(0)), acc);
+    }
+
+    data.clear();
+    data.reserve(12 * mesh.num_faces());
+    for f in &mesh.faces {
+        for &v in f {
+            data.extend_from_slice(&(v as u32).to_le_bytes());
+        }
+    }
+    let indices = builder.add(
+        &data,
+        3 * mesh.num_faces(),
+        C::U32,
+        T::Scalar,
+        ElementArrayBuffer,
+        None,
+    );
+    drop(data);
+    let Builder { mut root, bin } = builder;
+
+    let primitive = json::mesh::Primitive {
+        attributes: attributes_map,
+        extensions: Default::default(),
+        extras: Default::default(),
+        indices: Some(indices),
+        material: None,
+        mode: Valid(Mode::Triangles),
+        targets: None,
+    };
+    let mesh_index = root.push(json::Mesh {
+        extensions: Default::default(),
+        extras: Default::default(),
+        primitives: vec![primitive],
+        weights: None,
+    });
+    let node = root.push(json::Node {
+        mesh: Some(mesh_index),
+        ..Default::default()
+    });
+    let scene = root.push(json::Scene {
+        extensions: Default::default(),
+        extras: Default::default(),
+        nodes: vec![node],
+    });
+    root.scene = Some(scene);
+    root.buffers.push(json::Buffer {
+        byte_length: USize64::from(bin.len()),
+        extensions: Default::default(),
+        extras: Default::default(),
+        uri: None,
+    });
+
+    let json_text = json::serialize::to_vec(&root)
+        .map_err(|e| invalid(format!("cannot serialise the glTF JSON: {e}")))?;
+    let total = 12 + 8 + json_text.len().div_ceil(4) * 4 + 8 + bin.len();
+    let length = u32::try_from(total)
+        .map_err(|_| invalid(format!("{total} bytes exceed the 4 GiB limit of GLB")))?;
+    let glb = gltf::binary::Glb {
+        header: gltf::binary::Header {
+            magic: *b"glTF",
+            version: 2,
+            length,
+        },
+        json: Cow::Owned(json_text),
+        bin: Some(Cow::Owned(bin)),
+    };
+    glb.to_writer(w)
+        .map_err(|e| std::io::Error::other(format!("cannot write GLB: {e}")))
 }

@@ -1,19 +1,266 @@
-//! OFF (to be implemented).
+//! Object File Format (OFF).
+//!
+//! Reads the ASCII format: an optional header keyword (`OFF` and its variants `COFF`,
+//! `NOFF`, `CNOFF`, `STOFF`, `4OFF`, `nOFF`, ...), the counts `vertices faces [edges]`
+//! (on the keyword's line or the next one), one vertex per line and one polygon per line
+//! (`n i₁ … iₙ`, 0-based, fan-triangulated). `#` starts a comment; blank lines and CRLF
+//! line endings are accepted. Extra values on a vertex line (normals, colours, texture
+//! coordinates) or after a polygon's indices (a face colour) are skipped, so every variant
+//! reads the same way; `4OFF` coordinates are homogeneous and divided by `w`.
+//!
+//! The claimed counts are checked against the bytes present before anything is reserved.
+//!
+//! Writes `OFF` with full-precision coordinates (shortest round-trip formatting).
 
-use crate::{Error, Result, TriMesh};
+use crate::{Error, Result, TriMesh, Vec3};
 use std::io::Write;
 
-/// Parse a OFF file.
-pub fn read(_bytes: &[u8], source: &str) -> Result<TriMesh> {
-    Err(Error::BadInput(format!(
-        "{source}: OFF reading is not implemented yet"
-    )))
+/// Fewest bytes a vertex line can take (`0 0 0\n`).
+const MIN_VERTEX_LINE: u64 = 6;
+/// Fewest bytes a face line can take (`3 0 1 2\n`).
+const MIN_FACE_LINE: u64 = 8;
+
+/// The lines of the file with their 1-based numbers, comments and blank lines removed.
+struct Lines<'a> {
+    bytes: &'a [u8],
+    pos: usize,
+    number: usize,
 }
 
-/// Write a OFF file.
-pub fn write(_w: &mut dyn Write, _mesh: &TriMesh) -> std::io::Result<()> {
-    Err(std::io::Error::new(
-        std::io::ErrorKind::Unsupported,
-        "OFF writing is not implemented yet",
-    ))
+impl<'a> Lines<'a> {
+    /// The next line with content: its number and its text (comment removed, trimmed).
+    fn next_content(&mut self, source: &str) -> Result<Option<(usize, &'a str)>> {
+        while self.pos < self.bytes.len() {
+            let rest = &self.bytes[self.pos..];
+            let len = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+            let raw = &rest[..len];
+            self.pos += len + 1;
+            self.number += 1;
+            let raw = match raw.iter().position(|&b| b == b'#') {
+                Some(k) => &raw[..k],
+                None => raw,
+            };
+            let text = std::str::from_utf8(raw).map_err(|_| {
+                Error::BadInput(format!(
+                    "{source}:{}: binary data in an OFF file (binary OFF is not supported)",
+                    self.number
+                ))
+            })?;
+            let text = text.trim();
+            if !text.is_empty() {
+                return Ok(Some((self.number, text)));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Bytes after the current position.
+    fn remaining(&self) -> u64 {
+        self.bytes.len().saturating_sub(self.pos) as u64
+    }
+}
+
+/// The parts of a header keyword such as `STCNOFF`: (homogeneous `4`, dimension line `n`).
+fn parse_keyword(token: &str) -> Option<(bool, bool)> {
+    let prefix = token.strip_suffix("OFF")?;
+    let mut rest = prefix;
+    for part in ["ST", "C", "N", "4", "n"] {
+        rest = rest.strip_prefix(part).unwrap_or(rest);
+    }
+    if !rest.is_empty() {
+        return None;
+    }
+    Some((prefix.contains('4'), prefix.ends_with('n')))
+}
+
+/// Parse an OFF file; `source` names the file in messages.
+pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
+    let mut lines = Lines {
+        bytes,
+        pos: 0,
+        number: 0,
+    };
+    let Some((first_no, first)) = lines.next_content(source)? else {
+        return Err(Error::BadInput(format!(
+            "{source}: no content (only comments or blank lines)"
+        )));
+    };
+
+    // Header: keyword (optional), dimension for nOFF, then the counts.
+    let mut tokens = first.split_ascii_whitespace();
+    let head = tokens.next().unwrap_or("");
+    let (homogeneous, has_dimension, mut pending): (bool, bool, Vec<&str>) =
+        match parse_keyword(head) {
+            Some((h, d)) => {
+                let rest: Vec<&str> = tokens.collect();
+                if rest.first() == Some(&"BINARY") {
+                    return Err(bad(first_no, "binary OFF is not supported".into()));
+                }
+                (h, d, rest)
+            }
+            None if head.parse::<u64>().is_ok() => {
+                (false, false, first.split_ascii_whitespace().collect())
+            }
+            None => {
+                return Err(bad(
+                    first_no,
+                    format!("not an OFF file: expected an 'OFF' header, found '{head}'"),
+                ))
+            }
+        };
+    let mut header_line = first_no;
+    // Take the next header number, reading further lines when the current one is used up.
+    let mut next_number = |what: &str| -> Result<(usize, u64)> {
+        loop {
+            if !pending.is_empty() {
+                let t = pending.remove(0);
+                let v = t
+                    .parse::<u64>()
+                    .map_err(|_| bad(header_line, format!("bad {what} '{t}' in the OFF header")))?;
+                return Ok((header_line, v));
+            }
+            match lines.next_content(source)? {
+                Some((no, text)) => {
+                    header_line = no;
+                    pending = text.split_ascii_whitespace().collect();
+                }
+                None => {
+                    return Err(Error::BadInput(format!(
+                        "{source}: truncated OFF: the file ends in the header (no {what})"
+                    )))
+                }
+            }
+        }
+    };
+    if has_dimension {
+        let (line, dim) = next_number("dimension")?;
+        if dim < 3 {
+            return Err(bad(
+                line,
+                format!("nOFF dimension {dim} is not supported (needs at least 3)"),
+            ));
+        }
+    }
+    let (count_line, nv) = next_number("vertex count")?;
+    let (_, nf) = next_number("face count")?;
+    // The edge count, when present, is ignored.
+
+    // Check the claim against the bytes present before reserving anything.
+    let needed = nv
+        .checked_mul(MIN_VERTEX_LINE)
+        .and_then(|a| nf.checked_mul(MIN_FACE_LINE).and_then(|b| a.checked_add(b)));
+    let available = lines.remaining() + 1;
+    if needed.is_none_or(|n| n > available) {
+        return Err(bad(
+            count_line,
+            format!(
+                "the header claims {nv} vertices and {nf} faces, but only {} bytes follow: \
+                 truncated file or absurd counts",
+                lines.remaining()
+            ),
+        ));
+    }
+    let nv = nv as usize; // bounded by the file size
+    let nf = nf as usize;
+
+    let mut positions = Vec::with_capacity(nv);
+    for k in 0..nv {
+        let Some((no, text)) = lines.next_content(source)? else {
+            return Err(Error::BadInput(format!(
+                "{source}: truncated OFF: the file ends after {k} of {nv} vertices"
+            )));
+        };
+        let mut c = [0.0f64; 4];
+        let mut values = text.split_ascii_whitespace();
+        let wanted = if homogeneous { 4 } else { 3 };
+        for (j, slot) in c.iter_mut().take(wanted).enumerate() {
+            let t = values.next().ok_or_else(|| {
+                bad(
+                    no,
+                    format!("vertex {k} has {j} coordinates, needs {wanted}"),
+                )
+            })?;
+            *slot = t
+                .parse()
+                .map_err(|_| bad(no, format!("vertex {k}: bad coordinate '{t}'")))?;
+        }
+        if homogeneous {
+            for j in 0..3 {
+                c[j] /= c[3];
+            }
+        }
+        if !c[..3].iter().all(|x| x.is_finite()) {
+            return Err(bad(
+                no,
+                format!(
+                    "vertex {k} has a non-finite coordinate ({} {} {})",
+                    c[0], c[1], c[2]
+                ),
+            ));
+        }
+        positions.push(Vec3::new(c[0], c[1], c[2]));
+    }
+
+    let mut faces = Vec::with_capacity(nf);
+    let mut polygon: Vec<usize> = Vec::with_capacity(16);
+    for k in 0..nf {
+        let Some((no, text)) = lines.next_content(source)? else {
+            return Err(Error::BadInput(format!(
+                "{source}: truncated OFF: the file ends after {k} of {nf} faces"
+            )));
+        };
+        let mut values = text.split_ascii_whitespace();
+        let first = values.next().unwrap_or("");
+        let n: usize = first
+            .parse()
+            .map_err(|_| bad(no, format!("face {k}: bad vertex count '{first}'")))?;
+        if n < 3 {
+            return Err(bad(
+                no,
+                format!("face {k} has {n} vertices, needs at least 3"),
+            ));
+        }
+        polygon.clear();
+        for j in 0..n {
+            let t = values.next().ok_or_else(|| {
+                bad(
+                    no,
+                    format!("face {k} lists {j} of its {n} vertex indices (truncated line)"),
+                )
+            })?;
+            let v: usize = t
+                .parse()
+                .map_err(|_| bad(no, format!("face {k}: bad vertex index '{t}'")))?;
+            if v >= nv {
+                return Err(bad(
+                    no,
+                    format!("face {k}: vertex index {v} out of range (the file has {nv} vertices)"),
+                ));
+            }
+            polygon.push(v);
+        }
+        if let Some(v) = super::ply::repeated(&polygon) {
+            return Err(bad(no, format!("face {k} repeats vertex {v}")));
+        }
+        for j in 1..n - 1 {
+            faces.push([polygon[0], polygon[j], polygon[j + 1]]);
+        }
+    }
+    Ok(TriMesh::new(positions, faces))
+}
+
+/// Write ASCII OFF: header, counts, `x y z` lines (shortest round-trip formatting, so
+/// positions read back exactly), `3 a b c` lines.
+pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
+    writeln!(w, "OFF")?;
+    writeln!(w, "# written by fair {}", env!("CARGO_PKG_VERSION"))?;
+    writeln!(w, "{} {} 0", mesh.num_vertices(), mesh.num_faces())?;
+    for p in &mesh.positions {
+        writeln!(w, "{:?} {:?} {:?}", p.x, p.y, p.z)?;
+    }
+    for &[a, b, c] in &mesh.faces {
+        writeln!(w, "3 {a} {b} {c}")?;
+    }
+    Ok(())
 }

@@ -1,19 +1,311 @@
-//! STL (to be implemented).
+//! STL (stereolithography).
+//!
+//! Reads binary and ASCII STL. A file is binary when its size is exactly `84 + 50·n`
+//! bytes, `n` being the triangle count at offset 80 (whatever its first bytes say: many
+//! binary files begin with `solid`); otherwise it is read as ASCII (`solid … facet normal …
+//! outer loop vertex … endloop endfacet … endsolid`). STL stores every triangle with its
+//! own corners, so identical positions are welded on read (exact bit patterns, with −0 and
+//! +0 taken as equal), numbered in order of first appearance.
+//!
+//! Writes binary STL (f32 coordinates, face normals).
 
-use crate::{Error, Result, TriMesh};
+use crate::{Error, Result, TriMesh, Vec3};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::io::Write;
 
-/// Parse a STL file.
-pub fn read(_bytes: &[u8], source: &str) -> Result<TriMesh> {
-    Err(Error::BadInput(format!(
-        "{source}: STL reading is not implemented yet"
-    )))
+/// Size of the binary header (80 bytes of text plus the u32 triangle count).
+const HEADER: usize = 84;
+/// Size of one binary triangle record.
+const RECORD: usize = 50;
+
+/// A small multiplicative hasher for the welding map (keys are already well mixed bit
+/// patterns; SipHash would dominate the read time).
+#[derive(Default)]
+struct WeldHasher(u64);
+
+impl Hasher for WeldHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
 }
 
-/// Write a STL file.
-pub fn write(_w: &mut dyn Write, _mesh: &TriMesh) -> std::io::Result<()> {
-    Err(std::io::Error::new(
-        std::io::ErrorKind::Unsupported,
-        "STL writing is not implemented yet",
-    ))
+/// Welds corners with identical coordinates into shared vertices.
+struct Welder {
+    map: HashMap<[u64; 3], usize, BuildHasherDefault<WeldHasher>>,
+    positions: Vec<Vec3>,
+}
+
+impl Welder {
+    fn with_capacity(corners: usize) -> Self {
+        let vertices = corners / 6 + 16;
+        Welder {
+            map: HashMap::with_capacity_and_hasher(vertices, Default::default()),
+            positions: Vec::with_capacity(vertices),
+        }
+    }
+
+    /// The vertex at `p` (a new one if no earlier corner had exactly these coordinates).
+    #[inline]
+    fn vertex(&mut self, p: [f64; 3]) -> usize {
+        // Adding +0.0 turns −0.0 into +0.0, so the two zeros weld.
+        let key = [
+            (p[0] + 0.0).to_bits(),
+            (p[1] + 0.0).to_bits(),
+            (p[2] + 0.0).to_bits(),
+        ];
+        let next = self.positions.len();
+        let v = *self.map.entry(key).or_insert(next);
+        if v == next {
+            self.positions.push(Vec3::new(p[0], p[1], p[2]));
+        }
+        v
+    }
+}
+
+/// A finite, plausibly sized f32 (or zero): used to tell a truncated binary STL from a
+/// file that is not STL at all.
+fn plausible(x: f32) -> bool {
+    x == 0.0 || (x.is_finite() && x.abs() > 1e-30 && x.abs() < 1e20)
+}
+
+/// Parse an STL file (binary or ASCII); `source` names the file in messages.
+pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let count = bytes
+        .get(80..HEADER)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
+    let claimed_size = count.map(|n| HEADER as u64 + RECORD as u64 * n);
+    if claimed_size == Some(bytes.len() as u64) {
+        return read_binary(bytes, source);
+    }
+    let text_start = bytes
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(bytes.len());
+    let looks_ascii = bytes[text_start..]
+        .get(..5)
+        .is_some_and(|s| s.eq_ignore_ascii_case(b"solid"));
+    if looks_ascii {
+        return read_ascii(bytes, source);
+    }
+    let (Some(n), Some(claimed)) = (count, claimed_size) else {
+        return Err(Error::BadInput(format!(
+            "{source}: not an STL file: {} bytes is too short for binary STL (at least 84) \
+             and there is no ASCII 'solid' keyword",
+            bytes.len()
+        )));
+    };
+    // Neither ASCII nor a binary file of the right size. If the triangle records that are
+    // present hold garbage, it is not an STL file; otherwise it is a truncated (or padded)
+    // binary STL.
+    let records = &bytes[HEADER..];
+    let garbage = records.chunks_exact(RECORD).take(64).any(|r| {
+        r[..48]
+            .chunks_exact(4)
+            .any(|c| !plausible(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+    });
+    if garbage {
+        return Err(Error::BadInput(format!(
+            "{source}: not an STL file (binary garbage?): no ASCII 'solid' keyword, and as \
+             binary STL its size ({} bytes) does not match its triangle count ({n}) and its \
+             triangle data is implausible",
+            bytes.len()
+        )));
+    }
+    if claimed > bytes.len() as u64 {
+        Err(Error::BadInput(format!(
+            "{source}: truncated binary STL: the header claims {n} triangles ({claimed} bytes), \
+             but the file has only {} bytes",
+            bytes.len()
+        )))
+    } else {
+        Err(Error::BadInput(format!(
+            "{source}: bad binary STL: the header claims {n} triangles ({claimed} bytes), but \
+             the file has {} bytes (trailing data)",
+            bytes.len()
+        )))
+    }
+}
+
+fn read_binary(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let records = &bytes[HEADER..];
+    let n = records.len() / RECORD;
+    let mut welder = Welder::with_capacity(3 * n);
+    let mut faces = Vec::with_capacity(n);
+    for (t, r) in records.chunks_exact(RECORD).enumerate() {
+        let f = |k: usize| {
+            let o = 12 + 4 * k;
+            f32::from_le_bytes([r[o], r[o + 1], r[o + 2], r[o + 3]]) as f64
+        };
+        let mut face = [0usize; 3];
+        for (c, slot) in face.iter_mut().enumerate() {
+            let p = [f(3 * c), f(3 * c + 1), f(3 * c + 2)];
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(Error::BadInput(format!(
+                    "{source}: triangle {t}: corner {c} has a non-finite coordinate ({} {} {})",
+                    p[0], p[1], p[2]
+                )));
+            }
+            *slot = welder.vertex(p);
+        }
+        check_corners(&face, || format!("{source}: triangle {t}"))?;
+        faces.push(face);
+    }
+    Ok(TriMesh::new(welder.positions, faces))
+}
+
+/// A triangle whose corners weld to fewer than three vertices is an error.
+fn check_corners(face: &[usize; 3], at: impl Fn() -> String) -> Result<()> {
+    if face[0] == face[1] || face[1] == face[2] || face[2] == face[0] {
+        return Err(Error::BadInput(format!(
+            "{}: two corners have identical coordinates (a face with a repeated vertex)",
+            at()
+        )));
+    }
+    Ok(())
+}
+
+fn read_ascii(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
+    let mut welder = Welder::with_capacity(bytes.len() / 40);
+    let mut faces: Vec<[usize; 3]> = Vec::with_capacity(bytes.len() / 250);
+    let mut polygon: Vec<usize> = Vec::with_capacity(8);
+    // Where we are: outside a solid, inside a solid, inside a facet, inside its loop.
+    #[derive(PartialEq, Eq, Clone, Copy)]
+    enum State {
+        Outside,
+        Solid,
+        Facet,
+        Loop,
+        LoopDone,
+    }
+    let mut state = State::Outside;
+    let mut facet_line = 0;
+    let mut line_no = 0;
+    for raw in bytes.split(|&b| b == b'\n') {
+        line_no += 1;
+        let text = std::str::from_utf8(raw).map_err(|_| {
+            bad(
+                line_no,
+                "binary data in an ASCII STL file (or a binary STL whose size does not \
+                 match its triangle count)"
+                    .into(),
+            )
+        })?;
+        let mut tokens = text.split_ascii_whitespace();
+        let Some(keyword) = tokens.next() else {
+            continue;
+        };
+        let unexpected = || bad(line_no, format!("unexpected '{keyword}' in ASCII STL"));
+        const KEYWORDS: [&str; 7] = [
+            "solid", "endsolid", "facet", "outer", "vertex", "endloop", "endfacet",
+        ];
+        let keyword = KEYWORDS
+            .iter()
+            .find(|k| k.eq_ignore_ascii_case(keyword))
+            .copied()
+            .ok_or_else(unexpected)?;
+        match (keyword, state) {
+            ("solid", State::Outside) => state = State::Solid,
+            ("endsolid", State::Solid) => state = State::Outside,
+            ("facet", State::Solid) => {
+                state = State::Facet;
+                facet_line = line_no;
+            }
+            ("outer", State::Facet) => {
+                state = State::Loop;
+                polygon.clear();
+            }
+            ("vertex", State::Loop) => {
+                let mut p = [0.0f64; 3];
+                for (k, slot) in p.iter_mut().enumerate() {
+                    let t = tokens.next().ok_or_else(|| {
+                        bad(line_no, format!("vertex has {k} coordinates, needs 3"))
+                    })?;
+                    *slot = t
+                        .parse()
+                        .map_err(|_| bad(line_no, format!("bad coordinate '{t}'")))?;
+                }
+                if !p.iter().all(|x| x.is_finite()) {
+                    return Err(bad(
+                        line_no,
+                        format!("non-finite coordinate ({} {} {})", p[0], p[1], p[2]),
+                    ));
+                }
+                polygon.push(welder.vertex(p));
+            }
+            ("endloop", State::Loop) => state = State::LoopDone,
+            ("endfacet", State::LoopDone) => {
+                if polygon.len() < 3 {
+                    return Err(bad(
+                        facet_line,
+                        format!("facet has {} vertices, needs 3", polygon.len()),
+                    ));
+                }
+                if let Some(_v) = super::ply::repeated(&polygon) {
+                    return Err(bad(
+                        facet_line,
+                        "facet: two corners have identical coordinates (a face with a \
+                         repeated vertex)"
+                            .into(),
+                    ));
+                }
+                for j in 1..polygon.len() - 1 {
+                    faces.push([polygon[0], polygon[j], polygon[j + 1]]);
+                }
+                state = State::Solid;
+            }
+            _ => return Err(unexpected()),
+        }
+    }
+    match state {
+        State::Outside | State::Solid => Ok(TriMesh::new(welder.positions, faces)),
+        _ => Err(Error::BadInput(format!(
+            "{source}: truncated ASCII STL: the file ends inside the facet of line {facet_line}"
+        ))),
+    }
+}
+
+/// Write binary STL: an 80-byte header (not starting with `solid`), the triangle count,
+/// and per triangle its unit normal and corners as f32.
+pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
+    let n = u32::try_from(mesh.num_faces()).map_err(|_| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("{} triangles do not fit a binary STL", mesh.num_faces()),
+        )
+    })?;
+    let mut header = [b' '; 80];
+    let text = format!("binary STL written by fair {}", env!("CARGO_PKG_VERSION"));
+    let len = text.len().min(80);
+    header[..len].copy_from_slice(&text.as_bytes()[..len]);
+    w.write_all(&header)?;
+    w.write_all(&n.to_le_bytes())?;
+    const CHUNK: usize = 1 << 16;
+    let mut buf: Vec<u8> = Vec::with_capacity(CHUNK + RECORD);
+    for f in 0..mesh.num_faces() {
+        let normal = mesh.face_normal(f);
+        let [a, b, c] = mesh.triangle(f);
+        for p in [normal, a, b, c] {
+            for x in [p.x, p.y, p.z] {
+                buf.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        }
+        buf.extend_from_slice(&[0, 0]);
+        if buf.len() >= CHUNK {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
 }
