@@ -13,6 +13,8 @@
 
 pub mod energy;
 pub mod error;
+pub mod flow;
+pub mod holes;
 pub mod io;
 pub mod mesh;
 pub mod operators;

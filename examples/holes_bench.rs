@@ -1,0 +1,141 @@
+//! Hole-filling benchmark: fill time, new-vertex counts, accuracy and minimum angle for
+//! the sphere cap (icosphere minus z > 0.7) at levels 4–7 with both fairings, the Stanford
+//! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
+//!
+//!     cargo run --release --example holes_bench [-- --quick]
+//!
+//! `--quick` stops after the sphere caps at levels 4–5.
+
+use fair::holes::{fill_holes, FillOptions, HoleFairing};
+use fair::mesh::Topology;
+use fair::scenes::{self, TorusParams};
+use fair::TriMesh;
+use std::time::Instant;
+
+struct Row {
+    scene: String,
+    fairing: &'static str,
+    holes: String,
+    new_vertices: usize,
+    max_err: Option<f64>,
+    rms_err: Option<f64>,
+    min_angle: f64,
+    seconds: f64,
+    closed: bool,
+}
+
+fn print_rows(rows: &[Row]) {
+    println!(
+        "| scene | fairing | holes filled | new vertices | max error | RMS error | min angle | fill time | closed+manifold |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let f = |x: Option<f64>| x.map(|v| format!("{v:.2e}")).unwrap_or_else(|| "–".into());
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {:.1}° | {:.3} s | {} |",
+            r.scene,
+            r.fairing,
+            r.holes,
+            r.new_vertices,
+            f(r.max_err),
+            f(r.rms_err),
+            r.min_angle,
+            r.seconds,
+            if r.closed { "yes" } else { "no" }
+        );
+    }
+}
+
+/// Fill `mesh` and measure; `error` maps a new vertex to its distance from the true
+/// surface.
+fn run(
+    scene: &str,
+    mut mesh: TriMesh,
+    fairing: HoleFairing,
+    error: Option<&dyn Fn(&fair::Vec3) -> f64>,
+) -> Row {
+    let before = mesh.num_vertices();
+    let options = FillOptions {
+        fairing,
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let report = fill_holes(&mut mesh, &options).expect("fill");
+    let seconds = t.elapsed().as_secs_f64();
+    let topo = Topology::build(&mesh);
+    let errs: Vec<f64> = match error {
+        Some(e) => mesh.positions[before..].iter().map(e).collect(),
+        None => Vec::new(),
+    };
+    let max_err = errs.iter().copied().reduce(f64::max);
+    let rms_err = (!errs.is_empty())
+        .then(|| (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt());
+    Row {
+        scene: scene.into(),
+        fairing: fairing.name(),
+        holes: format!("{}/{}", report.holes_filled, report.holes_found),
+        new_vertices: mesh.num_vertices() - before,
+        max_err,
+        rms_err,
+        min_angle: report
+            .holes
+            .iter()
+            .filter_map(|h| h.min_angle_deg)
+            .fold(f64::INFINITY, f64::min),
+        seconds,
+        closed: topo.is_closed() && topo.is_manifold() && topo.is_consistently_oriented(),
+    }
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let mut rows = Vec::new();
+    let sphere_err = |p: &fair::Vec3| (p.norm() - 1.0).abs();
+    let levels = if quick { 4..=5 } else { 4..=7 };
+    for level in levels {
+        for fairing in [HoleFairing::Willmore, HoleFairing::Biharmonic] {
+            let mesh = scenes::sphere_without_cap(level, 0.7);
+            rows.push(run(
+                &format!("sphere cap L{level}"),
+                mesh,
+                fairing,
+                Some(&sphere_err),
+            ));
+        }
+    }
+    if !quick {
+        match std::env::var("FAIR_TEST_MESHES") {
+            Ok(dir) => {
+                let path = std::path::Path::new(&dir).join("stanford-bunny.obj");
+                match fair::io::read_mesh(&path) {
+                    Ok(read) => {
+                        for fairing in [HoleFairing::Willmore, HoleFairing::Biharmonic] {
+                            rows.push(run("stanford bunny", read.mesh.clone(), fairing, None));
+                        }
+                    }
+                    Err(e) => eprintln!("bunny: {e}"),
+                }
+            }
+            Err(_) => eprintln!("FAIR_TEST_MESHES not set: bunny skipped"),
+        }
+        let params = TorusParams {
+            nu: 1414,
+            nv: 707,
+            ..Default::default()
+        };
+        let mut mesh = scenes::torus(&params);
+        let cut = scenes::remove_caps(&mut mesh, 80, 0.05, 7);
+        let faces = mesh.num_faces();
+        let torus_err = |p: &fair::Vec3| {
+            let rho = (p.x * p.x + p.y * p.y).sqrt() - 2.0;
+            ((rho * rho + p.z * p.z).sqrt() - 1.0).abs()
+        };
+        rows.push(run(
+            &format!("torus {faces} faces, {cut} holes"),
+            mesh,
+            HoleFairing::Willmore,
+            Some(&torus_err),
+        ));
+    }
+    print_rows(&rows);
+}

@@ -1,0 +1,323 @@
+//! Fairing of one hole's patch on a local submesh.
+//!
+//! The submesh is the patch plus the rings of held mesh faces its energy needs
+//! ([`LocalSubmesh::build`]); only the new vertices are free, so the held neighbourhood
+//! supplies the G¹ boundary condition. The result is read back from the submesh into the
+//! patch: existing vertices of the mesh are never written.
+//!
+//! Two fairings, chosen by [`HoleFairing`] and dispatched in one place,
+//! [`fair_free_vertices`]:
+//!
+//! * [`HoleFairing::Biharmonic`], the classical baseline (what CGAL, PMP and libigl do):
+//!   the linear system `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` on the free vertices F with
+//!   the held ones H fixed, S and the lumped M assembled once on the current patch.
+//! * [`HoleFairing::Willmore`], the default: minimise the cotan Willmore energy
+//!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
+//!   biharmonic solution (see [`super::willmore`]).
+//!
+//! The energy reported before and after is `W_cot` summed over the vertices whose terms
+//! depend on the free positions (the loop and the new vertices).
+
+use super::refine::Patch;
+use crate::mesh::Topology;
+use crate::operators::{cotan_stiffness, lumped_mass};
+use crate::{TriMesh, Vec3};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, Mat, Par, Side};
+use std::collections::HashMap;
+
+/// How a hole's patch is faired.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HoleFairing {
+    /// Minimise the cotan Willmore energy over the new vertices (to convergence), starting
+    /// from the biharmonic solution. Recovers a sphere cap to ~1e-4.
+    #[default]
+    Willmore,
+    /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
+    /// baseline; sags on curved holes).
+    Biharmonic,
+    /// No fairing: the refined, piecewise flat triangulation.
+    None,
+}
+
+impl HoleFairing {
+    /// Name used in reports and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            HoleFairing::Willmore => "willmore",
+            HoleFairing::Biharmonic => "biharmonic",
+            HoleFairing::None => "none",
+        }
+    }
+}
+
+/// What a fairing did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FairingOutcome {
+    /// `W_cot` over the energy vertices before.
+    pub energy_before: f64,
+    /// `W_cot` over the energy vertices after.
+    pub energy_after: f64,
+    /// Flow steps taken (0 for a linear solve).
+    pub steps: usize,
+}
+
+/// One hole's local submesh: vertices `0..num_loop` are the loop's (in loop order),
+/// `num_loop..num_existing` the other held mesh vertices, then the patch's new vertices.
+#[derive(Clone, Debug)]
+pub struct LocalSubmesh {
+    /// The local mesh: held rings of mesh faces plus the patch faces.
+    pub mesh: TriMesh,
+    /// Global index of each existing local vertex (`0..num_existing`).
+    pub global: Vec<usize>,
+    /// Number of loop vertices.
+    pub num_loop: usize,
+    /// Number of existing (held) vertices.
+    pub num_existing: usize,
+}
+
+impl LocalSubmesh {
+    /// The patch of the loop `loop_vertices` (global indices) with `rings` rings of mesh
+    /// faces around the loop. Only the loop's neighbourhood is visited, through the
+    /// topology's vertex–face lists.
+    pub fn build(
+        mesh: &TriMesh,
+        topology: &Topology,
+        loop_vertices: &[usize],
+        patch: &Patch,
+        rings: usize,
+    ) -> LocalSubmesh {
+        let mut local: HashMap<usize, usize> = HashMap::new();
+        let mut global: Vec<usize> = Vec::new();
+        for &v in loop_vertices {
+            local.insert(v, global.len());
+            global.push(v);
+        }
+        let num_loop = global.len();
+        let mut face_seen: HashMap<usize, ()> = HashMap::new();
+        let mut faces: Vec<[usize; 3]> = Vec::new();
+        let mut frontier: Vec<usize> = loop_vertices.to_vec();
+        for _ in 0..rings.max(1) {
+            let mut next = Vec::new();
+            for &v in &frontier {
+                for &f in topology.vertex_faces.of(v) {
+                    if face_seen.insert(f, ()).is_some() {
+                        continue;
+                    }
+                    let face = mesh.faces[f];
+                    let mapped = face.map(|w| {
+                        *local.entry(w).or_insert_with(|| {
+                            global.push(w);
+                            next.push(w);
+                            global.len() - 1
+                        })
+                    });
+                    faces.push(mapped);
+                }
+            }
+            frontier = next;
+        }
+        let num_existing = global.len();
+        let k = patch.num_loop_vertices;
+        let map = |p: usize| {
+            if p < k {
+                p
+            } else {
+                num_existing + (p - k)
+            }
+        };
+        faces.extend(patch.faces.iter().map(|f| f.map(map)));
+        let mut positions: Vec<Vec3> = global.iter().map(|&v| mesh.positions[v]).collect();
+        positions.extend_from_slice(&patch.new_positions);
+        LocalSubmesh {
+            mesh: TriMesh::new(positions, faces),
+            global,
+            num_loop,
+            num_existing,
+        }
+    }
+
+    /// Free (new) vertex flags.
+    pub fn free_mask(&self) -> Vec<bool> {
+        (0..self.mesh.num_vertices())
+            .map(|v| v >= self.num_existing)
+            .collect()
+    }
+
+    /// Vertices whose `W_cot` term depends on the free positions: the loop and the new
+    /// vertices.
+    pub fn energy_vertices(&self) -> Vec<usize> {
+        (0..self.num_loop)
+            .chain(self.num_existing..self.mesh.num_vertices())
+            .collect()
+    }
+
+    /// Positions of the new vertices, in patch order.
+    pub fn new_positions(&self) -> &[Vec3] {
+        &self.mesh.positions[self.num_existing..]
+    }
+}
+
+/// The cotan Willmore energy `¼ Σ_{i∈E} |(S X)_i|² / m_i` over the vertices `E`.
+pub fn cotan_willmore_energy(mesh: &TriMesh, vertices: &[usize]) -> f64 {
+    let s = cotan_stiffness(mesh).matrix;
+    let m = lumped_mass(mesh);
+    let y = s.mul_vec3(&mesh.positions);
+    vertices
+        .iter()
+        .filter(|&&i| m[i] > 0.0)
+        .map(|&i| 0.25 * y[i].norm_squared() / m[i])
+        .sum()
+}
+
+/// Fair the free vertices of `mesh` (flags `free`) with `method`; `energy_vertices` are the
+/// vertices whose terms the energy sums. Held vertices are never written. This is the one
+/// place where the fairing method is chosen.
+pub fn fair_free_vertices(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    energy_vertices: &[usize],
+    method: HoleFairing,
+    flow: &super::willmore::PatchFlowOptions,
+) -> std::result::Result<FairingOutcome, String> {
+    let energy_before = cotan_willmore_energy(mesh, energy_vertices);
+    let mut steps = 0;
+    match method {
+        HoleFairing::None => {}
+        HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
+        HoleFairing::Willmore => {
+            biharmonic_fair(mesh, free)?;
+            steps = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?.steps;
+        }
+    }
+    Ok(FairingOutcome {
+        energy_before,
+        energy_after: cotan_willmore_energy(mesh, energy_vertices),
+        steps,
+    })
+}
+
+/// Linear bi-Laplacian fairing: solve `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` for the free
+/// vertices F with the held vertices H fixed; S and the lumped M on the current positions.
+pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result<(), String> {
+    let n = mesh.num_vertices();
+    let mut free_index = vec![usize::MAX; n];
+    let mut free_list = Vec::new();
+    for v in 0..n {
+        if free[v] {
+            free_index[v] = free_list.len();
+            free_list.push(v);
+        }
+    }
+    if free_list.is_empty() {
+        return Ok(());
+    }
+    let s = cotan_stiffness(mesh).matrix;
+    let m = lumped_mass(mesh);
+    let mut lower: Vec<(usize, usize, f64)> = Vec::new();
+    let mut rhs = vec![Vec3::zeros(); free_list.len()];
+    for (fi, &i) in free_list.iter().enumerate() {
+        let (cols_i, vals_i) = s.row(i);
+        for (&kk, &s_ik) in cols_i.iter().zip(vals_i) {
+            if m[kk] <= 0.0 {
+                continue;
+            }
+            let (cols_k, vals_k) = s.row(kk);
+            for (&j, &s_kj) in cols_k.iter().zip(vals_k) {
+                let a = s_ik * s_kj / m[kk];
+                if free[j] {
+                    let fj = free_index[j];
+                    if fj <= fi {
+                        lower.push((fi, fj, a));
+                    }
+                } else {
+                    rhs[fi] -= mesh.positions[j] * a;
+                }
+            }
+        }
+    }
+    let pattern: Vec<(usize, usize)> = lower.iter().map(|&(i, j, _)| (i, j)).collect();
+    let values: Vec<f64> = lower.iter().map(|t| t.2).collect();
+    let solver = SpdPattern::new(free_list.len(), &pattern)?;
+    let x = solver.solve(&values, &rhs)?;
+    for (fi, &v) in free_list.iter().enumerate() {
+        mesh.positions[v] = x[fi];
+    }
+    Ok(())
+}
+
+/// A fixed sparsity pattern (lower triangle, duplicates allowed) with its symbolic
+/// Cholesky factorisation, computed once; each [`SpdPattern::solve`] refactorises
+/// numerically (serially: holes are already solved in parallel).
+pub struct SpdPattern {
+    n: usize,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: faer::sparse::Argsort<usize>,
+    cholesky: SymbolicCholesky<usize>,
+}
+
+impl SpdPattern {
+    /// Analyse the pattern `(row, col)` with `row ≥ col` (lower triangle).
+    pub fn new(n: usize, lower: &[(usize, usize)]) -> std::result::Result<SpdPattern, String> {
+        let pairs: Vec<Pair<usize, usize>> = lower
+            .iter()
+            .map(|&(r, c)| Pair { row: r, col: c })
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| format!("sparse pattern: {e:?}"))?;
+        let cholesky = factorize_symbolic_cholesky(
+            symbolic.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| format!("symbolic Cholesky: {e:?}"))?;
+        Ok(SpdPattern {
+            n,
+            symbolic,
+            argsort,
+            cholesky,
+        })
+    }
+
+    /// Solve `A x = b` for three right-hand sides, with `A`'s values given in the order of
+    /// the pattern passed to [`SpdPattern::new`].
+    pub fn solve(&self, values: &[f64], rhs: &[Vec3]) -> std::result::Result<Vec<Vec3>, String> {
+        let a = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
+            .map_err(|e| format!("sparse matrix: {e:?}"))?;
+        let mut factor = vec![0.0f64; self.cholesky.len_val()];
+        let par = Par::Seq;
+        let scratch = self
+            .cholesky
+            .factorize_numeric_llt_scratch::<f64>(par, Default::default())
+            .or(self.cholesky.solve_in_place_scratch::<f64>(3, par));
+        let mut buffer = MemBuffer::try_new(scratch).map_err(|_| "out of memory".to_string())?;
+        let stack = MemStack::new(&mut buffer);
+        let llt = self
+            .cholesky
+            .factorize_numeric_llt(
+                &mut factor,
+                a.as_ref(),
+                Side::Lower,
+                Default::default(),
+                par,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| format!("the fairing system is not positive definite ({e:?})"))?;
+        let mut b = Mat::<f64>::from_fn(self.n, 3, |i, c| rhs[i][c]);
+        llt.solve_in_place_with_conj(Conj::No, b.as_mut(), par, stack);
+        let out: Vec<Vec3> = (0..self.n)
+            .map(|i| Vec3::new(b[(i, 0)], b[(i, 1)], b[(i, 2)]))
+            .collect();
+        if out.iter().all(|p| p.iter().all(|c| c.is_finite())) {
+            Ok(out)
+        } else {
+            Err("the fairing solve produced non-finite positions".into())
+        }
+    }
+}

@@ -1,0 +1,445 @@
+//! The hole-filling pipeline: [`fill_holes`].
+
+use super::fair_patch::{
+    biharmonic_fair, cotan_willmore_energy, fair_free_vertices, HoleFairing, LocalSubmesh,
+};
+use super::loops::{
+    boundary_face_of_edge, pinched_boundary_vertices, pinched_error, select_loops,
+    split_pinched_boundary_vertices, LoopSelection, PinchedPolicy, SplitVertex,
+};
+use super::refine::{Patch, PatchMesh, RefineOptions};
+use super::triangulate::{triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions};
+use super::willmore::PatchFlowOptions;
+use crate::mesh::measures::triangle_angles;
+use crate::mesh::Topology;
+use crate::{Error, Result, TriMesh, Vec3};
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Options of [`fill_holes`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FillOptions {
+    /// Fill only holes with at most this many boundary edges (`None`: all).
+    pub max_hole_edges: Option<usize>,
+    /// Leave the largest boundary loop of each connected component open.
+    pub keep_largest_boundary: bool,
+    /// Pinched boundary vertices: split (default) or refuse.
+    pub pinched: PinchedPolicy,
+    /// How the patch is faired (default: cotan Willmore flow to convergence).
+    pub fairing: HoleFairing,
+    /// Refine the patch to the surrounding edge length (default true); without it the
+    /// patch is the bare triangulation of the loop.
+    pub refine: bool,
+    /// Refinement parameters.
+    pub refine_options: RefineOptions,
+    /// Triangulation parameters.
+    pub triangulation: TriangulationOptions,
+    /// Stop rules of the Willmore flow on the patch.
+    pub flow: PatchFlowOptions,
+    /// Rings of held mesh faces around the loop in the local submesh (at least 1: the
+    /// cotan energy of a loop vertex needs its full one-ring).
+    pub held_rings: usize,
+    /// Fill holes in parallel (rayon).
+    pub parallel: bool,
+}
+
+impl Default for FillOptions {
+    fn default() -> Self {
+        FillOptions {
+            max_hole_edges: None,
+            keep_largest_boundary: false,
+            pinched: PinchedPolicy::Split,
+            fairing: HoleFairing::Willmore,
+            refine: true,
+            refine_options: RefineOptions::default(),
+            triangulation: TriangulationOptions::default(),
+            flow: PatchFlowOptions::default(),
+            held_rings: 2,
+            parallel: true,
+        }
+    }
+}
+
+/// What happened to one hole.
+#[derive(Clone, Debug, PartialEq)]
+pub enum HoleStatus {
+    /// Triangulated, refined and faired.
+    Filled,
+    /// Triangulated and refined, but the fairing failed; the patch was kept as it was
+    /// before the failing step.
+    FilledUnfaired(String),
+    /// Left open on purpose (selection rules).
+    Skipped(String),
+    /// Could not be filled (no valid triangulation); the mesh is unchanged there.
+    Failed(String),
+}
+
+impl HoleStatus {
+    /// True when a patch was added.
+    pub fn is_filled(&self) -> bool {
+        matches!(self, HoleStatus::Filled | HoleStatus::FilledUnfaired(_))
+    }
+
+    /// Short name for reports.
+    pub fn name(&self) -> &'static str {
+        match self {
+            HoleStatus::Filled => "filled",
+            HoleStatus::FilledUnfaired(_) => "filled_unfaired",
+            HoleStatus::Skipped(_) => "skipped",
+            HoleStatus::Failed(_) => "failed",
+        }
+    }
+
+    /// The reason, if any.
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            HoleStatus::Filled => None,
+            HoleStatus::FilledUnfaired(r) | HoleStatus::Skipped(r) | HoleStatus::Failed(r) => {
+                Some(r)
+            }
+        }
+    }
+}
+
+/// Report on one hole.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoleReport {
+    /// Edges (= vertices) of the boundary loop.
+    pub loop_length: usize,
+    /// The loop's vertices (mesh indices, mesh on the left).
+    pub loop_vertices: Vec<usize>,
+    /// What happened.
+    pub status: HoleStatus,
+    /// Vertices added.
+    pub new_vertices: usize,
+    /// Faces added.
+    pub new_faces: usize,
+    /// Cotan Willmore energy (over the loop and new vertices) of the refined patch before
+    /// fairing.
+    pub energy_before: Option<f64>,
+    /// The same energy after fairing.
+    pub energy_after: Option<f64>,
+    /// Steps of the Willmore flow (0 for the linear fairings).
+    pub fairing_steps: usize,
+    /// Smallest angle of the patch's triangles, degrees.
+    pub min_angle_deg: Option<f64>,
+    /// Wall-clock time spent on this hole.
+    pub seconds: f64,
+}
+
+/// Report of [`fill_holes`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FillReport {
+    /// Boundary loops found (after splitting pinched vertices).
+    pub holes_found: usize,
+    /// Holes a patch was added to.
+    pub holes_filled: usize,
+    /// One entry per boundary loop, in the order found.
+    pub holes: Vec<HoleReport>,
+    /// Pinched boundary vertices split before filling (copies appended).
+    pub split_vertices: Vec<SplitVertex>,
+    /// The fairing used.
+    pub fairing: HoleFairing,
+    /// Total wall-clock time.
+    pub seconds: f64,
+}
+
+impl FillReport {
+    /// The report as JSON: `holes_found`, `holes_filled`, `fairing`, `split_vertices`,
+    /// `seconds`, and `holes` with one object per loop (`loop_length`, `status`, `reason`,
+    /// `new_vertices`, `new_faces`, `energy_before`, `energy_after`, `fairing_steps`,
+    /// `min_angle_deg`, `seconds`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let num = |x: Option<f64>| x.filter(|v| v.is_finite());
+        serde_json::json!({
+            "holes_found": self.holes_found,
+            "holes_filled": self.holes_filled,
+            "fairing": self.fairing.name(),
+            "split_vertices": self.split_vertices.len(),
+            "seconds": self.seconds,
+            "holes": self.holes.iter().map(|h| serde_json::json!({
+                "loop_length": h.loop_length,
+                "status": h.status.name(),
+                "reason": h.status.reason(),
+                "new_vertices": h.new_vertices,
+                "new_faces": h.new_faces,
+                "energy_before": num(h.energy_before),
+                "energy_after": num(h.energy_after),
+                "fairing_steps": h.fairing_steps,
+                "min_angle_deg": num(h.min_angle_deg),
+                "seconds": h.seconds,
+            })).collect::<Vec<_>>(),
+        })
+    }
+}
+
+/// Fill the holes of `mesh` (see the [module documentation](super)).
+///
+/// The mesh must be edge-manifold and consistently oriented (otherwise
+/// [`Error::BadInput`] names the offending edges); pinched boundary vertices are split or
+/// refused per [`FillOptions::pinched`]. Existing vertices keep their positions bitwise and
+/// their order; new vertices (and copies of split vertices) are appended, new faces are
+/// appended after the existing ones. A hole that cannot be filled is reported and left
+/// open; the call fails only on unusable input.
+pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillReport> {
+    let start = Instant::now();
+    crate::mesh::validate::validate(mesh, "hole filling")?;
+    let mut topology = Topology::build(mesh);
+    require_edge_manifold(&topology)?;
+    let pinched = pinched_boundary_vertices(&topology);
+    let mut split_vertices = Vec::new();
+    if !pinched.is_empty() {
+        match options.pinched {
+            PinchedPolicy::Refuse => return Err(pinched_error(&pinched)),
+            PinchedPolicy::Split => {
+                split_vertices = split_pinched_boundary_vertices(mesh, &topology);
+                topology = Topology::build(mesh);
+                require_edge_manifold(&topology)?;
+            }
+        }
+    }
+    let selection = LoopSelection {
+        max_hole_edges: options.max_hole_edges,
+        keep_largest_boundary: options.keep_largest_boundary,
+    };
+    let loops = select_loops(mesh, &topology, &selection);
+    let work = |l: &super::loops::BoundaryLoop| -> (HoleReport, Option<Patch>) {
+        let t0 = Instant::now();
+        let mut report = HoleReport {
+            loop_length: l.vertices.len(),
+            loop_vertices: l.vertices.clone(),
+            status: HoleStatus::Filled,
+            new_vertices: 0,
+            new_faces: 0,
+            energy_before: None,
+            energy_after: None,
+            fairing_steps: 0,
+            min_angle_deg: None,
+            seconds: 0.0,
+        };
+        if let Some(reason) = &l.skip {
+            report.status = HoleStatus::Skipped(reason.to_string());
+            return (report, None);
+        }
+        let patch = fill_one(mesh, &topology, &l.vertices, options, &mut report);
+        report.seconds = t0.elapsed().as_secs_f64();
+        (report, patch)
+    };
+    let results: Vec<(HoleReport, Option<Patch>)> = if options.parallel {
+        loops.par_iter().map(work).collect()
+    } else {
+        loops.iter().map(work).collect()
+    };
+    let mut holes = Vec::with_capacity(results.len());
+    for (report, patch) in results {
+        if let Some(patch) = patch {
+            append_patch(mesh, &report.loop_vertices, &patch);
+        }
+        holes.push(report);
+    }
+    Ok(FillReport {
+        holes_found: holes.len(),
+        holes_filled: holes.iter().filter(|h| h.status.is_filled()).count(),
+        holes,
+        split_vertices,
+        fairing: options.fairing,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn require_edge_manifold(topology: &Topology) -> Result<()> {
+    let mut problems = Vec::new();
+    if let Some(&e) = topology.non_manifold_edges.first() {
+        let [a, b] = topology.edges[e];
+        problems.push(format!(
+            "{} non-manifold edge(s), first ({a}, {b}) with {} faces",
+            topology.non_manifold_edges.len(),
+            topology.edge_face_count[e]
+        ));
+    }
+    if let Some(&e) = topology.inconsistent_edges.first() {
+        let [a, b] = topology.edges[e];
+        problems.push(format!(
+            "{} inconsistently oriented edge(s), first ({a}, {b})",
+            topology.inconsistent_edges.len()
+        ));
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::BadInput(format!(
+            "hole filling needs an edge-manifold, consistently oriented mesh: {} (vertex \
+             indices 0-based)",
+            problems.join("; ")
+        )))
+    }
+}
+
+/// Append one hole's patch: new vertices after the existing ones, faces mapped to mesh
+/// indices.
+fn append_patch(mesh: &mut TriMesh, loop_vertices: &[usize], patch: &Patch) {
+    let base = mesh.positions.len();
+    let k = patch.num_loop_vertices;
+    mesh.positions.extend_from_slice(&patch.new_positions);
+    mesh.faces.extend(patch.faces.iter().map(|f| {
+        f.map(|p| {
+            if p < k {
+                loop_vertices[p]
+            } else {
+                base + p - k
+            }
+        })
+    }));
+}
+
+/// Everything one hole needs from the mesh, gathered from the loop's neighbourhood.
+struct LoopContext {
+    points: Vec<Vec3>,
+    edge_face_normals: Vec<Option<Vec3>>,
+    vertex_normals: Vec<Vec3>,
+    sizing: Vec<f64>,
+    constraints: LoopConstraints,
+}
+
+fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContext {
+    let k = lp.len();
+    let local: HashMap<usize, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let mut constraints = LoopConstraints::none();
+    let mut vertex_normals = Vec::with_capacity(k);
+    let mut sizing = Vec::with_capacity(k);
+    for (i, &a) in lp.iter().enumerate() {
+        for &b in topology.vertex_neighbours.of(a) {
+            if let Some(&j) = local.get(&b) {
+                constraints.add_edge(i, j);
+            }
+        }
+        let mut n = Vec3::zeros();
+        for &f in topology.vertex_faces.of(a) {
+            let face = mesh.faces[f];
+            let [p, q, r] = mesh.triangle(f);
+            n += (q - p).cross(&(r - p));
+            if let (Some(&x), Some(&y), Some(&z)) = (
+                local.get(&face[0]),
+                local.get(&face[1]),
+                local.get(&face[2]),
+            ) {
+                constraints.add_face(x, y, z);
+            }
+        }
+        vertex_normals.push(n.try_normalize(0.0).unwrap_or(Vec3::zeros()));
+        let nb = topology.vertex_neighbours.of(a);
+        let mean = nb
+            .iter()
+            .map(|&b| (mesh.positions[b] - mesh.positions[a]).norm())
+            .sum::<f64>()
+            / nb.len().max(1) as f64;
+        sizing.push(mean);
+    }
+    let edge_face_normals = (0..k)
+        .map(|i| {
+            boundary_face_of_edge(mesh, topology, lp[i], lp[(i + 1) % k])
+                .map(|f| mesh.face_normal(f))
+                .filter(|n| n.norm_squared() > 0.0)
+        })
+        .collect();
+    LoopContext {
+        points: lp.iter().map(|&v| mesh.positions[v]).collect(),
+        edge_face_normals,
+        vertex_normals,
+        sizing,
+        constraints,
+    }
+}
+
+fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
+    let k = patch.num_loop_vertices;
+    let pos = |p: usize| {
+        if p < k {
+            points[p]
+        } else {
+            patch.new_positions[p - k]
+        }
+    };
+    patch
+        .faces
+        .iter()
+        .map(|f| {
+            let t = triangle_angles(&pos(f[0]), &pos(f[1]), &pos(f[2]));
+            t[0].min(t[1]).min(t[2]).to_degrees()
+        })
+        .reduce(f64::min)
+}
+
+/// Triangulate, refine and fair one hole; `None` when it cannot be filled (the report
+/// says why).
+fn fill_one(
+    mesh: &TriMesh,
+    topology: &Topology,
+    lp: &[usize],
+    options: &FillOptions,
+    report: &mut HoleReport,
+) -> Option<Patch> {
+    let ctx = loop_context(mesh, topology, lp);
+    let geometry = LoopGeometry {
+        points: &ctx.points,
+        edge_face_normals: &ctx.edge_face_normals,
+        vertex_normals: &ctx.vertex_normals,
+    };
+    let faces = match triangulate_loop(&geometry, &ctx.constraints, &options.triangulation) {
+        Ok(f) => f,
+        Err(e) => {
+            report.status = HoleStatus::Failed(e);
+            return None;
+        }
+    };
+    let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
+    let ro = &options.refine_options;
+    if options.refine {
+        pm.liepa_refine(ro.density, ro.max_new_vertices);
+    }
+    let rings = options.held_rings.max(1);
+    let mut patch = pm.to_patch();
+    {
+        let sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+        report.energy_before = Some(cotan_willmore_energy(&sub.mesh, &sub.energy_vertices()));
+    }
+    if options.refine && ro.remesh_iterations > 0 {
+        if options.fairing != HoleFairing::None {
+            // A first linear fairing, so that remeshing works on the smooth surface.
+            let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+            let free = sub.free_mask();
+            if biharmonic_fair(&mut sub.mesh, &free).is_ok() {
+                pm.set_new_positions(sub.new_positions());
+            }
+        }
+        pm.remesh(ro.remesh_iterations, ro.max_new_vertices);
+        patch = pm.to_patch();
+    }
+    let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+    let free = sub.free_mask();
+    let energy_vertices = sub.energy_vertices();
+    let backup = sub.mesh.positions.clone();
+    match fair_free_vertices(
+        &mut sub.mesh,
+        &free,
+        &energy_vertices,
+        options.fairing,
+        &options.flow,
+    ) {
+        Ok(outcome) => {
+            report.energy_after = Some(outcome.energy_after);
+            report.fairing_steps = outcome.steps;
+            patch.new_positions = sub.new_positions().to_vec();
+        }
+        Err(e) => {
+            sub.mesh.positions = backup;
+            report.energy_after = Some(cotan_willmore_energy(&sub.mesh, &energy_vertices));
+            report.status = HoleStatus::FilledUnfaired(e);
+        }
+    }
+    report.new_vertices = patch.new_positions.len();
+    report.new_faces = patch.faces.len();
+    report.min_angle_deg = patch_min_angle_deg(&ctx.points, &patch);
+    Some(patch)
+}

@@ -1,0 +1,251 @@
+//! Which holes to fill: boundary loops from the half-edge structure, the selection rules
+//! (all, at most `max_hole_edges` edges, keep the largest boundary of each component), and
+//! pinched boundary vertices (split or refused).
+
+use crate::mesh::topology::NONE;
+use crate::mesh::Topology;
+use crate::{Error, TriMesh};
+use std::collections::HashMap;
+
+/// What to do with a pinched (bow-tie) vertex on a boundary, where two holes touch or one
+/// hole touches itself. Filling such holes as they are would leave the vertex pinched
+/// (two closed fans meeting at a point), so it has to be split first or refused.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PinchedPolicy {
+    /// Split every pinched boundary vertex into one vertex per face fan: the first fan
+    /// keeps the vertex, each further fan gets a copy (same position) appended to the
+    /// vertex list, and that fan's faces are renumbered to it. Existing vertices keep
+    /// their positions and order.
+    #[default]
+    Split,
+    /// Refuse the mesh with an error naming the pinched vertices.
+    Refuse,
+}
+
+/// A vertex split by [`split_pinched_boundary_vertices`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplitVertex {
+    /// The pinched vertex (it keeps its first fan).
+    pub original: usize,
+    /// The appended copy that took over one further fan.
+    pub copy: usize,
+}
+
+/// Why a boundary loop was left open.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SkipReason {
+    /// More edges than `max_hole_edges`.
+    TooLarge {
+        /// The limit that was exceeded.
+        max_hole_edges: usize,
+    },
+    /// The largest boundary of its component, kept open on request.
+    LargestBoundaryKept,
+    /// The walk along the boundary did not close (only on meshes that are not manifold
+    /// or not consistently oriented, which the pipeline refuses first).
+    OpenWalk,
+}
+
+impl std::fmt::Display for SkipReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SkipReason::TooLarge { max_hole_edges } => {
+                write!(f, "more than {max_hole_edges} edges (--max-hole-edges)")
+            }
+            SkipReason::LargestBoundaryKept => write!(
+                f,
+                "largest boundary of its component, kept open (--keep-largest-boundary)"
+            ),
+            SkipReason::OpenWalk => write!(f, "the boundary walk did not close"),
+        }
+    }
+}
+
+/// One boundary loop and whether it is to be filled.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BoundaryLoop {
+    /// Vertices in the direction of the boundary half-edges: the mesh lies to the left,
+    /// so the patch runs the other way.
+    pub vertices: Vec<usize>,
+    /// Connected component (of [`Topology::vertex_component`]) the loop belongs to.
+    pub component: usize,
+    /// `None` when the loop is to be filled, otherwise why not.
+    pub skip: Option<SkipReason>,
+}
+
+/// Selection rules.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoopSelection {
+    /// Fill only loops with at most this many edges.
+    pub max_hole_edges: Option<usize>,
+    /// Leave the largest boundary loop of each connected component open (the outer border
+    /// of a scanned disc). Ties go to the loop found first.
+    pub keep_largest_boundary: bool,
+}
+
+/// The pinched vertices of `topology` that lie on a boundary edge.
+pub fn pinched_boundary_vertices(topology: &Topology) -> Vec<usize> {
+    topology
+        .pinched_vertices
+        .iter()
+        .copied()
+        .filter(|&v| topology.is_boundary_vertex[v])
+        .collect()
+}
+
+/// A clear error for a mesh with pinched boundary vertices (the policy
+/// [`PinchedPolicy::Refuse`]).
+pub fn pinched_error(pinched: &[usize]) -> Error {
+    let shown: Vec<String> = pinched.iter().take(8).map(|v| v.to_string()).collect();
+    Error::BadInput(format!(
+        "hole filling: {} pinched boundary vertex(es) where holes touch at a single vertex \
+         (0-based: {}{}); filling them as they are would leave the mesh non-manifold. Split \
+         them (the default policy) or repair the mesh",
+        pinched.len(),
+        shown.join(", "),
+        if pinched.len() > shown.len() {
+            ", …"
+        } else {
+            ""
+        }
+    ))
+}
+
+/// Split each pinched boundary vertex into one vertex per face fan (see
+/// [`PinchedPolicy::Split`]). `topology` must be the topology of `mesh`; it is stale
+/// afterwards when anything was split. Returns the copies made.
+pub fn split_pinched_boundary_vertices(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+) -> Vec<SplitVertex> {
+    let mut splits = Vec::new();
+    for v in pinched_boundary_vertices(topology) {
+        let faces: &[usize] = topology.vertex_faces.of(v);
+        // Union faces around v that share an interior edge (v, x).
+        let mut parent: Vec<usize> = (0..faces.len()).collect();
+        fn find(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        let mut by_other: HashMap<usize, Vec<usize>> = HashMap::new();
+        for (slot, &f) in faces.iter().enumerate() {
+            for &x in &mesh.faces[f] {
+                if x != v {
+                    by_other.entry(x).or_default().push(slot);
+                }
+            }
+        }
+        for slots in by_other.values() {
+            if slots.len() == 2 {
+                let (a, b) = (find(&mut parent, slots[0]), find(&mut parent, slots[1]));
+                parent[a] = b;
+            }
+        }
+        let mut fan_of_root: HashMap<usize, usize> = HashMap::new();
+        let mut fan = vec![0usize; faces.len()];
+        for (slot, fan_slot) in fan.iter_mut().enumerate() {
+            let r = find(&mut parent, slot);
+            let next = fan_of_root.len();
+            *fan_slot = *fan_of_root.entry(r).or_insert(next);
+        }
+        let mut copy_of_fan = vec![v; fan_of_root.len()];
+        for copy in copy_of_fan.iter_mut().skip(1) {
+            mesh.positions.push(mesh.positions[v]);
+            *copy = mesh.positions.len() - 1;
+            splits.push(SplitVertex {
+                original: v,
+                copy: *copy,
+            });
+        }
+        for (slot, &f) in faces.iter().enumerate() {
+            let target = copy_of_fan[fan[slot]];
+            if target != v {
+                for w in mesh.faces[f].iter_mut() {
+                    if *w == v {
+                        *w = target;
+                    }
+                }
+            }
+        }
+    }
+    splits
+}
+
+/// True when the consecutive vertices of `cycle` (closing edge included) are boundary
+/// half-edges of `mesh`.
+fn loop_closes(mesh: &TriMesh, topology: &Topology, cycle: &[usize]) -> bool {
+    if cycle.len() < 3 {
+        return false;
+    }
+    let k = cycle.len();
+    (0..k).all(|i| boundary_face_of_edge(mesh, topology, cycle[i], cycle[(i + 1) % k]).is_some())
+}
+
+/// The face holding the boundary half-edge `a → b`, if there is one.
+pub fn boundary_face_of_edge(
+    mesh: &TriMesh,
+    topology: &Topology,
+    a: usize,
+    b: usize,
+) -> Option<usize> {
+    topology.vertex_faces.of(a).iter().copied().find(|&f| {
+        let face = mesh.faces[f];
+        (0..3).any(|k| face[k] == a && face[(k + 1) % 3] == b && topology.twin[3 * f + k] == NONE)
+    })
+}
+
+/// All boundary loops of `mesh` (see [`Topology::boundary_loops`]) with the selection
+/// applied: each comes back with `skip` set when it is to be left open.
+pub fn select_loops(
+    mesh: &TriMesh,
+    topology: &Topology,
+    selection: &LoopSelection,
+) -> Vec<BoundaryLoop> {
+    let mut loops: Vec<BoundaryLoop> = topology
+        .boundary_loops(mesh)
+        .into_iter()
+        .map(|vertices| {
+            let component = vertices
+                .first()
+                .map(|&v| topology.vertex_component[v])
+                .unwrap_or(NONE);
+            let skip = if loop_closes(mesh, topology, &vertices) {
+                None
+            } else {
+                Some(SkipReason::OpenWalk)
+            };
+            BoundaryLoop {
+                vertices,
+                component,
+                skip,
+            }
+        })
+        .collect();
+    if selection.keep_largest_boundary {
+        let mut largest: HashMap<usize, usize> = HashMap::new();
+        for (i, l) in loops.iter().enumerate() {
+            let best = largest.entry(l.component).or_insert(i);
+            if l.vertices.len() > loops[*best].vertices.len() {
+                *best = i;
+            }
+        }
+        for &i in largest.values() {
+            if loops[i].skip.is_none() {
+                loops[i].skip = Some(SkipReason::LargestBoundaryKept);
+            }
+        }
+    }
+    if let Some(max) = selection.max_hole_edges {
+        for l in &mut loops {
+            if l.skip.is_none() && l.vertices.len() > max {
+                l.skip = Some(SkipReason::TooLarge {
+                    max_hole_edges: max,
+                });
+            }
+        }
+    }
+    loops
+}

@@ -1,0 +1,33 @@
+//! Hole filling: boundary loops → Liepa triangulation → refinement → fairing (DESIGN §5).
+//!
+//! The pipeline, [`fill_holes`], works hole by hole and only ever touches a hole's patch
+//! and the few rings of the surrounding mesh that its fairing energy needs:
+//!
+//! 1. [`loops`]: boundary loops from the half-edge structure (built once), which of them to
+//!    fill (all by default, at most `max_hole_edges` edges, optionally leaving the largest
+//!    boundary of each component open), and pinched boundary vertices (split into one copy
+//!    per face fan, or refused with the offending vertex named).
+//! 2. [`triangulate`]: Liepa's (2003) dynamic program minimising the largest dihedral
+//!    angle, then the area — O(k³) in the loop length k — and above a threshold a recursive
+//!    split of the loop along short chords, so a 5,000-edge hole triangulates in well under
+//!    a second. The patch never duplicates an existing edge or face, and its faces are
+//!    oriented consistently with the mesh.
+//! 3. [`refine`]: Liepa's density control (centroid splits with angle-improving flips) to
+//!    the edge length of the surrounding mesh, then isotropic remeshing restricted to the
+//!    patch (split, collapse, flip, tangential smoothing). The loop's edges and vertices are
+//!    never changed.
+//! 4. [`fair_patch`]: the new vertices are free, all others held, on a local submesh (the
+//!    patch plus the rings of held faces its energy needs); the result is written back.
+//!    Existing vertices stay bitwise unchanged and in order; new vertices are appended.
+//! 5. [`fill`]: the whole pipeline with a per-hole report, holes filled in parallel.
+
+pub mod fair_patch;
+pub mod fill;
+pub mod loops;
+pub mod refine;
+pub mod triangulate;
+pub mod willmore;
+
+pub use fair_patch::{FairingOutcome, HoleFairing};
+pub use fill::{fill_holes, FillOptions, FillReport, HoleReport, HoleStatus};
+pub use loops::PinchedPolicy;

@@ -1,0 +1,632 @@
+//! Refinement of a hole's patch to the edge length of the surrounding mesh.
+//!
+//! Two stages, both restricted to the patch (the loop's vertices and edges never change):
+//!
+//! * [`PatchMesh::liepa_refine`]: Liepa's (2003) density control. Each loop vertex gets
+//!   the mean length of its mesh edges as its target size σ; a triangle whose centroid c
+//!   satisfies `α·|c − v| > max(σ(c), σ(v))` for all three corners v is split at c (σ(c) =
+//!   mean of the corners), followed by angle-improving edge flips; repeated until nothing
+//!   splits. α = √2.
+//! * [`PatchMesh::remesh`]: isotropic remeshing (Botsch & Kobbelt 2004) to the target
+//!   sizes: split edges longer than 4/3 of their target, collapse edges shorter than 4/5,
+//!   flip edges where that raises the smaller of the two triangles' minimum angles, and
+//!   move free vertices towards the centroid of their neighbours in their tangent plane.
+//!   Run after a first fairing, on the smooth surface, it gives well-shaped triangles
+//!   (minimum angle ≥ 20° on smooth holes).
+//!
+//! No operation creates an edge that exists already, in the patch or (between two loop
+//! vertices) in the mesh.
+
+use super::triangulate::LoopConstraints;
+use crate::mesh::measures::triangle_angles;
+use crate::Vec3;
+use std::collections::HashMap;
+
+const NO_FACE: u32 = u32::MAX;
+
+/// A hole's patch under refinement: vertices `0..num_fixed` are the loop's (held, in loop
+/// order), the rest are new. Faces are oriented like the mesh.
+#[derive(Clone, Debug)]
+pub struct PatchMesh {
+    /// Vertex positions (loop vertices first).
+    pub positions: Vec<Vec3>,
+    /// Target edge length at each vertex.
+    pub sizing: Vec<f64>,
+    /// Number of loop (held) vertices.
+    pub num_fixed: usize,
+    faces: Vec<[u32; 3]>,
+    alive: Vec<bool>,
+    vertex_alive: Vec<bool>,
+    edge_faces: HashMap<(u32, u32), [u32; 2]>,
+    vertex_faces: Vec<Vec<u32>>,
+    outer: LoopConstraints,
+}
+
+/// Parameters of the refinement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RefineOptions {
+    /// Liepa's density factor α (√2 in the paper).
+    pub density: f64,
+    /// Iterations of isotropic remeshing.
+    pub remesh_iterations: usize,
+    /// Upper bound on new vertices per hole (refinement stops growing the patch there).
+    pub max_new_vertices: usize,
+}
+
+impl Default for RefineOptions {
+    fn default() -> Self {
+        RefineOptions {
+            density: std::f64::consts::SQRT_2,
+            remesh_iterations: 6,
+            max_new_vertices: 2_000_000,
+        }
+    }
+}
+
+#[inline]
+fn key(a: u32, b: u32) -> (u32, u32) {
+    (a.min(b), a.max(b))
+}
+
+/// Smallest interior angle of a triangle, radians.
+#[inline]
+fn min_angle(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
+    let t = triangle_angles(a, b, c);
+    t[0].min(t[1]).min(t[2])
+}
+
+impl PatchMesh {
+    /// A patch on the loop `points` (held) with target sizes `sizing` and faces in
+    /// loop-local indices; `outer` lists the mesh's edges among loop vertices.
+    pub fn new(
+        points: &[Vec3],
+        sizing: &[f64],
+        faces: &[[usize; 3]],
+        outer: LoopConstraints,
+    ) -> PatchMesh {
+        let mut patch = PatchMesh {
+            positions: points.to_vec(),
+            sizing: sizing.to_vec(),
+            num_fixed: points.len(),
+            faces: Vec::with_capacity(faces.len() * 4),
+            alive: Vec::with_capacity(faces.len() * 4),
+            vertex_alive: vec![true; points.len()],
+            edge_faces: HashMap::with_capacity(faces.len() * 4),
+            vertex_faces: vec![Vec::new(); points.len()],
+            outer,
+        };
+        for f in faces {
+            patch.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
+        }
+        patch
+    }
+
+    /// Number of new (non-loop) vertices alive.
+    pub fn num_new_vertices(&self) -> usize {
+        self.vertex_alive[self.num_fixed..]
+            .iter()
+            .filter(|&&a| a)
+            .count()
+    }
+
+    /// Number of faces alive.
+    pub fn num_faces(&self) -> usize {
+        self.alive.iter().filter(|&&a| a).count()
+    }
+
+    #[inline]
+    fn is_fixed(&self, v: u32) -> bool {
+        (v as usize) < self.num_fixed
+    }
+
+    fn add_vertex(&mut self, p: Vec3, sizing: f64) -> u32 {
+        self.positions.push(p);
+        self.sizing.push(sizing);
+        self.vertex_alive.push(true);
+        self.vertex_faces.push(Vec::new());
+        (self.positions.len() - 1) as u32
+    }
+
+    fn add_face(&mut self, f: [u32; 3]) -> u32 {
+        let id = self.faces.len() as u32;
+        self.faces.push(f);
+        self.alive.push(true);
+        for k in 0..3 {
+            let e = self
+                .edge_faces
+                .entry(key(f[k], f[(k + 1) % 3]))
+                .or_insert([NO_FACE; 2]);
+            if e[0] == NO_FACE {
+                e[0] = id;
+            } else {
+                e[1] = id;
+            }
+            self.vertex_faces[f[k] as usize].push(id);
+        }
+        id
+    }
+
+    fn remove_face(&mut self, id: u32) {
+        let f = self.faces[id as usize];
+        self.alive[id as usize] = false;
+        for k in 0..3 {
+            let kk = key(f[k], f[(k + 1) % 3]);
+            if let Some(e) = self.edge_faces.get_mut(&kk) {
+                if e[0] == id {
+                    e[0] = e[1];
+                    e[1] = NO_FACE;
+                } else if e[1] == id {
+                    e[1] = NO_FACE;
+                }
+                if e[0] == NO_FACE {
+                    self.edge_faces.remove(&kk);
+                }
+            }
+            let list = &mut self.vertex_faces[f[k] as usize];
+            if let Some(pos) = list.iter().position(|&g| g == id) {
+                list.swap_remove(pos);
+            }
+        }
+    }
+
+    /// True when an edge (a, b) exists in the patch or, between loop vertices, in the mesh.
+    fn edge_taken(&self, a: u32, b: u32) -> bool {
+        self.edge_faces.contains_key(&key(a, b))
+            || (self.is_fixed(a)
+                && self.is_fixed(b)
+                && self.outer.edge_exists(a as usize, b as usize))
+    }
+
+    /// The two faces of an interior patch edge.
+    fn interior_faces(&self, a: u32, b: u32) -> Option<[u32; 2]> {
+        self.edge_faces
+            .get(&key(a, b))
+            .copied()
+            .filter(|e| e[1] != NO_FACE)
+    }
+
+    /// Vertex of face `f` opposite edge (a, b).
+    fn opposite(&self, f: u32, a: u32, b: u32) -> u32 {
+        let face = self.faces[f as usize];
+        face.iter()
+            .copied()
+            .find(|&v| v != a && v != b)
+            .unwrap_or(a)
+    }
+
+    /// Whether face `f` traverses a → b.
+    fn has_halfedge(&self, f: u32, a: u32, b: u32) -> bool {
+        let face = self.faces[f as usize];
+        (0..3).any(|k| face[k] == a && face[(k + 1) % 3] == b)
+    }
+
+    fn face_cross(&self, f: &[u32; 3]) -> Vec3 {
+        let (a, b, c) = (
+            self.positions[f[0] as usize],
+            self.positions[f[1] as usize],
+            self.positions[f[2] as usize],
+        );
+        (b - a).cross(&(c - a))
+    }
+
+    fn face_min_angle(&self, f: &[u32; 3]) -> f64 {
+        min_angle(
+            &self.positions[f[0] as usize],
+            &self.positions[f[1] as usize],
+            &self.positions[f[2] as usize],
+        )
+    }
+
+    fn neighbours(&self, v: u32) -> Vec<u32> {
+        let mut out: Vec<u32> = Vec::with_capacity(8);
+        for &f in &self.vertex_faces[v as usize] {
+            for &w in &self.faces[f as usize] {
+                if w != v && !out.contains(&w) {
+                    out.push(w);
+                }
+            }
+        }
+        out
+    }
+
+    /// The undirected interior edges alive now.
+    fn interior_edges(&self) -> Vec<(u32, u32)> {
+        let mut edges: Vec<(u32, u32)> = self
+            .edge_faces
+            .iter()
+            .filter(|(_, e)| e[1] != NO_FACE)
+            .map(|(&k, _)| k)
+            .collect();
+        edges.sort_unstable();
+        edges
+    }
+
+    /// Flip edge (a, b) if that is legal and raises the smaller minimum angle of its two
+    /// triangles by more than `margin` radians. Returns whether it flipped.
+    fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> bool {
+        let Some([f1, f2]) = self.interior_faces(a, b) else {
+            return false;
+        };
+        // Orient so that f1 holds a → b.
+        let (f1, f2) = if self.has_halfedge(f1, a, b) {
+            (f1, f2)
+        } else {
+            (f2, f1)
+        };
+        let c = self.opposite(f1, a, b);
+        let d = self.opposite(f2, a, b);
+        if c == d || self.edge_taken(c, d) {
+            return false;
+        }
+        // Free vertices keep at least three faces.
+        for v in [a, b] {
+            if !self.is_fixed(v) && self.vertex_faces[v as usize].len() <= 3 {
+                return false;
+            }
+        }
+        let old = [self.faces[f1 as usize], self.faces[f2 as usize]];
+        let new = [[a, d, c], [d, b, c]];
+        let before = self
+            .face_min_angle(&old[0])
+            .min(self.face_min_angle(&old[1]));
+        let after = self
+            .face_min_angle(&new[0])
+            .min(self.face_min_angle(&new[1]));
+        if after <= before + margin {
+            return false;
+        }
+        // No fold: the new normals agree with the old pair's.
+        let reference = self.face_cross(&old[0]) + self.face_cross(&old[1]);
+        let (n0, n1) = (self.face_cross(&new[0]), self.face_cross(&new[1]));
+        let cos_ok = |n: &Vec3| {
+            let d = n.norm() * reference.norm();
+            d > 0.0 && n.dot(&reference) > 0.5 * d
+        };
+        if !cos_ok(&n0) || !cos_ok(&n1) {
+            return false;
+        }
+        self.remove_face(f1);
+        self.remove_face(f2);
+        self.add_face(new[0]);
+        self.add_face(new[1]);
+        true
+    }
+
+    /// Angle-improving flips over all interior edges until none applies (bounded passes).
+    pub fn relax(&mut self, max_passes: usize) -> usize {
+        let mut total = 0;
+        for _ in 0..max_passes {
+            let mut flipped = 0;
+            for (a, b) in self.interior_edges() {
+                if self.flip_if_better(a, b, 1e-9) {
+                    flipped += 1;
+                }
+            }
+            total += flipped;
+            if flipped == 0 {
+                break;
+            }
+        }
+        total
+    }
+
+    /// Liepa's density control (see the module documentation).
+    pub fn liepa_refine(&mut self, density: f64, max_new_vertices: usize) {
+        let alpha = density;
+        for _ in 0..64 {
+            let mut split_any = false;
+            let count = self.faces.len();
+            for id in 0..count as u32 {
+                if !self.alive[id as usize] {
+                    continue;
+                }
+                if self.num_new_vertices() >= max_new_vertices {
+                    return;
+                }
+                let f = self.faces[id as usize];
+                let p = f.map(|v| self.positions[v as usize]);
+                let s = f.map(|v| self.sizing[v as usize]);
+                let c = (p[0] + p[1] + p[2]) / 3.0;
+                let sc = (s[0] + s[1] + s[2]) / 3.0;
+                let split = (0..3).all(|m| {
+                    let d = alpha * (c - p[m]).norm();
+                    d > sc && d > s[m]
+                });
+                if !split {
+                    continue;
+                }
+                let v = self.add_vertex(c, sc);
+                self.remove_face(id);
+                let [a, b, cc] = f;
+                self.add_face([a, b, v]);
+                self.add_face([b, cc, v]);
+                self.add_face([cc, a, v]);
+                for (x, y) in [(a, b), (b, cc), (cc, a)] {
+                    self.flip_if_better(x, y, 1e-9);
+                }
+                split_any = true;
+            }
+            if !split_any {
+                break;
+            }
+            self.relax(8);
+        }
+        self.relax(16);
+    }
+
+    /// Split the interior edge (a, b) at its midpoint.
+    fn split_edge(&mut self, a: u32, b: u32) -> Option<u32> {
+        let [f1, f2] = self.interior_faces(a, b)?;
+        let (f1, f2) = if self.has_halfedge(f1, a, b) {
+            (f1, f2)
+        } else {
+            (f2, f1)
+        };
+        let c = self.opposite(f1, a, b);
+        let d = self.opposite(f2, a, b);
+        let mid = 0.5 * (self.positions[a as usize] + self.positions[b as usize]);
+        let s = 0.5 * (self.sizing[a as usize] + self.sizing[b as usize]);
+        let v = self.add_vertex(mid, s);
+        self.remove_face(f1);
+        self.remove_face(f2);
+        // f1 = (a, b, c) → (a, v, c), (v, b, c); f2 = (b, a, d) → (b, v, d), (v, a, d).
+        self.add_face([a, v, c]);
+        self.add_face([v, b, c]);
+        self.add_face([b, v, d]);
+        self.add_face([v, a, d]);
+        Some(v)
+    }
+
+    /// Collapse edge (keep, gone): `gone` (a new vertex) is removed and its faces go to
+    /// `keep`, which moves to the midpoint unless it is a loop vertex. Returns whether it
+    /// collapsed.
+    fn collapse(&mut self, keep: u32, gone: u32, max_len: f64) -> bool {
+        if self.is_fixed(gone) {
+            return false;
+        }
+        let Some([f1, f2]) = self.interior_faces(keep, gone) else {
+            return false;
+        };
+        let c = self.opposite(f1, keep, gone);
+        let d = self.opposite(f2, keep, gone);
+        let nk = self.neighbours(keep);
+        let ng = self.neighbours(gone);
+        // Link condition: the common neighbours are exactly c and d.
+        let common = nk.iter().filter(|v| ng.contains(v)).count();
+        if common != 2 {
+            return false;
+        }
+        // Free vertices c, d keep at least three faces.
+        for v in [c, d] {
+            if !self.is_fixed(v) && self.vertex_faces[v as usize].len() <= 3 {
+                return false;
+            }
+        }
+        if !self.is_fixed(keep)
+            && self.vertex_faces[keep as usize].len() + self.vertex_faces[gone as usize].len() <= 6
+        {
+            return false;
+        }
+        let target = if self.is_fixed(keep) {
+            self.positions[keep as usize]
+        } else {
+            0.5 * (self.positions[keep as usize] + self.positions[gone as usize])
+        };
+        for &x in &ng {
+            if x == keep || x == c || x == d {
+                continue;
+            }
+            if self.is_fixed(keep)
+                && self.is_fixed(x)
+                && self.outer.edge_exists(keep as usize, x as usize)
+            {
+                return false;
+            }
+            if (self.positions[x as usize] - target).norm() > max_len {
+                return false;
+            }
+        }
+        // No face may flip or degenerate.
+        let moved: Vec<u32> = self.vertex_faces[gone as usize]
+            .iter()
+            .chain(self.vertex_faces[keep as usize].iter())
+            .copied()
+            .filter(|&f| f != f1 && f != f2)
+            .collect();
+        for &f in &moved {
+            let old = self.faces[f as usize];
+            let new = old.map(|v| if v == gone { keep } else { v });
+            let n_old = self.face_cross(&old);
+            let pos = |v: u32| {
+                if v == keep {
+                    target
+                } else {
+                    self.positions[v as usize]
+                }
+            };
+            let (pa, pb, pc) = (pos(new[0]), pos(new[1]), pos(new[2]));
+            let n_new = (pb - pa).cross(&(pc - pa));
+            let dn = n_new.norm() * n_old.norm();
+            if dn <= 0.0 || n_new.dot(&n_old) < 0.5 * dn || min_angle(&pa, &pb, &pc) < 0.05 {
+                return false;
+            }
+        }
+        let s = 0.5 * (self.sizing[keep as usize] + self.sizing[gone as usize]);
+        self.remove_face(f1);
+        self.remove_face(f2);
+        let rest: Vec<u32> = self.vertex_faces[gone as usize].clone();
+        for f in rest {
+            let old = self.faces[f as usize];
+            self.remove_face(f);
+            self.add_face(old.map(|v| if v == gone { keep } else { v }));
+        }
+        if !self.is_fixed(keep) {
+            self.positions[keep as usize] = target;
+            self.sizing[keep as usize] = s;
+        }
+        self.vertex_alive[gone as usize] = false;
+        true
+    }
+
+    fn target_length(&self, a: u32, b: u32) -> f64 {
+        0.5 * (self.sizing[a as usize] + self.sizing[b as usize])
+    }
+
+    fn vertex_normal(&self, v: u32) -> Vec3 {
+        let mut n = Vec3::zeros();
+        for &f in &self.vertex_faces[v as usize] {
+            n += self.face_cross(&self.faces[f as usize]);
+        }
+        let len = n.norm();
+        if len > 0.0 {
+            n / len
+        } else {
+            n
+        }
+    }
+
+    /// Move free vertices towards the mean of their neighbours, within their tangent
+    /// planes (Jacobi sweeps with step `lambda`).
+    pub fn tangential_smooth(&mut self, sweeps: usize, lambda: f64) {
+        for _ in 0..sweeps {
+            let updates: Vec<(usize, Vec3)> = (self.num_fixed..self.positions.len())
+                .filter(|&v| self.vertex_alive[v] && !self.vertex_faces[v].is_empty())
+                .map(|v| {
+                    let nb = self.neighbours(v as u32);
+                    let mean = nb
+                        .iter()
+                        .fold(Vec3::zeros(), |s, &w| s + self.positions[w as usize])
+                        / nb.len() as f64;
+                    let n = self.vertex_normal(v as u32);
+                    let d = mean - self.positions[v];
+                    (v, self.positions[v] + lambda * (d - n * n.dot(&d)))
+                })
+                .collect();
+            for (v, p) in updates {
+                self.positions[v] = p;
+            }
+        }
+    }
+
+    /// Isotropic remeshing restricted to the patch (see the module documentation).
+    pub fn remesh(&mut self, iterations: usize, max_new_vertices: usize) {
+        for _ in 0..iterations {
+            // Split long edges.
+            for _ in 0..4 {
+                let mut split = 0;
+                for (a, b) in self.interior_edges() {
+                    if self.num_new_vertices() >= max_new_vertices {
+                        break;
+                    }
+                    let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
+                    if len > 4.0 / 3.0 * self.target_length(a, b) && self.split_edge(a, b).is_some()
+                    {
+                        split += 1;
+                    }
+                }
+                if split == 0 {
+                    break;
+                }
+            }
+            // Collapse short edges.
+            for (a, b) in self.interior_edges() {
+                if !self.edge_faces.contains_key(&(a, b))
+                    || !self.vertex_alive[a as usize]
+                    || !self.vertex_alive[b as usize]
+                {
+                    continue;
+                }
+                let target = self.target_length(a, b);
+                let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
+                if len < 0.8 * target {
+                    let max_len = 4.0 / 3.0 * target;
+                    if !self.collapse(a, b, max_len) {
+                        self.collapse(b, a, max_len);
+                    }
+                }
+            }
+            self.relax(8);
+            self.tangential_smooth(3, 0.5);
+            self.relax(8);
+        }
+    }
+
+    /// Drop removed vertices and faces, so that vertices `0..num_fixed` are the loop's and
+    /// `num_fixed + i` is the i-th new vertex alive, in creation order.
+    pub fn compact(&mut self) {
+        let (patch, new_sizing) = self.extract();
+        let k = self.num_fixed;
+        let outer = std::mem::take(&mut self.outer);
+        let mut positions = self.positions[..k].to_vec();
+        positions.extend_from_slice(&patch.new_positions);
+        let mut sizing = self.sizing[..k].to_vec();
+        sizing.extend_from_slice(&new_sizing);
+        let mut fresh = PatchMesh::new(&positions[..k], &sizing[..k], &[], outer);
+        for (p, s) in patch.new_positions.iter().zip(&new_sizing) {
+            fresh.add_vertex(*p, *s);
+        }
+        for f in &patch.faces {
+            fresh.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
+        }
+        *self = fresh;
+    }
+
+    /// The patch as it stands, compacted first (see [`PatchMesh::compact`]).
+    pub fn to_patch(&mut self) -> Patch {
+        self.compact();
+        self.extract().0
+    }
+
+    /// Set the positions of the new vertices of a compacted patch (in the order of
+    /// [`PatchMesh::to_patch`]).
+    pub fn set_new_positions(&mut self, new_positions: &[Vec3]) {
+        let k = self.num_fixed;
+        for (slot, p) in self.positions[k..].iter_mut().zip(new_positions) {
+            *slot = *p;
+        }
+    }
+
+    fn extract(&self) -> (Patch, Vec<f64>) {
+        let k = self.num_fixed;
+        let mut index = vec![u32::MAX; self.positions.len()];
+        for (v, slot) in index.iter_mut().enumerate().take(k) {
+            *slot = v as u32;
+        }
+        let mut new_positions = Vec::new();
+        let mut new_sizing = Vec::new();
+        for v in k..self.positions.len() {
+            if self.vertex_alive[v] && !self.vertex_faces[v].is_empty() {
+                index[v] = (k + new_positions.len()) as u32;
+                new_positions.push(self.positions[v]);
+                new_sizing.push(self.sizing[v]);
+            }
+        }
+        let faces = self
+            .faces
+            .iter()
+            .zip(&self.alive)
+            .filter(|(_, &a)| a)
+            .map(|(f, _)| f.map(|v| index[v as usize] as usize))
+            .collect();
+        (
+            Patch {
+                num_loop_vertices: k,
+                new_positions,
+                faces,
+            },
+            new_sizing,
+        )
+    }
+}
+
+/// A finished patch of one hole, in patch indices: `0..num_loop_vertices` are the loop's
+/// vertices in loop order, `num_loop_vertices + i` is `new_positions[i]`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Patch {
+    /// Number of loop vertices.
+    pub num_loop_vertices: usize,
+    /// Positions of the new vertices.
+    pub new_positions: Vec<Vec3>,
+    /// Faces, oriented like the mesh.
+    pub faces: Vec<[usize; 3]>,
+}

@@ -1,0 +1,348 @@
+//! Triangulation of one boundary loop without new vertices.
+//!
+//! Loops of up to [`TriangulationOptions::dp_max_vertices`] vertices are triangulated by
+//! Liepa's (2003) dynamic program: over all triangulations of the polygon, minimise the
+//! largest dihedral angle between adjacent triangles (the mesh faces along the loop
+//! included), then the total area. It is O(k³) in time and O(k²) in memory.
+//!
+//! Longer loops are split recursively along a chord (a pair of loop vertices) that is short
+//! compared with the loop length between its ends, runs into the hole at both ends and
+//! leaves at least a quarter of the vertices on each side; the pieces are then triangulated
+//! by the dynamic program. Choosing a chord costs O(k²) distance checks (strided above 2,000
+//! vertices), so a 5,000-vertex loop triangulates in a fraction of a second.
+//!
+//! Triangles never use an edge the mesh already has between two loop vertices (that would
+//! make it non-manifold), never repeat an existing face, and are oriented against the loop:
+//! the loop runs with the mesh on its left, so the patch holds each loop edge reversed.
+
+use crate::Vec3;
+use std::collections::HashSet;
+
+/// Edges and faces the mesh already has among a loop's vertices, in loop-local indices
+/// (position in the loop). The patch must not create them again.
+#[derive(Clone, Debug, Default)]
+pub struct LoopConstraints {
+    edges: HashSet<(u32, u32)>,
+    faces: HashSet<[u32; 3]>,
+}
+
+impl LoopConstraints {
+    /// No constraints (a loop in isolation).
+    pub fn none() -> Self {
+        LoopConstraints::default()
+    }
+
+    /// Record an existing edge between loop vertices `i` and `j`.
+    pub fn add_edge(&mut self, i: usize, j: usize) {
+        self.edges.insert((i.min(j) as u32, i.max(j) as u32));
+    }
+
+    /// Record an existing face on loop vertices `i`, `j`, `k`.
+    pub fn add_face(&mut self, i: usize, j: usize, k: usize) {
+        let mut f = [i as u32, j as u32, k as u32];
+        f.sort_unstable();
+        self.faces.insert(f);
+    }
+
+    /// True when the mesh already joins loop vertices `i` and `j` by an edge.
+    #[inline]
+    pub fn edge_exists(&self, i: usize, j: usize) -> bool {
+        !self.edges.is_empty() && self.edges.contains(&(i.min(j) as u32, i.max(j) as u32))
+    }
+
+    /// True when the mesh already has a face on loop vertices `i`, `j`, `k`.
+    #[inline]
+    pub fn face_exists(&self, i: usize, j: usize, k: usize) -> bool {
+        if self.faces.is_empty() {
+            return false;
+        }
+        let mut f = [i as u32, j as u32, k as u32];
+        f.sort_unstable();
+        self.faces.contains(&f)
+    }
+
+    /// Number of recorded edges (loop edges included when they were recorded).
+    pub fn num_edges(&self) -> usize {
+        self.edges.len()
+    }
+}
+
+/// Parameters of [`triangulate_loop`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangulationOptions {
+    /// Largest loop (in vertices) handed to the O(k³) dynamic program whole; longer loops
+    /// are split recursively first.
+    pub dp_max_vertices: usize,
+}
+
+impl Default for TriangulationOptions {
+    fn default() -> Self {
+        TriangulationOptions {
+            dp_max_vertices: 300,
+        }
+    }
+}
+
+/// The geometry of one loop for the triangulation.
+#[derive(Clone, Copy, Debug)]
+pub struct LoopGeometry<'a> {
+    /// Loop vertex positions, in loop order (the mesh on the left).
+    pub points: &'a [Vec3],
+    /// For each loop edge `i → i+1` (the last one closing the loop), the unit normal of the
+    /// mesh face on it, if known; used for the dihedral angles along the loop.
+    pub edge_face_normals: &'a [Option<Vec3>],
+    /// Unit surface normal at each loop vertex (zero if unknown); used to tell on which
+    /// side of the loop the hole lies when choosing chords.
+    pub vertex_normals: &'a [Vec3],
+}
+
+/// Triangulate a loop (see the module documentation). Returns patch faces in loop-local
+/// indices, oriented consistently with the mesh, or an error message when no
+/// triangulation avoids the existing edges.
+pub fn triangulate_loop(
+    geometry: &LoopGeometry,
+    constraints: &LoopConstraints,
+    options: &TriangulationOptions,
+) -> std::result::Result<Vec<[usize; 3]>, String> {
+    let k = geometry.points.len();
+    if k < 3 {
+        return Err(format!("a loop of {k} vertices cannot be triangulated"));
+    }
+    if geometry.edge_face_normals.len() != k || geometry.vertex_normals.len() != k {
+        return Err("loop geometry arrays differ in length".into());
+    }
+    let polygon: Vec<usize> = (0..k).collect();
+    let neighbours: Vec<Option<Vec3>> = geometry.edge_face_normals.to_vec();
+    let hole_side = hole_side_directions(geometry);
+    let mut faces = Vec::with_capacity(k.saturating_sub(2));
+    let mut stack = vec![(polygon, neighbours)];
+    let dp_max = options.dp_max_vertices.max(3);
+    while let Some((poly, neigh)) = stack.pop() {
+        if poly.len() <= dp_max {
+            faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
+            continue;
+        }
+        match best_chord(geometry.points, &poly, &hole_side, constraints) {
+            Some((a, b)) => {
+                let n = poly.len();
+                let mut pa: Vec<usize> = poly[a..=b].to_vec();
+                let mut na: Vec<Option<Vec3>> = neigh[a..b].to_vec();
+                na.push(None);
+                let mut pb: Vec<usize> = poly[b..].to_vec();
+                pb.extend_from_slice(&poly[..=a]);
+                let mut nb: Vec<Option<Vec3>> = neigh[b..n].to_vec();
+                nb.extend_from_slice(&neigh[..a]);
+                nb.push(None);
+                debug_assert_eq!(pa.len(), na.len());
+                debug_assert_eq!(pb.len(), nb.len());
+                stack.push((std::mem::take(&mut pa), na));
+                stack.push((std::mem::take(&mut pb), nb));
+            }
+            None if poly.len() <= 4 * dp_max => {
+                faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
+            }
+            None => {
+                return Err(format!(
+                    "no chord splits a loop of {} vertices without repeating an existing edge",
+                    poly.len()
+                ))
+            }
+        }
+    }
+    Ok(faces)
+}
+
+/// Direction into the hole at each loop vertex: the loop tangent crossed with the surface
+/// normal (the mesh lies to the left of the loop, the hole to the right).
+fn hole_side_directions(geometry: &LoopGeometry) -> Vec<Vec3> {
+    let p = geometry.points;
+    let k = p.len();
+    (0..k)
+        .map(|i| {
+            let t = p[(i + 1) % k] - p[(i + k - 1) % k];
+            let d = t.cross(&geometry.vertex_normals[i]);
+            let len = d.norm();
+            if len > 0.0 {
+                d / len
+            } else {
+                Vec3::zeros()
+            }
+        })
+        .collect()
+}
+
+/// The chord (a, b), a < b positions in `poly`, that splits it best: both sides hold at
+/// least a quarter of the vertices, the chord is not an existing edge, and it minimises
+/// chord length / (loop length of the shorter side), preferring chords that point into
+/// the hole at both ends.
+fn best_chord(
+    points: &[Vec3],
+    poly: &[usize],
+    hole_side: &[Vec3],
+    constraints: &LoopConstraints,
+) -> Option<(usize, usize)> {
+    let n = poly.len();
+    let mut arc = vec![0.0f64; n + 1];
+    for i in 0..n {
+        arc[i + 1] = arc[i] + (points[poly[(i + 1) % n]] - points[poly[i]]).norm();
+    }
+    let total = arc[n];
+    let min_gap = (n / 4).max(2);
+    let stride = n.div_ceil(2000).max(1);
+    // (score, into the hole at both ends, a, b)
+    let mut best: Option<(f64, bool, usize, usize)> = None;
+    for a in (0..n).step_by(stride) {
+        let (pa, da) = (points[poly[a]], hole_side[poly[a]]);
+        for b in (a + min_gap..n).step_by(stride) {
+            if n - (b - a) < min_gap {
+                break;
+            }
+            let (pb, db) = (points[poly[b]], hole_side[poly[b]]);
+            let d = pb - pa;
+            let along = arc[b] - arc[a];
+            let shorter = along.min(total - along);
+            if shorter <= 0.0 {
+                continue;
+            }
+            let score = d.norm() / shorter;
+            let inward = d.dot(&da) > 0.0 && d.dot(&db) < 0.0;
+            let better = match best {
+                None => true,
+                Some((s, w, _, _)) => (inward && !w) || (inward == w && score < s),
+            };
+            if better && !constraints.edge_exists(poly[a], poly[b]) {
+                best = Some((score, inward, a, b));
+            }
+        }
+    }
+    best.map(|(_, _, a, b)| (a, b))
+}
+
+/// Per-cell state of the dynamic program for the sub-polygon `i..=j`.
+#[derive(Clone, Copy)]
+struct Cell {
+    /// Largest `1 − cos(dihedral)` (monotone in the angle); infinite when infeasible.
+    badness: f64,
+    /// Total area.
+    area: f64,
+    /// Apex of the triangle on edge (i, j).
+    split: u32,
+    /// Unit normal of that triangle.
+    normal: Vec3,
+}
+
+const INFEASIBLE: Cell = Cell {
+    badness: f64::INFINITY,
+    area: f64::INFINITY,
+    split: u32::MAX,
+    normal: Vec3::new(0.0, 0.0, 0.0),
+};
+
+#[inline]
+fn unit(v: Vec3) -> Option<Vec3> {
+    let len = v.norm();
+    (len > 1e-300 && len.is_finite()).then(|| v / len)
+}
+
+/// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order);
+/// `neighbours[e]` is the unit normal of the face beyond polygon edge `e → e+1`.
+fn liepa_dp(
+    points: &[Vec3],
+    poly: &[usize],
+    neighbours: &[Option<Vec3>],
+    constraints: &LoopConstraints,
+) -> std::result::Result<Vec<[usize; 3]>, String> {
+    let n = poly.len();
+    if n < 3 {
+        return Ok(Vec::new());
+    }
+    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
+    let idx = |i: usize, j: usize| i * n + j;
+    let mut cells = vec![INFEASIBLE; n * n];
+    for i in 0..n - 1 {
+        cells[idx(i, i + 1)] = Cell {
+            badness: 0.0,
+            area: 0.0,
+            split: u32::MAX,
+            normal: neighbours[i].unwrap_or(Vec3::zeros()),
+        };
+    }
+    let dihedral = |t: &Vec3, nb: &Option<Vec3>| match nb {
+        Some(m) if m.norm_squared() > 0.0 => 1.0 - t.dot(m),
+        _ => 0.0,
+    };
+    for gap in 2..n {
+        for i in 0..n - gap {
+            let j = i + gap;
+            let closing = i == 0 && j == n - 1;
+            if !closing && constraints.edge_exists(poly[i], poly[j]) {
+                continue;
+            }
+            let mut best = INFEASIBLE;
+            for m in i + 1..j {
+                let (left, right) = (cells[idx(i, m)], cells[idx(m, j)]);
+                if !left.badness.is_finite() || !right.badness.is_finite() {
+                    continue;
+                }
+                let prior = left.badness.max(right.badness);
+                if prior > best.badness {
+                    continue;
+                }
+                // Patch face [j, m, i] (reversed loop order).
+                let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
+                let area = 0.5 * c.norm();
+                let total_area = left.area + right.area + area;
+                let (normal, mut bad) = match unit(c) {
+                    Some(t) => (t, 0.0),
+                    None => (Vec3::zeros(), 2.0),
+                };
+                if bad == 0.0 {
+                    let nl = if m == i + 1 {
+                        neighbours[i]
+                    } else {
+                        Some(left.normal)
+                    };
+                    let nr = if j == m + 1 {
+                        neighbours[m]
+                    } else {
+                        Some(right.normal)
+                    };
+                    bad = dihedral(&normal, &nl).max(dihedral(&normal, &nr));
+                    if closing {
+                        bad = bad.max(dihedral(&normal, &neighbours[n - 1]));
+                    }
+                }
+                let badness = prior.max(bad);
+                if badness < best.badness || (badness == best.badness && total_area < best.area) {
+                    if constraints.face_exists(poly[i], poly[m], poly[j]) {
+                        continue;
+                    }
+                    best = Cell {
+                        badness,
+                        area: total_area,
+                        split: m as u32,
+                        normal,
+                    };
+                }
+            }
+            cells[idx(i, j)] = best;
+        }
+    }
+    if !cells[idx(0, n - 1)].badness.is_finite() {
+        return Err(format!(
+            "no triangulation of a loop of {n} vertices avoids the mesh's existing edges"
+        ));
+    }
+    let mut faces = Vec::with_capacity(n - 2);
+    let mut todo = vec![(0usize, n - 1)];
+    while let Some((i, j)) = todo.pop() {
+        if j < i + 2 {
+            continue;
+        }
+        let m = cells[idx(i, j)].split as usize;
+        faces.push([poly[j], poly[m], poly[i]]);
+        todo.push((i, m));
+        todo.push((m, j));
+    }
+    Ok(faces)
+}
