@@ -1,1 +1,2 @@
 //! Mean curvature vectors, Willmore energies and their exact gradients.
+pub mod cotan_willmore;
