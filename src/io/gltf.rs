@@ -42,8 +42,30 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
         }
         bytes
     };
-    let gltf = gltf::Gltf::from_slice(document_bytes)
-        .map_err(|e| bad(format!("invalid glTF: {}", one_line(&e.to_string()))))?;
+    let invalid = |e: gltf::Error| bad(format!("invalid glTF: {}", one_line(&e.to_string())));
+    let unchecked = gltf::Gltf::from_slice_without_validation(document_bytes).map_err(invalid)?;
+    // gltf-json's validation indexes the POSITION accessor without a bounds check (a
+    // panic on a dangling reference): check those references first.
+    let root = unchecked.document.into_json();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, accessor) in &primitive.attributes {
+                if accessor.value() >= root.accessors.len() {
+                    return Err(bad(format!(
+                        "invalid glTF: mesh {m} primitive {p}: attribute {} refers \
+                         to accessor {}, but there are only {} accessors",
+                        semantic.to_string(),
+                        accessor.value(),
+                        root.accessors.len()
+                    )));
+                }
+            }
+        }
+    }
+    let gltf = gltf::Gltf {
+        document: gltf::Document::from_json(root).map_err(invalid)?,
+        blob: unchecked.blob,
+    };
     let buffers = load_buffers(&gltf, source, base)?;
     let doc = &gltf.document;
 
@@ -76,10 +98,17 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
                     let values = read_accessor(&accessor, &buffers, source, 3)?;
                     let first = out.positions.len();
                     for (k, p) in values.chunks_exact(3).enumerate() {
+                        if !p.iter().all(|x| x.is_finite()) {
+                            return Err(bad(format!(
+                                "{at}: vertex {k} has a non-finite coordinate ({} {} {})",
+                                p[0], p[1], p[2]
+                            )));
+                        }
                         let q = matrix.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
                         if !(q.x.is_finite() && q.y.is_finite() && q.z.is_finite()) {
                             return Err(bad(format!(
-                                "{at}: vertex {k} has a non-finite coordinate ({} {} {})",
+                                "{at}: vertex {k} has a non-finite coordinate after the node \
+                                 transforms ({} {} {})",
                                 q.x, q.y, q.z
                             )));
                         }
@@ -97,7 +126,8 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
                     for (k, &v) in raw.iter().enumerate() {
                         if !(v >= 0.0 && v < count as f64) {
                             return Err(bad(format!(
-                                "{at}: index {k} is {v}, out of range ({count} vertices)"
+                                "{at}: index {k} refers to vertex {v}, out of range \
+                                 ({count} vertices)"
                             )));
                         }
                         indices.push(v as usize);

@@ -718,7 +718,7 @@ impl Reader<'_> {
                                 values,
                                 element,
                                 i,
-                                &format!("face repeats vertex {v}"),
+                                &format!("repeats vertex {v}"),
                             ));
                         }
                         let poly = &self.polygon;

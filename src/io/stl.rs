@@ -85,6 +85,21 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         .get(80..HEADER)
         .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as u64);
     let claimed_size = count.map(|n| HEADER as u64 + RECORD as u64 * n);
+    let mesh = read_any(bytes, source, count, claimed_size)?;
+    if mesh.faces.is_empty() {
+        return Err(Error::BadInput(format!(
+            "{source}: no triangles (an empty STL solid)"
+        )));
+    }
+    Ok(mesh)
+}
+
+fn read_any(
+    bytes: &[u8],
+    source: &str,
+    count: Option<u64>,
+    claimed_size: Option<u64>,
+) -> Result<TriMesh> {
     if claimed_size == Some(bytes.len() as u64) {
         return read_binary(bytes, source);
     }

@@ -1,0 +1,355 @@
+//! The bad-input corpus under tests/data/bad/ (regenerate with
+//! `python3 tests/data/bad/generate.py`): every file gives `Error::BadInput` with its
+//! specific message through the library, and exit code 2 with a one-line error naming the
+//! file and no output file through `fair info` and `fair convert`. Also: the output may
+//! not replace the input without `--overwrite`, and mutated files never panic a reader.
+
+use fair::io::read_mesh;
+use fair::Error;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Each corpus file and a substring its error message must contain.
+const CASES: &[(&str, &str)] = &[
+    // Missing file, unknown or no extension.
+    ("missing.obj", "cannot read"),
+    ("unknown_extension.xyz", "unknown extension '.xyz'"),
+    ("no_extension", "no file extension"),
+    // Empty files.
+    ("empty.obj", "empty file"),
+    ("empty.ply", "empty file"),
+    ("empty.off", "empty file"),
+    ("empty.stl", "empty file"),
+    ("empty.glb", "empty file"),
+    // Vertices but no faces.
+    ("no_faces.obj", "4 vertices but no faces"),
+    ("no_faces.ply", "3 vertices but no faces"),
+    ("no_faces.off", "4 vertices but no faces"),
+    ("no_faces.stl", "no triangles"),
+    ("no_faces.gltf", "no triangle primitives"),
+    // NaN or infinite coordinates, with the line or element.
+    ("nan_coordinate.obj", ":3: non-finite coordinate 'nan'"),
+    (
+        "infinite_coordinate.obj",
+        ":3: non-finite coordinate '1e999'",
+    ),
+    ("nan_coordinate.ply", "vertex 2 of 3: non-finite coordinate"),
+    (
+        "infinite_coordinate.ply",
+        ":13: vertex 3 of 4: non-finite coordinate",
+    ),
+    (
+        "nan_coordinate.off",
+        ":5: vertex 2 has a non-finite coordinate",
+    ),
+    (
+        "infinite_coordinate.off",
+        ":6: vertex 3 has a non-finite coordinate",
+    ),
+    (
+        "nan_coordinate.stl",
+        "triangle 1: corner 1 has a non-finite coordinate",
+    ),
+    ("nan_coordinate.glb", "vertex 2 has a non-finite coordinate"),
+    // Face index out of range.
+    ("index_out_of_range.obj", ":6: face index 9 out of range"),
+    (
+        "index_out_of_range.ply",
+        ":15: face 1 of 2: vertex index 7 out of range",
+    ),
+    (
+        "index_out_of_range.off",
+        ":8: face 1: vertex index 4 out of range",
+    ),
+    (
+        "index_out_of_range.gltf",
+        "index 11 refers to vertex 9, out of range",
+    ),
+    // Face with a repeated vertex.
+    ("repeated_vertex.obj", ":5: face repeats vertex 2"),
+    ("repeated_vertex.ply", "face 1 of 2: repeats vertex 1"),
+    ("repeated_vertex.off", ":8: face 1 repeats vertex 3"),
+    (
+        "repeated_vertex.stl",
+        ":9: facet: two corners have identical coordinates",
+    ),
+    ("repeated_vertex.gltf", "triangle 3 repeats a vertex"),
+    // Truncated files.
+    (
+        "truncated_binary.ply",
+        "face 2 of 4: truncated binary little-endian PLY",
+    ),
+    (
+        "truncated_binary_vertices.ply",
+        "truncated file or absurd count",
+    ),
+    ("truncated_header.ply", "no 'end_header' line"),
+    ("truncated_binary.stl", "truncated binary STL"),
+    ("truncated_ascii.stl", "truncated ASCII STL"),
+    (
+        "truncated.off",
+        "truncated OFF: the file ends after 2 of 4 faces",
+    ),
+    ("truncated.glb", "truncated GLB"),
+    // Binary garbage.
+    ("garbage.obj", ":1: binary data in a text OBJ file"),
+    ("garbage.ply", "not a PLY file"),
+    ("garbage.off", "binary data in an OFF file"),
+    ("garbage.stl", "not an STL file"),
+    ("garbage.glb", "not a glTF file"),
+    // Absurd counts in headers (must not be allocated).
+    ("absurd_count.ply", "claims 1000000000000 'vertex' entries"),
+    (
+        "absurd_face_count.ply",
+        "claims 1000000000000 'face' entries",
+    ),
+    ("absurd_count.off", "claims 1000000000000 vertices"),
+    ("absurd_count.stl", "claims 4000000000 triangles"),
+    ("absurd_count.gltf", "claims 1000000000000 elements"),
+    ("absurd_index_count.glb", "claims 300000000000 elements"),
+    // glTF structure.
+    ("invalid_json.gltf", "invalid glTF"),
+    ("missing_buffer.gltf", "cannot read"),
+    ("bad_reference.gltf", "refers to accessor 99"),
+    ("node_cycle.gltf", "reached twice"),
+];
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad")
+}
+
+#[test]
+fn every_corpus_file_has_a_case() {
+    let mut files: Vec<String> = std::fs::read_dir(corpus())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name != "generate.py")
+        .collect();
+    files.sort();
+    let mut cases: Vec<String> = CASES
+        .iter()
+        .filter(|(name, _)| *name != "missing.obj")
+        .map(|(name, _)| name.to_string())
+        .collect();
+    cases.sort();
+    assert_eq!(files, cases, "corpus files and CASES differ");
+    assert!(!corpus().join("missing.obj").exists());
+}
+
+#[test]
+fn library_gives_specific_bad_input_errors() {
+    for &(name, expected) in CASES {
+        let path = corpus().join(name);
+        match read_mesh(&path) {
+            Ok(_) => panic!("{name}: read without error"),
+            Err(Error::BadInput(msg)) => {
+                assert!(
+                    msg.starts_with(&path.display().to_string()),
+                    "{name}: message does not start with the file: {msg}"
+                );
+                assert!(
+                    msg.contains(expected),
+                    "{name}: message lacks '{expected}': {msg}"
+                );
+                assert!(!msg.contains('\n'), "{name}: multi-line message: {msg}");
+            }
+            Err(other) => panic!("{name}: not BadInput: {other:?}"),
+        }
+    }
+}
+
+/// Run `fair ARGS`: exit code and stderr.
+fn fair(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_fair"))
+        .args(args)
+        .output()
+        .expect("run fair");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn assert_one_line_error(name: &str, what: &str, stderr: &str, path: &Path) {
+    let text = stderr.strip_suffix('\n').unwrap_or(stderr);
+    assert!(
+        !text.contains('\n'),
+        "{name}: {what}: stderr is not one line:\n{stderr}"
+    );
+    assert!(
+        text.starts_with("fair: error:"),
+        "{name}: {what}: stderr does not start with 'fair: error:': {stderr}"
+    );
+    assert!(
+        text.contains(&path.display().to_string()),
+        "{name}: {what}: stderr does not name the file: {stderr}"
+    );
+}
+
+#[test]
+fn cli_exits_2_with_one_line_and_no_output() {
+    for &(name, expected) in CASES {
+        let path = corpus().join(name);
+        let (code, stderr) = fair(&["info".as_ref(), path.as_os_str()]);
+        assert_eq!(
+            code,
+            Some(2),
+            "{name}: fair info exit code; stderr: {stderr}"
+        );
+        assert_one_line_error(name, "info", &stderr, &path);
+        assert!(stderr.contains(expected), "{name}: info: {stderr}");
+
+        let out_dir = tempfile::tempdir().unwrap();
+        let out = out_dir.path().join("out.obj");
+        let (code, stderr) = fair(&[
+            "convert".as_ref(),
+            path.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_eq!(
+            code,
+            Some(2),
+            "{name}: fair convert exit code; stderr: {stderr}"
+        );
+        assert_one_line_error(name, "convert", &stderr, &path);
+        let left: Vec<_> = std::fs::read_dir(out_dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(
+            left.is_empty(),
+            "{name}: convert left files behind: {left:?}"
+        );
+    }
+}
+
+#[test]
+fn convert_refuses_to_replace_its_input_without_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mesh.obj");
+    fair::io::write_mesh(&path, &fair::scenes::icosphere(1)).unwrap();
+    let before = std::fs::read(&path).unwrap();
+
+    let (code, stderr) = fair(&[
+        "convert".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        path.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "stderr: {stderr}");
+    assert_one_line_error("same path", "convert", &stderr, &path);
+    assert!(stderr.contains("--overwrite"), "{stderr}");
+    assert_eq!(std::fs::read(&path).unwrap(), before, "input was modified");
+
+    // The same file through another spelling of its path is refused too.
+    let other = dir.path().join(".").join("mesh.obj");
+    let (code, _) = fair(&[
+        "convert".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        other.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2));
+
+    let (code, stderr) = fair(&[
+        "convert".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        path.as_os_str(),
+        "--overwrite".as_ref(),
+    ]);
+    assert_eq!(code, Some(0), "stderr: {stderr}");
+    assert_eq!(read_mesh(&path).unwrap().mesh, fair::scenes::icosphere(1));
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("mesh.obj")]);
+
+    // An output format that does not exist is refused before any work.
+    let out = dir.path().join("out.xyz");
+    let (code, stderr) = fair(&[
+        "convert".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "stderr: {stderr}");
+    assert!(!out.exists());
+}
+
+/// A tiny deterministic generator for the mutation test.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// Truncated, bit-flipped and byte-overwritten variants of valid files in every format
+/// give errors or meshes, never a panic (each reader is called directly, then the result
+/// is validated as `read_mesh` would).
+#[test]
+fn mutated_files_never_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = fair::scenes::icosphere(1);
+    let mut rng = Rng(12345);
+    for ext in ["obj", "ply", "off", "stl", "glb"] {
+        let path = dir.path().join(format!("m.{ext}"));
+        fair::io::write_mesh(&path, &mesh).unwrap();
+        let valid = std::fs::read(&path).unwrap();
+        for round in 0..1500 {
+            let mut bytes = valid.clone();
+            match round % 4 {
+                0 => bytes.truncate(rng.below(bytes.len())),
+                1 => {
+                    for _ in 0..1 + rng.below(4) {
+                        let k = rng.below(bytes.len());
+                        bytes[k] ^= 1 << rng.below(8);
+                    }
+                }
+                2 => {
+                    for _ in 0..1 + rng.below(8) {
+                        let k = rng.below(bytes.len());
+                        bytes[k] = [0, 0xff, b'\n', b' ', b'-', b'9', b'e', 0x80][rng.below(8)];
+                    }
+                }
+                _ => {
+                    // Overwrite a 4-byte word with a large or negative number (counts,
+                    // lengths, offsets, indices).
+                    let k = rng.below(bytes.len().saturating_sub(4));
+                    let v: u32 = [u32::MAX, 0x8000_0000, 0x7fff_ffff, 1 << 20][rng.below(4)];
+                    bytes[k..k + 4].copy_from_slice(&v.to_le_bytes());
+                }
+            }
+            let source = format!("mutant{round}.{ext}");
+            let result = match ext {
+                "obj" => fair::io::obj::read(&bytes, &source),
+                "ply" => fair::io::ply::read(&bytes, &source),
+                "off" => fair::io::off::read(&bytes, &source),
+                "stl" => fair::io::stl::read(&bytes, &source),
+                _ => fair::io::gltf::read(&bytes, &source, dir.path()),
+            };
+            match result {
+                Ok(m) => {
+                    let _ = fair::mesh::validate::validate(&m, &source);
+                }
+                Err(Error::BadInput(msg)) => {
+                    assert!(msg.starts_with(&source), "{msg}");
+                    assert!(!msg.contains('\n'), "{msg}");
+                }
+                Err(other) => panic!("{source}: not BadInput: {other:?}"),
+            }
+        }
+    }
+}
