@@ -18,7 +18,6 @@
 //! vertices) in the mesh.
 
 use super::triangulate::LoopConstraints;
-use crate::mesh::measures::triangle_angles;
 use crate::Vec3;
 use std::collections::HashMap;
 
@@ -37,9 +36,10 @@ pub struct PatchMesh {
     faces: Vec<[u32; 3]>,
     alive: Vec<bool>,
     vertex_alive: Vec<bool>,
-    edge_faces: HashMap<(u32, u32), [u32; 2]>,
+    edge_faces: EdgeMap,
     vertex_faces: Vec<Vec<u32>>,
     outer: LoopConstraints,
+    new_alive: usize,
 }
 
 /// Parameters of the refinement.
@@ -68,12 +68,53 @@ fn key(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
-/// Smallest interior angle of a triangle, radians.
+/// Cosine of the smallest interior angle of a triangle (the angle opposite its shortest
+/// edge): a cheap, monotone stand-in for the minimum angle (larger cosine = worse).
+/// 1 for a triangle with a zero-length edge.
 #[inline]
-fn min_angle(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
-    let t = triangle_angles(a, b, c);
-    t[0].min(t[1]).min(t[2])
+fn min_angle_cos(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
+    let (la, lb, lc) = (
+        (b - c).norm_squared(),
+        (c - a).norm_squared(),
+        (a - b).norm_squared(),
+    );
+    let (short, o1, o2) = if la <= lb && la <= lc {
+        (la, lb, lc)
+    } else if lb <= lc {
+        (lb, la, lc)
+    } else {
+        (lc, la, lb)
+    };
+    let d = 2.0 * (o1 * o2).sqrt();
+    if d > 0.0 {
+        ((o1 + o2 - short) / d).min(1.0)
+    } else {
+        1.0
+    }
 }
+
+/// A fast hasher for the edge map (vertex pairs are well spread already).
+#[derive(Clone, Copy, Default)]
+struct PairHasher(u64);
+
+impl std::hash::Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(i as u64);
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+type EdgeMap = HashMap<(u32, u32), [u32; 2], std::hash::BuildHasherDefault<PairHasher>>;
 
 impl PatchMesh {
     /// A patch on the loop `points` (held) with target sizes `sizing` and faces in
@@ -91,9 +132,10 @@ impl PatchMesh {
             faces: Vec::with_capacity(faces.len() * 4),
             alive: Vec::with_capacity(faces.len() * 4),
             vertex_alive: vec![true; points.len()],
-            edge_faces: HashMap::with_capacity(faces.len() * 4),
+            edge_faces: EdgeMap::with_capacity_and_hasher(faces.len() * 4, Default::default()),
             vertex_faces: vec![Vec::new(); points.len()],
             outer,
+            new_alive: 0,
         };
         for f in faces {
             patch.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
@@ -103,10 +145,7 @@ impl PatchMesh {
 
     /// Number of new (non-loop) vertices alive.
     pub fn num_new_vertices(&self) -> usize {
-        self.vertex_alive[self.num_fixed..]
-            .iter()
-            .filter(|&&a| a)
-            .count()
+        self.new_alive
     }
 
     /// Number of faces alive.
@@ -124,6 +163,7 @@ impl PatchMesh {
         self.sizing.push(sizing);
         self.vertex_alive.push(true);
         self.vertex_faces.push(Vec::new());
+        self.new_alive += 1;
         (self.positions.len() - 1) as u32
     }
 
@@ -209,8 +249,8 @@ impl PatchMesh {
         (b - a).cross(&(c - a))
     }
 
-    fn face_min_angle(&self, f: &[u32; 3]) -> f64 {
-        min_angle(
+    fn face_min_angle_cos(&self, f: &[u32; 3]) -> f64 {
+        min_angle_cos(
             &self.positions[f[0] as usize],
             &self.positions[f[1] as usize],
             &self.positions[f[2] as usize],
@@ -242,7 +282,7 @@ impl PatchMesh {
     }
 
     /// Flip edge (a, b) if that is legal and raises the smaller minimum angle of its two
-    /// triangles by more than `margin` radians. Returns whether it flipped.
+    /// triangles (its cosine drops by more than `margin`). Returns whether it flipped.
     fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> bool {
         let Some([f1, f2]) = self.interior_faces(a, b) else {
             return false;
@@ -266,13 +306,14 @@ impl PatchMesh {
         }
         let old = [self.faces[f1 as usize], self.faces[f2 as usize]];
         let new = [[a, d, c], [d, b, c]];
+        // Worst (largest) cosine of the minimum angles, before and after.
         let before = self
-            .face_min_angle(&old[0])
-            .min(self.face_min_angle(&old[1]));
+            .face_min_angle_cos(&old[0])
+            .max(self.face_min_angle_cos(&old[1]));
         let after = self
-            .face_min_angle(&new[0])
-            .min(self.face_min_angle(&new[1]));
-        if after <= before + margin {
+            .face_min_angle_cos(&new[0])
+            .max(self.face_min_angle_cos(&new[1]));
+        if after >= before - margin {
             return false;
         }
         // No fold: the new normals agree with the old pair's.
@@ -447,7 +488,7 @@ impl PatchMesh {
             let (pa, pb, pc) = (pos(new[0]), pos(new[1]), pos(new[2]));
             let n_new = (pb - pa).cross(&(pc - pa));
             let dn = n_new.norm() * n_old.norm();
-            if dn <= 0.0 || n_new.dot(&n_old) < 0.5 * dn || min_angle(&pa, &pb, &pc) < 0.05 {
+            if dn <= 0.0 || n_new.dot(&n_old) < 0.5 * dn || min_angle_cos(&pa, &pb, &pc) > 0.9987 {
                 return false;
             }
         }
@@ -465,6 +506,7 @@ impl PatchMesh {
             self.sizing[keep as usize] = s;
         }
         self.vertex_alive[gone as usize] = false;
+        self.new_alive -= 1;
         true
     }
 

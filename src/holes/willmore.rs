@@ -32,8 +32,8 @@ impl Default for PatchFlowOptions {
     fn default() -> Self {
         PatchFlowOptions {
             max_steps: 200,
-            rel_tol: 1e-9,
-            tau0: 1.0,
+            rel_tol: 1e-7,
+            tau0: 100.0,
             armijo: 1e-4,
         }
     }
@@ -310,6 +310,12 @@ pub fn cotan_willmore_flow(
                 energy =
                     energy_and_gradient(&mesh.positions, &mesh.faces, &in_energy, Some(&mut grad));
                 result.accepted += 1;
+                if std::env::var_os("FAIR_HOLES_DEBUG").is_some() {
+                    eprintln!(
+                        "step {} tau {:.3e} s {} E {:.10e} dec {:.3e}",
+                        result.steps, tau, step, e, decrease
+                    );
+                }
                 if step < 0.25 {
                     tau *= 0.25;
                 } else {
