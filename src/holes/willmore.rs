@@ -26,6 +26,11 @@ pub struct PatchFlowOptions {
     pub tau0: f64,
     /// Armijo constant σ.
     pub armijo: f64,
+    /// Move vertices along their normals only: the gradient and the step are projected
+    /// onto the vertex normals (`Δ = P (M + τB)⁻¹ P (−τ g)`, still a descent direction).
+    /// The continuous Willmore flow is a normal flow; the tangential part of the discrete
+    /// cotan gradient only slides vertices and, run long, degenerates triangles.
+    pub normal_only: bool,
 }
 
 impl Default for PatchFlowOptions {
@@ -35,6 +40,7 @@ impl Default for PatchFlowOptions {
             rel_tol: 1e-7,
             tau0: 100.0,
             armijo: 1e-4,
+            normal_only: true,
         }
     }
 }
@@ -217,6 +223,27 @@ fn step_matrix(
     (pattern, values)
 }
 
+/// Area-weighted unit normals of the free vertices (indexed by free index).
+fn free_vertex_normals(
+    positions: &[Vec3],
+    faces: &[[usize; 3]],
+    free_index: &[usize],
+    num_free: usize,
+) -> Vec<Vec3> {
+    let mut n = vec![Vec3::zeros(); num_free];
+    for f in faces {
+        let c = (positions[f[1]] - positions[f[0]]).cross(&(positions[f[2]] - positions[f[0]]));
+        for &v in f {
+            if free_index[v] != usize::MAX {
+                n[free_index[v]] += c;
+            }
+        }
+    }
+    n.into_iter()
+        .map(|v| v.try_normalize(0.0).unwrap_or(Vec3::zeros()))
+        .collect()
+}
+
 /// Run the cotan-Willmore flow on `mesh` with only the `free` vertices moving, the energy
 /// summed over `energy_vertices`, to convergence or the step limit.
 pub fn cotan_willmore_flow(
@@ -270,9 +297,29 @@ pub fn cotan_willmore_flow(
         result.steps += 1;
         let (s, m) = stiffness_and_mass(&mesh.positions, &mesh.faces);
         let (_, values) = step_matrix(&s, &m, &free_list, &free_index, tau);
-        let rhs: Vec<Vec3> = free_list.iter().map(|&v| -grad[v] * tau).collect();
+        let normals = if options.normal_only {
+            free_vertex_normals(&mesh.positions, &mesh.faces, &free_index, free_list.len())
+        } else {
+            Vec::new()
+        };
+        let project = |i: usize, v: Vec3| {
+            if options.normal_only {
+                normals[i] * normals[i].dot(&v)
+            } else {
+                v
+            }
+        };
+        let rhs: Vec<Vec3> = free_list
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| project(i, -grad[v] * tau))
+            .collect();
         let delta = match solver.solve(&values, &rhs) {
-            Ok(d) => d,
+            Ok(d) => d
+                .into_iter()
+                .enumerate()
+                .map(|(i, d)| project(i, d))
+                .collect::<Vec<_>>(),
             Err(e) => {
                 if result.accepted > 0 {
                     break;

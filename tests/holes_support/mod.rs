@@ -1,0 +1,56 @@
+//! Checks shared by the hole-filling tests.
+#![allow(dead_code)]
+
+use fair::mesh::validate::count_warnings;
+use fair::mesh::Topology;
+use fair::TriMesh;
+
+/// Assert that `after` kept `before`'s vertices bitwise and in order, kept its faces as a
+/// prefix, and only appended.
+pub fn assert_only_appended(before: &TriMesh, after: &TriMesh) {
+    assert!(after.num_vertices() >= before.num_vertices());
+    assert!(after.num_faces() >= before.num_faces());
+    for (v, (a, b)) in before.positions.iter().zip(&after.positions).enumerate() {
+        for c in 0..3 {
+            assert_eq!(a[c].to_bits(), b[c].to_bits(), "vertex {v} changed");
+        }
+    }
+    assert_eq!(
+        &after.faces[..before.num_faces()],
+        &before.faces[..],
+        "faces changed"
+    );
+}
+
+/// Closed, manifold, consistently oriented, no duplicate or zero-area faces.
+pub fn assert_closed_manifold(mesh: &TriMesh) -> Topology {
+    let t = Topology::build(mesh);
+    assert!(
+        t.is_closed(),
+        "{} boundary edges left",
+        t.num_boundary_edges()
+    );
+    assert!(
+        t.is_manifold(),
+        "non-manifold: {} edges, {} pinched vertices",
+        t.non_manifold_edges.len(),
+        t.pinched_vertices.len()
+    );
+    assert!(
+        t.is_consistently_oriented(),
+        "{} inconsistent edges",
+        t.inconsistent_edges.len()
+    );
+    let w = count_warnings(mesh);
+    assert_eq!(w.duplicate_faces, 0, "duplicate faces");
+    assert_eq!(w.zero_area_faces, 0, "zero-area faces");
+    t
+}
+
+/// Largest and RMS of `dist` over the vertices from `first` on.
+pub fn errors(mesh: &TriMesh, first: usize, dist: impl Fn(&fair::Vec3) -> f64) -> (f64, f64) {
+    let e: Vec<f64> = mesh.positions[first..].iter().map(dist).collect();
+    let max = e.iter().copied().fold(0.0, f64::max);
+    let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
+    (max, rms)
+}
