@@ -62,8 +62,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         mib(baseline)
     );
     println!(
-        "\n| format | file size | write s | read s (median of 3) | triangles/s | peak RSS while reading |\n\
-         |---|---|---|---|---|---|"
+        "\n| format | file size | write s | read s (median of 3) | triangles/s | of which parse s | validate s | peak RSS while reading |\n\
+         |---|---|---|---|---|---|---|---|"
     );
     for ext in ["ply", "obj", "off", "stl", "glb"] {
         let path = dir.path().join(format!("bench.{ext}"));
@@ -81,14 +81,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         times.sort_by(f64::total_cmp);
         let median = times[1];
+        // The format's parser alone, on bytes already in memory (no file read, no validation).
+        let bytes = std::fs::read(&path)?;
+        let source = path.display().to_string();
+        let mut parse = Vec::new();
+        let mut validate = Vec::new();
+        for _ in 0..3 {
+            let t = Instant::now();
+            let parsed = match ext {
+                "ply" => fair::io::ply::read(&bytes, &source),
+                "obj" => fair::io::obj::read(&bytes, &source),
+                "off" => fair::io::off::read(&bytes, &source),
+                "stl" => fair::io::stl::read(&bytes, &source),
+                _ => fair::io::gltf::read(&bytes, &source, dir.path()),
+            }?;
+            parse.push(t.elapsed().as_secs_f64());
+            assert_eq!(parsed.num_faces(), mesh.num_faces());
+            let t = Instant::now();
+            fair::mesh::validate::validate(&parsed, &source)?;
+            validate.push(t.elapsed().as_secs_f64());
+        }
+        drop(bytes);
+        parse.sort_by(f64::total_cmp);
+        validate.sort_by(f64::total_cmp);
         let peak = if reset { status_mib("VmHWM:") } else { None };
         if let Some(p) = peak.or_else(|| status_mib("VmHWM:")) {
             overall_peak = Some(overall_peak.map_or(p, |o| o.max(p)));
         }
         println!(
-            "| {ext} | {:.1} MiB | {write_s:.3} | {median:.3} | {:.2e} | {} MiB |",
+            "| {ext} | {:.1} MiB | {write_s:.3} | {median:.3} | {:.2e} | {:.3} | {:.3} | {} MiB |",
             size as f64 / (1024.0 * 1024.0),
             mesh.num_faces() as f64 / median,
+            parse[1],
+            validate[1],
             mib(peak)
         );
         std::fs::remove_file(&path)?;

@@ -213,7 +213,7 @@ fn big_endian_binary_ply() {
         element camera 1\nproperty double fov\n\
         end_header\n";
     let mut bytes = header.as_bytes().to_vec();
-    let verts = [
+    let verts: [[f64; 3]; 4] = [
         [0.0, 0.0, 0.0],
         [2.0, 0.0, 0.0],
         [0.0, 3.0, 0.0],
@@ -222,7 +222,7 @@ fn big_endian_binary_ply() {
     for (i, v) in verts.iter().enumerate() {
         bytes.extend((i as i16).to_be_bytes());
         bytes.extend((v[0] as f32).to_be_bytes());
-        bytes.extend((v[1] as f64).to_be_bytes());
+        bytes.extend(v[1].to_be_bytes());
         bytes.push(i as u8); // list of i ushorts
         for k in 0..i {
             bytes.extend((k as u16).to_be_bytes());

@@ -19,14 +19,18 @@ const HEADER: usize = 84;
 /// Size of one binary triangle record.
 const RECORD: usize = 50;
 
-/// A small multiplicative hasher for the welding map (keys are already well mixed bit
-/// patterns; SipHash would dominate the read time).
+/// A small hasher for the welding map: multiply-rotate mixing per word and a final
+/// avalanche, so that the many zero low bits of f32-derived f64 patterns still spread over
+/// the table (SipHash would dominate the read time).
 #[derive(Default)]
 struct WeldHasher(u64);
 
 impl Hasher for WeldHasher {
     fn finish(&self) -> u64 {
-        self.0
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
     }
 
     fn write(&mut self, bytes: &[u8]) {
@@ -35,8 +39,14 @@ impl Hasher for WeldHasher {
         }
     }
 
+    #[inline]
     fn write_u64(&mut self, v: u64) {
-        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        self.0 = (self.0 ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(29);
+    }
+
+    #[inline]
+    fn write_usize(&mut self, v: usize) {
+        self.write_u64(v as u64);
     }
 }
 
