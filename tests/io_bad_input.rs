@@ -296,19 +296,91 @@ impl Rng {
     }
 }
 
+/// Valid files to mutate: every written format, plus ASCII PLY, ASCII STL and a .gltf with
+/// a base64 buffer. Each is (extension, bytes).
+fn mutation_seeds(dir: &Path) -> Vec<(&'static str, Vec<u8>)> {
+    let mesh = fair::scenes::icosphere(1);
+    let mut seeds = Vec::new();
+    for ext in ["obj", "ply", "off", "stl", "glb"] {
+        let path = dir.join(format!("seed.{ext}"));
+        fair::io::write_mesh(&path, &mesh).unwrap();
+        seeds.push((ext, std::fs::read(&path).unwrap()));
+    }
+    seeds.push((
+        "ply",
+        b"ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+          property float z\nproperty list uchar int junk\nelement face 4\n\
+          property list uchar int vertex_indices\nend_header\n0 0 0 0\n1 0 0 1 5\n\
+          0 1 0 0\n0 0 1 2 1 2\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n"
+            .to_vec(),
+    ));
+    let mut stl = String::from("solid s\n");
+    for f in &mesh.faces {
+        stl.push_str("facet normal 0 0 0\nouter loop\n");
+        for &v in f {
+            let p = mesh.positions[v];
+            stl.push_str(&format!("vertex {} {} {}\n", p.x, p.y, p.z));
+        }
+        stl.push_str("endloop\nendfacet\n");
+    }
+    stl.push_str("endsolid s\n");
+    seeds.push(("stl", stl.into_bytes()));
+    let mut buf = Vec::new();
+    for p in &mesh.positions {
+        for c in [p.x, p.y, p.z] {
+            buf.extend((c as f32).to_le_bytes());
+        }
+    }
+    let positions_len = buf.len();
+    for f in &mesh.faces {
+        for &v in f {
+            buf.extend((v as u16).to_le_bytes());
+        }
+    }
+    use base64::Engine;
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],
+        "nodes":[{{"children":[1],"scale":[2,2,2]}},{{"mesh":0}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1,"mode":4}}]}}],
+        "buffers":[{{"byteLength":{},"uri":"data:application/octet-stream;base64,{}"}}],
+        "bufferViews":[{{"buffer":0,"byteLength":{positions_len}}},
+          {{"buffer":0,"byteOffset":{positions_len},"byteLength":{}}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"count":{},"type":"VEC3",
+          "min":[-1,-1,-1],"max":[1,1,1]}},
+          {{"bufferView":1,"componentType":5123,"count":{},"type":"SCALAR"}}]}}"#,
+        buf.len(),
+        base64::engine::general_purpose::STANDARD.encode(&buf),
+        buf.len() - positions_len,
+        mesh.num_vertices(),
+        3 * mesh.num_faces()
+    );
+    seeds.push(("gltf", json.into_bytes()));
+    seeds
+}
+
 /// Truncated, bit-flipped and byte-overwritten variants of valid files in every format
 /// give errors or meshes, never a panic (each reader is called directly, then the result
-/// is validated as `read_mesh` would).
+/// is validated as `read_mesh` would). `FAIR_MUTATION_ROUNDS` sets the rounds per seed.
 #[test]
 fn mutated_files_never_panic() {
     let dir = tempfile::tempdir().unwrap();
-    let mesh = fair::scenes::icosphere(1);
+    let rounds: usize = std::env::var("FAIR_MUTATION_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(1500);
     let mut rng = Rng(12345);
-    for ext in ["obj", "ply", "off", "stl", "glb"] {
-        let path = dir.path().join(format!("m.{ext}"));
-        fair::io::write_mesh(&path, &mesh).unwrap();
-        let valid = std::fs::read(&path).unwrap();
-        for round in 0..1500 {
+    for (seed, (ext, valid)) in mutation_seeds(dir.path()).into_iter().enumerate() {
+        let source = format!("seed{seed}.{ext}");
+        let parsed = match ext {
+            "obj" => fair::io::obj::read(&valid, &source),
+            "ply" => fair::io::ply::read(&valid, &source),
+            "off" => fair::io::off::read(&valid, &source),
+            "stl" => fair::io::stl::read(&valid, &source),
+            _ => fair::io::gltf::read(&valid, &source, dir.path()),
+        };
+        let mesh = parsed.unwrap_or_else(|e| panic!("{source}: the seed does not read: {e}"));
+        fair::mesh::validate::validate(&mesh, &source).unwrap();
+        for round in 0..rounds {
             let mut bytes = valid.clone();
             match round % 4 {
                 0 => bytes.truncate(rng.below(bytes.len())),
@@ -332,7 +404,7 @@ fn mutated_files_never_panic() {
                     bytes[k..k + 4].copy_from_slice(&v.to_le_bytes());
                 }
             }
-            let source = format!("mutant{round}.{ext}");
+            let source = format!("mutant{round}-of-seed{seed}.{ext}");
             let result = match ext {
                 "obj" => fair::io::obj::read(&bytes, &source),
                 "ply" => fair::io::ply::read(&bytes, &source),

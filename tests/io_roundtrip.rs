@@ -483,25 +483,36 @@ fn gltf_node_transforms_are_applied() {
     assert_eq!(mesh.faces[0], [0, 2, 1]);
 }
 
-/// External .bin buffers are found relative to the .gltf file.
+/// External .bin buffers are found relative to the .gltf file (percent-encoded URI); a
+/// non-indexed triangle fan; a second primitive with u8 indices sharing the first one's
+/// POSITION accessor shares its vertices.
 #[test]
 fn gltf_external_buffer() {
     let dir = tempfile::tempdir().unwrap();
     let sub = dir.path().join("sub dir");
     std::fs::create_dir(&sub).unwrap();
     let mut buf = Vec::new();
-    for c in [0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+    // A unit square (4 corners), then the indices 1 3 2 as u8, padded.
+    for c in [
+        0.0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0,
+    ] {
         buf.extend(c.to_le_bytes());
     }
-    std::fs::write(sub.join("tri angle.bin"), &buf).unwrap();
+    buf.extend([1u8, 3, 2, 0]);
+    std::fs::write(sub.join("square data.bin"), &buf).unwrap();
     let json = r#"{"asset": {"version": "2.0"},
-      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
-      "buffers": [{"byteLength": 36, "uri": "tri%20angle.bin"}],
-      "bufferViews": [{"buffer": 0, "byteLength": 36}],
-      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
-                     "min": [0, 0, 0], "max": [1, 1, 0]}]}"#;
-    let path = write_file(&sub, "tri.gltf", json.as_bytes());
+      "meshes": [{"primitives": [
+          {"attributes": {"POSITION": 0}, "mode": 6},
+          {"attributes": {"POSITION": 0}, "indices": 1}]}],
+      "buffers": [{"byteLength": 52, "uri": "square%20data.bin"}],
+      "bufferViews": [{"buffer": 0, "byteLength": 48},
+                      {"buffer": 0, "byteOffset": 48, "byteLength": 3}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                     "min": [0, 0, 0], "max": [1, 1, 0]},
+                    {"bufferView": 1, "componentType": 5121, "count": 3, "type": "SCALAR"}]}"#;
+    let path = write_file(&sub, "square.gltf", json.as_bytes());
     let mesh = read(&path);
-    assert_eq!(mesh.faces, vec![[0, 1, 2]]);
-    assert_eq!(mesh.positions[2], Vec3::new(0.0, 1.0, 0.0));
+    assert_eq!(mesh.num_vertices(), 4);
+    assert_eq!(mesh.faces, vec![[0, 1, 2], [0, 2, 3], [1, 3, 2]]);
+    assert_eq!(mesh.positions[2], Vec3::new(1.0, 1.0, 0.0));
 }

@@ -70,6 +70,11 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
     let doc = &gltf.document;
 
     let instances = mesh_instances(doc, source)?;
+    // Instancing multiplies the buffer data; bound what it may produce (vertices plus
+    // triangles) by the size of the input, so a small file cannot demand a huge mesh.
+    let input_bytes = bytes.len() + buffers.iter().map(|b| b.len()).sum::<usize>();
+    let limit = input_bytes.saturating_mul(64).max(50_000_000);
+    let over_limit = |out: &TriMesh| out.positions.len() + out.faces.len() > limit;
     let mut out = TriMesh::default();
     let mut triangle_primitives = 0usize;
     for (mesh_index, matrix) in instances {
@@ -88,6 +93,12 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
                 continue;
             }
             triangle_primitives += 1;
+            if over_limit(&out) {
+                return Err(bad(format!(
+                    "the scene instances its meshes into more than {limit} vertices and \
+                     triangles, absurd for a {input_bytes}-byte input"
+                )));
+            }
             let at = format!("mesh {} primitive {}", mesh.index(), primitive.index());
             let Some(accessor) = primitive.get(&gltf::Semantic::Positions) else {
                 return Err(bad(format!("{at} has no POSITION attribute")));

@@ -53,8 +53,9 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
                             max_index = (v + 1, line_no);
                         }
                         v
-                    } else if i < 0 && (-i) as usize <= positions.len() {
-                        positions.len() - (-i) as usize
+                    } else if i < 0 && i.unsigned_abs() <= positions.len() as u64 {
+                        // unsigned_abs: `-i` would overflow for i64::MIN.
+                        positions.len() - i.unsigned_abs() as usize
                     } else {
                         return Err(bad(
                             line_no,
@@ -72,13 +73,12 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
                         format!("face has {} vertices, needs at least 3", polygon.len()),
                     ));
                 }
-                for (k, &v) in polygon.iter().enumerate() {
-                    if polygon[k + 1..].contains(&v) {
-                        return Err(bad(
-                            line_no,
-                            format!("face repeats vertex {} (1-based)", v + 1),
-                        ));
-                    }
+                // (Sort-based for long polygons: a pairwise check is quadratic.)
+                if let Some(v) = super::ply::repeated(&polygon) {
+                    return Err(bad(
+                        line_no,
+                        format!("face repeats vertex {} (1-based)", v + 1),
+                    ));
                 }
                 for k in 1..polygon.len() - 1 {
                     faces.push([polygon[0], polygon[k], polygon[k + 1]]);
