@@ -277,6 +277,22 @@ fn convert_refuses_to_replace_its_input_without_overwrite() {
     ]);
     assert_eq!(code, Some(2), "stderr: {stderr}");
     assert!(!out.exists());
+
+    // .gltf is read-only: writing it is a usage error, with no file left behind.
+    let out = dir.path().join("out.gltf");
+    let (code, stderr) = fair(&[
+        "convert".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "stderr: {stderr}");
+    assert!(stderr.contains(".glb"), "{stderr}");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("mesh.obj")]);
 }
 
 /// A tiny deterministic generator for the mutation test.

@@ -117,6 +117,13 @@ pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 /// PLY and GLB both; OBJ colours only; OFF and STL neither), atomically.
 pub fn write_mesh_with(path: &Path, mesh: &TriMesh, attributes: &VertexAttributes) -> Result<()> {
     let format = Format::from_path(path)?;
+    if format == Format::Gltf {
+        // A usage error (exit code 2), found before any temporary file is made.
+        return Err(Error::input(
+            path,
+            "writing .gltf is not supported; write .glb (binary glTF) instead",
+        ));
+    }
     if let Some(n) = attributes.normals {
         assert_eq!(n.len(), mesh.num_vertices(), "one normal per vertex");
     }
@@ -128,10 +135,6 @@ pub fn write_mesh_with(path: &Path, mesh: &TriMesh, attributes: &VertexAttribute
         Format::Ply => ply::write(w, mesh, attributes),
         Format::Off => off::write(w, mesh),
         Format::Stl => stl::write(w, mesh),
-        Format::Glb => gltf::write_glb(w, mesh, attributes),
-        Format::Gltf => Err(std::io::Error::new(
-            std::io::ErrorKind::Unsupported,
-            "writing .gltf is not supported; write .glb (binary glTF) instead",
-        )),
+        Format::Glb | Format::Gltf => gltf::write_glb(w, mesh, attributes),
     })
 }
