@@ -37,6 +37,19 @@ pub enum Format {
 }
 
 impl Format {
+    /// The format for writing `path`: as [`Format::from_path`], but `.gltf` (which would
+    /// need separate buffer files) is refused in favour of `.glb`. A usage error (exit code
+    /// 2), raised before any work is done.
+    pub fn writable_from_path(path: &Path) -> Result<Format> {
+        match Format::from_path(path)? {
+            Format::Gltf => Err(Error::input(
+                path,
+                "writing .gltf is not supported; write .glb (binary glTF) instead",
+            )),
+            format => Ok(format),
+        }
+    }
+
     /// The format for `path`'s extension (case-insensitive).
     pub fn from_path(path: &Path) -> Result<Format> {
         let ext = path
@@ -116,19 +129,15 @@ pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 /// Write `mesh` with optional per-vertex normals and colours (where the format holds them:
 /// PLY and GLB both; OBJ colours only; OFF and STL neither), atomically.
 pub fn write_mesh_with(path: &Path, mesh: &TriMesh, attributes: &VertexAttributes) -> Result<()> {
-    let format = Format::from_path(path)?;
-    if format == Format::Gltf {
-        // A usage error (exit code 2), found before any temporary file is made.
-        return Err(Error::input(
-            path,
-            "writing .gltf is not supported; write .glb (binary glTF) instead",
-        ));
-    }
-    if let Some(n) = attributes.normals {
-        assert_eq!(n.len(), mesh.num_vertices(), "one normal per vertex");
-    }
-    if let Some(c) = attributes.colors {
-        assert_eq!(c.len(), mesh.num_vertices(), "one colour per vertex");
+    let format = Format::writable_from_path(path)?;
+    let n = mesh.num_vertices();
+    if attributes.normals.is_some_and(|a| a.len() != n)
+        || attributes.colors.is_some_and(|a| a.len() != n)
+    {
+        return Err(Error::Output(format!(
+            "{}: vertex attributes must have one entry per vertex ({n})",
+            path.display()
+        )));
     }
     write_atomically(path, |w| match format {
         Format::Obj => obj::write(w, mesh, attributes),

@@ -3,6 +3,7 @@
 //! duplicate faces, unreferenced vertices) with an opt-in repair.
 
 use crate::{Error, Result, TriMesh};
+use rayon::prelude::*;
 use std::collections::HashSet;
 
 /// Relative threshold under which a triangle counts as zero-area:

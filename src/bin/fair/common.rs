@@ -30,7 +30,7 @@ pub fn load(path: &Path, repair_mesh: bool, quiet: bool) -> Result<TriMesh> {
 /// Refuse to write over the input unless `overwrite` is set, and check that the output's
 /// format is known before any work is done.
 pub fn check_output(input: &Path, output: &Path, overwrite: bool) -> Result<()> {
-    fair::io::Format::from_path(output)?;
+    fair::io::Format::writable_from_path(output)?;
     if !overwrite && same_file(input, output) {
         return Err(Error::BadInput(format!(
             "{}: output is the input file; pass --overwrite to replace it",

@@ -119,7 +119,7 @@ pub fn build(args: &SceneArgs) -> TriMesh {
 
 /// Run `fair scene`.
 pub fn run(args: &SceneArgs) -> Result<()> {
-    fair::io::Format::from_path(&args.output)?;
+    fair::io::Format::writable_from_path(&args.output)?;
     let mesh = build(args);
     fair::io::write_mesh(&args.output, &mesh)
 }
