@@ -13,6 +13,7 @@
 
 pub mod energy;
 pub mod error;
+pub mod flow;
 pub mod holes;
 pub mod io;
 pub mod mesh;

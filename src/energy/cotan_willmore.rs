@@ -41,8 +41,9 @@ pub fn face_cotangents_and_area(a: &Vec3, b: &Vec3, c: &Vec3) -> Option<([f64; 3
         .norm_squared()
         .max(bc.norm_squared())
         .max(ac.norm_squared());
-    // `!(x > y)` is also true for NaN.
-    if !(twice_area > ZERO_AREA_RELATIVE * longest) || !twice_area.is_finite() {
+    // Written so that NaN counts as degenerate.
+    let non_degenerate = twice_area > ZERO_AREA_RELATIVE * longest && twice_area.is_finite();
+    if !non_degenerate {
         return None;
     }
     let d = [ab.dot(&ac), -ab.dot(&bc), ac.dot(&bc)];

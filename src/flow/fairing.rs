@@ -1,0 +1,235 @@
+//! The fairing defaults: how much to fair, chosen from the mesh's own scale.
+//!
+//! Willmore flow run to convergence turns every closed genus-0 mesh into a round sphere, so
+//! without user constraints (nothing held but the boundary of an open mesh) the default is
+//! a **bounded** amount of fairing: flow time `T = (L·ē)⁴` with `ē` the mean edge length and
+//! `L` the smoothing length in edge lengths ([`DEFAULT_SMOOTHING_LENGTH`]). W is scale
+//! invariant and its flow has units length⁴/time, so bumps narrower than a few `L·ē` are
+//! flattened and wider shape is kept, on any mesh of any size. With user constraints (held
+//! vertices, a region, a hole patch) the default runs **to convergence**.
+//!
+//! Both start with one linear implicit bi-Laplacian step `(M + τ·½SM⁻¹S) x = M x₀` with
+//! `τ = (L·ē)⁴` (DESIGN §4's measured recipe, confirmed by this crate's own measurements, see
+//! the README), kept only if it lowers the flow energy, and then run the nonlinear flow
+//! ([`ImplicitFlow`]) or L-BFGS ([`minimize_lbfgs`]).
+
+use super::constraints::Constraints;
+use super::energy::{FlowEnergy, MonitorEnergy};
+use super::implicit::{FlowOptions, ImplicitFlow};
+use super::lbfgs::{minimize_lbfgs, LbfgsOptions};
+use super::monitor::FlowObserver;
+use super::report::FlowReport;
+use crate::mesh::measures::mean_edge_length;
+use crate::mesh::Topology;
+use crate::{Error, Result, TriMesh};
+use std::time::Duration;
+
+/// Default smoothing length `L`, in mean edge lengths: flow time `(L·ē)⁴`.
+pub const DEFAULT_SMOOTHING_LENGTH: f64 = 2.0;
+
+/// How much to fair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Extent {
+    /// Bounded without user constraints, to convergence with them.
+    #[default]
+    Auto,
+    /// Flow time `(L·ē)⁴` (the linear step included).
+    Bounded,
+    /// Until the energy stops decreasing (or a step or time limit).
+    Converge,
+}
+
+/// The minimiser.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// The implicit flow `(M + τB) Δ = −τ g` with Armijo step control.
+    #[default]
+    Implicit,
+    /// argmin's L-BFGS with a More–Thuente line search.
+    Lbfgs,
+}
+
+/// User-level fairing options (scale-free: lengths in mean edge lengths).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FairingOptions {
+    /// How much to fair.
+    pub extent: Extent,
+    /// Smoothing length `L` in mean edge lengths (bounded fairing: flow time `(L·ē)⁴`; also
+    /// the τ of the linear step).
+    pub smoothing_length: f64,
+    /// Start with the linear bi-Laplacian step.
+    pub linear_step: bool,
+    /// Maximum number of steps (or L-BFGS iterations).
+    pub max_steps: usize,
+    /// Initial time step in units of `ē⁴`.
+    pub tau0: f64,
+    /// Relative energy decrease below which a converging run stops.
+    pub rel_tol: f64,
+    /// Wall-clock limit.
+    pub time_limit: Option<Duration>,
+    /// The minimiser.
+    pub method: Method,
+    /// Let faer use rayon in the factorisation (the sequential code was faster on 2 cores).
+    pub parallel_factorization: bool,
+}
+
+impl Default for FairingOptions {
+    fn default() -> Self {
+        FairingOptions {
+            extent: Extent::Auto,
+            smoothing_length: DEFAULT_SMOOTHING_LENGTH,
+            linear_step: true,
+            max_steps: 200,
+            tau0: 1.0,
+            rel_tol: 1e-6,
+            time_limit: None,
+            method: Method::Implicit,
+            parallel_factorization: false,
+        }
+    }
+}
+
+/// What [`plan_fairing`] decided, in the mesh's units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FairingPlan {
+    /// Mean edge length ē.
+    pub mean_edge_length: f64,
+    /// Object length ℓ = √(area/4π) (τ is capped at ℓ⁴).
+    pub length: f64,
+    /// True for bounded fairing, false for a run to convergence.
+    pub bounded: bool,
+    /// The implicit flow's options.
+    pub flow: FlowOptions,
+    /// The L-BFGS options.
+    pub lbfgs: LbfgsOptions,
+    /// The minimiser.
+    pub method: Method,
+}
+
+/// Turn scale-free options into options in the mesh's units.
+pub fn plan_fairing(
+    mesh: &TriMesh,
+    topology: &Topology,
+    constraints: &Constraints,
+    options: &FairingOptions,
+) -> Result<FairingPlan> {
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    if !positive(options.smoothing_length) {
+        return Err(Error::BadInput(format!(
+            "smoothing length must be positive (got {})",
+            options.smoothing_length
+        )));
+    }
+    if !positive(options.tau0) {
+        return Err(Error::BadInput(format!(
+            "initial τ must be positive (got {})",
+            options.tau0
+        )));
+    }
+    if options.rel_tol.is_nan() || options.rel_tol < 0.0 {
+        return Err(Error::BadInput(format!(
+            "tolerance must be non-negative (got {})",
+            options.rel_tol
+        )));
+    }
+    let edge = mean_edge_length(mesh, topology);
+    let area = mesh.area();
+    if !positive(edge) || !positive(area) {
+        return Err(Error::BadInput(
+            "fairing needs a mesh with edges of positive length and positive area".into(),
+        ));
+    }
+    let length = (area / (4.0 * std::f64::consts::PI)).sqrt();
+    let bounded = match options.extent {
+        Extent::Auto => !constraints.user_constraints,
+        Extent::Bounded => true,
+        Extent::Converge => false,
+    };
+    let smoothing_time = (options.smoothing_length * edge).powi(4);
+    let mut flow = FlowOptions::for_scale(edge, length);
+    flow.tau0 = options.tau0 * edge.powi(4);
+    flow.tau_max = flow.tau_max.max(flow.tau0);
+    flow.max_steps = options.max_steps;
+    flow.rel_tol = options.rel_tol;
+    flow.time_limit = options.time_limit;
+    flow.parallel_factorization = options.parallel_factorization;
+    flow.linear_step_tau = options.linear_step.then_some(smoothing_time);
+    if bounded {
+        // The linear step's τ and the nonlinear flow's time, each (L·ē)⁴.
+        flow.max_flow_time = if options.linear_step {
+            2.0 * smoothing_time
+        } else {
+            smoothing_time
+        };
+    }
+    let lbfgs = LbfgsOptions {
+        max_steps: options.max_steps,
+        rel_tol: options.rel_tol.max(1e-12),
+        time_limit: options.time_limit,
+        ..LbfgsOptions::default()
+    };
+    Ok(FairingPlan {
+        mean_edge_length: edge,
+        length,
+        bounded,
+        flow,
+        lbfgs,
+        method: options.method,
+    })
+}
+
+/// Fair `mesh` in place (vertex positions only; held vertices bitwise unchanged) by
+/// minimising `energy` as planned by [`plan_fairing`]. [`Method::Lbfgs`] minimises the
+/// energy directly (no linear step, no flow-time bound: L-BFGS has no notion of time).
+pub fn fair(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+    constraints: &Constraints,
+    energy: &mut dyn FlowEnergy,
+    options: &FairingOptions,
+    monitor: Option<&mut dyn MonitorEnergy>,
+    observer: &mut dyn FlowObserver,
+) -> Result<(FlowReport, FairingPlan)> {
+    let plan = plan_fairing(mesh, topology, constraints, options)?;
+    let report = match plan.method {
+        Method::Implicit => {
+            let mut flow = ImplicitFlow::new(
+                mesh,
+                topology,
+                constraints,
+                plan.flow.parallel_factorization,
+            )?;
+            flow.run(&mut mesh.positions, energy, &plan.flow, monitor, observer)?
+        }
+        Method::Lbfgs => minimize_lbfgs(
+            &mut mesh.positions,
+            energy,
+            constraints,
+            &plan.lbfgs,
+            monitor,
+            observer,
+        )?,
+    };
+    Ok((report, plan))
+}
+
+/// Fair `mesh` with every default: the cotan Willmore energy (monitored too), boundary and
+/// unreferenced vertices held, [`FairingOptions::default`]. Non-manifold meshes are refused.
+pub fn fair_default(mesh: &mut TriMesh) -> Result<FlowReport> {
+    let topology = Topology::build(mesh);
+    topology.require_manifold("fairing")?;
+    let constraints = Constraints::new(mesh, &topology);
+    let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
+    let mut monitor_energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
+    let mut monitor = |x: &[crate::Vec3]| monitor_energy.value(x);
+    let (report, _) = fair(
+        mesh,
+        &topology,
+        &constraints,
+        &mut energy,
+        &FairingOptions::default(),
+        Some(&mut monitor),
+        &mut super::monitor::NoObserver,
+    )?;
+    Ok(report)
+}

@@ -1,0 +1,35 @@
+//! The implicit Willmore-gradient flow (DESIGN §4) and what surrounds it.
+//!
+//! * [`energy`]: the [`FlowEnergy`] trait (value; value and gradient into a caller's
+//!   buffer) that any minimised energy implements, [`WeightedSum`] for mixed energies, and
+//!   the [`MonitorEnergy`] hook for the monitored consistent `W_h`;
+//! * [`implicit`]: [`ImplicitFlow`], the flow `(M + τB) Δ = −τ g` with `B = ½ S W M⁻¹ S`,
+//!   and the linear bi-Laplacian step;
+//! * [`system`] (internal): the step matrix on the free vertices with a fixed pattern;
+//! * [`solver`]: faer's sparse Cholesky, symbolic analysis once, numeric per step;
+//! * [`step_control`]: Armijo test, τ growth and shrink;
+//! * [`constraints`]: held vertices (boundary, lists, regions, rings) and vertex-list files;
+//! * [`monitor`]: per-step records, observers, CSV;
+//! * [`report`]: the run's summary and stop reasons;
+//! * [`lbfgs`]: the same energy with argmin's L-BFGS and More–Thuente;
+//! * [`fairing`]: scale-aware defaults (bounded fairing vs convergence) and [`fair`].
+
+pub mod constraints;
+pub mod energy;
+pub mod fairing;
+pub mod implicit;
+pub mod lbfgs;
+pub mod monitor;
+pub mod report;
+pub mod solver;
+pub mod step_control;
+mod system;
+
+pub use constraints::{parse_vertex_list, read_vertex_list, Constraints};
+pub use energy::{FlowEnergy, MonitorEnergy, WeightedSum};
+pub use fairing::{fair, fair_default, plan_fairing, Extent, FairingOptions, FairingPlan, Method};
+pub use implicit::{FlowOptions, ImplicitFlow};
+pub use lbfgs::{minimize_lbfgs, LbfgsOptions};
+pub use monitor::{FlowObserver, NoObserver, Recorder, StepKind, StepRecord, CSV_HEADER};
+pub use report::{FlowReport, PhaseTimings, StopReason};
+pub use step_control::StepControl;

@@ -1,0 +1,289 @@
+//! The linear system of one implicit step, `(M + τB) Δ = r`, on the free vertices.
+//!
+//! `B = ½ S W M⁻¹ S` is the Hessian of the frozen-operator bending energy
+//! `¼ Σ_i w_i |(SX)_i|² / m_i` (the cotan Willmore energy with S and M held fixed), with
+//! `W = diag(w)` the vertices that enter the energy: symmetric positive semi-definite, so
+//! `M + τB` is symmetric positive definite (M is diagonal with positive masses on the free
+//! vertices). Both S and M are recomputed at the current positions before every step; the
+//! sparsity pattern (the 2-ring of each free vertex, restricted to free vertices, explicit
+//! zeros kept) depends only on the connectivity and the held vertices, so the sparse
+//! Cholesky's symbolic analysis is done once per flow.
+//!
+//! The matrix is stored as the upper triangle of a column-compressed matrix over the free
+//! vertices (free index order = vertex order), the layout faer's Cholesky takes.
+
+use crate::energy::cotan_willmore::face_cotangents_and_area;
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// Marks a held vertex in the free-index map.
+pub(crate) const HELD: usize = usize::MAX;
+
+/// Connectivity-derived patterns and the per-step values of S, M and `M + τB`.
+#[derive(Clone, Debug)]
+pub(crate) struct BendingSystem {
+    faces: Vec<[usize; 3]>,
+    star_offsets: Vec<usize>,
+    star: Vec<usize>,
+    enters: Vec<bool>,
+    /// S over all vertices (CSR; each row: the vertex and its one-ring, sorted).
+    s_offsets: Vec<usize>,
+    s_cols: Vec<usize>,
+    s_vals: Vec<f64>,
+    mass: Vec<f64>,
+    face_cot: Vec<[f64; 3]>,
+    face_area: Vec<f64>,
+    /// Free vertices in order, and the free index of each vertex (or [`HELD`]).
+    pub free: Vec<usize>,
+    pub free_index: Vec<usize>,
+    /// Upper triangle of `M + τB` on the free vertices (CSC).
+    pub col_ptr: Vec<usize>,
+    pub row_idx: Vec<usize>,
+    pub values: Vec<f64>,
+    scratch: Vec<Vec3>,
+}
+
+impl BendingSystem {
+    /// Patterns for `faces` on `n` vertices; `held[v]` removes v from the system, `enters[v]`
+    /// says whether v's bending term is in B. Face indices must be in range.
+    pub fn new(n: usize, faces: &[[usize; 3]], held: &[bool], enters: &[bool]) -> Self {
+        let (star_offsets, star) = vertex_corners(n, faces);
+        // S pattern: the vertex and its one-ring.
+        let mut s_offsets = vec![0usize; n + 1];
+        let mut s_cols = Vec::with_capacity(7 * n);
+        let mut row: Vec<usize> = Vec::with_capacity(32);
+        for i in 0..n {
+            row.clear();
+            row.push(i);
+            for &c in &star[star_offsets[i]..star_offsets[i + 1]] {
+                let f = &faces[c / 3];
+                row.push(f[(c % 3 + 1) % 3]);
+                row.push(f[(c % 3 + 2) % 3]);
+            }
+            row.sort_unstable();
+            row.dedup();
+            s_cols.extend_from_slice(&row);
+            s_offsets[i + 1] = s_cols.len();
+        }
+        let mut free = Vec::new();
+        let mut free_index = vec![HELD; n];
+        for v in 0..n {
+            if !held[v] {
+                free_index[v] = free.len();
+                free.push(v);
+            }
+        }
+        // Pattern of M + τB: for free a, every free b ≤ a reachable as a → i → b with i
+        // entering the energy; plus the diagonal.
+        let mut col_ptr = Vec::with_capacity(free.len() + 1);
+        col_ptr.push(0);
+        let mut row_idx = Vec::with_capacity(10 * free.len());
+        for (a, &va) in free.iter().enumerate() {
+            row.clear();
+            row.push(a);
+            for &i in &s_cols[s_offsets[va]..s_offsets[va + 1]] {
+                if !enters[i] {
+                    continue;
+                }
+                for &j in &s_cols[s_offsets[i]..s_offsets[i + 1]] {
+                    let b = free_index[j];
+                    if b != HELD && b <= a {
+                        row.push(b);
+                    }
+                }
+            }
+            row.sort_unstable();
+            row.dedup();
+            row_idx.extend_from_slice(&row);
+            col_ptr.push(row_idx.len());
+        }
+        let nnz_s = s_cols.len();
+        let nnz_a = row_idx.len();
+        BendingSystem {
+            faces: faces.to_vec(),
+            star_offsets,
+            star,
+            enters: enters.to_vec(),
+            s_offsets,
+            s_cols,
+            s_vals: vec![0.0; nnz_s],
+            mass: vec![0.0; n],
+            face_cot: vec![[0.0; 3]; faces.len()],
+            face_area: vec![0.0; faces.len()],
+            free,
+            free_index,
+            col_ptr,
+            row_idx,
+            values: vec![0.0; nnz_a],
+            scratch: vec![Vec3::zeros(); n],
+        }
+    }
+
+    /// Number of free vertices (the system's dimension).
+    pub fn dim(&self) -> usize {
+        self.free.len()
+    }
+
+    /// Lumped masses of the last [`BendingSystem::update`].
+    pub fn mass(&self) -> &[f64] {
+        &self.mass
+    }
+
+    /// Recompute the cotan matrix S and the lumped masses at positions `x` (zero-area faces
+    /// left out, as in the energy).
+    pub fn update(&mut self, x: &[Vec3]) {
+        let faces = &self.faces;
+        self.face_cot
+            .par_iter_mut()
+            .zip(self.face_area.par_iter_mut())
+            .zip(faces.par_iter())
+            .for_each(|((cot, area), f)| {
+                (*cot, *area) = face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]])
+                    .unwrap_or(([0.0; 3], 0.0));
+            });
+        let (face_cot, face_area) = (&self.face_cot, &self.face_area);
+        let (offsets, star, s_cols) = (&self.star_offsets, &self.star, &self.s_cols);
+        let s_offsets = &self.s_offsets;
+        let n = self.mass.len();
+        par_rows(s_offsets, 0, n, &mut self.s_vals, &|i, vals| {
+            let cols = &s_cols[s_offsets[i]..s_offsets[i + 1]];
+            vals.iter_mut().for_each(|v| *v = 0.0);
+            for &c in &star[offsets[i]..offsets[i + 1]] {
+                let (f, k) = (c / 3, c % 3);
+                let face = &faces[f];
+                let w = &face_cot[f];
+                let (next, prev) = (face[(k + 1) % 3], face[(k + 2) % 3]);
+                let (w_next_edge, w_prev_edge) = (w[(k + 2) % 3], w[(k + 1) % 3]);
+                if let Ok(p) = cols.binary_search(&next) {
+                    vals[p] -= w_next_edge;
+                }
+                if let Ok(p) = cols.binary_search(&prev) {
+                    vals[p] -= w_prev_edge;
+                }
+                if let Ok(p) = cols.binary_search(&i) {
+                    vals[p] += w_next_edge + w_prev_edge;
+                }
+            }
+        });
+        self.mass.par_iter_mut().enumerate().for_each(|(i, m)| {
+            *m = star[offsets[i]..offsets[i + 1]]
+                .iter()
+                .map(|&c| face_area[c / 3])
+                .sum::<f64>()
+                / 3.0;
+        });
+    }
+
+    /// Fill the values of `M + τB` (after [`BendingSystem::update`]).
+    pub fn assemble(&mut self, tau: f64) {
+        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
+        let (mass, enters, free, free_index) =
+            (&self.mass, &self.enters, &self.free, &self.free_index);
+        let (col_ptr, row_idx) = (&self.col_ptr, &self.row_idx);
+        par_rows(col_ptr, 0, free.len(), &mut self.values, &|a, vals| {
+            let rows = &row_idx[col_ptr[a]..col_ptr[a + 1]];
+            vals.iter_mut().for_each(|v| *v = 0.0);
+            let va = free[a];
+            // The diagonal is the last entry of the (upper-triangle) column.
+            if let Some(d) = vals.last_mut() {
+                *d = mass[va];
+            }
+            let (ri, rv) = (
+                &s_cols[s_offsets[va]..s_offsets[va + 1]],
+                &s_vals[s_offsets[va]..s_offsets[va + 1]],
+            );
+            for (&i, &s_ai) in ri.iter().zip(rv) {
+                if !enters[i] || mass[i] <= 0.0 || s_ai == 0.0 {
+                    continue;
+                }
+                let c = 0.5 * tau * s_ai / mass[i];
+                let (rj, vj) = (
+                    &s_cols[s_offsets[i]..s_offsets[i + 1]],
+                    &s_vals[s_offsets[i]..s_offsets[i + 1]],
+                );
+                for (&j, &s_ij) in rj.iter().zip(vj) {
+                    let b = free_index[j];
+                    if b == HELD || b > a {
+                        continue;
+                    }
+                    if let Ok(p) = rows.binary_search(&b) {
+                        vals[p] += c * s_ij;
+                    }
+                }
+            }
+        });
+    }
+
+    /// `out = B x = ½ S W M⁻¹ S x` over all vertices (after [`BendingSystem::update`]): the
+    /// gradient of the frozen-operator bending energy, the right-hand side of the linear
+    /// bi-Laplacian step.
+    pub fn bending_gradient(&mut self, x: &[Vec3], out: &mut [Vec3]) {
+        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
+        let (mass, enters) = (&self.mass, &self.enters);
+        self.scratch.par_iter_mut().enumerate().for_each(|(i, z)| {
+            if !enters[i] || mass[i] <= 0.0 {
+                *z = Vec3::zeros();
+                return;
+            }
+            let r = s_offsets[i]..s_offsets[i + 1];
+            let y = s_cols[r.clone()]
+                .iter()
+                .zip(&s_vals[r])
+                .fold(Vec3::zeros(), |s, (&j, &v)| s + x[j] * v);
+            *z = y / mass[i];
+        });
+        let z = &self.scratch;
+        out.par_iter_mut().enumerate().for_each(|(i, o)| {
+            let r = s_offsets[i]..s_offsets[i + 1];
+            *o = s_cols[r.clone()]
+                .iter()
+                .zip(&s_vals[r])
+                .fold(Vec3::zeros(), |s, (&j, &v)| s + z[j] * v)
+                * 0.5;
+        });
+    }
+}
+
+/// Run `f(row, values_of_row)` for rows `lo..hi` of a compressed layout in parallel, splitting
+/// the value slice at row boundaries (no allocation).
+fn par_rows<F>(offsets: &[usize], lo: usize, hi: usize, values: &mut [f64], f: &F)
+where
+    F: Fn(usize, &mut [f64]) + Sync,
+{
+    const SEQUENTIAL_ROWS: usize = 2048;
+    if hi - lo <= SEQUENTIAL_ROWS {
+        let base = offsets[lo];
+        for r in lo..hi {
+            f(r, &mut values[offsets[r] - base..offsets[r + 1] - base]);
+        }
+        return;
+    }
+    let mid = lo + (hi - lo) / 2;
+    let (left, right) = values.split_at_mut(offsets[mid] - offsets[lo]);
+    rayon::join(
+        || par_rows(offsets, lo, mid, left, f),
+        || par_rows(offsets, mid, hi, right, f),
+    );
+}
+
+/// Corners `3f + k` around each vertex, as offsets and a flat list.
+pub(crate) fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
+    let mut offsets = vec![0usize; n + 1];
+    for f in faces {
+        for &v in f {
+            offsets[v + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut star = vec![0usize; 3 * faces.len()];
+    for (f, face) in faces.iter().enumerate() {
+        for (k, &v) in face.iter().enumerate() {
+            star[fill[v]] = 3 * f + k;
+            fill[v] += 1;
+        }
+    }
+    (offsets, star)
+}

@@ -1,0 +1,211 @@
+//! Measurements that decided the fairing defaults (ignored by default; they print tables):
+//!
+//!     cargo test --release --test flow_measure -- --ignored --nocapture --test-threads 1
+//!
+//! Denoising on a regular (I), jittered (J) and random-hull (R) sphere with ±1% radial
+//! noise: radial spread and volume change for a linear bi-Laplacian step alone, the
+//! nonlinear W_cot flow alone, and the linear step followed by the flow, at several
+//! smoothing lengths; and how far each recipe moves the noise-free sphere.
+
+mod flow_common;
+
+use fair::energy::cotan_willmore::CotanWillmore;
+use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver};
+use fair::mesh::Topology;
+use fair::scenes::{add_noise, icosphere, NoiseKind};
+use fair::TriMesh;
+use flow_common::*;
+
+#[derive(Clone, Copy, Debug)]
+enum Recipe {
+    Linear,
+    Flow,
+    LinearThenFlow,
+}
+
+struct Outcome {
+    spread: f64,
+    volume_change: f64,
+    steps: usize,
+    seconds: f64,
+    min_angle: f64,
+}
+
+fn run(
+    mesh: &TriMesh,
+    recipe: Recipe,
+    smoothing_length: f64,
+    flow_factor: f64,
+) -> (TriMesh, Outcome) {
+    let topology = Topology::build(mesh);
+    let constraints = Constraints::new(mesh, &topology);
+    let e = edge_length(mesh);
+    let length = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
+    let t = (smoothing_length * e).powi(4);
+    let mut options = FlowOptions::for_scale(e, length);
+    match recipe {
+        Recipe::Linear => {
+            options.linear_step_tau = Some(t);
+            options.max_steps = 1;
+        }
+        Recipe::Flow => {
+            options.max_flow_time = flow_factor * t;
+        }
+        Recipe::LinearThenFlow => {
+            options.linear_step_tau = Some(t);
+            options.max_flow_time = t + flow_factor * t;
+        }
+    }
+    let mut out = mesh.clone();
+    let mut energy = CotanWillmore::new(mesh, &topology).unwrap();
+    let mut flow = ImplicitFlow::new(mesh, &topology, &constraints, false).unwrap();
+    let report = flow
+        .run(
+            &mut out.positions,
+            &mut energy,
+            &options,
+            None,
+            &mut NoObserver,
+        )
+        .unwrap();
+    let outcome = Outcome {
+        spread: radial_spread(&out),
+        volume_change: out.signed_volume() / mesh.signed_volume() - 1.0,
+        steps: report.steps,
+        seconds: report.seconds,
+        min_angle: min_angle_deg(&out),
+    };
+    (out, outcome)
+}
+
+fn meshes() -> Vec<(&'static str, TriMesh)> {
+    let level: u32 = std::env::var("FAIR_MEASURE_LEVEL")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5);
+    let n = 10 * 4usize.pow(level) + 2;
+    vec![
+        ("I", icosphere(level)),
+        ("J", jittered_icosphere(level, 0.3, 7)),
+        ("R", random_hull_sphere(n, 3)),
+    ]
+}
+
+#[test]
+#[ignore = "measurement: prints the table that decided the defaults"]
+fn denoising_recipes() {
+    println!("| mesh | recipe | L | flow time | spread (from) | spread ratio | volume change | round sphere max move | steps | s | min angle |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, clean) in meshes() {
+        let mut noisy = clean.clone();
+        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
+        let s0 = radial_spread(&noisy);
+        for &(recipe, factor) in &[
+            (Recipe::Linear, 0.0),
+            (Recipe::Flow, 1.0),
+            (Recipe::Flow, 2.0),
+            (Recipe::LinearThenFlow, 1.0),
+            (Recipe::LinearThenFlow, 10.0),
+        ] {
+            for &l in &[1.5, 2.0, 3.0] {
+                let (_, o) = run(&noisy, recipe, l, factor);
+                let (round, _) = run(&clean, recipe, l, factor);
+                let moved = max_displacement(&round, &clean);
+                let time = match recipe {
+                    Recipe::Linear => "τ_lin=(Lē)⁴".to_string(),
+                    Recipe::Flow => format!("{factor}·(Lē)⁴"),
+                    Recipe::LinearThenFlow => format!("τ_lin + {factor}·(Lē)⁴"),
+                };
+                println!(
+                    "| {name} | {recipe:?} | {l} | {time} | {s0:.5} | {:.1}× | {:+.4}% | {moved:.1e} | {} | {:.2} | {:.2}° |",
+                    s0 / o.spread,
+                    100.0 * o.volume_change,
+                    o.steps,
+                    o.seconds,
+                    o.min_angle,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "measurement: longer smoothing lengths (where noise goes on R, what volume costs)"]
+fn longer_smoothing_lengths() {
+    for (name, clean) in meshes() {
+        let mut noisy = clean.clone();
+        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
+        let s0 = radial_spread(&noisy);
+        for l in [2.0, 4.0, 6.0] {
+            for recipe in [Recipe::Linear, Recipe::LinearThenFlow] {
+                let (_, o) = run(&noisy, recipe, l, 1.0);
+                println!(
+                    "{name} {recipe:?} L={l}: ratio {:.1} vol {:+.3}% steps {}",
+                    s0 / o.spread,
+                    100.0 * o.volume_change,
+                    o.steps
+                );
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "measurement: convergence mode on the flattened-cap test"]
+fn cap_recovery() {
+    use fair::flow::{fair, Extent, FairingOptions};
+    println!("| mesh | linear step | tol | cap error (max radial) | steps (rejected) | stop | s |");
+    println!("|---|---|---|---|---|---|---|");
+    for level in [4u32, 5] {
+        for (name, sphere) in [
+            ("I", icosphere(level)),
+            ("J", jittered_icosphere(level, 0.3, 7)),
+        ] {
+            let region: Vec<usize> = (0..sphere.num_vertices())
+                .filter(|&v| sphere.positions[v].z > 0.7)
+                .collect();
+            let mut flat = sphere.clone();
+            for &v in &region {
+                flat.positions[v].z = 0.7;
+            }
+            for linear in [true, false] {
+                for tol in [1e-6, 1e-8] {
+                    let mut mesh = flat.clone();
+                    let topology = Topology::build(&mesh);
+                    let mut constraints = Constraints::new(&mesh, &topology);
+                    constraints.restrict_to_region(&region).unwrap();
+                    let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
+                    let options = FairingOptions {
+                        extent: Extent::Auto,
+                        linear_step: linear,
+                        rel_tol: tol,
+                        ..FairingOptions::default()
+                    };
+                    let (report, plan) = fair(
+                        &mut mesh,
+                        &topology,
+                        &constraints,
+                        &mut energy,
+                        &options,
+                        None,
+                        &mut NoObserver,
+                    )
+                    .unwrap();
+                    assert!(!plan.bounded);
+                    let err = region
+                        .iter()
+                        .map(|&v| (mesh.positions[v].norm() - 1.0).abs())
+                        .fold(0.0, f64::max);
+                    println!(
+                        "| {name}{level} ({} free) | {linear} | {tol:.0e} | {err:.2e} | {} ({}) | {} | {:.2} |",
+                        region.len(),
+                        report.steps,
+                        report.rejected_steps,
+                        report.stop_reason,
+                        report.seconds
+                    );
+                }
+            }
+        }
+    }
+}
