@@ -395,8 +395,27 @@ fn fill_one(
     };
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
     let ro = &options.refine_options;
+    // Refinement budget: a generous multiple of what the triangulation's area needs at the
+    // loop's mean edge length (guards against runaway refinement of a bad triangulation).
+    let max_new = {
+        let area: f64 = faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| ctx.points[v]);
+                0.5 * (b - a).cross(&(c - a)).norm()
+            })
+            .sum();
+        let mean = ctx.sizing.iter().sum::<f64>() / ctx.sizing.len().max(1) as f64;
+        let expected = if mean > 0.0 {
+            area / (0.433 * mean * mean)
+        } else {
+            0.0
+        };
+        let budget = 8.0 * expected + 4.0 * lp.len() as f64 + 100.0;
+        (budget.min(ro.max_new_vertices as f64)) as usize
+    };
     if options.refine {
-        pm.liepa_refine(ro.density, ro.max_new_vertices);
+        pm.liepa_refine(ro.density, max_new);
     }
     let rings = options.held_rings.max(1);
     let mut patch = pm.to_patch();
@@ -413,7 +432,7 @@ fn fill_one(
                 pm.set_new_positions(sub.new_positions());
             }
         }
-        pm.remesh(ro.remesh_iterations, ro.max_new_vertices);
+        pm.remesh(ro.remesh_iterations, max_new);
         patch = pm.to_patch();
     }
     let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);

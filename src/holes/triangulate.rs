@@ -231,6 +231,13 @@ struct Cell {
     normal: Vec3,
 }
 
+/// Badness of a degenerate (zero-area) triangle: worse than any fold (at most 2).
+const DEGENERATE: f64 = 4.0;
+
+/// Largest badness counted for a dihedral angle with a mesh face along the loop
+/// (`1 − cos 150°`).
+const BOUNDARY_CAP: f64 = 1.866_025_403_784_438_6;
+
 const INFEASIBLE: Cell = Cell {
     badness: f64::INFINITY,
     area: f64::INFINITY,
@@ -271,6 +278,10 @@ fn liepa_dp(
         Some(m) if m.norm_squared() > 0.0 => 1.0 - t.dot(m),
         _ => 0.0,
     };
+    // Along the loop the mesh may fold back (a flat sheet's outer border: every patch
+    // triangle meets it at 180°); capping the loop's dihedrals at 150° keeps interior
+    // folds, which are worse, distinguishable.
+    let boundary = |t: &Vec3, nb: &Option<Vec3>| dihedral(t, nb).min(BOUNDARY_CAP);
     for gap in 2..n {
         for i in 0..n - gap {
             let j = i + gap;
@@ -292,24 +303,28 @@ fn liepa_dp(
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
                 let area = 0.5 * c.norm();
                 let total_area = left.area + right.area + area;
+                let longest = (p[m] - p[j])
+                    .norm_squared()
+                    .max((p[i] - p[j]).norm_squared())
+                    .max((p[i] - p[m]).norm_squared());
                 let (normal, mut bad) = match unit(c) {
-                    Some(t) => (t, 0.0),
-                    None => (Vec3::zeros(), 2.0),
+                    Some(t) if c.norm() > 1e-10 * longest => (t, 0.0),
+                    _ => (Vec3::zeros(), DEGENERATE),
                 };
                 if bad == 0.0 {
-                    let nl = if m == i + 1 {
-                        neighbours[i]
+                    let bl = if m == i + 1 {
+                        boundary(&normal, &neighbours[i])
                     } else {
-                        Some(left.normal)
+                        dihedral(&normal, &Some(left.normal))
                     };
-                    let nr = if j == m + 1 {
-                        neighbours[m]
+                    let br = if j == m + 1 {
+                        boundary(&normal, &neighbours[m])
                     } else {
-                        Some(right.normal)
+                        dihedral(&normal, &Some(right.normal))
                     };
-                    bad = dihedral(&normal, &nl).max(dihedral(&normal, &nr));
+                    bad = bl.max(br);
                     if closing {
-                        bad = bad.max(dihedral(&normal, &neighbours[n - 1]));
+                        bad = bad.max(boundary(&normal, &neighbours[n - 1]));
                     }
                 }
                 let badness = prior.max(bad);

@@ -1,0 +1,507 @@
+//! Hole filling on a torus, several holes at once, a very long hole, pinched boundaries,
+//! selection rules and bad input.
+
+mod holes_support;
+
+use fair::holes::triangulate::{
+    triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
+};
+use fair::holes::{fill_holes, FillOptions, HoleFairing, HoleStatus, PinchedPolicy};
+use fair::mesh::Topology;
+use fair::scenes::{self, TorusParams};
+use fair::{Error, TriMesh, Vec3};
+use holes_support::*;
+use std::collections::HashMap;
+use std::time::Instant;
+
+fn torus_distance(p: &Vec3) -> f64 {
+    let rho = (p.x * p.x + p.y * p.y).sqrt() - 2.0;
+    ((rho * rho + p.z * p.z).sqrt() - 1.0).abs()
+}
+
+#[test]
+fn torus_with_hole_becomes_closed_genus_one() {
+    let params = TorusParams {
+        nu: 96,
+        nv: 48,
+        ..Default::default()
+    };
+    let before = scenes::torus_with_hole(&params, 0.8);
+    assert_eq!(Topology::build(&before).num_boundary_loops(), 1);
+    let mut mesh = before.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!((report.holes_found, report.holes_filled), (1, 1));
+    assert_only_appended(&before, &mesh);
+    let t = assert_closed_manifold(&mesh);
+    assert_eq!(t.genus(&mesh), Some(1));
+    let (max, rms) = errors(&mesh, before.num_vertices(), torus_distance);
+    let (max_b, _) = {
+        let mut m = before.clone();
+        fill_holes(
+            &mut m,
+            &FillOptions {
+                fairing: HoleFairing::Biharmonic,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        errors(&m, before.num_vertices(), torus_distance)
+    };
+    println!(
+        "torus: {} new vertices, max {max:.3e}, rms {rms:.3e} (biharmonic max {max_b:.3e}), min angle {:?}",
+        report.holes[0].new_vertices, report.holes[0].min_angle_deg
+    );
+    assert!(max < 5e-3, "new vertices up to {max} off the torus");
+    assert!(max < max_b, "willmore {max} vs biharmonic {max_b}");
+}
+
+#[test]
+fn several_holes_in_one_mesh() {
+    let mut before = scenes::icosphere(5);
+    let cut = scenes::remove_caps(&mut before, 6, 0.3, 11);
+    assert_eq!(cut, 6);
+    let loops = Topology::build(&before).num_boundary_loops();
+    assert_eq!(loops, 6);
+    let mut mesh = before.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!((report.holes_found, report.holes_filled), (6, 6));
+    assert!(report.holes.iter().all(|h| h.status == HoleStatus::Filled));
+    assert_only_appended(&before, &mesh);
+    let t = assert_closed_manifold(&mesh);
+    assert_eq!(t.euler_characteristic(), 2);
+    let (max, _) = errors(&mesh, before.num_vertices(), |p| (p.norm() - 1.0).abs());
+    println!("six holes: max radial error {max:.3e}");
+    assert!(max < 2e-3, "{max}");
+    let total_new: usize = report.holes.iter().map(|h| h.new_vertices).sum();
+    assert_eq!(total_new, mesh.num_vertices() - before.num_vertices());
+    // Sequential and parallel runs give the same mesh.
+    let mut serial = before.clone();
+    fill_holes(
+        &mut serial,
+        &FillOptions {
+            parallel: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(serial, mesh);
+}
+
+/// A flat `n × n` grid of unit cells in z = 0, split along alternating diagonals.
+fn grid(n: usize) -> TriMesh {
+    let idx = |i: usize, j: usize| i * (n + 1) + j;
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            positions.push(Vec3::new(j as f64, i as f64, 0.0));
+        }
+    }
+    let mut faces = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let (a, b, c, d) = (idx(i, j), idx(i, j + 1), idx(i + 1, j + 1), idx(i + 1, j));
+            if (i + j) % 2 == 0 {
+                faces.push([a, b, c]);
+                faces.push([a, c, d]);
+            } else {
+                faces.push([a, b, d]);
+                faces.push([b, c, d]);
+            }
+        }
+    }
+    TriMesh::new(positions, faces)
+}
+
+#[test]
+fn a_long_serpentine_hole_in_bounded_time() {
+    // On an icosphere (level 6, edge ≈ 0.019) remove every face touching a serpentine of
+    // nine latitude arcs (z = −0.8 … 0.8, longitudes 0…300°) joined alternately at their
+    // ends by meridian arcs: one long, thin, winding hole.
+    let mut mesh = scenes::icosphere(6);
+    let (width, end) = (0.02, 300f64.to_radians());
+    let lat: Vec<f64> = (0..9).map(|k| -0.8 + 0.2 * k as f64).collect();
+    let on_path = |p: &Vec3| {
+        let phi = p.y.atan2(p.x).rem_euclid(std::f64::consts::TAU);
+        let r = (p.x * p.x + p.y * p.y).sqrt();
+        let along_arc = lat.iter().any(|&z| (p.z - z).abs() < width && phi <= end);
+        let connector = (0..8).any(|k| {
+            let phi_c = if k % 2 == 0 { end } else { 0.0 };
+            let d = (phi - phi_c)
+                .abs()
+                .min(std::f64::consts::TAU - (phi - phi_c).abs());
+            p.z >= lat[k] && p.z <= lat[k + 1] && d * r < width
+        });
+        along_arc || connector
+    };
+    let inside: Vec<bool> = mesh.positions.iter().map(on_path).collect();
+    let faces = mesh.faces.clone();
+    mesh.retain_faces(|f| !faces[f].iter().any(|&v| inside[v]));
+    let t = Topology::build(&mesh);
+    assert_eq!(
+        t.num_boundary_loops(),
+        1,
+        "{:?}",
+        t.boundary_component_lengths
+    );
+    assert!(t.pinched_vertices.is_empty());
+    let hole_edges = t.boundary_component_lengths[0];
+    assert!(hole_edges >= 2000, "the hole has {hole_edges} edges");
+
+    let before = mesh.clone();
+    let start = Instant::now();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    let seconds = start.elapsed().as_secs_f64();
+    let hole = &report.holes[0];
+    let (max, rms) = errors(&mesh, before.num_vertices(), |p| (p.norm() - 1.0).abs());
+    println!(
+        "serpentine hole of {hole_edges} edges: {seconds:.2} s, {} new vertices, max error \
+         {max:.2e}, rms {rms:.2e}, min angle {:?}, {:?}",
+        hole.new_vertices, hole.min_angle_deg, hole.status
+    );
+    assert!(seconds < 30.0, "took {seconds} s");
+    assert_eq!(report.holes_filled, 1);
+    assert_only_appended(&before, &mesh);
+    let t = assert_closed_manifold(&mesh);
+    assert_eq!(t.genus(&mesh), Some(0));
+    assert!(max < 1e-2, "new vertices up to {max} off the sphere");
+}
+
+#[test]
+fn a_hole_in_a_plane_stays_flat_and_the_border_stays_open() {
+    let n = 40;
+    let mut mesh = grid(n);
+    let centre = Vec3::new(20.0, 20.0, 0.0);
+    let inside: Vec<bool> = mesh
+        .positions
+        .iter()
+        .map(|p| (p - centre).norm() < 6.0)
+        .collect();
+    let faces = mesh.faces.clone();
+    mesh.retain_faces(|f| !faces[f].iter().any(|&v| inside[v]));
+    let before = mesh.clone();
+    let report = fill_holes(
+        &mut mesh,
+        &FillOptions {
+            keep_largest_boundary: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!((report.holes_found, report.holes_filled), (2, 1));
+    assert_only_appended(&before, &mesh);
+    let t = Topology::build(&mesh);
+    assert!(t.is_manifold() && t.is_consistently_oriented());
+    assert_eq!(
+        t.boundary_component_lengths,
+        vec![4 * n],
+        "only the outer border is left"
+    );
+    assert_eq!(t.euler_characteristic(), 1, "a disc again");
+    let (max_z, _) = errors(&mesh, before.num_vertices(), |p| p.z.abs());
+    assert!(max_z < 1e-9, "patch leaves the plane by {max_z}");
+    let angle = report
+        .holes
+        .iter()
+        .filter_map(|h| h.min_angle_deg)
+        .fold(90.0, f64::min);
+    assert!(angle >= 20.0, "min angle {angle}");
+}
+
+#[test]
+fn a_5000_edge_loop_triangulates_in_well_under_a_second() {
+    let k = 5000;
+    let points: Vec<Vec3> = (0..k)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / k as f64;
+            Vec3::new(t.cos(), t.sin(), 0.1 * (5.0 * t).sin())
+        })
+        .collect();
+    // Mesh faces outside the loop (the loop runs counter-clockwise seen from +z with the
+    // mesh on its left, i.e. inside... so the mesh lies outside: normals point down).
+    let normals = vec![Some(Vec3::new(0.0, 0.0, -1.0)); k];
+    let vertex_normals = vec![Vec3::new(0.0, 0.0, -1.0); k];
+    let geometry = LoopGeometry {
+        points: &points,
+        edge_face_normals: &normals,
+        vertex_normals: &vertex_normals,
+    };
+    let start = Instant::now();
+    let faces = triangulate_loop(
+        &geometry,
+        &LoopConstraints::none(),
+        &TriangulationOptions::default(),
+    )
+    .unwrap();
+    let seconds = start.elapsed().as_secs_f64();
+    println!("5000-edge loop: {seconds:.3} s");
+    assert!(seconds < 3.0, "{seconds} s");
+    assert_eq!(faces.len(), k - 2);
+    // Each loop edge is used once, reversed; each diagonal twice, once each way.
+    let mut directed: HashMap<(usize, usize), usize> = HashMap::new();
+    for f in &faces {
+        for e in 0..3 {
+            *directed.entry((f[e], f[(e + 1) % 3])).or_default() += 1;
+        }
+    }
+    assert!(
+        directed.values().all(|&c| c == 1),
+        "a directed edge repeats"
+    );
+    for i in 0..k {
+        let j = (i + 1) % k;
+        assert!(
+            directed.contains_key(&(j, i)),
+            "loop edge {i} missing or not reversed"
+        );
+        assert!(!directed.contains_key(&(i, j)));
+    }
+    for &(a, b) in directed.keys() {
+        let consecutive = (a + 1) % k == b || (b + 1) % k == a;
+        if !consecutive {
+            assert!(
+                directed.contains_key(&(b, a)),
+                "diagonal ({a}, {b}) used once"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_dynamic_program_avoids_existing_edges() {
+    // A square loop 0-1-2-3 whose diagonal (0, 2) already exists in the mesh: the only
+    // valid triangulation uses (1, 3).
+    let points = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(1.0, 1.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let normals = vec![None; 4];
+    let vn = vec![Vec3::zeros(); 4];
+    let geometry = LoopGeometry {
+        points: &points,
+        edge_face_normals: &normals,
+        vertex_normals: &vn,
+    };
+    for (blocked, want) in [((0, 2), (1, 3)), ((1, 3), (0, 2))] {
+        let mut c = LoopConstraints::none();
+        c.add_edge(blocked.0, blocked.1);
+        let faces = triangulate_loop(&geometry, &c, &TriangulationOptions::default()).unwrap();
+        assert_eq!(faces.len(), 2);
+        let uses = |a: usize, b: usize| faces.iter().all(|f| f.contains(&a) && f.contains(&b));
+        assert!(
+            uses(want.0, want.1),
+            "{faces:?} should share diagonal {want:?}"
+        );
+        assert!(!uses(blocked.0, blocked.1));
+    }
+    let mut both = LoopConstraints::none();
+    both.add_edge(0, 2);
+    both.add_edge(1, 3);
+    assert!(triangulate_loop(&geometry, &both, &TriangulationOptions::default()).is_err());
+}
+
+/// An icosphere with two faces around one vertex removed, not sharing an edge: the vertex
+/// becomes pinched (two fans), the two holes touch there.
+fn pinched_sphere() -> (TriMesh, usize) {
+    let mut mesh = scenes::icosphere(3);
+    let t = Topology::build(&mesh);
+    let v = 0;
+    let star: Vec<usize> = t.vertex_faces.of(v).to_vec();
+    let f1 = star[0];
+    let shares_edge = |a: usize, b: usize| {
+        mesh.faces[a]
+            .iter()
+            .filter(|x| mesh.faces[b].contains(x))
+            .count()
+            >= 2
+    };
+    let f2 = *star
+        .iter()
+        .find(|&&f| f != f1 && !shares_edge(f, f1))
+        .unwrap();
+    mesh.retain_faces(|f| f != f1 && f != f2);
+    (mesh, v)
+}
+
+#[test]
+fn pinched_boundary_vertices_are_split_or_refused() {
+    let (before, v) = pinched_sphere();
+    let t = Topology::build(&before);
+    assert_eq!(t.pinched_vertices, vec![v]);
+
+    let mut refused = before.clone();
+    let err = fill_holes(
+        &mut refused,
+        &FillOptions {
+            pinched: PinchedPolicy::Refuse,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(matches!(err, Error::BadInput(_)));
+    let msg = err.to_string();
+    assert!(
+        msg.contains("pinched") && msg.contains(&v.to_string()),
+        "{msg}"
+    );
+    assert_eq!(refused, before, "a refused mesh is unchanged");
+
+    let mut mesh = before.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!(report.split_vertices.len(), 1);
+    assert_eq!(report.split_vertices[0].original, v);
+    assert_eq!(report.holes_filled, report.holes_found);
+    // Existing vertices unchanged; the copy sits where the pinched vertex is.
+    for (a, b) in before.positions.iter().zip(&mesh.positions) {
+        assert_eq!(a, b);
+    }
+    assert_eq!(
+        mesh.positions[report.split_vertices[0].copy],
+        before.positions[v]
+    );
+    let t = Topology::build(&mesh);
+    assert!(t.is_closed() && t.is_manifold() && t.is_consistently_oriented());
+}
+
+#[test]
+fn selection_rules_keep_the_largest_boundary_and_limit_hole_size() {
+    // A sphere with a big cap removed and a few small holes.
+    let before = (1..50)
+        .map(|seed| {
+            let mut m = scenes::sphere_without_cap(4, 0.6);
+            scenes::remove_caps(&mut m, 5, 0.2, seed);
+            m
+        })
+        .find(|m| Topology::build(m).num_boundary_loops() >= 4)
+        .expect("a scene with four holes");
+    let t = Topology::build(&before);
+    let lengths = t.boundary_component_lengths.clone();
+    let largest = lengths[0];
+
+    let mut kept = before.clone();
+    let report = fill_holes(
+        &mut kept,
+        &FillOptions {
+            keep_largest_boundary: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(report.holes_filled, lengths.len() - 1);
+    let after = Topology::build(&kept);
+    assert_eq!(after.boundary_component_lengths, vec![largest]);
+
+    let limit = lengths[1];
+    let mut limited = before.clone();
+    let report = fill_holes(
+        &mut limited,
+        &FillOptions {
+            max_hole_edges: Some(limit),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let skipped: Vec<usize> = report
+        .holes
+        .iter()
+        .filter(|h| !h.status.is_filled())
+        .map(|h| h.loop_length)
+        .collect();
+    assert!(skipped.iter().all(|&l| l > limit));
+    assert_eq!(
+        Topology::build(&limited).boundary_component_lengths,
+        vec![largest]
+    );
+
+    // An open disc with its only boundary kept: nothing changes.
+    let disc = scenes::sphere_without_cap(3, 0.7);
+    let mut same = disc.clone();
+    let report = fill_holes(
+        &mut same,
+        &FillOptions {
+            keep_largest_boundary: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!((report.holes_found, report.holes_filled), (1, 0));
+    assert_eq!(same, disc);
+}
+
+#[test]
+fn closed_meshes_and_bad_input() {
+    // Nothing to fill.
+    let sphere = scenes::icosphere(2);
+    let mut m = sphere.clone();
+    let r = fill_holes(&mut m, &FillOptions::default()).unwrap();
+    assert_eq!((r.holes_found, r.holes_filled), (0, 0));
+    assert_eq!(m, sphere);
+
+    // A non-manifold edge: three faces on edge (0, 1).
+    let mut fan = TriMesh::new(
+        vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.5, 1.0, 0.0),
+            Vec3::new(0.5, -1.0, 0.0),
+            Vec3::new(0.5, 0.0, 1.0),
+        ],
+        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    );
+    let e = fill_holes(&mut fan, &FillOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, Error::BadInput(_)) && e.to_string().contains("non-manifold"),
+        "{e}"
+    );
+
+    // Inconsistent orientation.
+    let mut flipped = TriMesh::new(
+        vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ],
+        vec![[0, 1, 2], [1, 2, 3]],
+    );
+    let e = fill_holes(&mut flipped, &FillOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("oriented"), "{e}");
+
+    // Indices out of range and non-finite positions: errors, not panics.
+    let mut bad = TriMesh::new(vec![Vec3::zeros(); 3], vec![[0, 1, 7]]);
+    assert!(matches!(
+        fill_holes(&mut bad, &FillOptions::default()),
+        Err(Error::BadInput(_))
+    ));
+    let mut nan = TriMesh::new(
+        vec![
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(f64::NAN, 1.0, 0.0),
+        ],
+        vec![[0, 1, 2]],
+    );
+    assert!(matches!(
+        fill_holes(&mut nan, &FillOptions::default()),
+        Err(Error::BadInput(_))
+    ));
+    let mut empty = TriMesh::default();
+    assert!(fill_holes(&mut empty, &FillOptions::default()).is_err());
+
+    // A single triangle: its loop bounds an existing face, so it cannot be closed
+    // without duplicating it; reported, mesh unchanged.
+    let tri = TriMesh::new(
+        vec![
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ],
+        vec![[0, 1, 2]],
+    );
+    let mut m = tri.clone();
+    let r = fill_holes(&mut m, &FillOptions::default()).unwrap();
+    assert_eq!((r.holes_found, r.holes_filled), (1, 0));
+    assert!(matches!(r.holes[0].status, HoleStatus::Failed(_)));
+    assert_eq!(m, tri);
+}
