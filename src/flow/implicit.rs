@@ -235,6 +235,11 @@ impl ImplicitFlow {
         self.system.row_idx.len()
     }
 
+    /// Number of stored entries of the Cholesky factor (0 without free vertices).
+    pub fn factor_nnz(&self) -> usize {
+        self.solver.as_ref().map_or(0, |s| s.factor_nnz())
+    }
+
     /// Cumulative time per phase since [`ImplicitFlow::new`].
     pub fn timings(&self) -> PhaseTimings {
         self.timings

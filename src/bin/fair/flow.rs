@@ -1,21 +1,494 @@
-//! `fair IN -o OUT`: the fairing flow (being built: see issue 4).
+//! `fair IN -o OUT`: fair a mesh with the implicit Willmore flow (or L-BFGS), keeping its
+//! vertex order and faces, with an energy monitor (`--log`, `--plot`, `--json`) and a
+//! progress bar on stderr.
 
-use clap::Args;
-use fair::{Error, Result};
-use std::path::PathBuf;
+use super::common::{check_output, load, print_json};
+use clap::{Args, ValueEnum};
+use fair::energy::cotan_willmore::CotanWillmore;
+use fair::flow::{
+    fair as run_fairing, read_vertex_list, Constraints, Extent, FairingOptions, FairingPlan,
+    FlowObserver, FlowReport, Method, MonitorEnergy, StepRecord, CSV_HEADER,
+};
+use fair::io::{write_atomically, write_mesh};
+use fair::mesh::Topology;
+use fair::{Error, Result, Vec3};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::json;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The energy the flow minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum EnergyKind {
+    /// The classical cotan Willmore energy W_cot = ¼ Σ m_i |(M⁻¹SX)_i|².
+    Cotan,
+    /// The consistent W_h (needs W_h's exact gradient: not available yet).
+    Hp,
+    /// W_cot + W_h (needs W_h's exact gradient: not available yet).
+    Mixed,
+}
+
+/// The operator of the monitored `willmore_energy` (and of W_h in `--energy hp|mixed`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LaplacianKind {
+    /// Strongly consistent L = −ΦS (not wired into the flow yet).
+    Hp,
+    /// Symmetric variant −½(Φ+Φᵀ)S (not wired into the flow yet).
+    HpSym,
+    /// Classical cotan −M⁻¹S: the monitored figure is W_cot.
+    Cotan,
+    /// Belkin–Sun–Wang mesh Laplacian (not wired into the flow yet).
+    Belkin,
+}
+
+/// The minimiser.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Implicit flow (M + τB)Δ = −τg with Armijo step control.
+    Implicit,
+    /// argmin's L-BFGS with a More–Thuente line search.
+    Lbfgs,
+}
 
 /// Arguments of the default command, `fair IN -o OUT`.
+///
+/// Without held vertices (a closed mesh, or an open mesh whose only held vertices are its
+/// boundary) the default is a bounded amount of fairing: a linear bi-Laplacian step and the
+/// Willmore flow, each for time (L·ē)⁴ with L = --smoothing-length mean edge lengths. With
+/// --fix or --region the default runs to convergence.
 #[derive(Args, Debug)]
 pub struct FairArgs {
-    /// Input mesh.
+    /// Input mesh (.obj .ply .off .stl .gltf .glb).
     #[arg(required = true)]
     pub input: Option<PathBuf>,
-    /// Output mesh.
+    /// Output mesh (format by extension; same vertex order and faces as the input).
     #[arg(short, long, required = true)]
     pub output: Option<PathBuf>,
+    /// Maximum number of steps (rejected steps and the linear step count).
+    #[arg(long, value_name = "N", default_value_t = 200)]
+    pub steps: usize,
+    /// Initial time step τ₀ in units of ē⁴ (ē = mean edge length); τ doubles after each full
+    /// accepted step up to ℓ⁴ (ℓ = √(area/4π)) and shrinks ×¼ after a rejected one.
+    #[arg(long, value_name = "T", default_value_t = 1.0)]
+    pub tau: f64,
+    /// Stop when an accepted step (at a converged τ) lowers the energy by less than this
+    /// fraction.
+    #[arg(long, value_name = "TOL", default_value_t = 1e-6)]
+    pub tol: f64,
+    /// Wall-clock limit in seconds (checked between the phases of a step); the result of
+    /// the last accepted step is written.
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit: Option<f64>,
+    /// The energy the flow minimises.
+    #[arg(long, value_enum, default_value_t = EnergyKind::Cotan)]
+    pub energy: EnergyKind,
+    /// Operator of the monitored willmore_energy.
+    // TODO(issue 3): default to `hp` once W_h is available, and flatten
+    // `radius_args::RadiusArgs` here (the radius flags) once src/bin/fair/radius_args.rs is
+    // in git.
+    #[arg(long, value_enum, default_value_t = LaplacianKind::Cotan)]
+    pub laplacian: LaplacianKind,
+    /// Bounded fairing: smoothing length L in mean edge lengths (flow time (L·ē)⁴ for the
+    /// linear step and again for the flow) [default: 2 unless --fix/--region is given, in
+    /// which case the flow runs to convergence].
+    #[arg(long, value_name = "L", conflicts_with = "converge")]
+    pub smoothing_length: Option<f64>,
+    /// Run to convergence even without held vertices (a closed genus-0 mesh then tends to
+    /// a round sphere).
+    #[arg(long)]
+    pub converge: bool,
+    /// Skip the linear bi-Laplacian step that starts the flow.
+    #[arg(long)]
+    pub no_linear_step: bool,
+    /// The minimiser.
+    #[arg(long, value_enum, default_value_t = MethodArg::Implicit)]
+    pub method: MethodArg,
+    /// File of vertex indices to hold (one 0-based index per line, # comments).
+    #[arg(long, value_name = "FILE")]
+    pub fix: Option<PathBuf>,
+    /// File of vertex indices of the free region; every other vertex is held.
+    #[arg(long, value_name = "FILE")]
+    pub region: Option<PathBuf>,
+    /// Rings of vertices held next to the boundary (boundary vertices are always held).
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub fixed_rings: usize,
+    /// Write the energy monitor as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub log: Option<PathBuf>,
+    /// Plot the energy against the step as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object on stdout (summary of the run).
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar, warnings or summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Allow the output to replace the input file.
+    #[arg(long)]
+    pub overwrite: bool,
+}
+
+/// Shows progress on stderr and keeps every record for the log and plot.
+struct CliObserver {
+    bar: ProgressBar,
+    records: Vec<StepRecord>,
+}
+
+impl FlowObserver for CliObserver {
+    fn observe(&mut self, r: &StepRecord) -> ControlFlow<()> {
+        self.records.push(*r);
+        self.bar.set_position(r.step as u64);
+        self.bar.set_message(format!(
+            "energy {:.6e}  τ {:.2e}{}",
+            r.energy,
+            r.tau,
+            if r.accepted { "" } else { "  (rejected)" }
+        ));
+        ControlFlow::Continue(())
+    }
 }
 
 /// Run the fairing flow.
-pub fn run(_args: &FairArgs) -> Result<()> {
-    Err(Error::Compute("fairing is not implemented yet".into()))
+pub fn run(args: &FairArgs) -> Result<()> {
+    let (Some(input), Some(output)) = (args.input.as_deref(), args.output.as_deref()) else {
+        return Err(Error::BadInput("usage: fair IN -o OUT".into()));
+    };
+    check_output(input, output, args.overwrite)?;
+    for (path, ext, flag) in [
+        (args.plot.as_deref(), "svg", "--plot"),
+        (args.log.as_deref(), "csv", "--log"),
+    ] {
+        if let Some(p) = path {
+            let ok = p
+                .extension()
+                .is_some_and(|e| e.to_string_lossy().eq_ignore_ascii_case(ext));
+            if !ok {
+                return Err(Error::BadInput(format!(
+                    "{}: {flag} writes .{ext} files",
+                    p.display()
+                )));
+            }
+        }
+    }
+    let time_limit = match args.time_limit {
+        None => None,
+        Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
+        Some(t) => {
+            return Err(Error::BadInput(format!(
+                "--time-limit must be a positive number of seconds (got {t})"
+            )))
+        }
+    };
+    if !(args.tau.is_finite() && args.tau > 0.0) {
+        return Err(Error::BadInput(format!(
+            "--tau must be positive (got {})",
+            args.tau
+        )));
+    }
+    if !(args.tol.is_finite() && args.tol >= 0.0) {
+        return Err(Error::BadInput(format!(
+            "--tol must be non-negative (got {})",
+            args.tol
+        )));
+    }
+    if let Some(l) = args.smoothing_length {
+        if !(l.is_finite() && l > 0.0) {
+            return Err(Error::BadInput(format!(
+                "--smoothing-length must be positive (got {l})"
+            )));
+        }
+    }
+    match args.energy {
+        EnergyKind::Cotan => {}
+        EnergyKind::Hp | EnergyKind::Mixed => {
+            return Err(Error::BadInput(
+                "--energy hp|mixed needs the exact gradient of the consistent W_h, which is not \
+                 available yet; use --energy cotan"
+                    .into(),
+            ))
+        }
+    }
+    if args.laplacian != LaplacianKind::Cotan {
+        return Err(Error::BadInput(
+            "--laplacian hp|hp-sym|belkin: the consistent operators are not wired into the flow \
+             yet; use --laplacian cotan (the monitored willmore_energy is then W_cot)"
+                .into(),
+        ));
+    }
+
+    let mut mesh = load(input, false, args.quiet)?;
+    let topology = Topology::build(&mesh);
+    topology.require_manifold("fairing")?;
+    let mut constraints = Constraints::new(&mesh, &topology);
+    let n = mesh.num_vertices();
+    if let Some(path) = &args.fix {
+        let list = read_vertex_list(path, n)?;
+        constraints.hold(&list)?;
+    }
+    if let Some(path) = &args.region {
+        let list = read_vertex_list(path, n)?;
+        constraints.restrict_to_region(&list)?;
+    }
+    if args.fixed_rings > 0 {
+        constraints.hold_rings_near_boundary(&topology, args.fixed_rings);
+    }
+
+    let mut energy = CotanWillmore::new(&mesh, &topology)?;
+    let vertices_used = energy.vertices_used();
+    // The monitored willmore_energy. This is the hook for the consistent W_h (issue 3):
+    // replace this closure by one evaluating W_h with the chosen operator and radius.
+    let mut monitor_energy = CotanWillmore::new(&mesh, &topology)?;
+    let mut monitor = |x: &[Vec3]| monitor_energy.value(x);
+
+    let options = FairingOptions {
+        extent: if args.converge {
+            Extent::Converge
+        } else if args.smoothing_length.is_some() {
+            Extent::Bounded
+        } else {
+            Extent::Auto
+        },
+        smoothing_length: args
+            .smoothing_length
+            .unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH),
+        linear_step: !args.no_linear_step,
+        max_steps: args.steps,
+        tau0: args.tau,
+        rel_tol: args.tol,
+        time_limit,
+        method: match args.method {
+            MethodArg::Implicit => Method::Implicit,
+            MethodArg::Lbfgs => Method::Lbfgs,
+        },
+        parallel_factorization: false,
+    };
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let bar =
+            ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("fair: step {pos}/{len} {msg} [{elapsed}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    };
+    let mut observer = CliObserver {
+        bar,
+        records: Vec::new(),
+    };
+    if !args.quiet && constraints.num_free() == 0 {
+        eprintln!("fair: warning: every vertex is held; the output equals the input");
+    }
+    let (report, plan) = run_fairing(
+        &mut mesh,
+        &topology,
+        &constraints,
+        &mut energy,
+        &options,
+        Some(&mut monitor as &mut dyn MonitorEnergy),
+        &mut observer,
+    )?;
+    observer.bar.finish_and_clear();
+
+    write_mesh(output, &mesh)?;
+    if let Some(path) = &args.log {
+        write_log(path, &observer.records)?;
+    }
+    if let Some(path) = &args.plot {
+        write_plot(path, &observer.records)?;
+    }
+
+    if args.json {
+        print_json(&summary_json(
+            args,
+            &report,
+            &plan,
+            vertices_used,
+            &constraints,
+        ));
+    } else if !args.quiet {
+        print_summary(output, &report, &plan);
+    }
+    Ok(())
+}
+
+fn summary_json(
+    args: &FairArgs,
+    report: &FlowReport,
+    plan: &FairingPlan,
+    vertices_used: usize,
+    constraints: &Constraints,
+) -> serde_json::Value {
+    json!({
+        "initial_energy": report.initial_energy,
+        "final_energy": report.final_energy,
+        "initial_willmore_energy": report.initial_willmore_energy,
+        "final_willmore_energy": report.final_willmore_energy,
+        "steps": report.steps,
+        "accepted_steps": report.accepted_steps,
+        "rejected_steps": report.rejected_steps,
+        "seconds": report.seconds,
+        "stop_reason": report.stop_reason.as_str(),
+        "energy": "cotan",
+        "laplacian": "cotan",
+        "method": match plan.method { Method::Implicit => "implicit", Method::Lbfgs => "lbfgs" },
+        "bounded": plan.bounded,
+        "flow_time": report.flow_time,
+        "max_flow_time": if plan.flow.max_flow_time.is_finite() { Some(plan.flow.max_flow_time) } else { None },
+        "smoothing_length": if plan.bounded { Some(args.smoothing_length.unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH)) } else { None },
+        "mean_edge_length": plan.mean_edge_length,
+        "free_vertices": report.free_vertices,
+        "held_vertices": report.held_vertices,
+        "boundary_vertices": constraints.boundary,
+        "vertices_used": vertices_used,
+        "symbolic_factorizations": report.symbolic_factorizations,
+        "numeric_factorizations": report.numeric_factorizations,
+    })
+}
+
+fn print_summary(output: &Path, report: &FlowReport, plan: &FairingPlan) {
+    println!("output                {}", output.display());
+    println!(
+        "mode                  {}",
+        if plan.bounded {
+            format!(
+                "bounded fairing, flow time {:.3e} (mean edge {:.3e})",
+                plan.flow.max_flow_time, plan.mean_edge_length
+            )
+        } else {
+            "to convergence".to_string()
+        }
+    );
+    println!(
+        "energy                {:.6e} -> {:.6e}",
+        report.initial_energy, report.final_energy
+    );
+    if let (Some(a), Some(b)) = (report.initial_willmore_energy, report.final_willmore_energy) {
+        println!("willmore energy       {a:.6e} -> {b:.6e}");
+    }
+    println!(
+        "steps                 {} ({} accepted, {} rejected), stopped: {}",
+        report.steps, report.accepted_steps, report.rejected_steps, report.stop_reason
+    );
+    println!(
+        "vertices              {} free, {} held",
+        report.free_vertices, report.held_vertices
+    );
+    println!("seconds               {:.3}", report.seconds);
+}
+
+fn write_log(path: &Path, records: &[StepRecord]) -> Result<()> {
+    write_atomically(path, |w| {
+        writeln!(w, "{CSV_HEADER}")?;
+        for r in records {
+            writeln!(w, "{}", r.csv_row())?;
+        }
+        Ok(())
+    })
+}
+
+fn write_plot(path: &Path, records: &[StepRecord]) -> Result<()> {
+    let svg = plot_svg(records)
+        .map_err(|e| Error::Output(format!("{}: cannot draw the plot: {e}", path.display())))?;
+    write_atomically(path, |w| w.write_all(svg.as_bytes()))
+}
+
+/// Energy (and monitored energy, where it differs) against the step, log scale when the
+/// energies span more than a factor of 10; rejected steps marked with crosses.
+fn plot_svg(records: &[StepRecord]) -> std::result::Result<String, Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let values: Vec<f64> = records
+            .iter()
+            .flat_map(|r| std::iter::once(r.energy).chain(r.willmore_energy))
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(0.0, f64::max);
+        let (lo, hi) = if lo.is_finite() && hi > lo {
+            (lo, hi)
+        } else if lo.is_finite() {
+            (lo * 0.9, lo * 1.1 + 1e-300)
+        } else {
+            (0.1, 1.0)
+        };
+        let last = records.last().map_or(1, |r| r.step.max(1)) as f64;
+        let monitored_differs = records.iter().any(|r| {
+            r.willmore_energy
+                .is_some_and(|w| (w - r.energy).abs() > 1e-12 * r.energy.abs())
+        });
+        let accepted: Vec<(f64, f64)> = records
+            .iter()
+            .filter(|r| r.accepted)
+            .map(|r| (r.step as f64, r.energy))
+            .collect();
+        let rejected: Vec<(f64, f64)> = records
+            .iter()
+            .filter(|r| !r.accepted)
+            .map(|r| (r.step as f64, r.energy))
+            .collect();
+        let monitored: Vec<(f64, f64)> = records
+            .iter()
+            .filter(|r| r.accepted)
+            .filter_map(|r| r.willmore_energy.map(|w| (r.step as f64, w)))
+            .collect();
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc("step")
+                    .y_desc("energy")
+                    .draw()?;
+                chart
+                    .draw_series(LineSeries::new(accepted.iter().copied(), &BLUE))?
+                    .label("energy (minimised)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+                chart.draw_series(accepted.iter().map(|&p| Circle::new(p, 3, BLUE.filled())))?;
+                if !rejected.is_empty() {
+                    chart
+                        .draw_series(rejected.iter().map(|&p| Cross::new(p, 5, RED)))?
+                        .label("rejected step")
+                        .legend(|(x, y)| Cross::new((x + 10, y), 5, RED));
+                }
+                if monitored_differs {
+                    chart
+                        .draw_series(LineSeries::new(monitored.iter().copied(), &GREEN))?
+                        .label("willmore_energy (monitored)")
+                        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREEN));
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()?;
+            }};
+        }
+        let caption = "fair: energy against step";
+        if hi / lo > 10.0 {
+            draw!(ChartBuilder::on(&root)
+                .caption(caption, ("sans-serif", 20))
+                .margin(15)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..last, (lo * 0.9..hi * 1.1).log_scale())?);
+        } else {
+            let pad = 0.05 * (hi - lo);
+            draw!(ChartBuilder::on(&root)
+                .caption(caption, ("sans-serif", 20))
+                .margin(15)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..last, (lo - pad)..(hi + pad))?);
+        }
+        root.present()?;
+    }
+    Ok(svg)
 }
