@@ -13,6 +13,8 @@ mod energy;
 mod flow;
 #[path = "fair/info.rs"]
 mod info;
+#[path = "fair/radius_args.rs"]
+mod radius_args;
 #[path = "fair/scene.rs"]
 mod scene;
 

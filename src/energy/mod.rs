@@ -1,2 +1,4 @@
 //! Mean curvature vectors, Willmore energies and their exact gradients.
 pub mod cotan_willmore;
+pub mod mean_curvature;
+pub mod willmore;

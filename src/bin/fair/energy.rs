@@ -1,17 +1,298 @@
-//! `fair energy MESH` (being built: see issue 3).
+//! `fair energy MESH [--json] [--laplacian hp|hp-sym|cotan|belkin] [radius flags]
+//! [--curvature-out FILE.csv] [--color-by curvature -o OUT.ply|OUT.glb]`: mean curvature
+//! and the discrete Willmore energy of a mesh.
 
-use clap::Args;
+use super::common::{check_output, load, print_json};
+use super::radius_args::RadiusArgs;
+use clap::{Args, ValueEnum};
+use fair::energy::mean_curvature::{diverging_colors, DEFAULT_CLIP_PERCENTILE};
+use fair::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
+use fair::io::{write_atomically, write_mesh_with, Format, VertexAttributes};
+use fair::operators::belkin::HeatTime;
+use fair::operators::laplacian::{LaplacianKind, LaplacianOptions};
+use fair::operators::radius::ReferenceLength;
 use fair::{Error, Result};
+use serde_json::json;
+use std::io::Write;
 use std::path::PathBuf;
+
+/// The operator, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LaplacianArg {
+    /// Hildebrandt–Polthier L = −ΦS with r-local extrinsic hats.
+    Hp,
+    /// The symmetric variant L = −½(Φ+Φᵀ)S.
+    HpSym,
+    /// The cotan Laplacian −M⁻¹S (lumped mass).
+    Cotan,
+    /// The Belkin–Sun–Wang mesh Laplacian (heat kernel).
+    Belkin,
+}
+
+impl From<LaplacianArg> for LaplacianKind {
+    fn from(a: LaplacianArg) -> Self {
+        match a {
+            LaplacianArg::Hp => LaplacianKind::Hp,
+            LaplacianArg::HpSym => LaplacianKind::HpSym,
+            LaplacianArg::Cotan => LaplacianKind::Cotan,
+            LaplacianArg::Belkin => LaplacianKind::Belkin,
+        }
+    }
+}
+
+/// The mass matrix of the energy, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MassArg {
+    /// W_h = ¼ Σ m_i |𝐇_i|² with barycentric masses.
+    Lumped,
+    /// W_h = ¼ tr(𝐇ᵀ M_c 𝐇) with the consistent mass matrix.
+    Consistent,
+}
+
+/// What to colour the output mesh by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ColorBy {
+    /// Signed mean curvature H (blue < 0 < red, symmetric, clipped at a percentile of |H|).
+    Curvature,
+}
 
 /// Arguments of `fair energy`.
 #[derive(Args, Debug)]
 pub struct EnergyArgs {
-    /// Input mesh.
+    /// Input mesh (.obj .ply .off .stl .gltf .glb).
     pub mesh: PathBuf,
+    /// Print one JSON object on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// The discrete Laplace–Beltrami operator.
+    #[arg(long, value_enum, default_value_t = LaplacianArg::Hp)]
+    pub laplacian: LaplacianArg,
+    #[command(flatten)]
+    pub radius: RadiusArgs,
+    /// Mass matrix of the energy's L² norm.
+    #[arg(long, value_enum, default_value_t = MassArg::Lumped)]
+    pub mass: MassArg,
+    /// Belkin: exponent β of the heat parameter t = c·ℓ²·(h/ℓ)^β (2/5 is the rate-optimal
+    /// choice of Belkin–Sun–Wang's bound).
+    #[arg(long, value_name = "BETA", default_value_t = 0.4)]
+    pub heat_exponent: f64,
+    /// Belkin: factor c of the heat parameter t = c·ℓ²·(h/ℓ)^β.
+    #[arg(long, value_name = "C", default_value_t = 1.0)]
+    pub heat_scale: f64,
+    /// Belkin: an absolute heat parameter t instead of the rule.
+    #[arg(long, value_name = "T", conflicts_with_all = ["heat_exponent", "heat_scale"])]
+    pub heat_t: Option<f64>,
+    /// Write 𝐇 and H per vertex as CSV: `vertex,hx,hy,hz,mean_curvature`.
+    #[arg(long, value_name = "FILE.csv")]
+    pub curvature_out: Option<PathBuf>,
+    /// Colour the vertices of the output mesh (needs -o).
+    #[arg(long, value_enum, requires = "output")]
+    pub color_by: Option<ColorBy>,
+    /// Coloured output mesh (.ply, .glb or .obj; needs --color-by).
+    #[arg(short, long, value_name = "OUT", requires = "color_by")]
+    pub output: Option<PathBuf>,
+    /// Percentile of |H| (0–100) at which the colour scale is clipped.
+    #[arg(long, value_name = "P", default_value_t = 100.0 * DEFAULT_CLIP_PERCENTILE)]
+    pub clip_percentile: f64,
+    /// Remove zero-area and duplicate faces and unreferenced vertices before computing.
+    #[arg(long)]
+    pub repair: bool,
+}
+
+impl EnergyArgs {
+    fn options(&self) -> Result<WillmoreOptions> {
+        let radius = self.radius.rule()?;
+        let heat = match self.heat_t {
+            Some(t) => HeatTime::Absolute(t),
+            None => HeatTime::Scaled {
+                exponent: self.heat_exponent,
+                scale: self.heat_scale,
+                reference_length: match self.radius.reference_length {
+                    Some(l) => ReferenceLength::Fixed(l),
+                    None => ReferenceLength::SphereEquivalent,
+                },
+            },
+        };
+        if let HeatTime::Absolute(t) = heat {
+            if !(t > 0.0 && t.is_finite()) {
+                return Err(Error::BadInput(format!(
+                    "--heat-t must be positive and finite, got {t}"
+                )));
+            }
+        }
+        if !(self.heat_scale > 0.0 && self.heat_scale.is_finite() && self.heat_exponent.is_finite())
+        {
+            return Err(Error::BadInput(
+                "--heat-scale must be positive and --heat-exponent finite".into(),
+            ));
+        }
+        if !(0.0..=100.0).contains(&self.clip_percentile) {
+            return Err(Error::BadInput(format!(
+                "--clip-percentile must be in 0..100, got {}",
+                self.clip_percentile
+            )));
+        }
+        Ok(WillmoreOptions {
+            laplacian: LaplacianOptions {
+                kind: self.laplacian.into(),
+                radius,
+                heat,
+            },
+            mass: match self.mass {
+                MassArg::Lumped => MassKind::Lumped,
+                MassArg::Consistent => MassKind::Consistent,
+            },
+        })
+    }
 }
 
 /// Run `fair energy`.
-pub fn run(_args: &EnergyArgs) -> Result<()> {
-    Err(Error::Compute("fair energy is not implemented yet".into()))
+pub fn run(args: &EnergyArgs) -> Result<()> {
+    let options = args.options()?;
+    if let Some(out) = &args.output {
+        check_output(&args.mesh, out, false)?;
+        match Format::from_path(out)? {
+            Format::Ply | Format::Glb | Format::Obj => {}
+            _ => {
+                return Err(Error::input(
+                    out,
+                    "this format holds no vertex colours; write .ply, .glb or .obj",
+                ))
+            }
+        }
+    }
+    if let Some(csv) = &args.curvature_out {
+        if csv == &args.mesh {
+            return Err(Error::input(csv, "the CSV output is the input mesh"));
+        }
+    }
+    let mesh = load(&args.mesh, args.repair, false)?;
+    let result = willmore_energy(&mesh, &options)?;
+    let c = &result.curvature;
+    if !result.energy.is_finite() {
+        return Err(Error::Compute(format!(
+            "the Willmore energy is not finite ({})",
+            result.energy
+        )));
+    }
+    if c.degenerate_faces > 0 {
+        eprintln!(
+            "fair: warning: {}: {} zero-area face(s) skipped in the cotan weights",
+            args.mesh.display(),
+            c.degenerate_faces
+        );
+    }
+    let left_out = result.vertices_left_out();
+    if left_out > 0 {
+        eprintln!(
+            "fair: note: {} of {} vertices left out of the energy: their {} support reaches the boundary",
+            left_out,
+            c.referenced_vertices,
+            if c.laplacian == LaplacianKind::Cotan { "one-ring" } else { "test function's" }
+        );
+    }
+
+    if let Some(csv) = &args.curvature_out {
+        write_atomically(csv, |w| write_csv(w, &result))?;
+    }
+    if let (Some(out), Some(ColorBy::Curvature)) = (&args.output, args.color_by) {
+        let colors = diverging_colors(&c.signed, Some(&c.used), args.clip_percentile / 100.0);
+        write_mesh_with(
+            out,
+            &mesh,
+            &VertexAttributes {
+                normals: Some(&c.normals),
+                colors: Some(&colors.colors),
+            },
+        )?;
+    }
+
+    let stats = curvature_stats(&result);
+    if args.json {
+        print_json(&json!({
+            "file": args.mesh.display().to_string(),
+            "laplacian": c.laplacian.name(),
+            "mass": result.mass_kind.name(),
+            "willmore_energy": result.energy,
+            "willmore_energy_over_4pi": result.energy / (4.0 * std::f64::consts::PI),
+            "mesh_size_h": c.mesh_size_h,
+            "radius": c.radius,
+            "radius_rule": args.radius.describe(),
+            "support_radius": c.support_radius,
+            "heat_t": c.heat_t,
+            "mean_neighbours": c.mean_neighbours,
+            "vertices": mesh.num_vertices(),
+            "referenced_vertices": c.referenced_vertices,
+            "vertices_used": c.vertices_used,
+            "vertices_left_out": left_out,
+            "faces": mesh.num_faces(),
+            "degenerate_faces": c.degenerate_faces,
+            "mean_curvature": {
+                "min": stats.0,
+                "max": stats.1,
+                "mean": stats.2,
+            },
+            "curvature_out": args.curvature_out.as_ref().map(|p| p.display().to_string()),
+            "output": args.output.as_ref().map(|p| p.display().to_string()),
+        }));
+        return Ok(());
+    }
+    println!("file                  {}", args.mesh.display());
+    println!(
+        "laplacian             {} ({} mass)",
+        c.laplacian.name(),
+        result.mass_kind.name()
+    );
+    println!(
+        "vertices              {} ({} used by the energy, {} left out near the boundary)",
+        mesh.num_vertices(),
+        c.vertices_used,
+        left_out
+    );
+    println!("mesh size h           {:.6e}", c.mesh_size_h);
+    match c.radius {
+        Some(r) => println!("hat radius r          {r:.6e}"),
+        None => println!("hat radius r          -"),
+    }
+    if let Some(t) = c.heat_t {
+        println!("heat parameter t      {t:.6e}");
+    }
+    println!("mean support size     {:.1} vertices", c.mean_neighbours);
+    println!(
+        "willmore energy       {:.9} ({:.6} × 4π)",
+        result.energy,
+        result.energy / (4.0 * std::f64::consts::PI)
+    );
+    println!(
+        "mean curvature H      min {:.6e}, max {:.6e}, mean {:.6e} (used vertices)",
+        stats.0, stats.1, stats.2
+    );
+    Ok(())
+}
+
+/// Min, max and mean of the signed mean curvature over the used vertices (zeros if none).
+fn curvature_stats(result: &WillmoreEnergy) -> (f64, f64, f64) {
+    let c = &result.curvature;
+    let used: Vec<f64> = c
+        .signed
+        .iter()
+        .zip(&c.used)
+        .filter(|(_, &u)| u)
+        .map(|(h, _)| *h)
+        .collect();
+    if used.is_empty() {
+        return (0.0, 0.0, 0.0);
+    }
+    let min = used.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = used.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (min, max, used.iter().sum::<f64>() / used.len() as f64)
+}
+
+fn write_csv(w: &mut dyn Write, result: &WillmoreEnergy) -> std::io::Result<()> {
+    let c = &result.curvature;
+    writeln!(w, "vertex,hx,hy,hz,mean_curvature")?;
+    for (i, (h, s)) in c.vectors.iter().zip(&c.signed).enumerate() {
+        writeln!(w, "{i},{},{},{},{}", h.x, h.y, h.z, s)?;
+    }
+    Ok(())
 }

@@ -1,0 +1,629 @@
+//! A uniform grid over mesh vertices answering fixed-radius queries, and the kernel sums
+//! over it that the hat and heat-kernel operators are made of.
+//!
+//! The points are stored sorted by cell (cells numbered with x fastest), positions as
+//! separate x, y, z arrays. A query ball of radius r around p covers a box of cells; for
+//! each (y, z) row of cells the cells along x are consecutive in that order, so a query is
+//! a handful of contiguous slot ranges ("runs"), each summed by a branch-free loop that the
+//! compiler vectorises. Rows whose (y, z) rectangle lies farther than r from p are skipped.
+//!
+//! Slot order (the sorted order) is also the order in which whole-mesh passes visit their
+//! rows, so consecutive rows touch nearly the same memory.
+
+use crate::{Error, Result, Vec3};
+use rayon::prelude::*;
+
+/// Marks a vertex that is not in the grid (for example one no face uses).
+pub const NOT_IN_GRID: usize = usize::MAX;
+
+/// A radial weight `w(d²)` with bounded support: the kernel of a fixed-radius operator.
+pub trait RadialKernel: Sync {
+    /// The weight at squared distance `d2`; must be 0 for `d2 ≥ cutoff²` and finite.
+    fn weight(&self, d2: f64) -> f64;
+    /// The support radius: weights vanish at and beyond it.
+    fn cutoff(&self) -> f64;
+    /// `Some(1/r)` when this is the hat `max(0, 1 − d/r)`, which has a hand-vectorised
+    /// AVX2 loop; `None` (the default) for kernels summed by the portable loop.
+    fn hat_inverse_radius(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// The extrinsic hat `max(0, 1 − d/r)`.
+#[derive(Clone, Copy, Debug)]
+pub struct HatKernel {
+    /// The radius r.
+    pub radius: f64,
+    inv_radius: f64,
+}
+
+impl HatKernel {
+    /// The hat of radius `radius` (positive and finite; checked by the callers).
+    pub fn new(radius: f64) -> Self {
+        HatKernel {
+            radius,
+            inv_radius: 1.0 / radius,
+        }
+    }
+}
+
+impl RadialKernel for HatKernel {
+    #[inline(always)]
+    fn weight(&self, d2: f64) -> f64 {
+        (1.0 - d2.sqrt() * self.inv_radius).max(0.0)
+    }
+    fn cutoff(&self) -> f64 {
+        self.radius
+    }
+    fn hat_inverse_radius(&self) -> Option<f64> {
+        Some(self.inv_radius)
+    }
+}
+
+/// The Gaussian `exp(−d²/4t)` cut off where it falls below `exp(−GAUSS_CUTOFF_EXPONENT)`.
+#[derive(Clone, Copy, Debug)]
+pub struct GaussKernel {
+    /// The heat parameter t.
+    pub t: f64,
+    inv_4t: f64,
+    cut2: f64,
+}
+
+/// The Gaussian heat kernel is truncated at `exp(−d²/4t) = exp(−27.6) ≈ 1e-12`.
+pub const GAUSS_CUTOFF_EXPONENT: f64 = 27.631_021_115_928_547;
+
+impl GaussKernel {
+    /// The Gaussian with heat parameter `t` (positive and finite; checked by the callers).
+    pub fn new(t: f64) -> Self {
+        GaussKernel {
+            t,
+            inv_4t: 0.25 / t,
+            cut2: 4.0 * t * GAUSS_CUTOFF_EXPONENT,
+        }
+    }
+}
+
+impl RadialKernel for GaussKernel {
+    #[inline(always)]
+    fn weight(&self, d2: f64) -> f64 {
+        if d2 < self.cut2 {
+            (-d2 * self.inv_4t).exp()
+        } else {
+            0.0
+        }
+    }
+    fn cutoff(&self) -> f64 {
+        self.cut2.sqrt()
+    }
+}
+
+/// The vector loops of the hat sums, narrowest first.
+///
+/// Measured on this project's 2-core Xeon (Sapphire Rapids): the AVX2 loop is 2.4× the
+/// portable one; AVX-512 variants (eight lanes, with `vsqrtpd` or a Newton-refined
+/// `vrsqrt14pd`) were 1.3–2.6× *slower* than AVX2 there, so there is none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SimdLevel {
+    /// Plain Rust, whatever the compiler makes of it (SSE2 on x86-64).
+    Portable,
+    /// AVX2 + FMA, four lanes.
+    Avx2,
+}
+
+impl SimdLevel {
+    /// The widest level this processor runs.
+    pub fn detect_hardware() -> SimdLevel {
+        static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                    return SimdLevel::Avx2;
+                }
+            }
+            SimdLevel::Portable
+        })
+    }
+
+    /// The level used by default: the hardware's, lowered by the environment variable
+    /// `FAIR_SIMD=portable` if set.
+    pub fn detect() -> SimdLevel {
+        static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            let hw = SimdLevel::detect_hardware();
+            match std::env::var("FAIR_SIMD").ok().as_deref() {
+                Some("portable") => SimdLevel::Portable,
+                _ => hw,
+            }
+        })
+    }
+}
+
+/// Points bucketed in a uniform grid, sorted by cell.
+#[derive(Clone, Debug)]
+pub struct PointGrid {
+    origin: Vec3,
+    cell: f64,
+    inv_cell: f64,
+    dims: [usize; 3],
+    /// Slot range of cell c: `cell_start[c]..cell_start[c + 1]`.
+    cell_start: Vec<usize>,
+    /// Vertex index of each slot.
+    order: Vec<usize>,
+    /// Slot of each vertex, or [`NOT_IN_GRID`].
+    slot_of: Vec<usize>,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    zs: Vec<f64>,
+}
+
+/// How many grid cells span one query radius. Measured on icospheres with hundreds to
+/// thousands of neighbours per query (see `examples/operators_bench.rs`): 2 visits about
+/// 30% fewer candidates than 1 at a little more loop overhead.
+pub const CELLS_PER_RADIUS: f64 = 3.0;
+
+impl PointGrid {
+    /// Bucket the vertices `positions[v]` with `include[v]` (all when `include` is `None`)
+    /// for queries of radius up to `radius`. Cells are `radius / CELLS_PER_RADIUS` wide,
+    /// enlarged when that would make more than about 4 cells per point (tiny radii), which
+    /// keeps the grid's memory linear in the number of points.
+    ///
+    /// Errors on a non-positive or non-finite radius and on non-finite positions.
+    pub fn build(positions: &[Vec3], include: Option<&[bool]>, radius: f64) -> Result<Self> {
+        if !(radius > 0.0 && radius.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "query radius must be positive and finite, got {radius}"
+            )));
+        }
+        let n = positions.len();
+        let included = |v: usize| include.is_none_or(|inc| inc[v]);
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        let mut count = 0usize;
+        for (v, p) in positions.iter().enumerate() {
+            if !included(v) {
+                continue;
+            }
+            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+                return Err(Error::BadInput(format!(
+                    "vertex {v} has a non-finite position"
+                )));
+            }
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+            count += 1;
+        }
+        if count == 0 {
+            lo = Vec3::zeros();
+            hi = Vec3::zeros();
+        }
+        let extent = hi - lo;
+        let max_cells = 4 * count + 64;
+        let mut cell = radius / CELLS_PER_RADIUS;
+        let dims_for = |cell: f64| -> [usize; 3] {
+            let d = |e: f64| ((e / cell).floor() as usize).saturating_add(1).max(1);
+            [d(extent.x), d(extent.y), d(extent.z)]
+        };
+        let mut dims = dims_for(cell);
+        loop {
+            let total = (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64);
+            if total <= max_cells as f64 {
+                break;
+            }
+            cell *= (total / max_cells as f64).cbrt().max(1.01);
+            dims = dims_for(cell);
+        }
+        let inv_cell = 1.0 / cell;
+        let cell_of = |p: &Vec3| -> usize {
+            let c = |x: f64, o: f64, d: usize| (((x - o) * inv_cell) as usize).min(d - 1);
+            let (cx, cy, cz) = (
+                c(p.x, lo.x, dims[0]),
+                c(p.y, lo.y, dims[1]),
+                c(p.z, lo.z, dims[2]),
+            );
+            (cz * dims[1] + cy) * dims[0] + cx
+        };
+        let ncells = dims[0] * dims[1] * dims[2];
+        let mut cell_start = vec![0usize; ncells + 1];
+        let mut cell_ids = vec![usize::MAX; n];
+        for (v, p) in positions.iter().enumerate() {
+            if included(v) {
+                let c = cell_of(p);
+                cell_ids[v] = c;
+                cell_start[c + 1] += 1;
+            }
+        }
+        for c in 0..ncells {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill = cell_start.clone();
+        let mut order = vec![0usize; count];
+        let mut slot_of = vec![NOT_IN_GRID; n];
+        for (v, &c) in cell_ids.iter().enumerate() {
+            if c != usize::MAX {
+                order[fill[c]] = v;
+                slot_of[v] = fill[c];
+                fill[c] += 1;
+            }
+        }
+        let xs = order.iter().map(|&v| positions[v].x).collect();
+        let ys = order.iter().map(|&v| positions[v].y).collect();
+        let zs = order.iter().map(|&v| positions[v].z).collect();
+        Ok(PointGrid {
+            origin: lo,
+            cell,
+            inv_cell,
+            dims,
+            cell_start,
+            order,
+            slot_of,
+            xs,
+            ys,
+            zs,
+        })
+    }
+
+    /// Number of points in the grid.
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    /// True when the grid holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    /// Vertex index of each slot (the sorted order).
+    pub fn order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// Slot of each vertex, or [`NOT_IN_GRID`].
+    pub fn slot_of(&self) -> &[usize] {
+        &self.slot_of
+    }
+
+    /// Position of the point in slot `s`.
+    #[inline]
+    pub fn position(&self, s: usize) -> [f64; 3] {
+        [self.xs[s], self.ys[s], self.zs[s]]
+    }
+
+    /// Cell width and grid dimensions.
+    pub fn cell_size(&self) -> (f64, [usize; 3]) {
+        (self.cell, self.dims)
+    }
+
+    /// Reorder a per-vertex column into slot order.
+    pub fn to_slots(&self, values: impl Fn(usize) -> f64 + Sync) -> Vec<f64> {
+        self.order.par_iter().map(|&v| values(v)).collect()
+    }
+
+    /// Call `f(start, end)` for each contiguous slot range that may hold points within
+    /// `radius` of `p`. Every point within `radius` is in exactly one range; ranges also hold
+    /// points farther away, which the caller's kernel weighs 0.
+    #[inline(always)]
+    pub fn for_each_run(&self, p: [f64; 3], radius: f64, mut f: impl FnMut(usize, usize)) {
+        if self.order.is_empty() {
+            return;
+        }
+        let o = [self.origin.x, self.origin.y, self.origin.z];
+        let mut range = [(0usize, 0usize); 3];
+        for a in 0..3 {
+            let lo = ((p[a] - radius - o[a]) * self.inv_cell).floor();
+            let hi = ((p[a] + radius - o[a]) * self.inv_cell).floor();
+            let top = (self.dims[a] - 1) as f64;
+            if !(hi >= 0.0 && lo <= top) {
+                return;
+            }
+            range[a] = (lo.max(0.0) as usize, hi.min(top) as usize);
+        }
+        // A little slack so rounding in the cell assignment never prunes a point in range.
+        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let [dx, dy, _] = self.dims;
+        for cz in range[2].0..=range[2].1 {
+            let gz = axis_gap(p[2], o[2], cz, self.cell);
+            let gz2 = gz * gz;
+            if gz2 > r2 {
+                continue;
+            }
+            for cy in range[1].0..=range[1].1 {
+                let gy = axis_gap(p[1], o[1], cy, self.cell);
+                if gz2 + gy * gy > r2 {
+                    continue;
+                }
+                let row = (cz * dy + cy) * dx;
+                let start = self.cell_start[row + range[0].0];
+                let end = self.cell_start[row + range[0].1 + 1];
+                if end > start {
+                    f(start, end);
+                }
+            }
+        }
+    }
+
+    /// `Σ_j w(|x_j − p|²)·col_n[j]` over the grid points (columns in slot order) and the
+    /// number of points with positive weight.
+    #[inline(always)]
+    pub fn kernel_sum<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        p: [f64; 3],
+        cols: &[&[f64]; N],
+    ) -> ([f64; N], u32) {
+        let mut acc = [0.0; N];
+        let mut count = 0u32;
+        self.for_each_run(p, kernel.cutoff(), |a, b| {
+            let (c, k) = run_sum(kernel, p, &self.xs, &self.ys, &self.zs, cols, a, b);
+            for n in 0..N {
+                acc[n] += c[n];
+            }
+            count += k;
+        });
+        (acc, count)
+    }
+
+    /// [`PointGrid::kernel_sum`] for every grid point as the centre, in parallel; results in
+    /// slot order. Uses the widest vector loop the processor has ([`SimdLevel::detect`]).
+    pub fn kernel_sums_all<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+    ) -> Vec<([f64; N], u32)> {
+        self.kernel_sums_all_at(SimdLevel::detect(), kernel, cols)
+    }
+
+    /// [`PointGrid::kernel_sums_all`] with a chosen vector loop (falling back to a narrower
+    /// one where the processor lacks it): for tests and benchmarks of the loops themselves.
+    pub fn kernel_sums_all_at<K: RadialKernel, const N: usize>(
+        &self,
+        level: SimdLevel,
+        kernel: &K,
+        cols: &[&[f64]; N],
+    ) -> Vec<([f64; N], u32)> {
+        for c in cols {
+            assert_eq!(c.len(), self.len(), "one value per grid point");
+        }
+        let level = level.min(SimdLevel::detect_hardware());
+        let mut out = vec![([0.0; N], 0u32); self.len()];
+        const ROWS: usize = 256;
+        let chunks = out.par_chunks_mut(ROWS).enumerate();
+        match level {
+            #[cfg(target_arch = "x86_64")]
+            SimdLevel::Avx2 => chunks.for_each(|(c, chunk)| {
+                // SAFETY: the CPU supports AVX2 and FMA (`detect_hardware`).
+                unsafe { self.rows_avx2(kernel, cols, ROWS * c, chunk) }
+            }),
+            _ => chunks.for_each(|(c, chunk)| self.rows_portable(kernel, cols, ROWS * c, chunk)),
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn rows_generic<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        first: usize,
+        out: &mut [([f64; N], u32)],
+    ) {
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = self.kernel_sum(kernel, self.position(first + k), cols);
+        }
+    }
+
+    fn rows_portable<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        first: usize,
+        out: &mut [([f64; N], u32)],
+    ) {
+        self.rows_generic(kernel, cols, first, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rows_avx2<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        first: usize,
+        out: &mut [([f64; N], u32)],
+    ) {
+        let Some(inv_r) = kernel.hat_inverse_radius() else {
+            return self.rows_generic(kernel, cols, first, out);
+        };
+        let radius = kernel.cutoff();
+        for (k, o) in out.iter_mut().enumerate() {
+            let p = self.position(first + k);
+            let mut acc = [0.0; N];
+            let mut count = 0u32;
+            self.for_each_run(p, radius, |a, b| {
+                // SAFETY: AVX2 and FMA are enabled for this function; a..b is in range.
+                let (c, n) = unsafe {
+                    avx2::hat_run_sum(inv_r, p, &self.xs, &self.ys, &self.zs, cols, a, b)
+                };
+                for i in 0..N {
+                    acc[i] += c[i];
+                }
+                count += n;
+            });
+            *o = (acc, count);
+        }
+    }
+
+    /// For every slot: does a point of `centres` lie where `kernel` weighs it positively
+    /// (for the hat: closer than r)? By symmetry of the radial kernels this is also "does
+    /// the kernel centred at this slot's point reach one of the centres". Parallel over the
+    /// centres; cost proportional to their number.
+    pub fn reached_by<K: RadialKernel>(&self, kernel: &K, centres: &[[f64; 3]]) -> Vec<bool> {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let hit: Vec<AtomicBool> = (0..self.len()).map(|_| AtomicBool::new(false)).collect();
+        centres.par_iter().for_each(|&p| {
+            self.for_each_run(p, kernel.cutoff(), |a, b| {
+                for (s, h) in hit.iter().enumerate().take(b).skip(a) {
+                    let (dx, dy, dz) = (self.xs[s] - p[0], self.ys[s] - p[1], self.zs[s] - p[2]);
+                    if kernel.weight(dx * dx + dy * dy + dz * dz) > 0.0 {
+                        h.store(true, Ordering::Relaxed);
+                    }
+                }
+            });
+        });
+        hit.into_iter().map(AtomicBool::into_inner).collect()
+    }
+
+    /// The points within `radius` of `p` (strictly closer), as `(slot, squared distance)`,
+    /// appended to `out` in slot order.
+    pub fn neighbours_within(&self, p: [f64; 3], radius: f64, out: &mut Vec<(usize, f64)>) {
+        let r2 = radius * radius;
+        self.for_each_run(p, radius, |a, b| {
+            for s in a..b {
+                let (dx, dy, dz) = (self.xs[s] - p[0], self.ys[s] - p[1], self.zs[s] - p[2]);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                if d2 < r2 {
+                    out.push((s, d2));
+                }
+            }
+        });
+    }
+}
+
+/// Distance along one axis from coordinate `x` to cell `c`'s slab (0 inside it).
+#[inline(always)]
+fn axis_gap(x: f64, origin: f64, c: usize, cell: f64) -> f64 {
+    let lo = origin + c as f64 * cell;
+    let hi = lo + cell;
+    (lo - x).max(x - hi).max(0.0)
+}
+
+/// Lanes of the unrolled kernel loop.
+const LANES: usize = 8;
+
+/// The kernel sum over slots `a..b`: branch-free, in blocks of [`LANES`] with separate
+/// accumulators so the compiler can vectorise it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run_sum<K: RadialKernel, const N: usize>(
+    kernel: &K,
+    p: [f64; 3],
+    xs: &[f64],
+    ys: &[f64],
+    zs: &[f64],
+    cols: &[&[f64]; N],
+    a: usize,
+    b: usize,
+) -> ([f64; N], u32) {
+    let (xs, ys, zs) = (&xs[a..b], &ys[a..b], &zs[a..b]);
+    let len = xs.len();
+    let cs: [&[f64]; N] = std::array::from_fn(|n| &cols[n][a..b]);
+    let mut acc = [[0.0f64; LANES]; N];
+    let mut cnt = [0u32; LANES];
+    let blocks = len / LANES;
+    for blk in 0..blocks {
+        let base = blk * LANES;
+        let (bx, by, bz) = (
+            &xs[base..base + LANES],
+            &ys[base..base + LANES],
+            &zs[base..base + LANES],
+        );
+        let mut w = [0.0f64; LANES];
+        for l in 0..LANES {
+            let (dx, dy, dz) = (bx[l] - p[0], by[l] - p[1], bz[l] - p[2]);
+            w[l] = kernel.weight(dx * dx + dy * dy + dz * dz);
+            cnt[l] += (w[l] > 0.0) as u32;
+        }
+        for n in 0..N {
+            let c = &cs[n][base..base + LANES];
+            for l in 0..LANES {
+                acc[n][l] += w[l] * c[l];
+            }
+        }
+    }
+    let mut out = [0.0; N];
+    let mut count = 0u32;
+    for s in blocks * LANES..len {
+        let (dx, dy, dz) = (xs[s] - p[0], ys[s] - p[1], zs[s] - p[2]);
+        let w = kernel.weight(dx * dx + dy * dy + dz * dz);
+        count += (w > 0.0) as u32;
+        for n in 0..N {
+            out[n] += w * cs[n][s];
+        }
+    }
+    for n in 0..N {
+        out[n] += acc[n].iter().sum::<f64>();
+    }
+    count += cnt.iter().sum::<u32>();
+    (out, count)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use std::arch::x86_64::*;
+
+    /// The hat kernel sum over slots `a..b`, four lanes at a time with FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA; `a ≤ b ≤` every slice's length.
+    #[target_feature(enable = "avx2,fma")]
+    #[allow(clippy::too_many_arguments)]
+    pub unsafe fn hat_run_sum<const N: usize>(
+        inv_r: f64,
+        p: [f64; 3],
+        xs: &[f64],
+        ys: &[f64],
+        zs: &[f64],
+        cols: &[&[f64]; N],
+        a: usize,
+        b: usize,
+    ) -> ([f64; N], u32) {
+        assert!(b <= xs.len() && b <= ys.len() && b <= zs.len() && a <= b);
+        for c in cols {
+            assert!(b <= c.len());
+        }
+        let (px, py, pz) = (
+            _mm256_set1_pd(p[0]),
+            _mm256_set1_pd(p[1]),
+            _mm256_set1_pd(p[2]),
+        );
+        let one = _mm256_set1_pd(1.0);
+        let zero = _mm256_setzero_pd();
+        let ir = _mm256_set1_pd(inv_r);
+        let mut acc = [zero; N];
+        let mut cnt = zero;
+        let mut s = a;
+        while s + 4 <= b {
+            let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.as_ptr().add(s)), px);
+            let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.as_ptr().add(s)), py);
+            let dz = _mm256_sub_pd(_mm256_loadu_pd(zs.as_ptr().add(s)), pz);
+            let d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
+            let w = _mm256_max_pd(_mm256_fnmadd_pd(_mm256_sqrt_pd(d2), ir, one), zero);
+            cnt = _mm256_add_pd(
+                cnt,
+                _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(w, zero), one),
+            );
+            for n in 0..N {
+                acc[n] = _mm256_fmadd_pd(w, _mm256_loadu_pd(cols[n].as_ptr().add(s)), acc[n]);
+            }
+            s += 4;
+        }
+        let mut out = [0.0; N];
+        let mut lanes = [0.0f64; 4];
+        for n in 0..N {
+            _mm256_storeu_pd(lanes.as_mut_ptr(), acc[n]);
+            out[n] = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        }
+        _mm256_storeu_pd(lanes.as_mut_ptr(), cnt);
+        let mut count = (lanes[0] + lanes[1] + lanes[2] + lanes[3]) as u32;
+        while s < b {
+            let (dx, dy, dz) = (xs[s] - p[0], ys[s] - p[1], zs[s] - p[2]);
+            let w = (1.0 - (dx * dx + dy * dy + dz * dz).sqrt() * inv_r).max(0.0);
+            count += (w > 0.0) as u32;
+            for n in 0..N {
+                out[n] += w * cols[n][s];
+            }
+            s += 1;
+        }
+        (out, count)
+    }
+}
