@@ -74,7 +74,7 @@ fn several_holes_in_one_mesh() {
     assert!(max < 2e-3, "{max}");
     let total_new: usize = report.holes.iter().map(|h| h.new_vertices).sum();
     assert_eq!(total_new, mesh.num_vertices() - before.num_vertices());
-    // Sequential and parallel runs give the same mesh.
+    // Sequential and parallel runs give the same mesh (up to rounding).
     let mut serial = before.clone();
     fill_holes(
         &mut serial,
@@ -84,7 +84,16 @@ fn several_holes_in_one_mesh() {
         },
     )
     .unwrap();
-    assert_eq!(serial, mesh);
+    assert_eq!(serial.faces, mesh.faces);
+    let diff = serial
+        .positions
+        .iter()
+        .zip(&mesh.positions)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    // The crate flow's parallel sums round differently inside rayon workers (measured
+    // 3e-16); the module's own fairings are bitwise reproducible.
+    assert!(diff < 1e-12, "serial and parallel runs differ by {diff}");
 }
 
 /// A flat `n × n` grid of unit cells in z = 0, split along alternating diagonals.

@@ -33,12 +33,18 @@ use std::collections::HashMap;
 /// How a hole's patch is faired.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum HoleFairing {
-    /// Minimise the cotan Willmore energy over the new vertices (to convergence), starting
-    /// from the biharmonic solution. Recovers a sphere cap to ~1e-4.
+    /// The crate's implicit Willmore flow ([`crate::flow::fair`], issue 4) on the cotan
+    /// Willmore energy, run to convergence with every existing vertex held, starting from
+    /// the biharmonic solution.
     #[default]
     Willmore,
+    /// The same energy minimised by this module's own flow restricted to normal motion
+    /// ([`super::willmore`]): vertices move along their normals only, which keeps the
+    /// remeshed triangles' shape on irregular holes (the free tangential motion of the
+    /// discrete energy slides vertices and degenerates triangles on scans).
+    WillmoreNormal,
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
-    /// baseline; sags on curved holes).
+    /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
     /// No fairing: the refined, piecewise flat triangulation.
     None,
@@ -49,6 +55,7 @@ impl HoleFairing {
     pub fn name(self) -> &'static str {
         match self {
             HoleFairing::Willmore => "willmore",
+            HoleFairing::WillmoreNormal => "willmore-normal",
             HoleFairing::Biharmonic => "biharmonic",
             HoleFairing::None => "none",
         }
@@ -56,7 +63,7 @@ impl HoleFairing {
 }
 
 /// What a fairing did.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FairingOutcome {
     /// `W_cot` over the energy vertices before.
     pub energy_before: f64,
@@ -64,6 +71,10 @@ pub struct FairingOutcome {
     pub energy_after: f64,
     /// Flow steps taken (0 for a linear solve).
     pub steps: usize,
+    /// The fairing actually used (differs from the one asked for after a fallback).
+    pub used: HoleFairing,
+    /// Why the fairing fell back, if it did.
+    pub note: Option<String>,
 }
 
 /// One hole's local submesh: vertices `0..num_loop` are the loop's (in loop order),
@@ -186,10 +197,30 @@ pub fn fair_free_vertices(
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
     let mut steps = 0;
+    let mut used = method;
+    let mut note = None;
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
         HoleFairing::Willmore => {
+            biharmonic_fair(mesh, free)?;
+            let start = mesh.positions.clone();
+            let before = min_free_angle_deg(mesh, free);
+            steps = crate_flow_fair(mesh, free, energy_vertices, flow)?;
+            let after = min_free_angle_deg(mesh, free);
+            if after < before.min(MIN_ANGLE_GUARD_DEG) - 1.0 {
+                // The free tangential motion degenerated triangles: redo it along normals.
+                mesh.positions = start;
+                steps =
+                    super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?.steps;
+                used = HoleFairing::WillmoreNormal;
+                note = Some(format!(
+                    "the flow degenerated the patch's triangles to {after:.1}° (from \
+                     {before:.1}°); re-faired with normal motion only"
+                ));
+            }
+        }
+        HoleFairing::WillmoreNormal => {
             biharmonic_fair(mesh, free)?;
             steps = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?.steps;
         }
@@ -198,7 +229,72 @@ pub fn fair_free_vertices(
         energy_before,
         energy_after: cotan_willmore_energy(mesh, energy_vertices),
         steps,
+        used,
+        note,
     })
+}
+
+/// [`HoleFairing::Willmore`] falls back to normal motion when the flow leaves a triangle
+/// with a free vertex below this angle (degrees) and below the angle it started from.
+pub const MIN_ANGLE_GUARD_DEG: f64 = 20.0;
+
+/// Smallest angle (degrees) over the faces with a free vertex.
+fn min_free_angle_deg(mesh: &TriMesh, free: &[bool]) -> f64 {
+    mesh.faces
+        .iter()
+        .filter(|f| f.iter().any(|&v| free[v]))
+        .map(|&[a, b, c]| {
+            let t = crate::mesh::measures::triangle_angles(
+                &mesh.positions[a],
+                &mesh.positions[b],
+                &mesh.positions[c],
+            );
+            t[0].min(t[1]).min(t[2]).to_degrees()
+        })
+        .fold(180.0, f64::min)
+}
+
+/// The crate's flow ([`crate::flow::fair`]) on the cotan Willmore energy of the energy
+/// vertices, every non-free vertex held, run to convergence; returns the steps taken.
+fn crate_flow_fair(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    energy_vertices: &[usize],
+    flow: &super::willmore::PatchFlowOptions,
+) -> std::result::Result<usize, String> {
+    use crate::energy::cotan_willmore::CotanWillmore;
+    use crate::flow::{fair, Constraints, Extent, FairingOptions, NoObserver};
+    let n = mesh.num_vertices();
+    let topology = Topology::build(mesh);
+    let held: Vec<usize> = (0..n).filter(|&v| !free[v]).collect();
+    let mut constraints = Constraints::new(mesh, &topology);
+    constraints.hold(&held).map_err(|e| e.to_string())?;
+    let mut enters = vec![false; n];
+    for &v in energy_vertices {
+        if v < n {
+            enters[v] = true;
+        }
+    }
+    let mut energy = CotanWillmore::with_vertices(mesh, enters).map_err(|e| e.to_string())?;
+    let options = FairingOptions {
+        extent: Extent::Converge,
+        linear_step: false,
+        max_steps: flow.max_steps,
+        tau0: flow.tau0,
+        rel_tol: flow.rel_tol,
+        ..FairingOptions::default()
+    };
+    let (report, _) = fair(
+        mesh,
+        &topology,
+        &constraints,
+        &mut energy,
+        &options,
+        None,
+        &mut NoObserver,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(report.steps)
 }
 
 /// Linear bi-Laplacian fairing: solve `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` for the free

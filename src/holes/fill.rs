@@ -122,6 +122,10 @@ pub struct HoleReport {
     pub energy_after: Option<f64>,
     /// Steps of the Willmore flow (0 for the linear fairings).
     pub fairing_steps: usize,
+    /// The fairing used for this hole (the one asked for, unless it fell back).
+    pub fairing: HoleFairing,
+    /// Why the fairing fell back, if it did.
+    pub fairing_note: Option<String>,
     /// Smallest angle of the patch's triangles, degrees.
     pub min_angle_deg: Option<f64>,
     /// Wall-clock time spent on this hole.
@@ -149,7 +153,7 @@ impl FillReport {
     /// The report as JSON: `holes_found`, `holes_filled`, `fairing`, `split_vertices`,
     /// `seconds`, and `holes` with one object per loop (`loop_length`, `status`, `reason`,
     /// `new_vertices`, `new_faces`, `energy_before`, `energy_after`, `fairing_steps`,
-    /// `min_angle_deg`, `seconds`).
+    /// `fairing`, `fairing_note`, `min_angle_deg`, `seconds`).
     pub fn to_json(&self) -> serde_json::Value {
         let num = |x: Option<f64>| x.filter(|v| v.is_finite());
         serde_json::json!({
@@ -167,6 +171,8 @@ impl FillReport {
                 "energy_before": num(h.energy_before),
                 "energy_after": num(h.energy_after),
                 "fairing_steps": h.fairing_steps,
+                "fairing": h.fairing.name(),
+                "fairing_note": h.fairing_note,
                 "min_angle_deg": num(h.min_angle_deg),
                 "seconds": h.seconds,
             })).collect::<Vec<_>>(),
@@ -215,6 +221,8 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
             energy_before: None,
             energy_after: None,
             fairing_steps: 0,
+            fairing: options.fairing,
+            fairing_note: None,
             min_angle_deg: None,
             seconds: 0.0,
         };
@@ -449,6 +457,8 @@ fn fill_one(
         Ok(outcome) => {
             report.energy_after = Some(outcome.energy_after);
             report.fairing_steps = outcome.steps;
+            report.fairing = outcome.used;
+            report.fairing_note = outcome.note;
             patch.new_positions = sub.new_positions().to_vec();
         }
         Err(e) => {

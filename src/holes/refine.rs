@@ -636,9 +636,9 @@ impl PatchMesh {
         }
         let mut new_positions = Vec::new();
         let mut new_sizing = Vec::new();
-        for v in k..self.positions.len() {
+        for (v, slot) in index.iter_mut().enumerate().skip(k) {
             if self.vertex_alive[v] && !self.vertex_faces[v].is_empty() {
-                index[v] = (k + new_positions.len()) as u32;
+                *slot = (k + new_positions.len()) as u32;
                 new_positions.push(self.positions[v]);
                 new_sizing.push(self.sizing[v]);
             }
