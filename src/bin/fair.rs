@@ -9,6 +9,8 @@ mod common;
 mod convert;
 #[path = "fair/energy.rs"]
 mod energy;
+#[path = "fair/fill.rs"]
+mod fill;
 #[path = "fair/flow.rs"]
 mod flow;
 #[path = "fair/info.rs"]

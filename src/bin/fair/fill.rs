@@ -1,0 +1,166 @@
+//! `fair IN -o OUT --fill-holes`: fill the holes of a mesh (boundary loops → Liepa
+//! triangulation → refinement → Willmore fairing of the patch), keeping every input vertex
+//! bitwise and in order and appending the new ones.
+//!
+//! [`FillArgs`] is flattened into the default command's arguments; when `--fill-holes` is
+//! given the command fills holes instead of fairing the whole mesh ([`run_fill`]).
+
+// Until `FairArgs` flattens `FillArgs` and calls `run_fill`, nothing here is used.
+#![allow(dead_code)]
+
+use super::common::{check_output, load, print_json};
+use clap::{Args, ValueEnum};
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PinchedPolicy};
+use fair::io::write_mesh;
+use fair::{Error, Result, TriMesh};
+use std::path::Path;
+
+/// How the patch is faired, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HoleFairingArg {
+    /// Cotan Willmore energy minimised by the implicit flow to convergence (falls back to
+    /// normal motion only if the flow degenerates triangles).
+    Willmore,
+    /// Cotan Willmore energy, vertices moving along their normals only.
+    WillmoreNormal,
+    /// Linear bi-Laplacian (S M⁻¹ S) x = 0 (what CGAL, PMP and libigl do).
+    Biharmonic,
+    /// No fairing: the refined flat triangulation.
+    None,
+}
+
+/// Pinched boundary vertices, on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PinchedArg {
+    /// Split them into one vertex per face fan (copies appended).
+    Split,
+    /// Refuse the mesh (exit code 2), naming them.
+    Refuse,
+}
+
+/// Hole-filling options of `fair IN -o OUT` (flattened into its arguments).
+#[derive(Args, Debug, Clone)]
+pub struct FillArgs {
+    /// Fill the mesh's holes instead of fairing it: existing vertices stay bitwise
+    /// unchanged, new vertices and faces are appended.
+    #[arg(long)]
+    pub fill_holes: bool,
+    /// Fill only holes with at most N boundary edges.
+    #[arg(long, value_name = "N", requires = "fill_holes")]
+    pub max_hole_edges: Option<usize>,
+    /// Leave the largest boundary loop of each connected component open (the outer border
+    /// of a scanned disc).
+    #[arg(long, requires = "fill_holes")]
+    pub keep_largest_boundary: bool,
+    /// How the patch is faired.
+    #[arg(
+        long,
+        value_enum,
+        default_value_t = HoleFairingArg::Willmore,
+        requires = "fill_holes"
+    )]
+    pub hole_fairing: HoleFairingArg,
+    /// Pinched (bow-tie) boundary vertices where holes touch.
+    #[arg(long, value_enum, default_value_t = PinchedArg::Split, requires = "fill_holes")]
+    pub pinched: PinchedArg,
+}
+
+impl FillArgs {
+    /// The library options these arguments ask for.
+    pub fn options(&self) -> FillOptions {
+        FillOptions {
+            max_hole_edges: self.max_hole_edges,
+            keep_largest_boundary: self.keep_largest_boundary,
+            fairing: match self.hole_fairing {
+                HoleFairingArg::Willmore => HoleFairing::Willmore,
+                HoleFairingArg::WillmoreNormal => HoleFairing::WillmoreNormal,
+                HoleFairingArg::Biharmonic => HoleFairing::Biharmonic,
+                HoleFairingArg::None => HoleFairing::None,
+            },
+            pinched: match self.pinched {
+                PinchedArg::Split => PinchedPolicy::Split,
+                PinchedArg::Refuse => PinchedPolicy::Refuse,
+            },
+            ..FillOptions::default()
+        }
+    }
+}
+
+/// Fill the holes of an already loaded mesh (the pipeline step); warnings on stderr unless
+/// `quiet`.
+pub fn fill_step(mesh: &mut TriMesh, args: &FillArgs, quiet: bool) -> Result<FillReport> {
+    let report = fill_holes(mesh, &args.options())?;
+    if !quiet {
+        if !report.split_vertices.is_empty() {
+            eprintln!(
+                "fair: split {} pinched boundary vertex(es) into one vertex per fan (copies \
+                 appended)",
+                report.split_vertices.len()
+            );
+        }
+        for (i, h) in report.holes.iter().enumerate() {
+            if let Some(reason) = h.status.reason() {
+                eprintln!(
+                    "fair: hole {i} ({} edges, starting at vertex {}): {}: {reason}",
+                    h.loop_length,
+                    h.loop_vertices.first().copied().unwrap_or(0),
+                    h.status.name()
+                );
+            }
+            if let Some(note) = &h.fairing_note {
+                eprintln!("fair: hole {i}: {note}");
+            }
+        }
+    }
+    Ok(report)
+}
+
+/// `fair IN -o OUT --fill-holes [--json] [--quiet] [--overwrite]`: read, fill, write
+/// atomically, report. With `json` one object goes to stdout ([`FillReport::to_json`]:
+/// `holes_found`, `holes_filled`, `holes` with `loop_length`, `new_vertices`, `new_faces`,
+/// `energy_before`, `energy_after`, `seconds` and more per hole); otherwise a summary goes
+/// to stderr unless `quiet`.
+pub fn run_fill(
+    input: &Path,
+    output: &Path,
+    overwrite: bool,
+    json: bool,
+    quiet: bool,
+    args: &FillArgs,
+) -> Result<()> {
+    if !args.fill_holes {
+        return Err(Error::BadInput(
+            "run_fill called without --fill-holes".into(),
+        ));
+    }
+    check_output(input, output, overwrite)?;
+    let mut mesh = load(input, false, quiet)?;
+    let report = fill_step(&mut mesh, args, quiet || json)?;
+    write_mesh(output, &mesh)?;
+    if json {
+        print_json(&report.to_json());
+    } else if !quiet {
+        eprintln!(
+            "fair: filled {} of {} hole(s) ({}) in {:.3} s → {}",
+            report.holes_filled,
+            report.holes_found,
+            report.fairing.name(),
+            report.seconds,
+            output.display()
+        );
+        for h in report.holes.iter().filter(|h| h.status.is_filled()) {
+            eprintln!(
+                "fair:   loop {:>6} edges: {:>7} new vertices, {:>7} new faces, energy {:.6e} → \
+                 {:.6e}, min angle {:.1}°, {:.3} s",
+                h.loop_length,
+                h.new_vertices,
+                h.new_faces,
+                h.energy_before.unwrap_or(f64::NAN),
+                h.energy_after.unwrap_or(f64::NAN),
+                h.min_angle_deg.unwrap_or(f64::NAN),
+                h.seconds
+            );
+        }
+    }
+    Ok(())
+}
