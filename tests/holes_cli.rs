@@ -1,0 +1,73 @@
+//! `fair IN -o OUT --fill-holes` end to end. Ignored until `FairArgs` (src/bin/fair/flow.rs)
+//! flattens `fill::FillArgs` and dispatches to `fill::run_fill`; run with
+//! `cargo test --release --test holes_cli -- --ignored` once wired.
+
+use std::process::Command;
+
+fn fair() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fair"))
+}
+
+#[test]
+#[ignore = "waiting for FairArgs to flatten FillArgs (src/bin/fair/flow.rs)"]
+fn fill_holes_json_contract_and_exit_codes() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("cap.obj");
+    let output = dir.path().join("filled.obj");
+    let status = fair()
+        .args(["scene", "sphere-cap", "--level", "4", "-o"])
+        .arg(&input)
+        .status()
+        .unwrap();
+    assert!(status.success());
+
+    let out = fair()
+        .arg(&input)
+        .arg("-o")
+        .arg(&output)
+        .args(["--fill-holes", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    assert_eq!(v["holes_found"], 1);
+    assert_eq!(v["holes_filled"], 1);
+    let h = &v["holes"][0];
+    for key in [
+        "loop_length",
+        "new_vertices",
+        "new_faces",
+        "energy_before",
+        "energy_after",
+        "seconds",
+    ] {
+        assert!(h.get(key).is_some_and(|x| !x.is_null()), "missing {key}");
+    }
+    let filled = fair::io::read_mesh(&output).unwrap().mesh;
+    let t = fair::mesh::Topology::build(&filled);
+    assert!(t.is_closed() && t.is_manifold());
+
+    // Options that need --fill-holes are usage errors without it.
+    let out = fair()
+        .arg(&input)
+        .arg("-o")
+        .arg(&output)
+        .args(["--max-hole-edges", "10"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+
+    // --pinched refuse on a mesh without pinched vertices is fine; a missing input is 2.
+    let out = fair()
+        .arg(dir.path().join("missing.obj"))
+        .arg("-o")
+        .arg(&output)
+        .arg("--fill-holes")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
