@@ -1,11 +1,16 @@
 //! Measurements that decided the fairing defaults (ignored by default; they print tables):
 //!
+//!     FAIR_TEST_MESHES=../shared/meshes \
 //!     cargo test --release --test flow_measure -- --ignored --nocapture --test-threads 1
 //!
-//! Denoising on a regular (I), jittered (J) and random-hull (R) sphere with ±1% radial
-//! noise: radial spread and volume change for a linear bi-Laplacian step alone, the
-//! nonlinear W_cot flow alone, and the linear step followed by the flow, at several
-//! smoothing lengths; and how far each recipe moves the noise-free sphere.
+//! * `denoising_recipes`: on a regular (I), jittered (J) and random-hull (R) sphere with ±1%
+//!   radial noise, radial spread and volume change for a linear bi-Laplacian step alone, the
+//!   nonlinear W_cot flow alone, and the linear step followed by the flow, at several
+//!   smoothing lengths; and how far each recipe moves the noise-free sphere;
+//! * `longer_smoothing_lengths`: where the R mesh saturates, and what volume costs;
+//! * `linear_step_size`: the size of the linear step against the flow time, on the spheres
+//!   and on real meshes (with and without synthetic noise: how much real shape moves);
+//! * `cap_recovery`: convergence mode on the flattened-cap test of DESIGN §4.
 
 mod flow_common;
 
@@ -111,6 +116,14 @@ fn denoising_recipes() {
                 let (_, o) = run(&noisy, recipe, l, factor);
                 let (round, _) = run(&clean, recipe, l, factor);
                 let moved = max_displacement(&round, &clean);
+                // The default recipe meets the contract on the regular meshes.
+                if matches!(recipe, Recipe::LinearThenFlow)
+                    && factor == 1.0
+                    && l == 1.5
+                    && name != "R"
+                {
+                    assert!(s0 / o.spread >= 5.0 && o.volume_change.abs() < 0.01 && moved < 1e-3);
+                }
                 let time = match recipe {
                     Recipe::Linear => "τ_lin=(Lē)⁴".to_string(),
                     Recipe::Flow => format!("{factor}·(Lē)⁴"),
@@ -196,6 +209,7 @@ fn cap_recovery() {
                         .iter()
                         .map(|&v| (mesh.positions[v].norm() - 1.0).abs())
                         .fold(0.0, f64::max);
+                    assert!(err < 1e-3, "cap error {err:.2e}");
                     println!(
                         "| {name}{level} ({} free) | {linear} | {tol:.0e} | {err:.2e} | {} ({}) | {} | {:.2} |",
                         region.len(),
@@ -206,6 +220,117 @@ fn cap_recovery() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// Linear step with τ = (l_lin·ē)⁴ (if any), then the flow for time (l_flow·ē)⁴ (if any).
+fn run2(mesh: &TriMesh, l_lin: Option<f64>, l_flow: Option<f64>) -> (TriMesh, Outcome) {
+    let topology = Topology::build(mesh);
+    let constraints = Constraints::new(mesh, &topology);
+    let e = edge_length(mesh);
+    let length = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
+    let mut options = FlowOptions::for_scale(e, length);
+    let t_lin = l_lin.map(|l| (l * e).powi(4));
+    options.linear_step_tau = t_lin;
+    match l_flow {
+        Some(l) => options.max_flow_time = t_lin.unwrap_or(0.0) + (l * e).powi(4),
+        None => options.max_steps = 1,
+    }
+    let mut out = mesh.clone();
+    let mut energy = CotanWillmore::new(mesh, &topology).unwrap();
+    let mut flow = ImplicitFlow::new(mesh, &topology, &constraints, false).unwrap();
+    let report = flow
+        .run(
+            &mut out.positions,
+            &mut energy,
+            &options,
+            None,
+            &mut NoObserver,
+        )
+        .unwrap();
+    let outcome = Outcome {
+        spread: radial_spread(&out),
+        volume_change: out.signed_volume() / mesh.signed_volume() - 1.0,
+        steps: report.steps,
+        seconds: report.seconds,
+        min_angle: min_angle_deg(&out),
+    };
+    (out, outcome)
+}
+
+#[test]
+#[ignore = "measurement: size of the linear step vs the flow, spheres and real meshes"]
+fn linear_step_size() {
+    let variants: &[(Option<f64>, Option<f64>)] = &[
+        (Some(2.0), Some(2.0)),
+        (Some(1.5), Some(1.5)),
+        (Some(1.0), Some(2.0)),
+        (Some(1.0), Some(2.5)),
+        (Some(1.25), Some(2.0)),
+        (None, Some(2.0)),
+        (Some(1.0), None),
+    ];
+    let name = |v: &(Option<f64>, Option<f64>)| {
+        format!(
+            "linear {} + flow {}",
+            v.0.map_or("-".into(), |l| format!("({l}ē)⁴")),
+            v.1.map_or("-".into(), |l| format!("({l}ē)⁴"))
+        )
+    };
+    println!("| mesh | recipe | spread ratio | volume change | round sphere max move | steps |");
+    println!("|---|---|---|---|---|---|");
+    for (mname, clean) in meshes() {
+        let mut noisy = clean.clone();
+        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
+        let s0 = radial_spread(&noisy);
+        for v in variants {
+            let (_, o) = run2(&noisy, v.0, v.1);
+            let (round, _) = run2(&clean, v.0, v.1);
+            println!(
+                "| {mname} | {} | {:.1}× | {:+.4}% | {:.1e} | {} |",
+                name(v),
+                s0 / o.spread,
+                100.0 * o.volume_change,
+                max_displacement(&round, &clean),
+                o.steps
+            );
+        }
+    }
+    let Some(dir) = test_meshes_dir("linear_step_size") else {
+        return;
+    };
+    println!();
+    println!("| mesh | recipe | noisy: error RMS / ē (from 0.17) | volume change | clean mesh: normal move RMS / ē | volume change |");
+    println!("|---|---|---|---|---|---|");
+    for file in ["spot.obj", "fandisk.obj", "armadillo.obj", "rocker-arm.obj"] {
+        let clean = fair::io::read_mesh(&dir.join(file)).unwrap().mesh;
+        let e = edge_length(&clean);
+        let normals = clean.vertex_normals();
+        let mut noisy = clean.clone();
+        add_noise(&mut noisy, 0.3, NoiseKind::Normal, 4);
+        let normal_rms = |a: &TriMesh| {
+            (a.positions
+                .iter()
+                .zip(&clean.positions)
+                .zip(&normals)
+                .map(|((p, q), n)| (p - q).dot(n).powi(2))
+                .sum::<f64>()
+                / a.num_vertices() as f64)
+                .sqrt()
+                / e
+        };
+        for v in variants {
+            let (faired, o) = run2(&noisy, v.0, v.1);
+            let (moved, oc) = run2(&clean, v.0, v.1);
+            println!(
+                "| {file} | {} | {:.3} | {:+.3}% | {:.3} | {:+.3}% |",
+                name(v),
+                normal_rms(&faired),
+                100.0 * o.volume_change,
+                normal_rms(&moved),
+                100.0 * oc.volume_change
+            );
         }
     }
 }

@@ -11,7 +11,11 @@
 //! Both start with one linear implicit bi-Laplacian step `(M + τ·½SM⁻¹S) x = M x₀` with
 //! `τ = (L·ē)⁴` (DESIGN §4's measured recipe, confirmed by this crate's own measurements, see
 //! the README), kept only if it lowers the flow energy, and then run the nonlinear flow
-//! ([`ImplicitFlow`]) or L-BFGS ([`minimize_lbfgs`]).
+//! ([`ImplicitFlow`]) for another `(L·ē)⁴` (bounded) or to convergence. The linear step
+//! removes the edge-scale noise the nonlinear flow stalls on (sliver meshes) and shrinks
+//! curved features of radius ρ by about `2τ/ρ⁴`; the scale-invariant flow does not shrink
+//! but rounds; the two together kept the volume best on every mesh measured.
+//! [`Method::Lbfgs`] minimises the energy directly ([`minimize_lbfgs`]).
 
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
@@ -24,8 +28,12 @@ use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh};
 use std::time::Duration;
 
-/// Default smoothing length `L`, in mean edge lengths: flow time `(L·ē)⁴`.
-pub const DEFAULT_SMOOTHING_LENGTH: f64 = 2.0;
+/// Default smoothing length `L`, in mean edge lengths: linear step τ and flow time `(L·ē)⁴`
+/// each. Measured (README, `tests/flow_measure.rs`): on a ±1% noisy icosphere L5 it cuts
+/// the radial spread 7.2× with a volume change of 1e-6 and moves the round sphere by
+/// 1.3e-4 of its radius; L = 2 gives 9.6× but alters coarse real meshes twice as much
+/// (spot: volume −2.9% instead of −1.6%).
+pub const DEFAULT_SMOOTHING_LENGTH: f64 = 1.5;
 
 /// How much to fair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -90,7 +90,7 @@ pub struct FairArgs {
     #[arg(long, value_enum, default_value_t = LaplacianKind::Cotan)]
     pub laplacian: LaplacianKind,
     /// Bounded fairing: smoothing length L in mean edge lengths (flow time (L·ē)⁴ for the
-    /// linear step and again for the flow) [default: 2 unless --fix/--region is given, in
+    /// linear step and again for the flow) [default: 1.5 unless --fix/--region is given, in
     /// which case the flow runs to convergence].
     #[arg(long, value_name = "L", conflicts_with = "converge")]
     pub smoothing_length: Option<f64>,
