@@ -282,11 +282,10 @@ impl PatchMesh {
     }
 
     /// Flip edge (a, b) if that is legal and raises the smaller minimum angle of its two
-    /// triangles (its cosine drops by more than `margin`). Returns whether it flipped.
-    fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> bool {
-        let Some([f1, f2]) = self.interior_faces(a, b) else {
-            return false;
-        };
+    /// triangles (its cosine drops by more than `margin`). Returns the two opposite
+    /// vertices (the new edge) when it flipped.
+    fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> Option<(u32, u32)> {
+        let [f1, f2] = self.interior_faces(a, b)?;
         // Orient so that f1 holds a → b.
         let (f1, f2) = if self.has_halfedge(f1, a, b) {
             (f1, f2)
@@ -296,12 +295,12 @@ impl PatchMesh {
         let c = self.opposite(f1, a, b);
         let d = self.opposite(f2, a, b);
         if c == d || self.edge_taken(c, d) {
-            return false;
+            return None;
         }
         // Free vertices keep at least three faces.
         for v in [a, b] {
             if !self.is_fixed(v) && self.vertex_faces[v as usize].len() <= 3 {
-                return false;
+                return None;
             }
         }
         let old = [self.faces[f1 as usize], self.faces[f2 as usize]];
@@ -314,7 +313,7 @@ impl PatchMesh {
             .face_min_angle_cos(&new[0])
             .max(self.face_min_angle_cos(&new[1]));
         if after >= before - margin {
-            return false;
+            return None;
         }
         // No fold: the new normals agree with the old pair's.
         let reference = self.face_cross(&old[0]) + self.face_cross(&old[1]);
@@ -324,31 +323,38 @@ impl PatchMesh {
             d > 0.0 && n.dot(&reference) > 0.5 * d
         };
         if !cos_ok(&n0) || !cos_ok(&n1) {
-            return false;
+            return None;
         }
         self.remove_face(f1);
         self.remove_face(f2);
         self.add_face(new[0]);
         self.add_face(new[1]);
-        true
+        Some((c, d))
     }
 
-    /// Angle-improving flips over all interior edges until none applies (bounded passes).
-    pub fn relax(&mut self, max_passes: usize) -> usize {
-        let mut total = 0;
-        for _ in 0..max_passes {
-            let mut flipped = 0;
-            for (a, b) in self.interior_edges() {
-                if self.flip_if_better(a, b, 1e-9) {
-                    flipped += 1;
-                }
-            }
-            total += flipped;
-            if flipped == 0 {
+    /// Angle-improving flips over all interior edges until none applies. Returns the
+    /// number of flips.
+    pub fn relax(&mut self) -> usize {
+        let edges = self.interior_edges();
+        self.relax_from(edges)
+    }
+
+    /// Angle-improving flips starting from the edges `work`; after a flip the four outer
+    /// edges of its quadrilateral are checked again. Every flip raises the smaller minimum
+    /// angle of its pair, and the total is capped, so it terminates.
+    fn relax_from(&mut self, mut work: Vec<(u32, u32)>) -> usize {
+        let cap = 20 * (self.edge_faces.len() + work.len()) + 100;
+        let mut flips = 0;
+        while let Some((a, b)) = work.pop() {
+            if flips >= cap {
                 break;
             }
+            if let Some((c, d)) = self.flip_if_better(a, b, 1e-9) {
+                flips += 1;
+                work.extend_from_slice(&[(a, c), (c, b), (b, d), (d, a)]);
+            }
         }
-        total
+        flips
     }
 
     /// Liepa's density control (see the module documentation).
@@ -382,17 +388,14 @@ impl PatchMesh {
                 self.add_face([a, b, v]);
                 self.add_face([b, cc, v]);
                 self.add_face([cc, a, v]);
-                for (x, y) in [(a, b), (b, cc), (cc, a)] {
-                    self.flip_if_better(x, y, 1e-9);
-                }
+                self.relax_from(vec![(a, b), (b, cc), (cc, a)]);
                 split_any = true;
             }
             if !split_any {
                 break;
             }
-            self.relax(8);
         }
-        self.relax(16);
+        self.relax();
     }
 
     /// Split the interior edge (a, b) at its midpoint.
@@ -587,9 +590,9 @@ impl PatchMesh {
                     }
                 }
             }
-            self.relax(8);
+            self.relax();
             self.tangential_smooth(3, 0.5);
-            self.relax(8);
+            self.relax();
         }
     }
 
