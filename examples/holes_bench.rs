@@ -50,18 +50,28 @@ fn print_rows(rows: &[Row]) {
 /// surface.
 fn run(
     scene: &str,
-    mut mesh: TriMesh,
+    input: TriMesh,
     fairing: HoleFairing,
     error: Option<&dyn Fn(&fair::Vec3) -> f64>,
+    repeats: usize,
 ) -> Row {
-    let before = mesh.num_vertices();
+    let before = input.num_vertices();
     let options = FillOptions {
         fairing,
         ..Default::default()
     };
-    let t = Instant::now();
-    let report = fill_holes(&mut mesh, &options).expect("fill");
-    let seconds = t.elapsed().as_secs_f64();
+    // Best of `repeats` runs (the machine is shared).
+    let mut best = f64::INFINITY;
+    let mut result = None;
+    for _ in 0..repeats.max(1) {
+        let mut mesh = input.clone();
+        let t = Instant::now();
+        let report = fill_holes(&mut mesh, &options).expect("fill");
+        best = best.min(t.elapsed().as_secs_f64());
+        result = Some((mesh, report));
+    }
+    let (mesh, report) = result.expect("one run");
+    let seconds = best;
     let topo = Topology::build(&mesh);
     let errs: Vec<f64> = match error {
         Some(e) => mesh.positions[before..].iter().map(e).collect(),
@@ -100,6 +110,7 @@ fn main() {
                 mesh,
                 fairing,
                 Some(&sphere_err),
+                if level <= 6 { 3 } else { 1 },
             ));
         }
     }
@@ -110,7 +121,7 @@ fn main() {
                 match fair::io::read_mesh(&path) {
                     Ok(read) => {
                         for fairing in [HoleFairing::Willmore, HoleFairing::Biharmonic] {
-                            rows.push(run("stanford bunny", read.mesh.clone(), fairing, None));
+                            rows.push(run("stanford bunny", read.mesh.clone(), fairing, None, 3));
                         }
                     }
                     Err(e) => eprintln!("bunny: {e}"),
@@ -135,7 +146,18 @@ fn main() {
             mesh,
             HoleFairing::Willmore,
             Some(&torus_err),
+            1,
         ));
     }
     print_rows(&rows);
+    println!();
+    println!(
+        "Reference (issue 5, this machine, same sphere caps): CGAL 5.5 \
+         triangulate_refine_and_fair_hole (biharmonic) max error 0.051 / 0.045 / 0.043 at \
+         L4 / L5 / L6 (RMS ≈ 0.02), 7 / 30 / 142 ms, min angle 16° / 15° / 7°; libigl \
+         biharmonic 0.036–0.046; MeshLab close holes 0.31 (flat)."
+    );
+    if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
+        println!("Load average during the run: {}", load.trim());
+    }
 }

@@ -17,9 +17,16 @@
 //!    patch (split, collapse, flip, tangential smoothing). The loop's edges and vertices are
 //!    never changed.
 //! 4. [`fair_patch`]: the new vertices are free, all others held, on a local submesh (the
-//!    patch plus the rings of held faces its energy needs); the result is written back.
-//!    Existing vertices stay bitwise unchanged and in order; new vertices are appended.
-//! 5. [`fill`]: the whole pipeline with a per-hole report, holes filled in parallel.
+//!    patch plus two rings of held mesh faces: the cotan energy of a loop vertex needs its
+//!    full one-ring); the result is written back. Existing vertices stay bitwise unchanged
+//!    and in order; new vertices are appended. The default fairing minimises the cotan
+//!    Willmore energy with the crate's implicit flow ([`crate::flow::fair`]) to
+//!    convergence, from the linear bi-Laplacian solution, falling back to
+//!    [`willmore`]'s normal-only flow where the free tangential motion degenerates
+//!    triangles; the linear bi-Laplacian `(S M⁻¹ S) x = 0` is the documented baseline.
+//! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's topology is built
+//!    once (again only after splitting pinched vertices); holes are independent and
+//!    filled in parallel (rayon), each touching only its own neighbourhood.
 
 pub mod fair_patch;
 pub mod fill;
