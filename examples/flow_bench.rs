@@ -8,7 +8,9 @@
 //! S and M and filling `M + τB`, a numeric Cholesky factorisation, and a solve for three
 //! right-hand sides. The classical step = computing S, M and `S M⁻¹ S x` and filling the
 //! matrix, a numeric factorisation, and a solve. The symbolic analysis is shared and done
-//! once. `--quick` stops at 40k vertices; `--parallel` lets faer use rayon.
+//! once. Each phase is timed per step and the minimum over 4–6 steps is printed (robust
+//! against other load on the machine). `--quick` stops at 40k vertices; `--parallel` lets
+//! faer use rayon.
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver, PhaseTimings};
@@ -17,10 +19,6 @@ use fair::mesh::Topology;
 use fair::scenes::{add_noise, icosphere, NoiseKind};
 use fair::Vec3;
 use std::time::Instant;
-
-fn per(t: f64, k: usize) -> f64 {
-    t / k.max(1) as f64
-}
 
 fn main() -> fair::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -47,47 +45,61 @@ fn main() -> fair::Result<()> {
         let setup = t.elapsed().as_secs_f64();
         let symbolic = flow.timings().symbolic_factorization;
         let mut energy = CotanWillmore::new(&mesh, &topology)?;
-        let steps = if level >= 7 { 3 } else { 5 };
+        let steps = if level >= 7 { 4 } else { 6 };
 
-        // Flow steps at a fixed, moderate τ (growth 1, no linear step).
+        // Flow steps at a fixed, moderate τ (growth 1, no linear step), one step per run so
+        // each phase can be timed per step; the minimum over the steps is reported (robust
+        // against other load on the machine).
         let mut options = FlowOptions::for_scale(edge, 1.0);
         options.tau0 = 4.0 * edge.powi(4);
         options.tau_growth = 1.0;
-        options.max_steps = steps;
+        options.max_steps = 1;
         options.rel_tol = 0.0;
         let mut x = mesh.positions.clone();
-        let report = flow.run(&mut x, &mut energy, &options, None, &mut NoObserver)?;
-        let k = report.steps;
-        let ft = report.timings;
-        let flow_step = per(
-            ft.energy_and_gradient + ft.assembly + ft.numeric_factorization + ft.solve,
-            k,
-        );
-
-        // Classical linear steps on the same solver.
-        let before: PhaseTimings = flow.timings();
+        let (e0, mut e1, mut rejected) = (energy.value(&x), 0.0, 0);
+        let mut best = [f64::INFINITY; 4];
         let mut out = vec![Vec3::zeros(); n];
         let tau = 2.0 * options.tau0; // (M + τ S M⁻¹ S) = (M + 2τ·½ S M⁻¹ S)
+        let mut classical_best = [f64::INFINITY; 3];
+        // Flow and classical steps alternate, so both see the same machine load.
         for _ in 0..steps {
+            let report = flow.run(&mut x, &mut energy, &options, None, &mut NoObserver)?;
+            let t = report.timings;
+            for (b, v) in best.iter_mut().zip([
+                t.energy_and_gradient,
+                t.assembly,
+                t.numeric_factorization,
+                t.solve,
+            ]) {
+                *b = b.min(v);
+            }
+            e1 = report.final_energy;
+            rejected += report.rejected_steps;
+
+            // One classical linear step on the same solver.
+            let before: PhaseTimings = flow.timings();
             flow.linear_step(&mesh.positions, tau, &mut out)?;
+            let after = flow.timings();
+            for (b, v) in classical_best.iter_mut().zip([
+                after.assembly - before.assembly,
+                after.numeric_factorization - before.numeric_factorization,
+                after.solve - before.solve,
+            ]) {
+                *b = b.min(v);
+            }
         }
-        let after = flow.timings();
-        let ca = per(after.assembly - before.assembly, steps);
-        let cn = per(
-            after.numeric_factorization - before.numeric_factorization,
-            steps,
-        );
-        let cs = per(after.solve - before.solve, steps);
+        let flow_step: f64 = best.iter().sum();
+        let [ca, cn, cs] = classical_best;
         let classical = ca + cn + cs;
         println!(
             "| {n} | {} | {} | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.3} s | {:.2}× |",
             flow.matrix_nnz(),
             flow.factor_nnz(),
             symbolic,
-            per(ft.energy_and_gradient, k),
-            per(ft.assembly, k),
-            per(ft.numeric_factorization, k),
-            per(ft.solve, k),
+            best[0],
+            best[1],
+            best[2],
+            best[3],
             flow_step,
             ca,
             cn,
@@ -96,8 +108,7 @@ fn main() -> fair::Result<()> {
             flow_step / classical
         );
         eprintln!(
-            "  ({n} vertices: setup incl. symbolic {setup:.3} s; {k} flow steps, {} rejected, energy {:.4} -> {:.4})",
-            report.rejected_steps, report.initial_energy, report.final_energy
+            "  ({n} vertices: setup incl. symbolic {setup:.3} s; {steps} flow steps, {rejected} rejected, energy {e0:.4} -> {e1:.4})"
         );
     }
     Ok(())
