@@ -59,6 +59,10 @@ fn log_plot_and_json_follow_their_contracts() {
     }
     assert!(json["final_energy"].as_f64().unwrap() < json["initial_energy"].as_f64().unwrap());
     assert_eq!(json["stop_reason"], "flow_time");
+    // The monitored figure is the consistent W_h by default, with its radius reported.
+    assert_eq!(json["laplacian"], "hp");
+    assert!(json["radius"].as_f64().unwrap() > 0.0);
+    assert_ne!(json["initial_willmore_energy"], json["initial_energy"]);
     let steps = json["steps"].as_u64().unwrap() as usize;
     assert_eq!(
         steps,
@@ -247,7 +251,7 @@ fn region_runs_to_convergence_and_lbfgs_reports_the_same_way() {
     let region_path = dir.path().join("region.txt");
     std::fs::write(&region_path, region).unwrap();
     let out = dir.path().join("out.ply");
-    for method in ["implicit", "lbfgs"] {
+    for (method, laplacian) in [("implicit", "hp-sym"), ("lbfgs", "cotan")] {
         let o = fair(&[
             s(&input),
             "-o",
@@ -259,11 +263,16 @@ fn region_runs_to_convergence_and_lbfgs_reports_the_same_way() {
             method,
             "--steps",
             "400",
+            "--laplacian",
+            laplacian,
+            "--radius",
+            "0.3",
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(json["bounded"], false, "a region runs to convergence");
         assert_eq!(json["stop_reason"], "converged", "{method}: {json}");
+        assert_eq!(json["laplacian"], laplacian);
         assert!(json["final_energy"].as_f64().unwrap() <= json["initial_energy"].as_f64().unwrap());
     }
 }

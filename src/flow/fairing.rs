@@ -221,15 +221,18 @@ pub fn fair(
     Ok((report, plan))
 }
 
-/// Fair `mesh` with every default: the cotan Willmore energy (monitored too), boundary and
+/// Fair `mesh` with every default: the cotan Willmore energy as the flow energy, the
+/// consistent `W_h` (`hp`, default radius rule) as the monitored energy, boundary and
 /// unreferenced vertices held, [`FairingOptions::default`]. Non-manifold meshes are refused.
 pub fn fair_default(mesh: &mut TriMesh) -> Result<FlowReport> {
+    use crate::energy::willmore::WillmoreOptions;
+    use crate::operators::laplacian::LaplacianKind;
     let topology = Topology::build(mesh);
     topology.require_manifold("fairing")?;
     let constraints = Constraints::new(mesh, &topology);
     let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
-    let mut monitor_energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
-    let mut monitor = |x: &[crate::Vec3]| monitor_energy.value(x);
+    let mut monitor =
+        super::consistent::ConsistentMonitor::new(mesh, WillmoreOptions::new(LaplacianKind::Hp))?;
     let (report, _) = fair(
         mesh,
         &topology,

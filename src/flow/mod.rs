@@ -2,7 +2,8 @@
 //!
 //! * [`energy`]: the [`FlowEnergy`] trait (value; value and gradient into a caller's
 //!   buffer) that any minimised energy implements, [`WeightedSum`] for mixed energies, and
-//!   the [`MonitorEnergy`] hook for the monitored consistent `W_h`;
+//!   the [`MonitorEnergy`] hook for the monitored figure;
+//! * [`consistent`]: [`ConsistentMonitor`], the consistent `W_h` as that monitored figure;
 //! * [`implicit`]: [`ImplicitFlow`], the flow `(M + τB) Δ = −τ g` with `B = ½ S W M⁻¹ S`,
 //!   and the linear bi-Laplacian step;
 //! * [`system`] (internal): the step matrix on the free vertices with a fixed pattern;
@@ -14,6 +15,7 @@
 //! * [`lbfgs`]: the same energy with argmin's L-BFGS and More–Thuente;
 //! * [`fairing`]: scale-aware defaults (bounded fairing vs convergence) and [`fair`].
 
+pub mod consistent;
 pub mod constraints;
 pub mod energy;
 pub mod fairing;
@@ -25,6 +27,7 @@ pub mod solver;
 pub mod step_control;
 mod system;
 
+pub use consistent::ConsistentMonitor;
 pub use constraints::{parse_vertex_list, read_vertex_list, Constraints};
 pub use energy::{FlowEnergy, MonitorEnergy, WeightedSum};
 pub use fairing::{fair, fair_default, plan_fairing, Extent, FairingOptions, FairingPlan, Method};

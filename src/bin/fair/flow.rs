@@ -3,15 +3,18 @@
 //! progress bar on stderr.
 
 use super::common::{check_output, load, print_json};
+use super::radius_args::RadiusArgs;
 use clap::{Args, ValueEnum};
 use fair::energy::cotan_willmore::CotanWillmore;
+use fair::energy::willmore::WillmoreOptions;
 use fair::flow::{
-    fair as run_fairing, read_vertex_list, Constraints, Extent, FairingOptions, FairingPlan,
-    FlowObserver, FlowReport, Method, MonitorEnergy, StepRecord, CSV_HEADER,
+    fair as run_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent, FairingOptions,
+    FairingPlan, FlowObserver, FlowReport, Method, MonitorEnergy, StepRecord, CSV_HEADER,
 };
 use fair::io::{write_atomically, write_mesh};
 use fair::mesh::Topology;
-use fair::{Error, Result, Vec3};
+use fair::operators::laplacian::LaplacianKind as OperatorKind;
+use fair::{Error, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::ops::ControlFlow;
@@ -32,14 +35,25 @@ pub enum EnergyKind {
 /// The operator of the monitored `willmore_energy` (and of W_h in `--energy hp|mixed`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum LaplacianKind {
-    /// Strongly consistent L = −ΦS (not wired into the flow yet).
+    /// Hildebrandt–Polthier L = −ΦS with r-local extrinsic hats (the consistent W_h).
     Hp,
-    /// Symmetric variant −½(Φ+Φᵀ)S (not wired into the flow yet).
+    /// The symmetric variant L = −½(Φ+Φᵀ)S.
     HpSym,
-    /// Classical cotan −M⁻¹S: the monitored figure is W_cot.
+    /// The cotan Laplacian −M⁻¹S.
     Cotan,
-    /// Belkin–Sun–Wang mesh Laplacian (not wired into the flow yet).
+    /// The Belkin–Sun–Wang mesh Laplacian (heat kernel, default heat parameter).
     Belkin,
+}
+
+impl From<LaplacianKind> for OperatorKind {
+    fn from(k: LaplacianKind) -> Self {
+        match k {
+            LaplacianKind::Hp => OperatorKind::Hp,
+            LaplacianKind::HpSym => OperatorKind::HpSym,
+            LaplacianKind::Cotan => OperatorKind::Cotan,
+            LaplacianKind::Belkin => OperatorKind::Belkin,
+        }
+    }
 }
 
 /// The minimiser.
@@ -83,12 +97,12 @@ pub struct FairArgs {
     /// The energy the flow minimises.
     #[arg(long, value_enum, default_value_t = EnergyKind::Cotan)]
     pub energy: EnergyKind,
-    /// Operator of the monitored willmore_energy.
-    // TODO(issue 3): default to `hp` once W_h is available, and flatten
-    // `radius_args::RadiusArgs` here (the radius flags) once src/bin/fair/radius_args.rs is
-    // in git.
-    #[arg(long, value_enum, default_value_t = LaplacianKind::Cotan)]
+    /// Operator of the monitored willmore_energy (W_h); its radius is fixed on the input and
+    /// then follows the surface's size (r ∝ √area), so the figure stays scale invariant.
+    #[arg(long, value_enum, default_value_t = LaplacianKind::Hp)]
     pub laplacian: LaplacianKind,
+    #[command(flatten)]
+    pub radius: RadiusArgs,
     /// Bounded fairing: smoothing length L in mean edge lengths (flow time (L·ē)⁴ for the
     /// linear step and again for the flow) [default: 1.5 unless --fix/--region is given, in
     /// which case the flow runs to convergence].
@@ -210,13 +224,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
             ))
         }
     }
-    if args.laplacian != LaplacianKind::Cotan {
-        return Err(Error::BadInput(
-            "--laplacian hp|hp-sym|belkin: the consistent operators are not wired into the flow \
-             yet; use --laplacian cotan (the monitored willmore_energy is then W_cot)"
-                .into(),
-        ));
-    }
+    let radius_rule = args.radius.rule()?;
 
     let mut mesh = load(input, false, args.quiet)?;
     let topology = Topology::build(&mesh);
@@ -237,10 +245,22 @@ pub fn run(args: &FairArgs) -> Result<()> {
 
     let mut energy = CotanWillmore::new(&mesh, &topology)?;
     let vertices_used = energy.vertices_used();
-    // The monitored willmore_energy. This is the hook for the consistent W_h (issue 3):
-    // replace this closure by one evaluating W_h with the chosen operator and radius.
-    let mut monitor_energy = CotanWillmore::new(&mesh, &topology)?;
-    let mut monitor = |x: &[Vec3]| monitor_energy.value(x);
+    // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
+    let mut monitor = ConsistentMonitor::new(
+        &mesh,
+        WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule),
+    )?;
+    let monitor_info = MonitorInfo {
+        radius: monitor.initial().curvature.radius,
+        vertices_used: monitor.initial().curvature.vertices_used,
+        vertices_left_out: monitor.initial().vertices_left_out(),
+    };
+    if !args.quiet && monitor_info.vertices_left_out > 0 {
+        eprintln!(
+            "fair: note: {} vertices near the boundary are left out of the monitored W_h (their hats reach the boundary)",
+            monitor_info.vertices_left_out
+        );
+    }
 
     let options = FairingOptions {
         extent: if args.converge {
@@ -309,11 +329,19 @@ pub fn run(args: &FairArgs) -> Result<()> {
             &plan,
             vertices_used,
             &constraints,
+            &monitor_info,
         ));
     } else if !args.quiet {
         print_summary(output, &report, &plan);
     }
     Ok(())
+}
+
+/// What the JSON says about the monitored energy.
+struct MonitorInfo {
+    radius: Option<f64>,
+    vertices_used: usize,
+    vertices_left_out: usize,
 }
 
 fn summary_json(
@@ -322,7 +350,9 @@ fn summary_json(
     plan: &FairingPlan,
     vertices_used: usize,
     constraints: &Constraints,
+    monitor: &MonitorInfo,
 ) -> serde_json::Value {
+    let laplacian: OperatorKind = args.laplacian.into();
     json!({
         "initial_energy": report.initial_energy,
         "final_energy": report.final_energy,
@@ -334,7 +364,11 @@ fn summary_json(
         "seconds": report.seconds,
         "stop_reason": report.stop_reason.as_str(),
         "energy": "cotan",
-        "laplacian": "cotan",
+        "laplacian": laplacian.name(),
+        "radius": if laplacian.uses_hats() { monitor.radius } else { None },
+        "radius_rule": args.radius.describe(),
+        "willmore_vertices_used": monitor.vertices_used,
+        "willmore_vertices_left_out": monitor.vertices_left_out,
         "method": match plan.method { Method::Implicit => "implicit", Method::Lbfgs => "lbfgs" },
         "bounded": plan.bounded,
         "flow_time": report.flow_time,
