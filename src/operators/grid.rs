@@ -157,9 +157,10 @@ pub struct PointGrid {
     zs: Vec<f64>,
 }
 
-/// How many grid cells span one query radius. Measured on icospheres with hundreds to
-/// thousands of neighbours per query (see `examples/operators_bench.rs`): 2 visits about
-/// 30% fewer candidates than 1 at a little more loop overhead.
+/// How many grid cells span one query radius. On icospheres with hundreds to thousands of
+/// neighbours per query (`examples/operators_bench.rs`), the candidates visited per hit
+/// were 3.4 / 2.1 / 1.84 / 1.70 with 1 / 2 / 3 / 4 cells per radius; 3 was fastest
+/// overall (more cells mean more, shorter runs).
 pub const CELLS_PER_RADIUS: f64 = 3.0;
 
 impl PointGrid {

@@ -82,6 +82,11 @@ pub struct EnergyArgs {
     /// Belkin: an absolute heat parameter t instead of the rule.
     #[arg(long, value_name = "T", conflicts_with_all = ["heat_exponent", "heat_scale"])]
     pub heat_t: Option<f64>,
+    /// Belkin: t = 0.075·r² with r the hat radius (the Gaussian then has the hat's second
+    /// moment; far cheaper and, measured on tori and spheres, far more accurate than the
+    /// rate-optimal t = h^{2/5}, whose kernel spans most of the mesh).
+    #[arg(long, conflicts_with_all = ["heat_exponent", "heat_scale", "heat_t"])]
+    pub heat_match_hat: bool,
     /// Write 𝐇 and H per vertex as CSV: `vertex,hx,hy,hz,mean_curvature`.
     #[arg(long, value_name = "FILE.csv")]
     pub curvature_out: Option<PathBuf>,
@@ -104,6 +109,7 @@ impl EnergyArgs {
         let radius = self.radius.rule()?;
         let heat = match self.heat_t {
             Some(t) => HeatTime::Absolute(t),
+            None if self.heat_match_hat => HeatTime::MatchHat,
             None => HeatTime::Scaled {
                 exponent: self.heat_exponent,
                 scale: self.heat_scale,
