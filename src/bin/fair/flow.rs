@@ -241,6 +241,9 @@ pub fn run(args: &FairArgs) -> Result<()> {
     }
     if args.fixed_rings > 0 {
         constraints.hold_rings_near_boundary(&topology, args.fixed_rings);
+        if topology.is_closed() && !args.quiet {
+            eprintln!("fair: note: the mesh has no boundary; --fixed-rings has no effect");
+        }
     }
 
     let mut energy = CotanWillmore::new(&mesh, &topology)?;
@@ -290,10 +293,15 @@ pub fn run(args: &FairArgs) -> Result<()> {
     } else {
         let bar =
             ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::stderr());
+        // A bounded run ends on its flow time long before the step limit, so no bar to fill:
+        // step count, energy and τ.
         bar.set_style(
-            ProgressStyle::with_template("fair: step {pos}/{len} {msg} [{elapsed}]")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            ProgressStyle::with_template(
+                "fair: {spinner} step {pos} (at most {len})  {msg}  [{elapsed}]",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
         );
+        bar.enable_steady_tick(Duration::from_millis(200));
         bar
     };
     let mut observer = CliObserver {
