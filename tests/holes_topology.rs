@@ -22,8 +22,8 @@ fn torus_distance(p: &Vec3) -> f64 {
 #[test]
 fn torus_with_hole_becomes_closed_genus_one() {
     let params = TorusParams {
-        nu: 96,
-        nv: 48,
+        nu: 128,
+        nv: 64,
         ..Default::default()
     };
     let before = scenes::torus_with_hole(&params, 0.8);
@@ -52,7 +52,9 @@ fn torus_with_hole_becomes_closed_genus_one() {
         report.holes[0].new_vertices, report.holes[0].min_angle_deg
     );
     assert!(max < 5e-3, "new vertices up to {max} off the torus");
-    assert!(max < max_b, "willmore {max} vs biharmonic {max_b}");
+    // Measured: 2.5e-3 vs 2.0e-2 here; the Willmore error shrinks under refinement
+    // (1.3e-2, 4.6e-3, 2.5e-3, 1.6e-3 at 64, 96, 128, 192 segments), the biharmonic does not.
+    assert!(5.0 * max < max_b, "willmore {max} vs biharmonic {max_b}");
 }
 
 #[test]

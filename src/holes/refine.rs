@@ -10,7 +10,8 @@
 //! * [`PatchMesh::remesh`]: isotropic remeshing (Botsch & Kobbelt 2004) to the target
 //!   sizes: split edges longer than 4/3 of their target, collapse edges shorter than 4/5,
 //!   flip edges where that raises the smaller of the two triangles' minimum angles, and
-//!   move free vertices towards the centroid of their neighbours in their tangent plane.
+//!   move free vertices towards the area-weighted centroid of their triangles in their
+//!   tangent plane.
 //!   Run after a first fairing, on the smooth surface, it gives well-shaped triangles
 //!   (minimum angle ≥ 20° on smooth holes).
 //!
@@ -345,7 +346,11 @@ impl PatchMesh {
     fn relax_from(&mut self, mut work: Vec<(u32, u32)>) -> usize {
         let cap = 20 * (self.edge_faces.len() + work.len()) + 100;
         let mut flips = 0;
-        while let Some((a, b)) = work.pop() {
+        // First in, first out: sweep the seed edges in order before revisiting.
+        let mut head = 0;
+        while head < work.len() {
+            let (a, b) = work[head];
+            head += 1;
             if flips >= cap {
                 break;
             }
@@ -530,18 +535,30 @@ impl PatchMesh {
         }
     }
 
-    /// Move free vertices towards the mean of their neighbours, within their tangent
-    /// planes (Jacobi sweeps with step `lambda`).
+    /// Move free vertices towards the area-weighted centroid of their triangles, within
+    /// their tangent planes (Jacobi sweeps with step `lambda`).
     pub fn tangential_smooth(&mut self, sweeps: usize, lambda: f64) {
         for _ in 0..sweeps {
             let updates: Vec<(usize, Vec3)> = (self.num_fixed..self.positions.len())
                 .filter(|&v| self.vertex_alive[v] && !self.vertex_faces[v].is_empty())
                 .map(|v| {
-                    let nb = self.neighbours(v as u32);
-                    let mean = nb
-                        .iter()
-                        .fold(Vec3::zeros(), |s, &w| s + self.positions[w as usize])
-                        / nb.len() as f64;
+                    // Area-weighted centroid of the incident triangles' centroids.
+                    let (mut mean, mut weight) = (Vec3::zeros(), 0.0);
+                    for &f in &self.vertex_faces[v] {
+                        let face = self.faces[f as usize];
+                        let area = 0.5 * self.face_cross(&face).norm();
+                        let centroid = (self.positions[face[0] as usize]
+                            + self.positions[face[1] as usize]
+                            + self.positions[face[2] as usize])
+                            / 3.0;
+                        mean += centroid * area;
+                        weight += area;
+                    }
+                    let mean = if weight > 0.0 {
+                        mean / weight
+                    } else {
+                        self.positions[v]
+                    };
                     let n = self.vertex_normal(v as u32);
                     let d = mean - self.positions[v];
                     (v, self.positions[v] + lambda * (d - n * n.dot(&d)))
