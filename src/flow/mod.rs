@@ -6,7 +6,7 @@
 //! * [`consistent`]: [`ConsistentMonitor`], the consistent `W_h` as that monitored figure;
 //! * [`implicit`]: [`ImplicitFlow`], the flow `(M + τB) Δ = −τ g` with `B = ½ S W M⁻¹ S`,
 //!   and the linear bi-Laplacian step;
-//! * [`system`] (internal): the step matrix on the free vertices with a fixed pattern;
+//! * `system` (internal): the step matrix on the free vertices with a fixed pattern;
 //! * [`solver`]: faer's sparse Cholesky, symbolic analysis once, numeric per step;
 //! * [`step_control`]: Armijo test, τ growth and shrink;
 //! * [`constraints`]: held vertices (boundary, lists, regions, rings) and vertex-list files;
