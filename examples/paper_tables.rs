@@ -621,7 +621,8 @@ fn table2(levels: &[usize], budget_pairs: f64, jitter: f64) {
         let mut h_level = 0.0;
         let mut row = Vec::new();
         for (k, (_, o, cost)) in settings.iter().enumerate() {
-            // Rough pair count: n × neighbours (area 8π²R ρ... ≈ 79 for R=2, ρ=1).
+            // Rough pair count: n × neighbours (the torus area 4π²Rρ ≈ 79); cost 0 marks the
+            // one-ring operator, a negative cost the all-pairs heat kernel.
             let hh = torus_grid_h(2 * nv, nv);
             let support = match k {
                 2 | 3 => hh.sqrt(),
@@ -629,6 +630,8 @@ fn table2(levels: &[usize], budget_pairs: f64, jitter: f64) {
             };
             let pairs = if *cost < 0.0 {
                 (n as f64) * (n as f64)
+            } else if *cost == 0.0 {
+                7.0 * n as f64
             } else {
                 n as f64 * (n as f64 / 79.0) * PI * support * support * cost.max(1.0)
             };

@@ -366,6 +366,10 @@ impl PointGrid {
 
     /// [`PointGrid::kernel_sum`] for every grid point as the centre, in parallel; results in
     /// slot order. Uses the widest vector loop the processor has ([`SimdLevel::detect`]).
+    ///
+    /// Measured alternative, not kept: a pass over unordered pairs (w_sj = w_js, each pair
+    /// once, scattering into per-thread buffers) halves the distance and square-root work
+    /// but was 1.4× slower with four columns: the loop is bound by loads, not by `sqrt`.
     pub fn kernel_sums_all<K: RadialKernel, const N: usize>(
         &self,
         kernel: &K,
