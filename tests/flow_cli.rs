@@ -216,6 +216,11 @@ fn bad_input_is_refused_with_exit_code_2() {
     let o = fair(&[s(&input), "-o", s(&input)]);
     assert_eq!(o.status.code(), Some(2));
 
+    // Whole-mesh fairing options do not combine with hole filling.
+    let o = fair(&[s(&input), "-o", s(&out), "--fill-holes", "--log", "x.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--log"));
+
     // Energies that need W_h's gradient are not available yet.
     let o = fair(&[s(&input), "-o", s(&out), "--energy", "hp"]);
     assert_eq!(o.status.code(), Some(2));

@@ -3,6 +3,7 @@
 //! progress bar on stderr.
 
 use super::common::{check_output, load, print_json};
+use super::fill::{run_fill, FillArgs};
 use super::radius_args::RadiusArgs;
 use clap::{Args, ValueEnum};
 use fair::energy::cotan_willmore::CotanWillmore;
@@ -142,6 +143,9 @@ pub struct FairArgs {
     /// Allow the output to replace the input file.
     #[arg(long)]
     pub overwrite: bool,
+    /// Hole filling (`--fill-holes` fills holes instead of fairing the whole mesh).
+    #[command(flatten)]
+    pub fill: FillArgs,
 }
 
 /// Shows progress on stderr and keeps every record for the log and plot.
@@ -169,6 +173,31 @@ pub fn run(args: &FairArgs) -> Result<()> {
     let (Some(input), Some(output)) = (args.input.as_deref(), args.output.as_deref()) else {
         return Err(Error::BadInput("usage: fair IN -o OUT".into()));
     };
+    if args.fill.fill_holes {
+        // The hole-filling pipeline fairs its patches itself; the whole-mesh fairing options
+        // would be silently ignored, so they are refused.
+        let fairing_only = [
+            (args.log.is_some(), "--log"),
+            (args.plot.is_some(), "--plot"),
+            (args.fix.is_some(), "--fix"),
+            (args.region.is_some(), "--region"),
+            (args.converge, "--converge"),
+            (args.smoothing_length.is_some(), "--smoothing-length"),
+        ];
+        if let Some((_, flag)) = fairing_only.iter().find(|(given, _)| *given) {
+            return Err(Error::BadInput(format!(
+                "{flag} applies to fairing the whole mesh, not to --fill-holes"
+            )));
+        }
+        return run_fill(
+            input,
+            output,
+            args.overwrite,
+            args.json,
+            args.quiet,
+            &args.fill,
+        );
+    }
     check_output(input, output, args.overwrite)?;
     for (path, ext, flag) in [
         (args.plot.as_deref(), "svg", "--plot"),
