@@ -21,18 +21,36 @@ struct Row {
     rms_err: Option<f64>,
     min_angle: f64,
     seconds: f64,
+    cpu_seconds: f64,
     closed: bool,
+}
+
+/// CPU time (user + system) of this process so far, from /proc (0 where unavailable).
+fn cpu_time() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    (ticks(11) + ticks(12)) / 100.0
 }
 
 fn print_rows(rows: &[Row]) {
     println!(
-        "| scene | fairing | holes filled | new vertices | max error | RMS error | min angle | fill time | closed+manifold |"
+        "| scene | fairing | holes filled | new vertices | max error | RMS error | min angle | fill time | CPU time | closed+manifold |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let f = |x: Option<f64>| x.map(|v| format!("{v:.2e}")).unwrap_or_else(|| "–".into());
         println!(
-            "| {} | {} | {} | {} | {} | {} | {:.1}° | {:.3} s | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.1}° | {:.3} s | {:.2} s | {} |",
             r.scene,
             r.fairing,
             r.holes,
@@ -41,6 +59,7 @@ fn print_rows(rows: &[Row]) {
             f(r.rms_err),
             r.min_angle,
             r.seconds,
+            r.cpu_seconds,
             if r.closed { "yes" } else { "no" }
         );
     }
@@ -62,12 +81,14 @@ fn run(
     };
     // Best of `repeats` runs (the machine is shared).
     let mut best = f64::INFINITY;
+    let mut best_cpu = f64::INFINITY;
     let mut result = None;
     for _ in 0..repeats.max(1) {
         let mut mesh = input.clone();
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_time());
         let report = fill_holes(&mut mesh, &options).expect("fill");
         best = best.min(t.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(cpu_time() - c);
         result = Some((mesh, report));
     }
     let (mesh, report) = result.expect("one run");
@@ -93,6 +114,7 @@ fn run(
             .filter_map(|h| h.min_angle_deg)
             .fold(f64::INFINITY, f64::min),
         seconds,
+        cpu_seconds: best_cpu,
         closed: topo.is_closed() && topo.is_manifold() && topo.is_consistently_oriented(),
     }
 }
