@@ -121,14 +121,13 @@ fn sorted(face: &[usize; 3]) -> [usize; 3] {
 /// Count zero-area faces, duplicate faces and unreferenced vertices.
 pub fn count_warnings(mesh: &TriMesh) -> ValidationReport {
     let zero_area_faces = (0..mesh.num_faces())
+        .into_par_iter()
         .filter(|&f| is_zero_area(mesh, f))
         .count();
-    let mut seen = HashSet::with_capacity(mesh.num_faces());
-    let duplicate_faces = mesh
-        .faces
-        .iter()
-        .filter(|f| !seen.insert(sorted(f)))
-        .count();
+    // Sorting beats hashing here: duplicates are equal neighbours in sorted order.
+    let mut keys: Vec<[usize; 3]> = mesh.faces.par_iter().map(sorted).collect();
+    keys.par_sort_unstable();
+    let duplicate_faces = keys.windows(2).filter(|w| w[0] == w[1]).count();
     let unreferenced_vertices = mesh.referenced_vertices().iter().filter(|&&u| !u).count();
     ValidationReport {
         zero_area_faces,
