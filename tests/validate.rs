@@ -24,7 +24,10 @@ fn warnings_are_counted_and_repaired() {
     assert_eq!(report.warnings().len(), 3);
 
     let removed = repair(&mut mesh, RepairOptions::all());
-    assert_eq!(removed, report);
+    assert_eq!(removed.duplicate_faces, 2);
+    assert_eq!(removed.zero_area_faces, 1);
+    // The zero-area face's three vertices are unreferenced once it is gone.
+    assert_eq!(removed.unreferenced_vertices, 4);
     assert_eq!(mesh, scenes::icosphere(2), "repair gives back the clean sphere");
     assert_eq!(count_warnings(&mesh), Default::default());
 }
