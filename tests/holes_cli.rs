@@ -1,6 +1,4 @@
-//! `fair IN -o OUT --fill-holes` end to end. Ignored until `FairArgs` (src/bin/fair/flow.rs)
-//! flattens `fill::FillArgs` and dispatches to `fill::run_fill`; run with
-//! `cargo test --release --test holes_cli -- --ignored` once wired.
+//! `fair IN -o OUT --fill-holes` end to end: the JSON contract and exit codes.
 
 use std::process::Command;
 
@@ -9,7 +7,6 @@ fn fair() -> Command {
 }
 
 #[test]
-#[ignore = "waiting for FairArgs to flatten FillArgs (src/bin/fair/flow.rs)"]
 fn fill_holes_json_contract_and_exit_codes() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("cap.obj");

@@ -53,6 +53,10 @@ fn fill_file(name: &str, expected_holes: usize) {
             h.energy_after.unwrap() <= h.energy_before.unwrap() * 1.0001,
             "{name}"
         );
+        // The free tangential motion of the cotan flow slides vertices into slivers on
+        // these holes (0.4° measured on the bunny); the fairing must not leave any.
+        let angle = h.min_angle_deg.unwrap();
+        assert!(angle >= 5.0, "{name}: patch triangle of {angle:.2}°");
     }
 }
 

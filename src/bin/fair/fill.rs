@@ -2,11 +2,9 @@
 //! triangulation → refinement → Willmore fairing of the patch), keeping every input vertex
 //! bitwise and in order and appending the new ones.
 //!
-//! [`FillArgs`] is flattened into the default command's arguments; when `--fill-holes` is
-//! given the command fills holes instead of fairing the whole mesh ([`run_fill`]).
-
-// Until `FairArgs` flattens `FillArgs` and calls `run_fill`, nothing here is used.
-#![allow(dead_code)]
+//! [`FillArgs`] is flattened into the default command's arguments (`FairArgs::fill`); when
+//! `--fill-holes` is given the command fills holes instead of fairing the whole mesh
+//! ([`run_fill`]).
 
 use super::common::{check_output, load, print_json};
 use clap::{Args, ValueEnum};
