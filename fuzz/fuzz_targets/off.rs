@@ -1,0 +1,11 @@
+//! Fuzz `fair::io::off::read`: no panic, no hang, bounded memory; a mesh it accepts
+//! passes [`fair_fuzz::check`].
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(mesh) = fair::io::off::read(data, "fuzz.off") {
+        fair_fuzz::check(&mesh, "fuzz.off");
+    }
+});
