@@ -2,3 +2,4 @@
 pub mod cotan_willmore;
 pub mod mean_curvature;
 pub mod willmore;
+pub mod willmore_gradient;

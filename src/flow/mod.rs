@@ -16,6 +16,7 @@
 //! * [`fairing`]: scale-aware defaults (bounded fairing vs convergence) and [`fair`].
 
 pub mod consistent;
+pub mod consistent_energy;
 pub mod constraints;
 pub mod energy;
 pub mod fairing;

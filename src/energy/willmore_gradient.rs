@@ -1,0 +1,742 @@
+//! The consistent Willmore energy `W_h` of Hildebrandt & Polthier with its exact gradient
+//! `∂W_h/∂X` (DESIGN §3), for the flow to minimise.
+//!
+//! ```text
+//! W_h(X) = ¼ Σ_{i∈U} m_i |𝐇_i|²,     𝐇 = −Φ Y  (hp)   or   𝐇 = −½(Φ + Φᵀ) Y  (hp-sym),
+//! Y = S X,   Φ_ij = K_ij / Z_i,   K_ij = max(0, 1 − d_ij/r),   Z_i = Σ_k m_k K_ik,
+//! ```
+//!
+//! with S the cotan stiffness matrix, m the lumped masses, d_ij = |x_j − x_i| and U the
+//! vertices the boundary rule admits (no boundary vertex within r, `Z_i > 0`; DESIGN §2). The
+//! value is that of [`crate::energy::willmore::willmore_energy`] with the lumped mass and the
+//! same radius (checked in `tests/energy_gradient.rs`).
+//!
+//! # Radius
+//!
+//! [`RadiusMode::Fixed`] keeps r as given. [`RadiusMode::TiedToArea`] ties it to the current
+//! size, `r(X) = r₀·√(A(X)/A₀)` with A the total area (A₀, r₀ at construction), and the
+//! gradient goes through A: then `W_h(sX) = W_h(X)` exactly, as for the smooth W, and a flow
+//! cannot lower the energy by shrinking the surface (DESIGN §4, lesson 2). This is what
+//! [`crate::flow::ConsistentMonitor`] does with the default reference length.
+//!
+//! # Reverse mode
+//!
+//! With `P_i = Σ_j K_ij Y_j`, `𝐇_i = −P_i/Z_i` (hp), `G_i = ∂W/∂𝐇_i = ½ m_i 𝐇_i` (i ∈ U):
+//!
+//! ```text
+//! P̄_i = −G_i/Z_i,   Z̄_i = G_i·P_i/Z_i²,   Ȳ_j = Σ_i K_ij P̄_i,   m̄_j = ¼|𝐇_j|²[j∈U] + Σ_i K_ij Z̄_i,
+//! c_ij = P̄_i·Y_j + Z̄_i m_j          (the adjoint of K_ij through row i),
+//! x̄_i += Σ_j (c_ij + c_ji) (x_j − x_i)/(r d_ij),    r̄ = Σ_{i≠j} c_ij d_ij / r²,
+//! ```
+//!
+//! then `r̄ → Ā = r̄·r/(2A)` (tied radius only), and Ȳ, m̄, Ā back through the per-face half
+//! cotangents and areas with [`face_cotangents_and_area_adjoint`] (the same per-face
+//! adjoint as the cotan energy). For hp-sym, `𝐇_i = −½(P_i/Z_i + Q_i)` with
+//! `Q_i = Σ_j K_ij V_j`, `V_j = Y_j/Z_j`; then `Q̄_i = −½G_i`, `V̄ = K Q̄`, which adds
+//! `V̄_j/Z_j` to Ȳ_j, `−V̄_j·V_j/Z_j` to Z̄_j and `Q̄_i·V_j` to c_ij.
+//!
+//! K symmetric makes every backward sum a row gather: vertex i collects `K_ij P̄_j`,
+//! `K_ij Z̄_j` and its own position adjoint from its neighbours' values, so the pass is
+//! parallel over rows with no scatter, no atomics and no per-row allocation, and it is
+//! deterministic. The energy is smooth except where some `d_ij = r` exactly (the hats'
+//! kink; the set U changes there too) and where two vertices coincide.
+//!
+//! # Cost
+//!
+//! One evaluation rebuilds the uniform grid of the hats ([`PointGrid`]) for the current
+//! positions (a counting sort, O(n)), then runs the hats' own kernel pass for `P` and `Z`
+//! (two passes for hp-sym). The gradient adds one row-gather pass over the same
+//! neighbourhoods (two for hp-sym: `V̄ = K Q̄` first) and O(faces) work; the measured cost
+//! of value and gradient is reported by `examples/energy_choice.rs`.
+
+use super::cotan_willmore::{face_cotangents_and_area, face_cotangents_and_area_adjoint};
+use super::willmore::{MassKind, WillmoreOptions};
+use crate::mesh::measures::mesh_size;
+use crate::operators::boundary::boundary_vertices;
+use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, NOT_IN_GRID};
+use crate::operators::laplacian::{check_mesh, LaplacianKind};
+use crate::operators::radius::{RadiusRule, ReferenceLength};
+use crate::{Error, Result, TriMesh, Vec3};
+use rayon::prelude::*;
+
+/// How the hat radius follows the positions during a flow.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RadiusMode {
+    /// r stays as given.
+    #[default]
+    Fixed,
+    /// `r(X) = r₀·√(A(X)/A₀)`: scale invariant, differentiated through the area A.
+    TiedToArea,
+}
+
+impl RadiusMode {
+    /// `fixed` or `area-tied`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RadiusMode::Fixed => "fixed",
+            RadiusMode::TiedToArea => "area-tied",
+        }
+    }
+
+    /// The mode [`crate::flow::ConsistentMonitor`] uses for a radius rule: tied to the area
+    /// when the rule's reference length is the default `√(area/4π)`, fixed otherwise.
+    pub fn for_rule(rule: &RadiusRule) -> RadiusMode {
+        match rule {
+            RadiusRule::Scaled {
+                reference_length: ReferenceLength::SphereEquivalent,
+                ..
+            } => RadiusMode::TiedToArea,
+            _ => RadiusMode::Fixed,
+        }
+    }
+}
+
+/// What the last evaluation saw.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HatEvaluation {
+    /// The hat radius r used.
+    pub radius: f64,
+    /// Total area A (of the non-degenerate faces, the area the masses sum to).
+    pub area: f64,
+    /// Vertices in U (entering the energy).
+    pub vertices_used: usize,
+    /// Referenced vertices left out by the boundary rule.
+    pub vertices_left_out: usize,
+    /// Mean number of vertices within r (the vertex itself included).
+    pub mean_neighbours: f64,
+}
+
+/// Per-slot values of the hats' passes, in the grid's slot order (separate columns so the
+/// loops over neighbours read contiguous memory).
+#[derive(Clone, Debug, Default)]
+struct SlotColumns {
+    x: [Vec<f64>; 3],
+    y: [Vec<f64>; 3],
+    m: Vec<f64>,
+    /// `Y/Z` (hp-sym).
+    v: [Vec<f64>; 3],
+    /// Normaliser Z.
+    z: Vec<f64>,
+    /// `P = K Y`.
+    p: [Vec<f64>; 3],
+    /// `Q = K V` (hp-sym).
+    q: [Vec<f64>; 3],
+    /// 𝐇.
+    h: Vec<Vec3>,
+    used: Vec<bool>,
+    p_bar: [Vec<f64>; 3],
+    z_bar: Vec<f64>,
+    q_bar: [Vec<f64>; 3],
+    /// Row-gather results: Ȳ (3), Σ_j K_ij Z̄_j, x̄ (3), Σ_j c_ij d_ij.
+    gathered: Vec<[f64; 8]>,
+}
+
+impl SlotColumns {
+    fn resize(&mut self, len: usize) {
+        let cols = self
+            .x
+            .iter_mut()
+            .chain(self.y.iter_mut())
+            .chain(self.v.iter_mut())
+            .chain(self.p.iter_mut())
+            .chain(self.q.iter_mut())
+            .chain(self.p_bar.iter_mut())
+            .chain(self.q_bar.iter_mut())
+            .chain([&mut self.m, &mut self.z, &mut self.z_bar]);
+        for c in cols {
+            c.resize(len, 0.0);
+        }
+        self.h.resize(len, Vec3::zeros());
+        self.used.resize(len, false);
+        self.gathered.resize(len, [0.0; 8]);
+    }
+}
+
+/// `W_h` (lumped mass, hp or hp-sym) of one connectivity with its evaluation buffers and
+/// exact gradient. Build once, then evaluate at any positions with the same number of
+/// vertices.
+#[derive(Clone, Debug)]
+pub struct ConsistentWillmore {
+    kind: LaplacianKind,
+    mode: RadiusMode,
+    radius0: f64,
+    area0: f64,
+    faces: Vec<[usize; 3]>,
+    /// Corners `3f + k` around each vertex: `star[star_offsets[v]..star_offsets[v + 1]]`.
+    star_offsets: Vec<usize>,
+    star: Vec<usize>,
+    referenced: Vec<bool>,
+    num_referenced: usize,
+    /// Referenced boundary vertices.
+    boundary: Vec<usize>,
+    face_cot: Vec<[f64; 3]>,
+    face_area: Vec<f64>,
+    corner_grad: Vec<[Vec3; 3]>,
+    mass: Vec<f64>,
+    y: Vec<Vec3>,
+    centres: Vec<[f64; 3]>,
+    slots: SlotColumns,
+    grid: Option<PointGrid>,
+    last: HatEvaluation,
+}
+
+impl ConsistentWillmore {
+    /// The energy of `mesh`'s connectivity with operator `kind` (`Hp` or `HpSym`) and hat
+    /// radius `radius` at the mesh's current positions; with [`RadiusMode::TiedToArea`] the
+    /// radius then follows `√(area)` from there.
+    ///
+    /// Errors ([`Error::BadInput`]) for another operator kind, a radius that is not positive
+    /// and finite, a mesh the operators refuse ([`check_mesh`]), or (tied radius) a mesh
+    /// without area.
+    pub fn new(mesh: &TriMesh, kind: LaplacianKind, radius: f64, mode: RadiusMode) -> Result<Self> {
+        if !kind.uses_hats() {
+            return Err(Error::BadInput(format!(
+                "the exact W_h gradient is implemented for hp and hp-sym, not {kind}"
+            )));
+        }
+        if !(radius > 0.0 && radius.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "hat radius must be positive and finite, got {radius}"
+            )));
+        }
+        check_mesh(mesh)?;
+        let n = mesh.num_vertices();
+        let (star_offsets, star) = vertex_corners(n, &mesh.faces);
+        let referenced: Vec<bool> = (0..n)
+            .map(|v| star_offsets[v + 1] > star_offsets[v])
+            .collect();
+        let num_referenced = referenced.iter().filter(|&&r| r).count();
+        let is_boundary = boundary_vertices(mesh);
+        let boundary: Vec<usize> = (0..n)
+            .filter(|&v| is_boundary[v] && referenced[v])
+            .collect();
+        let nf = mesh.num_faces();
+        let mut energy = ConsistentWillmore {
+            kind,
+            mode,
+            radius0: radius,
+            area0: 0.0,
+            faces: mesh.faces.clone(),
+            star_offsets,
+            star,
+            referenced,
+            num_referenced,
+            boundary,
+            face_cot: vec![[0.0; 3]; nf],
+            face_area: vec![0.0; nf],
+            corner_grad: vec![[Vec3::zeros(); 3]; nf],
+            mass: vec![0.0; n],
+            y: vec![Vec3::zeros(); n],
+            centres: Vec::new(),
+            slots: SlotColumns::default(),
+            grid: None,
+            last: HatEvaluation::default(),
+        };
+        energy.slots.resize(num_referenced);
+        energy.faces_and_vertices(&mesh.positions);
+        let area0: f64 = energy.face_area.iter().sum();
+        if mode == RadiusMode::TiedToArea && !(area0 > 0.0 && area0.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "a hat radius tied to the area needs a mesh with area (got {area0})"
+            )));
+        }
+        energy.area0 = area0;
+        Ok(energy)
+    }
+
+    /// The energy with the operator and radius rule of `options` (lumped mass only): the rule
+    /// is evaluated on `mesh` (its h and area, as [`crate::operators::Laplacian::new`] does)
+    /// and the radius is tied to the area when the rule's reference length is the default
+    /// `√(area/4π)` ([`RadiusMode::for_rule`]), exactly like the monitored figure of
+    /// [`crate::flow::ConsistentMonitor`].
+    pub fn from_options(mesh: &TriMesh, options: &WillmoreOptions) -> Result<Self> {
+        if options.mass != MassKind::Lumped {
+            return Err(Error::BadInput(
+                "the exact W_h gradient is implemented for the lumped mass only".into(),
+            ));
+        }
+        check_mesh(mesh)?;
+        let rule = options.laplacian.radius;
+        let radius = rule.radius_for(mesh_size(mesh), mesh.area())?;
+        Self::new(
+            mesh,
+            options.laplacian.kind,
+            radius,
+            RadiusMode::for_rule(&rule),
+        )
+    }
+
+    /// The operator (`Hp` or `HpSym`).
+    pub fn kind(&self) -> LaplacianKind {
+        self.kind
+    }
+
+    /// How the radius follows the positions.
+    pub fn radius_mode(&self) -> RadiusMode {
+        self.mode
+    }
+
+    /// The radius at construction, r₀.
+    pub fn initial_radius(&self) -> f64 {
+        self.radius0
+    }
+
+    /// Number of vertices the energy is defined for.
+    pub fn num_vertices(&self) -> usize {
+        self.mass.len()
+    }
+
+    /// Radius, area, used vertices and neighbour count of the last evaluation.
+    pub fn last_evaluation(&self) -> &HatEvaluation {
+        &self.last
+    }
+
+    /// Mean curvature vectors 𝐇 of the last evaluation, in vertex order (zero for
+    /// unreferenced vertices), and which vertices entered the energy.
+    pub fn last_mean_curvature(&self) -> (Vec<Vec3>, Vec<bool>) {
+        let n = self.num_vertices();
+        let mut h = vec![Vec3::zeros(); n];
+        let mut used = vec![false; n];
+        if let Some(grid) = &self.grid {
+            for (s, &v) in grid.order().iter().enumerate() {
+                h[v] = self.slots.h[s];
+                used[v] = self.slots.used[s];
+            }
+        }
+        (h, used)
+    }
+
+    /// `W_h` at positions `x`; NaN if a coordinate is not finite or the radius cannot be
+    /// evaluated (a tied radius on a mesh that lost its area).
+    ///
+    /// # Panics
+    /// If `x.len()` differs from the number of vertices.
+    pub fn value(&mut self, x: &[Vec3]) -> f64 {
+        assert_eq!(x.len(), self.num_vertices(), "one position per vertex");
+        if !all_finite(x) {
+            return f64::NAN;
+        }
+        self.forward(x)
+    }
+
+    /// `W_h` at positions `x`, and its gradient written to `gradient` (every entry
+    /// overwritten; zero where the energy does not depend on a vertex). NaN (and a zero
+    /// gradient) where [`ConsistentWillmore::value`] is NaN.
+    ///
+    /// # Panics
+    /// If `x.len()` or `gradient.len()` differs from the number of vertices.
+    pub fn value_and_gradient(&mut self, x: &[Vec3], gradient: &mut [Vec3]) -> f64 {
+        assert_eq!(x.len(), self.num_vertices(), "one position per vertex");
+        assert_eq!(
+            gradient.len(),
+            self.num_vertices(),
+            "one gradient per vertex"
+        );
+        let energy = if all_finite(x) {
+            self.forward(x)
+        } else {
+            f64::NAN
+        };
+        if !energy.is_finite() {
+            gradient.iter_mut().for_each(|g| *g = Vec3::zeros());
+            return energy;
+        }
+        self.backward(x, gradient);
+        energy
+    }
+
+    /// Per-face half cotangents and areas, per-vertex masses and `Y = S X`.
+    fn faces_and_vertices(&mut self, x: &[Vec3]) {
+        let faces = &self.faces;
+        self.face_cot
+            .par_iter_mut()
+            .zip(self.face_area.par_iter_mut())
+            .zip(faces.par_iter())
+            .for_each(|((cot, area), f)| {
+                match face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
+                    Some((w, a)) => {
+                        *cot = w;
+                        *area = a;
+                    }
+                    None => {
+                        *cot = [0.0; 3];
+                        *area = 0.0;
+                    }
+                }
+            });
+        let (face_cot, face_area) = (&self.face_cot, &self.face_area);
+        let (offsets, star) = (&self.star_offsets, &self.star);
+        self.mass
+            .par_iter_mut()
+            .zip(self.y.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (mass, y))| {
+                let (mut m, mut s) = (0.0, Vec3::zeros());
+                for &corner in &star[offsets[i]..offsets[i + 1]] {
+                    let (f, k) = (corner / 3, corner % 3);
+                    let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
+                    let face = &faces[f];
+                    let w = &face_cot[f];
+                    m += face_area[f];
+                    // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
+                    s += (x[i] - x[face[next]]) * w[prev] + (x[i] - x[face[prev]]) * w[next];
+                }
+                *mass = m / 3.0;
+                *y = s;
+            });
+    }
+
+    /// The radius at total area `area`.
+    fn radius_at(&self, area: f64) -> f64 {
+        match self.mode {
+            RadiusMode::Fixed => self.radius0,
+            RadiusMode::TiedToArea => self.radius0 * (area / self.area0).sqrt(),
+        }
+    }
+
+    /// Forward pass: everything the backward pass needs, and the energy.
+    // Columns are indexed by slot and coordinate side by side.
+    #[allow(clippy::needless_range_loop)]
+    fn forward(&mut self, x: &[Vec3]) -> f64 {
+        self.faces_and_vertices(x);
+        let area: f64 = self.face_area.iter().sum();
+        let r = self.radius_at(area);
+        let Ok(grid) = PointGrid::build(x, Some(&self.referenced), r) else {
+            self.grid = None;
+            return f64::NAN;
+        };
+        debug_assert_eq!(grid.len(), self.num_referenced);
+        let kernel = HatKernel::new(r);
+        self.centres.clear();
+        self.centres
+            .extend(self.boundary.iter().map(|&v| [x[v].x, x[v].y, x[v].z]));
+        let touches = grid.reached_by(&kernel, &self.centres);
+
+        let order = grid.order();
+        let sl = &mut self.slots;
+        for c in 0..3 {
+            fill(&mut sl.x[c], order, |v| x[v][c]);
+            fill(&mut sl.y[c], order, |v| self.y[v][c]);
+        }
+        fill(&mut sl.m, order, |v| self.mass[v]);
+        let sums = grid.kernel_sums_all(&kernel, &[&sl.y[0], &sl.y[1], &sl.y[2], &sl.m]);
+        let mut neighbours = 0u64;
+        for (s, (k, count)) in sums.iter().enumerate() {
+            for c in 0..3 {
+                sl.p[c][s] = k[c];
+            }
+            sl.z[s] = k[3];
+            neighbours += *count as u64;
+        }
+        drop(sums);
+        let symmetric = self.kind == LaplacianKind::HpSym;
+        if symmetric {
+            for c in 0..3 {
+                let (v, y, z) = (&mut sl.v[c], &sl.y[c], &sl.z);
+                v.par_iter_mut()
+                    .zip(y.par_iter().zip(z.par_iter()))
+                    .for_each(|(v, (&y, &z))| *v = if z > 0.0 { y / z } else { 0.0 });
+            }
+            let sums = grid.kernel_sums_all(&kernel, &[&sl.v[0], &sl.v[1], &sl.v[2]]);
+            for (s, (k, _)) in sums.iter().enumerate() {
+                for c in 0..3 {
+                    sl.q[c][s] = k[c];
+                }
+            }
+        }
+        let mut energy = 0.0;
+        let mut used_count = 0;
+        for s in 0..grid.len() {
+            let z = sl.z[s];
+            let used = !touches[s] && z > 0.0;
+            let h = if z > 0.0 {
+                let p = Vec3::new(sl.p[0][s], sl.p[1][s], sl.p[2][s]);
+                if symmetric {
+                    let q = Vec3::new(sl.q[0][s], sl.q[1][s], sl.q[2][s]);
+                    -0.5 * (p / z + q)
+                } else {
+                    -p / z
+                }
+            } else {
+                Vec3::zeros()
+            };
+            sl.h[s] = h;
+            sl.used[s] = used;
+            if used {
+                energy += 0.25 * sl.m[s] * h.norm_squared();
+                used_count += 1;
+            }
+        }
+        self.last = HatEvaluation {
+            radius: r,
+            area,
+            vertices_used: used_count,
+            vertices_left_out: self.num_referenced - used_count,
+            mean_neighbours: if grid.is_empty() {
+                0.0
+            } else {
+                neighbours as f64 / grid.len() as f64
+            },
+        };
+        self.grid = Some(grid);
+        energy
+    }
+
+    /// Reverse pass after [`ConsistentWillmore::forward`].
+    // Columns are indexed by slot and coordinate side by side.
+    #[allow(clippy::needless_range_loop)]
+    fn backward(&mut self, x: &[Vec3], gradient: &mut [Vec3]) {
+        let Some(grid) = self.grid.as_ref() else {
+            gradient.iter_mut().for_each(|g| *g = Vec3::zeros());
+            return;
+        };
+        let r = self.last.radius;
+        let symmetric = self.kind == LaplacianKind::HpSym;
+        let sl = &mut self.slots;
+        // Adjoints of P, Z (and Q) per row.
+        let len = grid.len();
+        for s in 0..len {
+            let (z, m) = (sl.z[s], sl.m[s]);
+            let (mut pb, mut zb, mut qb) = (Vec3::zeros(), 0.0, Vec3::zeros());
+            if sl.used[s] {
+                let g = sl.h[s] * (0.5 * m);
+                let p = Vec3::new(sl.p[0][s], sl.p[1][s], sl.p[2][s]);
+                let f = if symmetric { 0.5 } else { 1.0 };
+                pb = -g * (f / z);
+                zb = f * g.dot(&p) / (z * z);
+                if symmetric {
+                    qb = -0.5 * g;
+                }
+            }
+            for c in 0..3 {
+                sl.p_bar[c][s] = pb[c];
+                sl.q_bar[c][s] = qb[c];
+            }
+            sl.z_bar[s] = zb;
+        }
+        let kernel = HatKernel::new(r);
+        // hp-sym: V̄ = K Q̄, then V = Y/Z passes it on to Y and Z.
+        let mut v_bar_over_z: Option<Vec<[f64; 3]>> = None;
+        if symmetric {
+            let sums = grid.kernel_sums_all(&kernel, &[&sl.q_bar[0], &sl.q_bar[1], &sl.q_bar[2]]);
+            let mut direct = vec![[0.0; 3]; len];
+            for (s, (vb, _)) in sums.iter().enumerate() {
+                let z = sl.z[s];
+                if z > 0.0 {
+                    direct[s] = [vb[0] / z, vb[1] / z, vb[2] / z];
+                    sl.z_bar[s] -=
+                        (vb[0] * sl.v[0][s] + vb[1] * sl.v[1][s] + vb[2] * sl.v[2][s]) / z;
+                }
+            }
+            v_bar_over_z = Some(direct);
+        }
+        gather_all(grid, sl, r, symmetric);
+        let r_bar: f64 = sl.gathered.iter().map(|g| g[7]).sum::<f64>() / (r * r);
+        let area_bar = match self.mode {
+            RadiusMode::Fixed => 0.0,
+            RadiusMode::TiedToArea => r_bar * r / (2.0 * self.last.area),
+        };
+        // Vertex adjoints in slot order: Ȳ and m̄.
+        for (s, g) in sl.gathered.iter_mut().enumerate() {
+            if let Some(d) = &v_bar_over_z {
+                for c in 0..3 {
+                    g[c] += d[s][c];
+                }
+            }
+            if sl.used[s] {
+                g[3] += 0.25 * sl.h[s].norm_squared();
+            }
+        }
+        // Per face: through Y = S X (cotangents, direct term) and the masses and area.
+        let slot_of = grid.slot_of();
+        let faces = &self.faces;
+        let (face_cot, face_area, gathered) = (&self.face_cot, &self.face_area, &sl.gathered);
+        self.corner_grad
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(f, grad)| {
+                if face_area[f] == 0.0 {
+                    *grad = [Vec3::zeros(); 3];
+                    return;
+                }
+                let face = &faces[f];
+                let p = [x[face[0]], x[face[1]], x[face[2]]];
+                let t = [
+                    &gathered[slot_of[face[0]]],
+                    &gathered[slot_of[face[1]]],
+                    &gathered[slot_of[face[2]]],
+                ];
+                let yb = |k: usize| Vec3::new(t[k][0], t[k][1], t[k][2]);
+                let w = &face_cot[f];
+                let mut cot_bar = [0.0; 3];
+                let mut direct = [Vec3::zeros(); 3];
+                for k in 0..3 {
+                    let (q, r) = ((k + 1) % 3, (k + 2) % 3);
+                    let dz = yb(q) - yb(r);
+                    cot_bar[k] = dz.dot(&(p[q] - p[r]));
+                    direct[q] += dz * w[k];
+                    direct[r] -= dz * w[k];
+                }
+                let a_bar = area_bar + (t[0][3] + t[1][3] + t[2][3]) / 3.0;
+                let g = face_cotangents_and_area_adjoint(&p, cot_bar, a_bar);
+                *grad = [g[0] + direct[0], g[1] + direct[1], g[2] + direct[2]];
+            });
+        let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
+        gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
+            let mut s = star[offsets[i]..offsets[i + 1]]
+                .iter()
+                .fold(Vec3::zeros(), |s, &c| s + corner_grad[c / 3][c % 3]);
+            let slot = slot_of[i];
+            if slot != NOT_IN_GRID {
+                let t = &gathered[slot];
+                s += Vec3::new(t[4], t[5], t[6]);
+            }
+            *g = s;
+        });
+    }
+}
+
+/// `col[s] = value(order[s])` in parallel.
+fn fill(col: &mut [f64], order: &[usize], value: impl Fn(usize) -> f64 + Sync) {
+    col.par_iter_mut()
+        .zip(order.par_iter())
+        .for_each(|(c, &v)| *c = value(v));
+}
+
+/// The backward row gather for every slot, in parallel chunks (see [`gather_rows`]).
+fn gather_all(grid: &PointGrid, sl: &mut SlotColumns, r: f64, symmetric: bool) {
+    let mut gathered = std::mem::take(&mut sl.gathered);
+    let cols: &SlotColumns = sl;
+    const ROWS: usize = 128;
+    let level = SimdLevel::detect();
+    gathered
+        .par_chunks_mut(ROWS)
+        .enumerate()
+        .for_each(|(c, out)| match (level, symmetric) {
+            #[cfg(target_arch = "x86_64")]
+            (SimdLevel::Avx2, false) => {
+                // SAFETY: `SimdLevel::detect` reports AVX2 and FMA only where the CPU has them.
+                unsafe { gather_rows_avx2::<false>(grid, cols, r, ROWS * c, out) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            (SimdLevel::Avx2, true) => {
+                // SAFETY: as above.
+                unsafe { gather_rows_avx2::<true>(grid, cols, r, ROWS * c, out) }
+            }
+            (_, false) => gather_rows::<false>(grid, cols, r, ROWS * c, out),
+            (_, true) => gather_rows::<true>(grid, cols, r, ROWS * c, out),
+        });
+    sl.gathered = gathered;
+}
+
+/// [`gather_rows`] compiled with AVX2 and FMA enabled (the same code; the compiler
+/// vectorises the neighbour loop four lanes wide).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn gather_rows_avx2<const SYM: bool>(
+    grid: &PointGrid,
+    cols: &SlotColumns,
+    r: f64,
+    first: usize,
+    out: &mut [[f64; 8]],
+) {
+    gather_rows::<SYM>(grid, cols, r, first, out)
+}
+
+/// Lanes of the unrolled neighbour loop.
+const LANES: usize = 4;
+
+/// For slots `first..first + out.len()`: `Σ_j K_ij P̄_j` (3), `Σ_j K_ij Z̄_j`, the hats'
+/// position adjoint `Σ_j (c_ij + c_ji)(x_j − x_i)/(r d_ij)` (3) and `Σ_j c_ij d_ij`, with
+/// `c_ij = P̄_i·Y_j + Z̄_i m_j (+ Q̄_i·V_j)`. Branch-free over each run of candidate slots.
+#[inline(always)]
+fn gather_rows<const SYM: bool>(
+    grid: &PointGrid,
+    c: &SlotColumns,
+    r: f64,
+    first: usize,
+    out: &mut [[f64; 8]],
+) {
+    let inv_r = 1.0 / r;
+    for (k, o) in out.iter_mut().enumerate() {
+        let s = first + k;
+        let p = [c.x[0][s], c.x[1][s], c.x[2][s]];
+        let yi = [c.y[0][s], c.y[1][s], c.y[2][s]];
+        let mi = c.m[s];
+        let pbi = [c.p_bar[0][s], c.p_bar[1][s], c.p_bar[2][s]];
+        let zbi = c.z_bar[s];
+        let qbi = [c.q_bar[0][s], c.q_bar[1][s], c.q_bar[2][s]];
+        let vi = [c.v[0][s], c.v[1][s], c.v[2][s]];
+        // acc: Ȳ (3), m̄ (1), x̄ (3), Σ c_ij d_ij (1), per lane.
+        let mut acc = [[0.0f64; LANES]; 8];
+        grid.for_each_run(p, r, |a, b| {
+            let one_lane = |j: usize, acc: &mut [[f64; LANES]; 8], l: usize| {
+                let dx = c.x[0][j] - p[0];
+                let dy = c.x[1][j] - p[1];
+                let dz = c.x[2][j] - p[2];
+                let d2 = dx * dx + dy * dy + dz * dz;
+                let d = d2.sqrt();
+                let w = (1.0 - d * inv_r).max(0.0);
+                let inside = if w > 0.0 && d2 > 0.0 { 1.0 } else { 0.0 };
+                let inv_d = inside / d.max(f64::MIN_POSITIVE);
+                let (pbx, pby, pbz, zb) = (c.p_bar[0][j], c.p_bar[1][j], c.p_bar[2][j], c.z_bar[j]);
+                let mut cij =
+                    pbi[0] * c.y[0][j] + pbi[1] * c.y[1][j] + pbi[2] * c.y[2][j] + zbi * c.m[j];
+                let mut cji = pbx * yi[0] + pby * yi[1] + pbz * yi[2] + zb * mi;
+                if SYM {
+                    cij += qbi[0] * c.v[0][j] + qbi[1] * c.v[1][j] + qbi[2] * c.v[2][j];
+                    cji += c.q_bar[0][j] * vi[0] + c.q_bar[1][j] * vi[1] + c.q_bar[2][j] * vi[2];
+                }
+                let f = (cij + cji) * inv_d * inv_r;
+                acc[0][l] += w * pbx;
+                acc[1][l] += w * pby;
+                acc[2][l] += w * pbz;
+                acc[3][l] += w * zb;
+                acc[4][l] += f * dx;
+                acc[5][l] += f * dy;
+                acc[6][l] += f * dz;
+                acc[7][l] += cij * d * inside;
+            };
+            let mut j = a;
+            while j + LANES <= b {
+                for l in 0..LANES {
+                    one_lane(j + l, &mut acc, l);
+                }
+                j += LANES;
+            }
+            while j < b {
+                one_lane(j, &mut acc, 0);
+                j += 1;
+            }
+        });
+        for (e, a) in o.iter_mut().zip(&acc) {
+            *e = (a[0] + a[1]) + (a[2] + a[3]);
+        }
+    }
+}
+
+/// Corners `3f + k` around each vertex, as offsets and a flat list.
+fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
+    let mut offsets = vec![0usize; n + 1];
+    for f in faces {
+        for &v in f {
+            offsets[v + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut star = vec![0usize; 3 * faces.len()];
+    for (f, face) in faces.iter().enumerate() {
+        for (k, &v) in face.iter().enumerate() {
+            star[fill[v]] = 3 * f + k;
+            fill[v] += 1;
+        }
+    }
+    (offsets, star)
+}
+
+fn all_finite(x: &[Vec3]) -> bool {
+    x.par_iter().all(|p| p.iter().all(|c| c.is_finite()))
+}
