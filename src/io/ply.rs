@@ -17,6 +17,7 @@
 
 use super::VertexAttributes;
 use crate::{Error, Result, TriMesh, Vec3};
+use std::collections::HashSet;
 use std::io::Write;
 
 /// How the body of the file is encoded.
@@ -144,6 +145,7 @@ fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
     }
     let mut encoding = None;
     let mut elements: Vec<Element> = Vec::new();
+    let mut names: HashSet<&str> = HashSet::new();
     let mut pos = 0usize;
     let mut line_no = 0usize;
     loop {
@@ -199,7 +201,9 @@ fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
                         &format!("element '{name}' has a bad count '{count_text}'"),
                     )
                 })?;
-                if elements.iter().any(|e| e.name == name) {
+                // A set, not a scan of the earlier elements: a header of many small
+                // elements made the scan quadratic (minutes for a 2 MB file).
+                if !names.insert(name) {
                     return Err(bad(line_no, &format!("second '{name}' element")));
                 }
                 elements.push(Element {
