@@ -71,10 +71,17 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
 
     let instances = mesh_instances(doc, source)?;
     // Instancing multiplies the buffer data; bound what it may produce (vertices plus
-    // triangles) by the size of the input, so a small file cannot demand a huge mesh.
+    // triangles) by the size of the input, so a small file cannot demand a huge mesh: at
+    // most 64 per input byte, or 4 Mi (about 100 MB of mesh) for inputs under 64 kB. (A
+    // floor of 50 M let a 35 kB chain of nodes demand 1.2 GB, and more while the vectors
+    // grew.)
     let input_bytes = bytes.len() + buffers.iter().map(|b| b.len()).sum::<usize>();
-    let limit = input_bytes.saturating_mul(64).max(50_000_000);
+    let limit = input_bytes.saturating_mul(64).max(1 << 22);
     let over_limit = |out: &TriMesh| out.positions.len() + out.faces.len() > limit;
+    // Instancing also multiplies the primitives to visit, even empty ones that add
+    // nothing to the mesh: many nodes of a mesh with many primitives took minutes.
+    let primitive_limit = input_bytes.max(1 << 20);
+    let mut primitives_visited = 0usize;
     let mut out = TriMesh::default();
     let mut triangle_primitives = 0usize;
     for (mesh_index, matrix) in instances {
@@ -85,6 +92,13 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
         // Position accessor → (first vertex, vertex count) within this instance.
         let mut shared: HashMap<usize, (usize, usize)> = HashMap::new();
         for primitive in mesh.primitives() {
+            primitives_visited += 1;
+            if primitives_visited > primitive_limit {
+                return Err(bad(format!(
+                    "the scene instances more than {primitive_limit} mesh primitives, absurd \
+                     for a {input_bytes}-byte input"
+                )));
+            }
             let mode = primitive.mode();
             if !matches!(
                 mode,
@@ -278,7 +292,7 @@ fn load_buffers<'a>(gltf: &'a gltf::Gltf, source: &str, base: &Path) -> Result<V
                     )));
                 }
                 let path = base.join(percent_decode(uri));
-                Cow::Owned(std::fs::read(&path).map_err(|e| {
+                Cow::Owned(read_buffer_file(&path, buffer.length()).map_err(|e| {
                     bad(format!("buffer {b}: cannot read '{}': {e}", path.display()))
                 })?)
             }
@@ -299,6 +313,26 @@ fn load_buffers<'a>(gltf: &'a gltf::Gltf, source: &str, base: &Path) -> Result<V
         });
     }
     Ok(out)
+}
+
+/// At most `limit` bytes (the buffer's byteLength) of the regular file at `path`. A URI
+/// naming a device or a pipe (`/dev/zero`, `/dev/stdin`, a FIFO) is refused before it is
+/// opened: reading it would never end (or never start), and reading a whole regular file
+/// would take as much memory as the file, not as the buffer declares.
+fn read_buffer_file(path: &Path, limit: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        ));
+    }
+    let file = std::fs::File::open(path)?;
+    let expected = usize::try_from(meta.len()).unwrap_or(usize::MAX).min(limit);
+    let mut data = Vec::with_capacity(expected);
+    file.take(limit as u64).read_to_end(&mut data)?;
+    Ok(data)
 }
 
 /// True for URIs like `http://…` (a scheme of two or more letters; `C:` is a drive).
@@ -359,6 +393,11 @@ fn local_matrix(node: &gltf::Node) -> Matrix4<f64> {
 
 /// Every mesh instance to read with its world transform: the default scene, else all
 /// scenes, else every mesh with the identity.
+///
+/// A node is one instance however many scenes list it (a node has at most one parent, so
+/// one world transform): a root that an earlier scene already reached is skipped. Reading
+/// it again made the work scenes × nodes (minutes for a 700 kB file of 20 000 scenes over
+/// one 20 000-node chain) and only duplicated its triangles.
 fn mesh_instances(doc: &gltf::Document, source: &str) -> Result<Vec<(usize, Matrix4<f64>)>> {
     let scenes: Vec<gltf::Scene> = match doc.default_scene() {
         Some(scene) => vec![scene],
@@ -371,20 +410,25 @@ fn mesh_instances(doc: &gltf::Document, source: &str) -> Result<Vec<(usize, Matr
             .collect());
     }
     let mut instances = Vec::new();
-    for scene in scenes {
-        let mut visited = vec![false; doc.nodes().len()];
+    // The 1-based ordinal of the scene that reached each node (0: not reached yet).
+    let mut reached_in = vec![0usize; doc.nodes().len()];
+    for (ordinal, scene) in scenes.into_iter().enumerate() {
+        let ordinal = ordinal + 1;
         // Depth first, in document order (the stack pops the last pushed first).
-        let mut stack: Vec<(gltf::Node, Matrix4<f64>)> =
-            scene.nodes().map(|n| (n, Matrix4::identity())).collect();
+        let mut stack: Vec<(gltf::Node, Matrix4<f64>)> = scene
+            .nodes()
+            .filter(|n| reached_in.get(n.index()).is_none_or(|&s| s == 0))
+            .map(|n| (n, Matrix4::identity()))
+            .collect();
         stack.reverse();
         while let Some((node, parent)) = stack.pop() {
-            let seen = visited.get_mut(node.index());
+            let seen = reached_in.get_mut(node.index());
             match seen {
-                Some(seen) if !*seen => *seen = true,
+                Some(seen) if *seen == 0 => *seen = ordinal,
                 _ => {
                     return Err(Error::BadInput(format!(
                         "{source}: scene {}: node {} is reached twice (the node graph has a \
-                         cycle or a node with two parents)",
+                         cycle, a node with two parents or a scene root with a parent)",
                         scene.index(),
                         node.index()
                     )))
