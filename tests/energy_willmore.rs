@@ -329,7 +329,11 @@ fn signed_mean_curvature_follows_the_orientation() {
         };
         let c = mean_curvature_vectors(&mesh, &opts).unwrap();
         // Cotan is off by up to 15% at the twelve valence-5 vertices.
-        let tol = if kind == LaplacianKind::Cotan { 0.2 } else { 0.05 };
+        let tol = if kind == LaplacianKind::Cotan {
+            0.2
+        } else {
+            0.05
+        };
         for (i, &hh) in c.signed.iter().enumerate() {
             assert!((hh - 1.0).abs() < tol, "{kind}: H = {hh} at {i}");
             assert!((c.vectors[i] + 2.0 * hh * c.normals[i]).norm() < 2.0 * tol);
