@@ -608,109 +608,222 @@ fn gather_all(grid: &PointGrid, sl: &mut SlotColumns, r: f64, symmetric: bool) {
     let mut gathered = std::mem::take(&mut sl.gathered);
     let cols: &SlotColumns = sl;
     const ROWS: usize = 128;
-    let level = SimdLevel::detect();
-    gathered
-        .par_chunks_mut(ROWS)
-        .enumerate()
-        .for_each(|(c, out)| match (level, symmetric) {
-            #[cfg(target_arch = "x86_64")]
-            (SimdLevel::Avx2, false) => {
-                // SAFETY: `SimdLevel::detect` reports AVX2 and FMA only where the CPU has them.
-                unsafe { gather_rows_avx2::<false>(grid, cols, r, ROWS * c, out) }
-            }
-            #[cfg(target_arch = "x86_64")]
-            (SimdLevel::Avx2, true) => {
-                // SAFETY: as above.
-                unsafe { gather_rows_avx2::<true>(grid, cols, r, ROWS * c, out) }
-            }
-            (_, false) => gather_rows::<false>(grid, cols, r, ROWS * c, out),
-            (_, true) => gather_rows::<true>(grid, cols, r, ROWS * c, out),
-        });
+    let avx2 = SimdLevel::detect() >= SimdLevel::Avx2;
+    gathered.par_chunks_mut(ROWS).enumerate().for_each_init(
+        || Vec::with_capacity(64),
+        |runs, (c, out)| match (avx2, symmetric) {
+            (true, false) => gather_rows::<false, true>(grid, cols, r, ROWS * c, out, runs),
+            (true, true) => gather_rows::<true, true>(grid, cols, r, ROWS * c, out, runs),
+            (false, false) => gather_rows::<false, false>(grid, cols, r, ROWS * c, out, runs),
+            (false, true) => gather_rows::<true, false>(grid, cols, r, ROWS * c, out, runs),
+        },
+    );
     sl.gathered = gathered;
 }
 
-/// [`gather_rows`] compiled with AVX2 and FMA enabled (the same code; the compiler
-/// vectorises the neighbour loop four lanes wide).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn gather_rows_avx2<const SYM: bool>(
-    grid: &PointGrid,
-    cols: &SlotColumns,
-    r: f64,
-    first: usize,
-    out: &mut [[f64; 8]],
-) {
-    gather_rows::<SYM>(grid, cols, r, first, out)
-}
+/// Number of gather columns.
+const NC: usize = 17;
 
-/// Lanes of the unrolled neighbour loop.
-const LANES: usize = 4;
+/// The neighbour columns of the gather, in the order the loops read them: x (3), Y (3),
+/// m, P̄ (3), Z̄, and for hp-sym V (3), Q̄ (3).
+fn gather_columns(c: &SlotColumns) -> [&[f64]; NC] {
+    [
+        &c.x[0],
+        &c.x[1],
+        &c.x[2],
+        &c.y[0],
+        &c.y[1],
+        &c.y[2],
+        &c.m,
+        &c.p_bar[0],
+        &c.p_bar[1],
+        &c.p_bar[2],
+        &c.z_bar,
+        &c.v[0],
+        &c.v[1],
+        &c.v[2],
+        &c.q_bar[0],
+        &c.q_bar[1],
+        &c.q_bar[2],
+    ]
+}
 
 /// For slots `first..first + out.len()`: `Σ_j K_ij P̄_j` (3), `Σ_j K_ij Z̄_j`, the hats'
 /// position adjoint `Σ_j (c_ij + c_ji)(x_j − x_i)/(r d_ij)` (3) and `Σ_j c_ij d_ij`, with
-/// `c_ij = P̄_i·Y_j + Z̄_i m_j (+ Q̄_i·V_j)`. Branch-free over each run of candidate slots.
-#[inline(always)]
-fn gather_rows<const SYM: bool>(
+/// `c_ij = P̄_i·Y_j + Z̄_i m_j (+ Q̄_i·V_j)`. `AVX2`: the runs go through
+/// [`avx2::gather_run`] (the caller checked the CPU); otherwise [`gather_lane`] per slot.
+/// `runs` is scratch for the query's slot ranges.
+fn gather_rows<const SYM: bool, const AVX2: bool>(
     grid: &PointGrid,
     c: &SlotColumns,
     r: f64,
     first: usize,
     out: &mut [[f64; 8]],
+    runs: &mut Vec<(usize, usize)>,
 ) {
+    let cols = gather_columns(c);
+    let ncols = if SYM { NC } else { 11 };
     let inv_r = 1.0 / r;
     for (k, o) in out.iter_mut().enumerate() {
         let s = first + k;
-        let p = [c.x[0][s], c.x[1][s], c.x[2][s]];
-        let yi = [c.y[0][s], c.y[1][s], c.y[2][s]];
-        let mi = c.m[s];
-        let pbi = [c.p_bar[0][s], c.p_bar[1][s], c.p_bar[2][s]];
-        let zbi = c.z_bar[s];
-        let qbi = [c.q_bar[0][s], c.q_bar[1][s], c.q_bar[2][s]];
-        let vi = [c.v[0][s], c.v[1][s], c.v[2][s]];
-        // acc: Ȳ (3), m̄ (1), x̄ (3), Σ c_ij d_ij (1), per lane.
-        let mut acc = [[0.0f64; LANES]; 8];
-        grid.for_each_run(p, r, |a, b| {
-            let one_lane = |j: usize, acc: &mut [[f64; LANES]; 8], l: usize| {
-                let dx = c.x[0][j] - p[0];
-                let dy = c.x[1][j] - p[1];
-                let dz = c.x[2][j] - p[2];
-                let d2 = dx * dx + dy * dy + dz * dz;
-                let d = d2.sqrt();
-                let w = (1.0 - d * inv_r).max(0.0);
-                let inside = if w > 0.0 && d2 > 0.0 { 1.0 } else { 0.0 };
-                let inv_d = inside / d.max(f64::MIN_POSITIVE);
-                let (pbx, pby, pbz, zb) = (c.p_bar[0][j], c.p_bar[1][j], c.p_bar[2][j], c.z_bar[j]);
-                let mut cij =
-                    pbi[0] * c.y[0][j] + pbi[1] * c.y[1][j] + pbi[2] * c.y[2][j] + zbi * c.m[j];
-                let mut cji = pbx * yi[0] + pby * yi[1] + pbz * yi[2] + zb * mi;
-                if SYM {
-                    cij += qbi[0] * c.v[0][j] + qbi[1] * c.v[1][j] + qbi[2] * c.v[2][j];
-                    cji += c.q_bar[0][j] * vi[0] + c.q_bar[1][j] * vi[1] + c.q_bar[2][j] * vi[2];
-                }
-                let f = (cij + cji) * inv_d * inv_r;
-                acc[0][l] += w * pbx;
-                acc[1][l] += w * pby;
-                acc[2][l] += w * pbz;
-                acc[3][l] += w * zb;
-                acc[4][l] += f * dx;
-                acc[5][l] += f * dy;
-                acc[6][l] += f * dz;
-                acc[7][l] += cij * d * inside;
+        let own: [f64; NC] = std::array::from_fn(|q| if q < ncols { cols[q][s] } else { 0.0 });
+        let mut acc = [0.0; 8];
+        runs.clear();
+        grid.for_each_run([own[0], own[1], own[2]], r, |a, b| runs.push((a, b)));
+        for &(a, b) in runs.iter() {
+            #[cfg(target_arch = "x86_64")]
+            if AVX2 {
+                // SAFETY: `gather_all` chooses AVX2 only where `SimdLevel::detect` found AVX2
+                // and FMA; a ≤ b ≤ the columns' length (slots of the grid).
+                unsafe { avx2::gather_run::<SYM>(&cols, &own, inv_r, a, b, &mut acc) };
+                continue;
+            }
+            for j in a..b {
+                gather_lane::<SYM>(&cols, &own, inv_r, j, &mut acc);
+            }
+        }
+        for e in &mut acc[4..7] {
+            *e *= inv_r;
+        }
+        *o = acc;
+    }
+}
+
+/// One neighbour j of the row with values `own`: adds `K_ij P̄_j` (3), `K_ij Z̄_j`,
+/// `(c_ij + c_ji)(x_j − x_i)/d_ij` (3; times 1/r later) and `c_ij d_ij` to `acc`.
+#[inline(always)]
+fn gather_lane<const SYM: bool>(
+    cols: &[&[f64]; NC],
+    own: &[f64; NC],
+    inv_r: f64,
+    j: usize,
+    acc: &mut [f64; 8],
+) {
+    let nb = |q: usize| cols[q][j];
+    let dx = nb(0) - own[0];
+    let dy = nb(1) - own[1];
+    let dz = nb(2) - own[2];
+    let d2 = dx * dx + dy * dy + dz * dz;
+    let d = d2.sqrt();
+    let w = (1.0 - d * inv_r).max(0.0);
+    if w <= 0.0 {
+        return;
+    }
+    let mut cij = own[7] * nb(3) + own[8] * nb(4) + own[9] * nb(5) + own[10] * nb(6);
+    let mut cji = nb(7) * own[3] + nb(8) * own[4] + nb(9) * own[5] + nb(10) * own[6];
+    if SYM {
+        cij += own[14] * nb(11) + own[15] * nb(12) + own[16] * nb(13);
+        cji += nb(14) * own[11] + nb(15) * own[12] + nb(16) * own[13];
+    }
+    acc[0] += w * nb(7);
+    acc[1] += w * nb(8);
+    acc[2] += w * nb(9);
+    acc[3] += w * nb(10);
+    if d2 > 0.0 {
+        let f = (cij + cji) / d;
+        acc[4] += f * dx;
+        acc[5] += f * dy;
+        acc[6] += f * dz;
+        acc[7] += cij * d;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{gather_lane, NC};
+    use std::arch::x86_64::*;
+
+    /// [`gather_lane`] for the slots `a..b`, four at a time (the remainder one by one).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA; `a ≤ b ≤` the length of every column read (the
+    /// first 11, all 17 with `SYM`).
+    #[target_feature(enable = "avx2,fma")]
+    pub unsafe fn gather_run<const SYM: bool>(
+        cols: &[&[f64]; NC],
+        own: &[f64; NC],
+        inv_r: f64,
+        a: usize,
+        b: usize,
+        acc: &mut [f64; 8],
+    ) {
+        let ncols = if SYM { NC } else { 11 };
+        assert!(a <= b && cols[..ncols].iter().all(|c| b <= c.len()));
+        let p: [*const f64; NC] = std::array::from_fn(|q| cols[q].as_ptr());
+        let o: [__m256d; NC] = std::array::from_fn(|q| _mm256_set1_pd(own[q]));
+        let one = _mm256_set1_pd(1.0);
+        let zero = _mm256_setzero_pd();
+        let ir = _mm256_set1_pd(inv_r);
+        let tiny = _mm256_set1_pd(f64::MIN_POSITIVE);
+        let mut s = [zero; 8];
+        let mut j = a;
+        macro_rules! ld {
+            ($q:expr) => {
+                _mm256_loadu_pd(p[$q].add(j))
             };
-            let mut j = a;
-            while j + LANES <= b {
-                for l in 0..LANES {
-                    one_lane(j + l, &mut acc, l);
-                }
-                j += LANES;
+        }
+        while j + 4 <= b {
+            let dx = _mm256_sub_pd(ld!(0), o[0]);
+            let dy = _mm256_sub_pd(ld!(1), o[1]);
+            let dz = _mm256_sub_pd(ld!(2), o[2]);
+            let d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
+            let d = _mm256_sqrt_pd(d2);
+            let w = _mm256_max_pd(_mm256_fnmadd_pd(d, ir, one), zero);
+            let mask = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GT_OQ>(w, zero),
+                _mm256_cmp_pd::<_CMP_GT_OQ>(d2, zero),
+            );
+            let inv_d = _mm256_and_pd(mask, _mm256_div_pd(one, _mm256_max_pd(d, tiny)));
+            let (pbx, pby, pbz, zb) = (ld!(7), ld!(8), ld!(9), ld!(10));
+            let mut cij = _mm256_fmadd_pd(
+                o[7],
+                ld!(3),
+                _mm256_fmadd_pd(
+                    o[8],
+                    ld!(4),
+                    _mm256_fmadd_pd(o[9], ld!(5), _mm256_mul_pd(o[10], ld!(6))),
+                ),
+            );
+            let mut cji = _mm256_fmadd_pd(
+                pbx,
+                o[3],
+                _mm256_fmadd_pd(
+                    pby,
+                    o[4],
+                    _mm256_fmadd_pd(pbz, o[5], _mm256_mul_pd(zb, o[6])),
+                ),
+            );
+            if SYM {
+                cij = _mm256_fmadd_pd(
+                    o[14],
+                    ld!(11),
+                    _mm256_fmadd_pd(o[15], ld!(12), _mm256_fmadd_pd(o[16], ld!(13), cij)),
+                );
+                cji = _mm256_fmadd_pd(
+                    ld!(14),
+                    o[11],
+                    _mm256_fmadd_pd(ld!(15), o[12], _mm256_fmadd_pd(ld!(16), o[13], cji)),
+                );
             }
-            while j < b {
-                one_lane(j, &mut acc, 0);
-                j += 1;
-            }
-        });
-        for (e, a) in o.iter_mut().zip(&acc) {
-            *e = (a[0] + a[1]) + (a[2] + a[3]);
+            let f = _mm256_mul_pd(_mm256_add_pd(cij, cji), inv_d);
+            s[0] = _mm256_fmadd_pd(w, pbx, s[0]);
+            s[1] = _mm256_fmadd_pd(w, pby, s[1]);
+            s[2] = _mm256_fmadd_pd(w, pbz, s[2]);
+            s[3] = _mm256_fmadd_pd(w, zb, s[3]);
+            s[4] = _mm256_fmadd_pd(f, dx, s[4]);
+            s[5] = _mm256_fmadd_pd(f, dy, s[5]);
+            s[6] = _mm256_fmadd_pd(f, dz, s[6]);
+            s[7] = _mm256_fmadd_pd(cij, _mm256_and_pd(mask, d), s[7]);
+            j += 4;
+        }
+        let mut lanes = [0.0f64; 4];
+        for q in 0..8 {
+            _mm256_storeu_pd(lanes.as_mut_ptr(), s[q]);
+            acc[q] += (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        }
+        while j < b {
+            gather_lane::<SYM>(cols, own, inv_r, j, acc);
+            j += 1;
         }
     }
 }

@@ -1,0 +1,301 @@
+//! Which energy should the flow minimise? `cotan` (W_cot), `hp` (W_h alone) or `mixed`
+//! (W_cot + W_h(α = ½, radius tied to the area)), measured through the library's flow
+//! ([`fair::flow::fair`] with [`FairingOptions`]); and what the exact W_h gradient costs.
+//!
+//!     cargo run --release --example energy_choice            # cost, then the table
+//!     cargo run --release --example energy_choice -- cost    # cost only
+//!     cargo run --release --example energy_choice -- table   # table only
+//!
+//! The table (DESIGN §4's tests):
+//!
+//! * (a) cap: icosphere L4/L5, the vertices with z > 0.7 projected to the plane z = 0.7 and
+//!   freed, the rest held, run to convergence; max radial error of the free vertices (the
+//!   Willmore minimiser is the sphere itself);
+//! * (b) the same on a jittered icosphere (tangential jitter 0.3 mean edge lengths);
+//! * (c) noisy icosphere L5 (±1% radial): the default bounded fairing; radial spread before
+//!   and after, volume change;
+//! * (d) the round icosphere L5 under the same default run: largest vertex move and volume
+//!   change.
+//!
+//! The cost section times, on an icosphere with 40,962 vertices (L6), one evaluation of W_h
+//! through the library ([`willmore_energy`]), `ConsistentWillmore::value`, and
+//! `ConsistentWillmore::value_and_gradient` (best of several runs: the machine is shared).
+
+use fair::energy::cotan_willmore::CotanWillmore;
+use fair::energy::willmore::{willmore_energy, WillmoreOptions};
+use fair::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
+use fair::flow::consistent_energy::{flow_energy, FlowEnergyKind};
+use fair::flow::{
+    fair as run_fairing, Constraints, Extent, FairingOptions, FlowEnergy, NoObserver,
+};
+use fair::mesh::measures::{mean_edge_length, triangle_angles};
+use fair::mesh::Topology;
+use fair::operators::laplacian::LaplacianKind;
+use fair::operators::radius::RadiusRule;
+use fair::scenes::{add_noise, icosphere, NoiseKind};
+use fair::util::SplitMix64;
+use fair::{TriMesh, Vec3};
+use std::time::Instant;
+
+/// Best wall-clock seconds of `reps` runs of `f`.
+fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn cost() {
+    let mesh = icosphere(6);
+    let n = mesh.num_vertices();
+    let topology = Topology::build(&mesh);
+    println!("## Cost of W_h and its exact gradient, icosphere L6 ({n} vertices), best of 5");
+    println!();
+    println!("| operator | α | r | neighbours | library W_h | value | value + gradient | ratio to value | ratio to library | W_cot value + gradient |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut cot = CotanWillmore::new(&mesh, &topology).unwrap();
+    let mut g = vec![Vec3::zeros(); n];
+    let t_cot = best_of(5, || {
+        cot.value_and_gradient(&mesh.positions, &mut g);
+    });
+    for kind in [LaplacianKind::Hp, LaplacianKind::HpSym] {
+        for alpha in [1.0 / 3.0, 0.5] {
+            let options = WillmoreOptions::new(kind).with_radius(RadiusRule::with_exponent(alpha));
+            let mut e = ConsistentWillmore::from_options(&mesh, &options).unwrap();
+            let r = e.initial_radius();
+            let lib_options = WillmoreOptions::new(kind).with_radius(RadiusRule::Absolute(r));
+            let t_lib = best_of(5, || {
+                willmore_energy(&mesh, &lib_options).unwrap();
+            });
+            let t_val = best_of(5, || {
+                e.value(&mesh.positions);
+            });
+            let t_grad = best_of(5, || {
+                e.value_and_gradient(&mesh.positions, &mut g);
+            });
+            let k = e.last_evaluation().mean_neighbours;
+            println!(
+                "| {kind} | {} | {r:.4} | {k:.0} | {:.1} ms | {:.1} ms | {:.1} ms | {:.2} | {:.2} | {:.1} ms |",
+                if alpha < 0.4 { "⅓" } else { "½" },
+                1e3 * t_lib,
+                1e3 * t_val,
+                1e3 * t_grad,
+                t_grad / t_val,
+                t_grad / t_lib,
+                1e3 * t_cot
+            );
+        }
+    }
+    println!();
+}
+
+/// Icosphere of `level` with each vertex moved tangentially by up to `amount` mean edge
+/// lengths in a random direction, then put back on the unit sphere (DESIGN §4's "J").
+fn jittered_icosphere(level: u32, amount: f64, seed: u64) -> TriMesh {
+    let mut mesh = icosphere(level);
+    let e = edge_length(&mesh);
+    let mut rng = SplitMix64::new(seed);
+    for p in &mut mesh.positions {
+        let n = p.normalize();
+        let r = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+        let t = r - n * r.dot(&n);
+        let len = t.norm();
+        if len > 0.0 {
+            *p = (*p + t / len * (amount * e * rng.uniform().sqrt())).normalize();
+        }
+    }
+    mesh
+}
+
+fn edge_length(mesh: &TriMesh) -> f64 {
+    mean_edge_length(mesh, &Topology::build(mesh))
+}
+
+fn centroid(mesh: &TriMesh) -> Vec3 {
+    mesh.positions.iter().fold(Vec3::zeros(), |s, p| s + p) / mesh.num_vertices() as f64
+}
+
+/// Standard deviation of the distances to the vertex centroid.
+fn radial_spread(mesh: &TriMesh) -> f64 {
+    let c = centroid(mesh);
+    let r: Vec<f64> = mesh.positions.iter().map(|p| (p - c).norm()).collect();
+    let mean = r.iter().sum::<f64>() / r.len() as f64;
+    (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / r.len() as f64).sqrt()
+}
+
+fn min_angle_deg(mesh: &TriMesh) -> f64 {
+    (0..mesh.num_faces())
+        .map(|f| {
+            let [a, b, c] = mesh.triangle(f);
+            let t = triangle_angles(&a, &b, &c);
+            t[0].min(t[1]).min(t[2]).to_degrees()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The flow energies compared: name, kind, the W_h options.
+fn energies() -> Vec<(&'static str, FlowEnergyKind, WillmoreOptions)> {
+    let hat = |alpha: f64| {
+        WillmoreOptions::new(LaplacianKind::Hp).with_radius(RadiusRule::with_exponent(alpha))
+    };
+    vec![
+        ("cotan", FlowEnergyKind::Cotan, hat(0.5)),
+        ("hp α=⅓", FlowEnergyKind::Hp, hat(1.0 / 3.0)),
+        ("hp α=½", FlowEnergyKind::Hp, hat(0.5)),
+        ("mixed α=½", FlowEnergyKind::Mixed, hat(0.5)),
+        ("mixed α=⅓", FlowEnergyKind::Mixed, hat(1.0 / 3.0)),
+    ]
+}
+
+struct Run {
+    steps: usize,
+    rejected: usize,
+    seconds: f64,
+    stop: String,
+    mesh: TriMesh,
+}
+
+fn fair_with(
+    mesh: &TriMesh,
+    kind: FlowEnergyKind,
+    hat: &WillmoreOptions,
+    region: Option<&[usize]>,
+) -> Run {
+    let mut out = mesh.clone();
+    let topology = Topology::build(mesh);
+    let mut constraints = Constraints::new(mesh, &topology);
+    if let Some(region) = region {
+        constraints.restrict_to_region(region).unwrap();
+    }
+    let mut energy: Box<dyn FlowEnergy> = flow_energy(mesh, &topology, kind, hat).unwrap();
+    let options = FairingOptions {
+        extent: Extent::Auto,
+        ..FairingOptions::default()
+    };
+    let t = Instant::now();
+    let (report, _) = run_fairing(
+        &mut out,
+        &topology,
+        &constraints,
+        energy.as_mut(),
+        &options,
+        None,
+        &mut NoObserver,
+    )
+    .unwrap();
+    Run {
+        steps: report.steps,
+        rejected: report.rejected_steps,
+        seconds: t.elapsed().as_secs_f64(),
+        stop: report.stop_reason.to_string(),
+        mesh: out,
+    }
+}
+
+/// W_h (hp, default α = ⅓) of a mesh: the monitored figure.
+fn w_h(mesh: &TriMesh) -> f64 {
+    willmore_energy(mesh, &WillmoreOptions::new(LaplacianKind::Hp))
+        .map(|w| w.energy)
+        .unwrap_or(f64::NAN)
+        / (4.0 * std::f64::consts::PI)
+}
+
+fn table() {
+    println!("## Flow energy choice (fair::flow::fair, FairingOptions::default(), Extent::Auto)");
+    println!();
+    println!("(a, b) cap z > 0.7 flattened and freed, the rest held, to convergence: max radial error of the free vertices");
+    println!();
+    println!(
+        "| mesh | free | energy | cap error | steps (rejected) | stop | s | min angle | W_h/4π |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (mesh_name, jitter) in [("I", false), ("J", true)] {
+        for level in [4u32, 5] {
+            let sphere = if jitter {
+                jittered_icosphere(level, 0.3, 7)
+            } else {
+                icosphere(level)
+            };
+            let region: Vec<usize> = (0..sphere.num_vertices())
+                .filter(|&v| sphere.positions[v].z > 0.7)
+                .collect();
+            let mut flat = sphere.clone();
+            for &v in &region {
+                flat.positions[v].z = 0.7;
+            }
+            for (name, kind, hat) in energies() {
+                let run = fair_with(&flat, kind, &hat, Some(&region));
+                let err = region
+                    .iter()
+                    .map(|&v| (run.mesh.positions[v].norm() - 1.0).abs())
+                    .fold(0.0, f64::max);
+                println!(
+                    "| {mesh_name}{level} | {} | {name} | {err:.2e} | {} ({}) | {} | {:.1} | {:.1}° | {:.5} |",
+                    region.len(),
+                    run.steps,
+                    run.rejected,
+                    run.stop,
+                    run.seconds,
+                    min_angle_deg(&run.mesh),
+                    w_h(&run.mesh)
+                );
+            }
+        }
+    }
+    println!();
+    println!("(c) noisy icosphere L5 (±1% radial), default bounded fairing; (d) round icosphere L5, same run");
+    println!();
+    println!("| energy | spread before → after | ratio | volume change | steps | s | round: max move | round: volume change | round: W_h/4π |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let clean = icosphere(5);
+    let mut noisy = clean.clone();
+    add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
+    let s0 = radial_spread(&noisy);
+    for (name, kind, hat) in energies() {
+        let run = fair_with(&noisy, kind, &hat, None);
+        let s1 = radial_spread(&run.mesh);
+        let dv = run.mesh.signed_volume() / noisy.signed_volume() - 1.0;
+        let round = fair_with(&clean, kind, &hat, None);
+        let moved = round
+            .mesh
+            .positions
+            .iter()
+            .zip(&clean.positions)
+            .map(|(p, q)| (p - q).norm())
+            .fold(0.0, f64::max);
+        let dv_round = round.mesh.signed_volume() / clean.signed_volume() - 1.0;
+        println!(
+            "| {name} | {s0:.5} → {s1:.5} | {:.1}× | {:+.4}% | {} | {:.1} | {moved:.1e} | {:+.1e} | {:.5} |",
+            s0 / s1,
+            100.0 * dv,
+            run.steps,
+            run.seconds,
+            dv_round,
+            w_h(&round.mesh)
+        );
+    }
+    println!();
+}
+
+fn main() {
+    let what = std::env::args().nth(1).unwrap_or_default();
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "threads: {}, load average: {}",
+        rayon::current_num_threads(),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!();
+    if what.is_empty() || what == "cost" {
+        cost();
+    }
+    if what.is_empty() || what == "table" {
+        table();
+    }
+}
