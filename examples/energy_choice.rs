@@ -23,7 +23,7 @@
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::{willmore_energy, WillmoreOptions};
-use fair::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
+use fair::energy::willmore_gradient::ConsistentWillmore;
 use fair::flow::consistent_energy::{flow_energy, FlowEnergyKind};
 use fair::flow::{
     fair as run_fairing, Constraints, Extent, FairingOptions, FlowEnergy, NoObserver,
