@@ -25,6 +25,7 @@
 
 use crate::mesh::validate::ZERO_AREA_RELATIVE;
 use crate::mesh::Topology;
+use crate::mesh::{all_finite, topology::vertex_corners};
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 
@@ -323,30 +324,4 @@ pub fn default_energy_vertices(mesh: &TriMesh, topology: &Topology) -> Vec<bool>
 pub fn cotan_willmore_energy(mesh: &TriMesh) -> Result<f64> {
     let topology = Topology::build(mesh);
     Ok(CotanWillmore::new(mesh, &topology)?.value(&mesh.positions))
-}
-
-/// Corners `3f + k` around each vertex, as offsets and a flat list.
-fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
-    let mut offsets = vec![0usize; n + 1];
-    for f in faces {
-        for &v in f {
-            offsets[v + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut star = vec![0usize; 3 * faces.len()];
-    for (f, face) in faces.iter().enumerate() {
-        for (k, &v) in face.iter().enumerate() {
-            star[fill[v]] = 3 * f + k;
-            fill[v] += 1;
-        }
-    }
-    (offsets, star)
-}
-
-fn all_finite(x: &[Vec3]) -> bool {
-    x.par_iter().all(|p| p.iter().all(|c| c.is_finite()))
 }

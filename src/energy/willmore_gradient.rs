@@ -52,6 +52,7 @@
 use super::cotan_willmore::{face_cotangents_and_area, face_cotangents_and_area_adjoint};
 use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::measures::mesh_size;
+use crate::mesh::{all_finite, topology::vertex_corners};
 use crate::operators::boundary::boundary_vertices;
 use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, NOT_IN_GRID};
 use crate::operators::laplacian::{check_mesh, LaplacianKind};
@@ -826,30 +827,4 @@ mod avx2 {
             j += 1;
         }
     }
-}
-
-/// Corners `3f + k` around each vertex, as offsets and a flat list.
-fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
-    let mut offsets = vec![0usize; n + 1];
-    for f in faces {
-        for &v in f {
-            offsets[v + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut star = vec![0usize; 3 * faces.len()];
-    for (f, face) in faces.iter().enumerate() {
-        for (k, &v) in face.iter().enumerate() {
-            star[fill[v]] = 3 * f + k;
-            fill[v] += 1;
-        }
-    }
-    (offsets, star)
-}
-
-fn all_finite(x: &[Vec3]) -> bool {
-    x.par_iter().all(|p| p.iter().all(|c| c.is_finite()))
 }

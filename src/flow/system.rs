@@ -13,6 +13,7 @@
 //! vertices (free index order = vertex order), the layout faer's Cholesky takes.
 
 use crate::energy::cotan_willmore::face_cotangents_and_area;
+use crate::mesh::topology::vertex_corners;
 use crate::Vec3;
 use rayon::prelude::*;
 
@@ -264,26 +265,4 @@ where
         || par_rows(offsets, lo, mid, left, f),
         || par_rows(offsets, mid, hi, right, f),
     );
-}
-
-/// Corners `3f + k` around each vertex, as offsets and a flat list.
-pub(crate) fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
-    let mut offsets = vec![0usize; n + 1];
-    for f in faces {
-        for &v in f {
-            offsets[v + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut star = vec![0usize; 3 * faces.len()];
-    for (f, face) in faces.iter().enumerate() {
-        for (k, &v) in face.iter().enumerate() {
-            star[fill[v]] = 3 * f + k;
-            fill[v] += 1;
-        }
-    }
-    (offsets, star)
 }

@@ -10,6 +10,12 @@ pub use measures::MeshMeasures;
 pub use topology::Topology;
 pub use validate::{RepairOptions, ValidationReport};
 
+/// True when every coordinate of every point is finite (checked in parallel).
+pub fn all_finite(points: &[Vec3]) -> bool {
+    use rayon::prelude::*;
+    points.par_iter().all(|p| p.iter().all(|c| c.is_finite()))
+}
+
 /// A point or vector in R³ (f64).
 pub type Vec3 = nalgebra::Vector3<f64>;
 

@@ -67,6 +67,29 @@ pub fn prev_halfedge(h: usize) -> usize {
     3 * (h / 3) + (h % 3 + 2) % 3
 }
 
+/// Corners `3f + k` around each vertex as CSR: corner list of vertex `v` is
+/// `corners[offsets[v]..offsets[v + 1]]` (a counting sort, no topology needed).
+pub fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
+    let mut offsets = vec![0usize; n + 1];
+    for f in faces {
+        for &v in f {
+            offsets[v + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut corners = vec![0usize; 3 * faces.len()];
+    for (f, face) in faces.iter().enumerate() {
+        for (k, &v) in face.iter().enumerate() {
+            corners[fill[v]] = 3 * f + k;
+            fill[v] += 1;
+        }
+    }
+    (offsets, corners)
+}
+
 /// Start and end vertex of half-edge `h`.
 #[inline]
 pub fn halfedge_vertices(faces: &[[usize; 3]], h: usize) -> (usize, usize) {
