@@ -221,8 +221,16 @@ fn bad_input_is_refused_with_exit_code_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--log"));
 
-    // Energies that need W_h's gradient are not available yet.
-    let o = fair(&[s(&input), "-o", s(&out), "--energy", "hp"]);
+    // The consistent flow energy needs a hat operator.
+    let o = fair(&[
+        s(&input),
+        "-o",
+        s(&out),
+        "--energy",
+        "hp",
+        "--laplacian",
+        "belkin",
+    ]);
     assert_eq!(o.status.code(), Some(2));
 
     // Nonsense parameters.

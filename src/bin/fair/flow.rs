@@ -8,6 +8,7 @@ use super::radius_args::RadiusArgs;
 use clap::{Args, ValueEnum};
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::WillmoreOptions;
+use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
 use fair::flow::{
     fair as run_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent, FairingOptions,
     FairingPlan, FlowObserver, FlowReport, Method, MonitorEnergy, StepRecord, CSV_HEADER,
@@ -27,10 +28,22 @@ use std::time::Duration;
 pub enum EnergyKind {
     /// The classical cotan Willmore energy W_cot = ¼ Σ m_i |(M⁻¹SX)_i|².
     Cotan,
-    /// The consistent W_h (needs W_h's exact gradient: not available yet).
+    /// The consistent W_h alone (operator from --laplacian hp|hp-sym, radius from the radius
+    /// flags, tied to the current area). Alone it has mesh-scale minima and does not denoise:
+    /// see the README.
     Hp,
-    /// W_cot + W_h (needs W_h's exact gradient: not available yet).
+    /// W_cot + W_h, with W_h at r = ℓ·(h/ℓ)^{1/2} (ℓ = √(area/4π)) tied to the current area.
     Mixed,
+}
+
+impl From<EnergyKind> for FlowEnergyKind {
+    fn from(k: EnergyKind) -> Self {
+        match k {
+            EnergyKind::Cotan => FlowEnergyKind::Cotan,
+            EnergyKind::Hp => FlowEnergyKind::Hp,
+            EnergyKind::Mixed => FlowEnergyKind::Mixed,
+        }
+    }
 }
 
 /// The operator of the monitored `willmore_energy` (and of W_h in `--energy hp|mixed`).
@@ -243,17 +256,16 @@ pub fn run(args: &FairArgs) -> Result<()> {
             )));
         }
     }
-    match args.energy {
-        EnergyKind::Cotan => {}
-        EnergyKind::Hp | EnergyKind::Mixed => {
-            return Err(Error::BadInput(
-                "--energy hp|mixed needs the exact gradient of the consistent W_h, which is not \
-                 available yet; use --energy cotan"
-                    .into(),
-            ))
-        }
-    }
     let radius_rule = args.radius.rule()?;
+    let flow_energy_kind = FlowEnergyKind::from(args.energy);
+    if flow_energy_kind != FlowEnergyKind::Cotan
+        && !matches!(args.laplacian, LaplacianKind::Hp | LaplacianKind::HpSym)
+    {
+        return Err(Error::BadInput(format!(
+            "--energy {} minimises the consistent W_h, which needs --laplacian hp or hp-sym",
+            flow_energy_kind.name()
+        )));
+    }
 
     let mut mesh = load(input, false, args.quiet)?;
     let topology = Topology::build(&mesh);
@@ -275,8 +287,21 @@ pub fn run(args: &FairArgs) -> Result<()> {
         }
     }
 
-    let mut energy = CotanWillmore::new(&mesh, &topology)?;
-    let vertices_used = energy.vertices_used();
+    let hat_options = match flow_energy_kind {
+        FlowEnergyKind::Mixed => mixed_hat_options(args.laplacian.into()),
+        _ => WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule.clone()),
+    };
+    let mut energy = flow_energy(&mesh, &topology, flow_energy_kind, &hat_options)?;
+    // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
+    // cotan and mixed, the hats' (support clear of the boundary) for hp.
+    let vertices_used = match flow_energy_kind {
+        FlowEnergyKind::Hp => {
+            fair::energy::willmore::willmore_energy(&mesh, &hat_options)?
+                .curvature
+                .vertices_used
+        }
+        _ => CotanWillmore::new(&mesh, &topology)?.vertices_used(),
+    };
     // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
     let mut monitor = ConsistentMonitor::new(
         &mesh,
@@ -400,7 +425,7 @@ fn summary_json(
         "rejected_steps": report.rejected_steps,
         "seconds": report.seconds,
         "stop_reason": report.stop_reason.as_str(),
-        "energy": "cotan",
+        "energy": FlowEnergyKind::from(args.energy).name(),
         "laplacian": laplacian.name(),
         "radius": if laplacian.uses_hats() { monitor.radius } else { None },
         "radius_rule": args.radius.describe(),
