@@ -17,16 +17,31 @@
 //! * (d) the round icosphere L5 under the same default run: largest vertex move and volume
 //!   change.
 //!
-//! The cost section times, on an icosphere with 40,962 vertices (L6), one evaluation of W_h
-//! through the library ([`willmore_energy`]), `ConsistentWillmore::value`, and
-//! `ConsistentWillmore::value_and_gradient` (best of several runs: the machine is shared).
+//! The cost section times, on an icosphere with 40,962 vertices (L6; and 163,842, L7, for
+//! the mixed energy's W_h), one evaluation of W_h through the library ([`willmore_energy`]),
+//! `ConsistentWillmore::value`, and `ConsistentWillmore::value_and_gradient` (best of five
+//! runs: the machine is shared).
+//!
+//! Measured (2 cores, load average 10–12; times are inflated, ratios are not):
+//!
+//! | test | cotan | hp α=⅓ | hp α=½ | mixed α=½ | mixed α=⅓ |
+//! |---|---|---|---|---|---|
+//! | (a) cap error I4 / I5 | 5.5e-4 / 1.7e-4 | 0.17 / 0.12 (200 steps, not converged) | 1.8e-2 / 1.5e-2 (200 steps) | 3.9e-4 / 1.3e-4 | 4.1e-4 / 1.4e-4 |
+//! | (b) cap error J4 / J5 | 6.5e-4 / 2.5e-4 | 0.21 / 0.12, min angle 3° | 0.13 / 3.2e-2 | 5.9e-4 / 1.6e-4 | 5.9e-4 / 1.7e-4 |
+//! | (c) noisy L5: spread ratio, volume | 7.2×, +1e-6 | 1.0×, −2e-5 | 1.0×, −1e-5 | 7.6×, +1e-6 | 7.2×, +1e-6 |
+//! | (d) round L5: max move, volume | 1.3e-4, −6e-5 | 4.6e-6, 7e-11 | 1.6e-5, 4e-11 | 1.2e-4, −6e-5 | 1.3e-4, −6e-5 |
+//!
+//! W_h alone is no flow energy (spurious mesh-scale minima, no denoising: the default
+//! linear step is rejected because it does not lower W_h); `mixed` with α = ½ matched or
+//! beat `cotan` on every test (cap error 1.1–1.6× lower, the same denoising and roundness)
+//! at 3–5× the wall time of the cap runs (0.5 s instead of 0.1 s at L5).
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::{willmore_energy, WillmoreOptions};
 use fair::energy::willmore_gradient::ConsistentWillmore;
 use fair::flow::consistent_energy::{flow_energy, FlowEnergyKind};
 use fair::flow::{
-    fair as run_fairing, Constraints, Extent, FairingOptions, FlowEnergy, NoObserver,
+    fair as run_fairing, Constraints, Extent, FairingOptions, FlowEnergy, Recorder, StepKind,
 };
 use fair::mesh::measures::{mean_edge_length, triangle_angles};
 use fair::mesh::Topology;
@@ -48,11 +63,12 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn cost() {
-    let mesh = icosphere(6);
+/// Times on the icosphere of `level` for the operators `kinds` and exponents `alphas`.
+fn cost(level: u32, kinds: &[LaplacianKind], alphas: &[f64]) {
+    let mesh = icosphere(level);
     let n = mesh.num_vertices();
     let topology = Topology::build(&mesh);
-    println!("## Cost of W_h and its exact gradient, icosphere L6 ({n} vertices), best of 5");
+    println!("## Cost of W_h and its exact gradient, icosphere L{level} ({n} vertices), best of 5");
     println!();
     println!("| operator | α | r | neighbours | library W_h | value | value + gradient | ratio to value | ratio to library | W_cot value + gradient |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
@@ -61,8 +77,8 @@ fn cost() {
     let t_cot = best_of(5, || {
         cot.value_and_gradient(&mesh.positions, &mut g);
     });
-    for kind in [LaplacianKind::Hp, LaplacianKind::HpSym] {
-        for alpha in [1.0 / 3.0, 0.5] {
+    for &kind in kinds {
+        for &alpha in alphas {
             let options = WillmoreOptions::new(kind).with_radius(RadiusRule::with_exponent(alpha));
             let mut e = ConsistentWillmore::from_options(&mesh, &options).unwrap();
             let r = e.initial_radius();
@@ -155,6 +171,8 @@ struct Run {
     rejected: usize,
     seconds: f64,
     stop: String,
+    /// The linear bi-Laplacian step was taken and kept.
+    linear_kept: bool,
     mesh: TriMesh,
 }
 
@@ -176,6 +194,7 @@ fn fair_with(
         ..FairingOptions::default()
     };
     let t = Instant::now();
+    let mut recorder = Recorder::new();
     let (report, _) = run_fairing(
         &mut out,
         &topology,
@@ -183,7 +202,7 @@ fn fair_with(
         energy.as_mut(),
         &options,
         None,
-        &mut NoObserver,
+        &mut recorder,
     )
     .unwrap();
     Run {
@@ -191,6 +210,10 @@ fn fair_with(
         rejected: report.rejected_steps,
         seconds: t.elapsed().as_secs_f64(),
         stop: report.stop_reason.to_string(),
+        linear_kept: recorder
+            .records
+            .iter()
+            .any(|r| r.kind == StepKind::Linear && r.accepted),
         mesh: out,
     }
 }
@@ -248,8 +271,8 @@ fn table() {
     println!();
     println!("(c) noisy icosphere L5 (±1% radial), default bounded fairing; (d) round icosphere L5, same run");
     println!();
-    println!("| energy | spread before → after | ratio | volume change | steps | s | round: max move | round: volume change | round: W_h/4π |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| energy | spread before → after | ratio | volume change | linear step kept | steps | s | round: max move | round: volume change | round: linear step kept |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let clean = icosphere(5);
     let mut noisy = clean.clone();
     add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
@@ -268,13 +291,14 @@ fn table() {
             .fold(0.0, f64::max);
         let dv_round = round.mesh.signed_volume() / clean.signed_volume() - 1.0;
         println!(
-            "| {name} | {s0:.5} → {s1:.5} | {:.1}× | {:+.4}% | {} | {:.1} | {moved:.1e} | {:+.1e} | {:.5} |",
+            "| {name} | {s0:.5} → {s1:.5} | {:.1}× | {:+.4}% | {} | {} | {:.1} | {moved:.1e} | {:+.1e} | {} |",
             s0 / s1,
             100.0 * dv,
+            run.linear_kept,
             run.steps,
             run.seconds,
             dv_round,
-            w_h(&round.mesh)
+            round.linear_kept
         );
     }
     println!();
@@ -293,7 +317,10 @@ fn main() {
     );
     println!();
     if what.is_empty() || what == "cost" {
-        cost();
+        let both = [LaplacianKind::Hp, LaplacianKind::HpSym];
+        cost(6, &both, &[1.0 / 3.0, 0.5]);
+        // The flow benchmark's size: the mixed energy's W_h at every step.
+        cost(7, &[LaplacianKind::Hp], &[0.5]);
     }
     if what.is_empty() || what == "table" {
         table();
