@@ -289,7 +289,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
 
     let hat_options = match flow_energy_kind {
         FlowEnergyKind::Mixed => mixed_hat_options(args.laplacian.into()),
-        _ => WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule.clone()),
+        _ => WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule),
     };
     let mut energy = flow_energy(&mesh, &topology, flow_energy_kind, &hat_options)?;
     // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
