@@ -287,10 +287,13 @@ pub fn run(args: &FairArgs) -> Result<()> {
         }
     }
 
-    let hat_options = match flow_energy_kind {
-        FlowEnergyKind::Mixed => mixed_hat_options(args.laplacian.into()),
-        _ => WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule),
-    };
+    // mixed takes W_h at α = ½ (measured best, and cheapest) unless radius flags are given.
+    let hat_options =
+        if flow_energy_kind == FlowEnergyKind::Mixed && args.radius == RadiusArgs::default() {
+            mixed_hat_options(args.laplacian.into())
+        } else {
+            WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule)
+        };
     let mut energy = flow_energy(&mesh, &topology, flow_energy_kind, &hat_options)?;
     // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
     // cotan and mixed, the hats' (support clear of the boundary) for hp.
