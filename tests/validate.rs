@@ -10,7 +10,7 @@ fn warnings_are_counted_and_repaired() {
     let f0 = mesh.faces[0];
     mesh.faces.push(f0); // duplicate, same orientation
     mesh.faces.push([f0[0], f0[2], f0[1]]); // duplicate, flipped
-    // A collinear (zero-area) triangle on three new vertices, and one unreferenced vertex.
+                                            // A collinear (zero-area) triangle on three new vertices, and one unreferenced vertex.
     mesh.positions.push(Vec3::new(5.0, 0.0, 0.0));
     mesh.positions.push(Vec3::new(6.0, 0.0, 0.0));
     mesh.positions.push(Vec3::new(7.0, 0.0, 0.0));
@@ -28,7 +28,11 @@ fn warnings_are_counted_and_repaired() {
     assert_eq!(removed.zero_area_faces, 1);
     // The zero-area face's three vertices are unreferenced once it is gone.
     assert_eq!(removed.unreferenced_vertices, 4);
-    assert_eq!(mesh, scenes::icosphere(2), "repair gives back the clean sphere");
+    assert_eq!(
+        mesh,
+        scenes::icosphere(2),
+        "repair gives back the clean sphere"
+    );
     assert_eq!(count_warnings(&mesh), Default::default());
 }
 
