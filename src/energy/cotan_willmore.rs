@@ -84,6 +84,32 @@ pub fn face_cotangents_and_area_adjoint(
     grad
 }
 
+/// Half cotangents and areas of every face at positions `x`, in parallel, into the caller's
+/// buffers (zeros for a degenerate face, which so drops out of S and the masses).
+pub fn face_cotangents_and_areas(
+    x: &[Vec3],
+    faces: &[[usize; 3]],
+    face_cot: &mut [[f64; 3]],
+    face_area: &mut [f64],
+) {
+    face_cot
+        .par_iter_mut()
+        .zip(face_area.par_iter_mut())
+        .zip(faces.par_iter())
+        .for_each(|((cot, area), f)| {
+            match face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
+                Some((w, a)) => {
+                    *cot = w;
+                    *area = a;
+                }
+                None => {
+                    *cot = [0.0; 3];
+                    *area = 0.0;
+                }
+            }
+        });
+}
+
 /// Per-vertex quantities of one evaluation.
 #[derive(Clone, Copy, Debug, Default)]
 struct VertexTerms {
@@ -215,22 +241,7 @@ impl CotanWillmore {
     /// (if `adjoints`) ∂W/∂Y and ∂W/∂m.
     fn forward(&mut self, x: &[Vec3], adjoints: bool) -> f64 {
         let faces = &self.faces;
-        self.face_cot
-            .par_iter_mut()
-            .zip(self.face_area.par_iter_mut())
-            .zip(faces.par_iter())
-            .for_each(|((cot, area), f)| {
-                match face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
-                    Some((w, a)) => {
-                        *cot = w;
-                        *area = a;
-                    }
-                    None => {
-                        *cot = [0.0; 3];
-                        *area = 0.0;
-                    }
-                }
-            });
+        face_cotangents_and_areas(x, faces, &mut self.face_cot, &mut self.face_area);
         let (face_cot, face_area) = (&self.face_cot, &self.face_area);
         let (offsets, star, enters) = (&self.star_offsets, &self.star, &self.enters);
         self.vertex.par_iter_mut().enumerate().for_each(|(i, t)| {

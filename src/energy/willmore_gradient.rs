@@ -49,7 +49,7 @@
 //! neighbourhoods (two for hp-sym: `V̄ = K Q̄` first) and O(faces) work; the measured cost
 //! of value and gradient is reported by `examples/energy_choice.rs`.
 
-use super::cotan_willmore::{face_cotangents_and_area, face_cotangents_and_area_adjoint};
+use super::cotan_willmore::{face_cotangents_and_area_adjoint, face_cotangents_and_areas};
 use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::measures::mesh_size;
 use crate::mesh::{all_finite, topology::vertex_corners};
@@ -349,22 +349,7 @@ impl ConsistentWillmore {
     /// Per-face half cotangents and areas, per-vertex masses and `Y = S X`.
     fn faces_and_vertices(&mut self, x: &[Vec3]) {
         let faces = &self.faces;
-        self.face_cot
-            .par_iter_mut()
-            .zip(self.face_area.par_iter_mut())
-            .zip(faces.par_iter())
-            .for_each(|((cot, area), f)| {
-                match face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
-                    Some((w, a)) => {
-                        *cot = w;
-                        *area = a;
-                    }
-                    None => {
-                        *cot = [0.0; 3];
-                        *area = 0.0;
-                    }
-                }
-            });
+        face_cotangents_and_areas(x, faces, &mut self.face_cot, &mut self.face_area);
         let (face_cot, face_area) = (&self.face_cot, &self.face_area);
         let (offsets, star) = (&self.star_offsets, &self.star);
         self.mass
