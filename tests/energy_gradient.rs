@@ -31,38 +31,9 @@ fn perturb(mesh: &mut TriMesh, amount: f64, seed: u64) {
     }
 }
 
-/// A random open mesh: an nx×ny grid in the plane with random heights and jittered nodes.
+/// A random open mesh (see `fair::scenes::random_patch`).
 fn random_patch(nx: usize, ny: usize, seed: u64) -> TriMesh {
-    let mut rng = SplitMix64::new(seed);
-    let mut positions = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            positions.push(Vec3::new(
-                i as f64 + 0.3 * rng.symmetric(),
-                j as f64 + 0.3 * rng.symmetric(),
-                0.5 * rng.symmetric(),
-            ));
-        }
-    }
-    let mut faces = Vec::new();
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
-            let (a, b, c, d) = (
-                j * nx + i,
-                j * nx + i + 1,
-                (j + 1) * nx + i + 1,
-                (j + 1) * nx + i,
-            );
-            if rng.uniform() < 0.5 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
-        }
-    }
-    TriMesh::new(positions, faces)
+    fair::scenes::random_patch(nx, ny, 0.5, seed)
 }
 
 fn diameter(mesh: &TriMesh) -> f64 {

@@ -17,39 +17,9 @@ fn perturb(mesh: &mut TriMesh, amount: f64, seed: u64) {
     }
 }
 
-/// A random open mesh: a 6×5 grid in the plane with random heights and jittered nodes.
+/// A random open mesh (see `fair::scenes::random_patch`).
 fn random_patch(seed: u64) -> TriMesh {
-    let mut rng = SplitMix64::new(seed);
-    let (nx, ny) = (6, 5);
-    let mut positions = Vec::new();
-    for j in 0..ny {
-        for i in 0..nx {
-            positions.push(Vec3::new(
-                i as f64 + 0.3 * rng.symmetric(),
-                j as f64 + 0.3 * rng.symmetric(),
-                0.4 * rng.symmetric(),
-            ));
-        }
-    }
-    let mut faces = Vec::new();
-    for j in 0..ny - 1 {
-        for i in 0..nx - 1 {
-            let (a, b, c, d) = (
-                j * nx + i,
-                j * nx + i + 1,
-                (j + 1) * nx + i + 1,
-                (j + 1) * nx + i,
-            );
-            if rng.uniform() < 0.5 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
-        }
-    }
-    TriMesh::new(positions, faces)
+    fair::scenes::random_patch(6, 5, 0.4, seed)
 }
 
 /// Relative error ‖g − g_fd‖ / ‖g‖ of the exact gradient against central differences.

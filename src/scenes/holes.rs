@@ -79,3 +79,40 @@ pub fn remove_caps(mesh: &mut TriMesh, count: usize, radius: f64, seed: u64) -> 
     mesh.retain_faces(|f| !faces[f].iter().any(|&v| inside[v]));
     centres.len()
 }
+
+/// A random open mesh: an `nx × ny` grid in the plane z = 0, nodes jittered by ±0.3 of the
+/// grid step, heights uniform in ±`height`, each quad split along a random diagonal
+/// (seeded). A small irregular surface with a boundary, for gradient checks.
+pub fn random_patch(nx: usize, ny: usize, height: f64, seed: u64) -> TriMesh {
+    let (nx, ny) = (nx.max(2), ny.max(2));
+    let mut rng = SplitMix64::new(seed);
+    let mut positions = Vec::with_capacity(nx * ny);
+    for j in 0..ny {
+        for i in 0..nx {
+            positions.push(Vec3::new(
+                i as f64 + 0.3 * rng.symmetric(),
+                j as f64 + 0.3 * rng.symmetric(),
+                height * rng.symmetric(),
+            ));
+        }
+    }
+    let mut faces = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (
+                j * nx + i,
+                j * nx + i + 1,
+                (j + 1) * nx + i + 1,
+                (j + 1) * nx + i,
+            );
+            if rng.uniform() < 0.5 {
+                faces.push([a, b, c]);
+                faces.push([a, c, d]);
+            } else {
+                faces.push([a, b, d]);
+                faces.push([b, c, d]);
+            }
+        }
+    }
+    TriMesh::new(positions, faces)
+}
