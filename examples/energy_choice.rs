@@ -43,12 +43,11 @@ use fair::flow::consistent_energy::{flow_energy, FlowEnergyKind};
 use fair::flow::{
     fair as run_fairing, Constraints, Extent, FairingOptions, FlowEnergy, Recorder, StepKind,
 };
-use fair::mesh::measures::{mean_edge_length, triangle_angles};
+use fair::mesh::measures::triangle_angles;
 use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind;
 use fair::operators::radius::RadiusRule;
-use fair::scenes::{add_noise, icosphere, NoiseKind};
-use fair::util::SplitMix64;
+use fair::scenes::{add_noise, icosphere, jittered_icosphere, NoiseKind};
 use fair::{TriMesh, Vec3};
 use std::time::Instant;
 
@@ -106,28 +105,6 @@ fn cost(level: u32, kinds: &[LaplacianKind], alphas: &[f64]) {
         }
     }
     println!();
-}
-
-/// Icosphere of `level` with each vertex moved tangentially by up to `amount` mean edge
-/// lengths in a random direction, then put back on the unit sphere (DESIGN §4's "J").
-fn jittered_icosphere(level: u32, amount: f64, seed: u64) -> TriMesh {
-    let mut mesh = icosphere(level);
-    let e = edge_length(&mesh);
-    let mut rng = SplitMix64::new(seed);
-    for p in &mut mesh.positions {
-        let n = p.normalize();
-        let r = Vec3::new(rng.normal(), rng.normal(), rng.normal());
-        let t = r - n * r.dot(&n);
-        let len = t.norm();
-        if len > 0.0 {
-            *p = (*p + t / len * (amount * e * rng.uniform().sqrt())).normalize();
-        }
-    }
-    mesh
-}
-
-fn edge_length(mesh: &TriMesh) -> f64 {
-    mean_edge_length(mesh, &Topology::build(mesh))
 }
 
 fn centroid(mesh: &TriMesh) -> Vec3 {

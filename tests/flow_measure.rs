@@ -17,7 +17,7 @@ mod flow_common;
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver};
 use fair::mesh::Topology;
-use fair::scenes::{add_noise, icosphere, NoiseKind};
+use fair::scenes::{add_noise, icosphere, jittered_icosphere, NoiseKind};
 use fair::TriMesh;
 use flow_common::*;
 

@@ -8,5 +8,5 @@ mod torus;
 
 pub use holes::{random_patch, remove_caps, sphere_without_cap, torus_with_hole};
 pub use noise::{add_noise, NoiseKind};
-pub use sphere::{icosphere, icosphere_level_for_vertices, uv_sphere};
+pub use sphere::{icosphere, icosphere_level_for_vertices, jittered_icosphere, uv_sphere};
 pub use torus::{torus, torus_mean_curvature, torus_point, TorusParams};

@@ -115,3 +115,23 @@ pub fn uv_sphere(segments: usize, rings: usize) -> TriMesh {
     }
     TriMesh::new(positions, faces)
 }
+
+/// Unit icosphere of `level` with each vertex moved tangentially by up to `amount` mean edge
+/// lengths in a seeded random direction, then put back on the unit sphere: an irregular mesh
+/// of the same surface (DESIGN §4's "J").
+pub fn jittered_icosphere(level: u32, amount: f64, seed: u64) -> TriMesh {
+    let mut mesh = icosphere(level);
+    let topology = crate::mesh::Topology::build(&mesh);
+    let e = crate::mesh::measures::mean_edge_length(&mesh, &topology);
+    let mut rng = crate::util::SplitMix64::new(seed);
+    for p in &mut mesh.positions {
+        let n = p.normalize();
+        let r = Vec3::new(rng.normal(), rng.normal(), rng.normal());
+        let t = r - n * r.dot(&n);
+        let len = t.norm();
+        if len > 0.0 {
+            *p = (*p + t / len * (amount * e * rng.uniform().sqrt())).normalize();
+        }
+    }
+    mesh
+}

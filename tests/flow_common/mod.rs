@@ -1,10 +1,10 @@
-//! Helpers shared by the flow tests: irregular sphere meshes, noise, and the measures the
+//! Helpers shared by the flow tests: irregular sphere meshes (the jittered icosphere is
+//! `fair::scenes::jittered_icosphere`), noise, and the measures the
 //! tests assert on (radial spread, volume, displacement).
 #![allow(dead_code)]
 
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
-use fair::scenes::icosphere;
 use fair::util::SplitMix64;
 use fair::{TriMesh, Vec3};
 use std::collections::HashMap;
@@ -51,24 +51,6 @@ pub fn min_angle_deg(mesh: &TriMesh) -> f64 {
 /// Mean edge length.
 pub fn edge_length(mesh: &TriMesh) -> f64 {
     mean_edge_length(mesh, &Topology::build(mesh))
-}
-
-/// Icosphere of `level` with each vertex moved tangentially by up to `amount` mean edge
-/// lengths in a random direction, then put back on the unit sphere ("J" of DESIGN §4).
-pub fn jittered_icosphere(level: u32, amount: f64, seed: u64) -> TriMesh {
-    let mut mesh = icosphere(level);
-    let e = edge_length(&mesh);
-    let mut rng = SplitMix64::new(seed);
-    for p in &mut mesh.positions {
-        let n = p.normalize();
-        let r = Vec3::new(rng.normal(), rng.normal(), rng.normal());
-        let t = r - n * r.dot(&n);
-        let len = t.norm();
-        if len > 0.0 {
-            *p = (*p + t / len * (amount * e * rng.uniform().sqrt())).normalize();
-        }
-    }
-    mesh
 }
 
 /// Convex hull of `n` seeded random points on the unit sphere ("R" of DESIGN §4): a
