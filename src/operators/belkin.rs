@@ -142,12 +142,8 @@ impl BelkinOperator {
         let kernel = GaussKernel::new(t);
         let grid = PointGrid::build(positions, Some(include), kernel.cutoff())?;
         let mass_slots = grid.to_slots(|v| mass[v]);
-        let centres: Vec<[f64; 3]> = (0..n)
-            .filter(|&v| boundary[v] && include[v])
-            .map(|v| [positions[v].x, positions[v].y, positions[v].z])
-            .collect();
-        let touches_slots = grid.reached_by(&kernel, &centres);
-        let is_boundary_slot = grid.order().iter().map(|&v| boundary[v]).collect();
+        let (touches_slots, is_boundary_slot) =
+            grid.boundary_flags(&kernel, positions, boundary, include);
         Ok(BelkinOperator {
             t,
             kernel,

@@ -458,6 +458,25 @@ impl PointGrid {
         }
     }
 
+    /// The boundary rule's two per-slot flags for a kernel centred at each point: whether
+    /// its support reaches an included boundary vertex (`reached_by` with the boundary
+    /// vertices as centres), and whether the slot's own vertex is on the boundary.
+    pub fn boundary_flags<K: RadialKernel>(
+        &self,
+        kernel: &K,
+        positions: &[Vec3],
+        boundary: &[bool],
+        include: &[bool],
+    ) -> (Vec<bool>, Vec<bool>) {
+        let centres: Vec<[f64; 3]> = (0..positions.len())
+            .filter(|&v| boundary[v] && include[v])
+            .map(|v| [positions[v].x, positions[v].y, positions[v].z])
+            .collect();
+        let touches = self.reached_by(kernel, &centres);
+        let is_boundary = self.order().iter().map(|&v| boundary[v]).collect();
+        (touches, is_boundary)
+    }
+
     /// For every slot: does a point of `centres` lie where `kernel` weighs it positively
     /// (for the hat: closer than r)? By symmetry of the radial kernels this is also "does
     /// the kernel centred at this slot's point reach one of the centres". Parallel over the
