@@ -18,13 +18,18 @@ pub enum Error {
     /// Writing an output failed.
     #[error("{0}")]
     Output(String),
+    /// The run was interrupted (Ctrl-C or a termination signal).
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 impl Error {
-    /// Exit code for the command line: 2 for bad input, 1 otherwise.
+    /// Exit code for the command line: 2 for bad input, 130 (128 + SIGINT, the shell's
+    /// convention) for an interrupted run, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::BadInput(_) => 2,
+            Error::Interrupted(_) => 130,
             Error::Compute(_) | Error::Output(_) => 1,
         }
     }

@@ -20,6 +20,7 @@
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
 use super::implicit::{FlowOptions, ImplicitFlow};
+use super::interrupt::Interrupt;
 use super::lbfgs::{minimize_lbfgs, LbfgsOptions};
 use super::monitor::FlowObserver;
 use super::report::FlowReport;
@@ -75,6 +76,8 @@ pub struct FairingOptions {
     pub rel_tol: f64,
     /// Wall-clock limit.
     pub time_limit: Option<Duration>,
+    /// A stop request from another thread (e.g. a Ctrl-C handler).
+    pub interrupt: Option<Interrupt>,
     /// The minimiser.
     pub method: Method,
     /// Let faer use rayon in the factorisation (the sequential code was faster on 2 cores).
@@ -91,6 +94,7 @@ impl Default for FairingOptions {
             tau0: 1.0,
             rel_tol: 1e-6,
             time_limit: None,
+            interrupt: None,
             method: Method::Implicit,
             parallel_factorization: false,
         }
@@ -160,6 +164,7 @@ pub fn plan_fairing(
     flow.max_steps = options.max_steps;
     flow.rel_tol = options.rel_tol;
     flow.time_limit = options.time_limit;
+    flow.interrupt = options.interrupt.clone();
     flow.parallel_factorization = options.parallel_factorization;
     flow.linear_step_tau = options.linear_step.then_some(smoothing_time);
     if bounded {
@@ -174,6 +179,7 @@ pub fn plan_fairing(
         max_steps: options.max_steps,
         rel_tol: options.rel_tol.max(1e-12),
         time_limit: options.time_limit,
+        interrupt: options.interrupt.clone(),
         ..LbfgsOptions::default()
     };
     Ok(FairingPlan {

@@ -3,6 +3,7 @@
 
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
+use super::interrupt::Interrupt;
 use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
 use super::solver::SparseCholesky;
@@ -39,9 +40,11 @@ pub struct FlowOptions {
     /// Stop when the accumulated flow time Σ s·τ reaches this (the last step is shortened
     /// to land on it). `f64::INFINITY` for no limit.
     pub max_flow_time: f64,
-    /// Wall-clock limit, checked between the phases of a step (assembly, factorisation,
-    /// solve, each line-search trial).
+    /// Wall-clock limit from the start of [`ImplicitFlow::run`], checked between the phases
+    /// of a step (assembly, factorisation and solve, each line-search trial).
     pub time_limit: Option<Duration>,
+    /// A stop request from another thread, checked where the time limit is.
+    pub interrupt: Option<Interrupt>,
     /// τ of the linear implicit bi-Laplacian step `(M + τ·½SM⁻¹S) x = M x₀` taken first
     /// (kept only if it lowers the flow energy; counts as flow time τ). `None`: no linear
     /// step.
@@ -80,6 +83,7 @@ impl FlowOptions {
             grad_tol: 1e-9,
             max_flow_time: f64::INFINITY,
             time_limit: None,
+            interrupt: None,
             linear_step_tau: None,
             armijo: 1e-4,
             tau_growth: 2.0,
@@ -379,6 +383,7 @@ impl ImplicitFlow {
             flow_time: 0.0,
         };
         let mut stop = None;
+        observer.accepted_positions(&x);
         if observer.observe(&record).is_break() {
             stop = Some(StopReason::Observer);
         }
@@ -399,15 +404,23 @@ impl ImplicitFlow {
         });
         let (mut steps, mut accepted, mut rejected) = (0usize, 0usize, 0usize);
         let mut flow_time = 0.0;
-        let out_of_time =
-            |start: &Instant| options.time_limit.is_some_and(|l| start.elapsed() >= l);
+        // An outside stop request or the wall-clock limit, checked between phases.
+        let halt = |start: &Instant| {
+            if options.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
+                Some(StopReason::Interrupted)
+            } else if options.time_limit.is_some_and(|l| start.elapsed() >= l) {
+                Some(StopReason::TimeLimit)
+            } else {
+                None
+            }
+        };
 
         // The linear bi-Laplacian step, kept only if it lowers the flow energy.
         if let (None, Some(tau_lin)) = (stop, options.linear_step_tau) {
             if options.max_steps == 0 {
                 stop = Some(StopReason::MaxSteps);
-            } else if out_of_time(&start) {
-                stop = Some(StopReason::TimeLimit);
+            } else if let Some(reason) = halt(&start) {
+                stop = Some(reason);
             } else {
                 steps += 1;
                 let tau_lin = tau_lin.min(options.max_flow_time);
@@ -452,6 +465,9 @@ impl ImplicitFlow {
                     seconds: start.elapsed().as_secs_f64(),
                     flow_time,
                 };
+                if ok {
+                    observer.accepted_positions(&x);
+                }
                 if observer.observe(&record).is_break() {
                     stop = Some(StopReason::Observer);
                 }
@@ -471,8 +487,8 @@ impl ImplicitFlow {
                 stop = Some(StopReason::SmallGradient);
                 break;
             }
-            if out_of_time(&start) {
-                stop = Some(StopReason::TimeLimit);
+            if let Some(reason) = halt(&start) {
+                stop = Some(reason);
                 break;
             }
             let tau = ctrl.tau.min(options.max_flow_time - flow_time);
@@ -483,9 +499,9 @@ impl ImplicitFlow {
             self.system.update(&x);
             self.system.assemble(tau);
             self.timings.assembly += t.elapsed().as_secs_f64();
-            if out_of_time(&start) {
+            if let Some(reason) = halt(&start) {
                 steps -= 1;
-                stop = Some(StopReason::TimeLimit);
+                stop = Some(reason);
                 break;
             }
             for (a, &v) in free.iter().enumerate() {
@@ -494,6 +510,11 @@ impl ImplicitFlow {
                 }
             }
             let solved = self.factor_and_solve();
+            if let Some(reason) = halt(&start) {
+                steps -= 1;
+                stop = Some(reason);
+                break;
+            }
             let mut slope = 0.0;
             let mut finite = solved.is_ok();
             if finite {
@@ -515,8 +536,8 @@ impl ImplicitFlow {
             let mut last_s = 0.0;
             if finite && slope < 0.0 {
                 for s in ctrl.step_sizes() {
-                    if out_of_time(&start) {
-                        stop = Some(StopReason::TimeLimit);
+                    if let Some(reason) = halt(&start) {
+                        stop = Some(reason);
                         break;
                     }
                     last_s = s;
@@ -537,7 +558,7 @@ impl ImplicitFlow {
                     }
                 }
             }
-            if stop == Some(StopReason::TimeLimit) && taken.is_none() {
+            if stop.is_some() && taken.is_none() {
                 // The step was abandoned mid-way: it is not a step.
                 steps -= 1;
                 break;
@@ -575,6 +596,7 @@ impl ImplicitFlow {
                     if rel < options.rel_tol && tau >= converged_tau * (1.0 - 1e-12) {
                         stop = Some(StopReason::Converged);
                     }
+                    observer.accepted_positions(&x);
                 }
                 None => {
                     rejected += 1;

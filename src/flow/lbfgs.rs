@@ -8,6 +8,7 @@
 
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
+use super::interrupt::Interrupt;
 use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
 use crate::{Error, Result, Vec3};
@@ -30,6 +31,8 @@ pub struct LbfgsOptions {
     pub grad_tol: f64,
     /// Wall-clock limit, checked between iterations.
     pub time_limit: Option<Duration>,
+    /// A stop request from another thread, checked between iterations.
+    pub interrupt: Option<Interrupt>,
 }
 
 impl Default for LbfgsOptions {
@@ -40,6 +43,7 @@ impl Default for LbfgsOptions {
             rel_tol: 1e-9,
             grad_tol: 1e-9,
             time_limit: None,
+            interrupt: None,
         }
     }
 }
@@ -175,6 +179,7 @@ pub fn minimize_lbfgs(
         flow_time: 0.0,
     };
     let mut stop = None;
+    observer.accepted_positions(positions);
     if observer.observe(&record).is_break() {
         stop = Some(StopReason::Observer);
     }
@@ -202,6 +207,10 @@ pub fn minimize_lbfgs(
     while stop.is_none() {
         if steps >= options.max_steps {
             stop = Some(StopReason::MaxSteps);
+            break;
+        }
+        if options.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
+            stop = Some(StopReason::Interrupted);
             break;
         }
         if options.time_limit.is_some_and(|l| start.elapsed() >= l) {
@@ -271,6 +280,7 @@ pub fn minimize_lbfgs(
             seconds: start.elapsed().as_secs_f64(),
             flow_time: 0.0,
         };
+        observer.accepted_positions(&x);
         if observer.observe(&record).is_break() {
             stop = Some(StopReason::Observer);
         } else if gnorm <= options.grad_tol * gnorm0 {

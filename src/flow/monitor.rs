@@ -1,6 +1,7 @@
 //! The energy monitor: one [`StepRecord`] per step, handed to a [`FlowObserver`] as the flow
 //! runs, and the CSV form of the records.
 
+use crate::Vec3;
 use std::ops::ControlFlow;
 
 /// What produced a record.
@@ -82,6 +83,11 @@ impl StepRecord {
 pub trait FlowObserver {
     /// Called once per record, in order, starting with row 0.
     fn observe(&mut self, record: &StepRecord) -> ControlFlow<()>;
+
+    /// Called with every vertex's position for row 0 and after each accepted step, before
+    /// [`FlowObserver::observe`]: the state the flow would return if it stopped now (e.g. to
+    /// save it when the process is interrupted mid-step). The default ignores it.
+    fn accepted_positions(&mut self, _positions: &[Vec3]) {}
 }
 
 impl<F: FnMut(&StepRecord) -> ControlFlow<()>> FlowObserver for F {
@@ -120,5 +126,9 @@ impl<O: FlowObserver> FlowObserver for Recorder<O> {
     fn observe(&mut self, record: &StepRecord) -> ControlFlow<()> {
         self.records.push(*record);
         self.inner.observe(record)
+    }
+
+    fn accepted_positions(&mut self, positions: &[Vec3]) {
+        self.inner.accepted_positions(positions);
     }
 }

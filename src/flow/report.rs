@@ -18,6 +18,8 @@ pub enum StopReason {
     FlowTime,
     /// The wall-clock limit was reached (checked between the phases of a step).
     TimeLimit,
+    /// A stop was requested through an [`Interrupt`](super::Interrupt) (e.g. Ctrl-C).
+    Interrupted,
     /// Steps kept being rejected until τ fell below its minimum.
     StepTooSmall,
     /// The observer asked to stop.
@@ -37,6 +39,7 @@ impl StopReason {
             StopReason::MaxSteps => "max_steps",
             StopReason::FlowTime => "flow_time",
             StopReason::TimeLimit => "time_limit",
+            StopReason::Interrupted => "interrupted",
             StopReason::StepTooSmall => "step_too_small",
             StopReason::Observer => "observer",
             StopReason::NothingToDo => "nothing_to_do",

@@ -13,7 +13,7 @@ pub mod off;
 pub mod ply;
 pub mod stl;
 
-pub use atomic::write_atomically;
+pub use atomic::{block_atomic_writes, write_atomically};
 
 use crate::mesh::validate::{validate, ValidationReport};
 use crate::{Error, Result, TriMesh, Vec3};
