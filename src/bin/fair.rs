@@ -1,7 +1,8 @@
 //! The `fair` command line: fairing (the default command), hole filling, energies,
 //! mesh information, format conversion and scene generation.
 //!
-//! Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage.
+//! Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage, 130
+//! interrupted (Ctrl-C, SIGTERM, SIGHUP).
 
 #[path = "fair/common.rs"]
 mod common;
@@ -19,6 +20,8 @@ mod info;
 mod radius_args;
 #[path = "fair/scene.rs"]
 mod scene;
+#[path = "fair/signals.rs"]
+mod signals;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,7 +29,8 @@ use std::process::ExitCode;
 /// Fair triangle meshes and fill their holes with an implicit Willmore flow driven by the
 /// strongly consistent Laplace–Beltrami operator of Hildebrandt & Polthier (2011).
 ///
-/// Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage.
+/// Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage, 130
+/// interrupted.
 #[derive(Parser, Debug)]
 #[command(
     name = "fair",
@@ -54,6 +58,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    signals::install();
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Info(args)) => info::run(args),

@@ -5,23 +5,27 @@
 use super::common::{check_output, load, print_json};
 use super::fill::{run_fill, FillArgs};
 use super::radius_args::RadiusArgs;
+use super::signals;
 use clap::{Args, ValueEnum};
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::WillmoreOptions;
 use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
 use fair::flow::{
-    fair as run_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent, FairingOptions,
-    FairingPlan, FlowObserver, FlowReport, Method, MonitorEnergy, StepRecord, CSV_HEADER,
+    fair as run_fairing, plan_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent,
+    FairingOptions, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, MonitorEnergy,
+    StepRecord, StopReason, CSV_HEADER,
 };
 use fair::io::{write_atomically, write_mesh};
 use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind as OperatorKind;
-use fair::{Error, Result};
+use fair::operators::radius::RadiusRule;
+use fair::{Error, Result, TriMesh, Vec3};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 /// The energy the flow minimises.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -104,10 +108,16 @@ pub struct FairArgs {
     /// fraction.
     #[arg(long, value_name = "TOL", default_value_t = 1e-6)]
     pub tol: f64,
-    /// Wall-clock limit in seconds (checked between the phases of a step); the result of
-    /// the last accepted step is written.
+    /// Wall-clock limit in seconds from the start of the command: the flow stops between
+    /// the phases of a step, and a phase still running STOP_GRACE (¼ s) after the limit is
+    /// abandoned; the result of the last accepted step is written.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
+    /// On Ctrl-C (or SIGTERM/SIGHUP) write the last accepted state (and --log/--plot), then
+    /// exit with code 130; without it an interrupted run writes nothing. A second signal
+    /// quits at once without saving.
+    #[arg(long)]
+    pub save_on_interrupt: bool,
     /// The energy the flow minimises.
     #[arg(long, value_enum, default_value_t = EnergyKind::Cotan)]
     pub energy: EnergyKind,
@@ -161,15 +171,28 @@ pub struct FairArgs {
     pub fill: FillArgs,
 }
 
-/// Shows progress on stderr and keeps every record for the log and plot.
+/// What the flow has done so far, shared with the main thread: every record (for the log
+/// and plot) and the positions of the last accepted step (saved if the run is abandoned).
+struct Progress {
+    positions: Vec<Vec3>,
+    records: Vec<StepRecord>,
+}
+
+/// Shows progress on stderr and keeps the [`Progress`].
 struct CliObserver {
     bar: ProgressBar,
-    records: Vec<StepRecord>,
+    progress: Arc<Mutex<Progress>>,
+}
+
+impl CliObserver {
+    fn progress(&self) -> std::sync::MutexGuard<'_, Progress> {
+        self.progress.lock().unwrap_or_else(|e| e.into_inner())
+    }
 }
 
 impl FlowObserver for CliObserver {
     fn observe(&mut self, r: &StepRecord) -> ControlFlow<()> {
-        self.records.push(*r);
+        self.progress().records.push(*r);
         self.bar.set_position(r.step as u64);
         self.bar.set_message(format!(
             "energy {:.6e}  τ {:.2e}{}",
@@ -178,6 +201,180 @@ impl FlowObserver for CliObserver {
             if r.accepted { "" } else { "  (rejected)" }
         ));
         ControlFlow::Continue(())
+    }
+
+    fn accepted_positions(&mut self, positions: &[Vec3]) {
+        self.progress().positions.copy_from_slice(positions);
+    }
+}
+
+/// What the flow thread needs besides the mesh, its topology and constraints.
+struct FlowSetup {
+    energy: FlowEnergyKind,
+    laplacian: OperatorKind,
+    radius_rule: RadiusRule,
+    /// No radius flag was given (`mixed` then takes its own hat exponent).
+    default_radius: bool,
+    quiet: bool,
+}
+
+/// A flow that ran to its end (whatever stopped it).
+struct FlowDone {
+    mesh: TriMesh,
+    report: FlowReport,
+    details: FlowDetails,
+}
+
+/// What only a finished flow knows about its energies.
+struct FlowDetails {
+    /// Vertices whose terms enter the minimised energy.
+    vertices_used: usize,
+    monitor: MonitorInfo,
+}
+
+/// Build the energies and run the fairing (on the flow thread). The wall-clock limit of the
+/// flow is what is left of `deadline` when it starts.
+fn run_flow(
+    mut mesh: TriMesh,
+    topology: Topology,
+    constraints: Constraints,
+    setup: FlowSetup,
+    mut options: FairingOptions,
+    deadline: Option<Instant>,
+    mut observer: CliObserver,
+) -> Result<FlowDone> {
+    // mixed takes W_h at α = ½ (measured best, and cheapest) unless radius flags are given.
+    let hat_options = if setup.energy == FlowEnergyKind::Mixed && setup.default_radius {
+        mixed_hat_options(setup.laplacian)
+    } else {
+        WillmoreOptions::new(setup.laplacian).with_radius(setup.radius_rule)
+    };
+    let mut energy = flow_energy(&mesh, &topology, setup.energy, &hat_options)?;
+    // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
+    // cotan and mixed, the hats' (support clear of the boundary) for hp.
+    let vertices_used = match setup.energy {
+        FlowEnergyKind::Hp => {
+            fair::energy::willmore::willmore_energy(&mesh, &hat_options)?
+                .curvature
+                .vertices_used
+        }
+        _ => CotanWillmore::new(&mesh, &topology)?.vertices_used(),
+    };
+    // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
+    let mut monitor = ConsistentMonitor::new(
+        &mesh,
+        WillmoreOptions::new(setup.laplacian).with_radius(setup.radius_rule),
+    )?;
+    let monitor_info = MonitorInfo {
+        radius: monitor.initial().curvature.radius,
+        vertices_used: monitor.initial().curvature.vertices_used,
+        vertices_left_out: monitor.initial().vertices_left_out(),
+    };
+    if !setup.quiet && monitor_info.vertices_left_out > 0 {
+        observer.bar.suspend(|| {
+            eprintln!(
+                "fair: note: {} vertices near the boundary are left out of the monitored W_h (their hats reach the boundary)",
+                monitor_info.vertices_left_out
+            )
+        });
+    }
+    options.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+    let (report, _) = run_fairing(
+        &mut mesh,
+        &topology,
+        &constraints,
+        energy.as_mut(),
+        &options,
+        Some(&mut monitor as &mut dyn MonitorEnergy),
+        &mut observer,
+    )?;
+    Ok(FlowDone {
+        mesh,
+        report,
+        details: FlowDetails {
+            vertices_used,
+            monitor: monitor_info,
+        },
+    })
+}
+
+/// How long a flow asked to stop (deadline or interrupt) may take to return before its
+/// last accepted state is taken without it.
+const STOP_GRACE: Duration = Duration::from_millis(250);
+
+/// How [`supervise`] ended.
+enum Outcome<T> {
+    /// The work returned.
+    Finished(T),
+    /// The deadline passed or an interrupt came, and the work did not return within
+    /// [`STOP_GRACE`]: it is left running (it ends with the process).
+    Abandoned(StopReason),
+}
+
+/// Run `work` on its own thread and wait for it, but not past `deadline` (plus
+/// [`STOP_GRACE`]) or an interrupt (plus the grace): the flow checks both between the
+/// phases of a step, and a phase (a factorisation of a large system, an energy evaluation)
+/// can take seconds.
+fn supervise<T: Send + 'static>(
+    deadline: Option<Instant>,
+    interrupt: &Interrupt,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Result<Outcome<T>> {
+    let handle = std::thread::Builder::new()
+        .name("fair-flow".into())
+        .spawn(work)
+        .map_err(|e| Error::Compute(format!("cannot start the flow thread: {e}")))?;
+    let mut stopping: Option<(StopReason, Instant)> = None;
+    loop {
+        if handle.is_finished() {
+            return handle
+                .join()
+                .map(Outcome::Finished)
+                .map_err(|_| Error::Compute("internal error: the flow thread panicked".into()));
+        }
+        let now = Instant::now();
+        match stopping {
+            None if interrupt.is_requested() => stopping = Some((StopReason::Interrupted, now)),
+            None if deadline.is_some_and(|d| now >= d) => {
+                stopping = Some((StopReason::TimeLimit, now))
+            }
+            Some((reason, since)) if now.duration_since(since) >= STOP_GRACE => {
+                return Ok(Outcome::Abandoned(reason))
+            }
+            _ => {}
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// The summary of an abandoned run, from its records (the factorisation counts and phase
+/// timings are not known: zero, and `null` in the JSON).
+fn report_from_records(
+    records: &[StepRecord],
+    reason: StopReason,
+    free: usize,
+    held: usize,
+) -> FlowReport {
+    let first = records.first();
+    let last_accepted = records.iter().rev().find(|r| r.accepted);
+    let accepted = records.iter().skip(1).filter(|r| r.accepted).count();
+    let steps = records.last().map_or(0, |r| r.step);
+    FlowReport {
+        initial_energy: first.map_or(f64::NAN, |r| r.energy),
+        final_energy: last_accepted.map_or(f64::NAN, |r| r.energy),
+        initial_willmore_energy: first.and_then(|r| r.willmore_energy),
+        final_willmore_energy: last_accepted.and_then(|r| r.willmore_energy),
+        steps,
+        accepted_steps: accepted,
+        rejected_steps: steps.saturating_sub(accepted),
+        seconds: signals::started().elapsed().as_secs_f64(),
+        stop_reason: reason,
+        flow_time: last_accepted.map_or(0.0, |r| r.flow_time),
+        free_vertices: free,
+        held_vertices: held,
+        symbolic_factorizations: 0,
+        numeric_factorizations: 0,
+        timings: Default::default(),
     }
 }
 
@@ -196,6 +393,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
             (args.region.is_some(), "--region"),
             (args.converge, "--converge"),
             (args.smoothing_length.is_some(), "--smoothing-length"),
+            (args.time_limit.is_some(), "--time-limit"),
+            (args.save_on_interrupt, "--save-on-interrupt"),
         ];
         if let Some((_, flag)) = fairing_only.iter().find(|(given, _)| *given) {
             return Err(Error::BadInput(format!(
@@ -267,7 +466,9 @@ pub fn run(args: &FairArgs) -> Result<()> {
         )));
     }
 
-    let mut mesh = load(input, false, args.quiet)?;
+    let deadline = time_limit.map(|l| signals::started() + l);
+
+    let mesh = load(input, false, args.quiet)?;
     let topology = Topology::build(&mesh);
     topology.require_manifold("fairing")?;
     let mut constraints = Constraints::new(&mesh, &topology);
@@ -287,41 +488,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         }
     }
 
-    // mixed takes W_h at α = ½ (measured best, and cheapest) unless radius flags are given.
-    let hat_options =
-        if flow_energy_kind == FlowEnergyKind::Mixed && args.radius == RadiusArgs::default() {
-            mixed_hat_options(args.laplacian.into())
-        } else {
-            WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule)
-        };
-    let mut energy = flow_energy(&mesh, &topology, flow_energy_kind, &hat_options)?;
-    // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
-    // cotan and mixed, the hats' (support clear of the boundary) for hp.
-    let vertices_used = match flow_energy_kind {
-        FlowEnergyKind::Hp => {
-            fair::energy::willmore::willmore_energy(&mesh, &hat_options)?
-                .curvature
-                .vertices_used
-        }
-        _ => CotanWillmore::new(&mesh, &topology)?.vertices_used(),
-    };
-    // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
-    let mut monitor = ConsistentMonitor::new(
-        &mesh,
-        WillmoreOptions::new(args.laplacian.into()).with_radius(radius_rule),
-    )?;
-    let monitor_info = MonitorInfo {
-        radius: monitor.initial().curvature.radius,
-        vertices_used: monitor.initial().curvature.vertices_used,
-        vertices_left_out: monitor.initial().vertices_left_out(),
-    };
-    if !args.quiet && monitor_info.vertices_left_out > 0 {
-        eprintln!(
-            "fair: note: {} vertices near the boundary are left out of the monitored W_h (their hats reach the boundary)",
-            monitor_info.vertices_left_out
-        );
-    }
-
+    let interrupt = signals::interrupt();
     let options = FairingOptions {
         extent: if args.converge {
             Extent::Converge
@@ -337,13 +504,18 @@ pub fn run(args: &FairArgs) -> Result<()> {
         max_steps: args.steps,
         tau0: args.tau,
         rel_tol: args.tol,
-        time_limit,
+        // Set from the deadline when the flow starts (setup counts against the limit).
+        time_limit: None,
+        interrupt: Some(interrupt.clone()),
         method: match args.method {
             MethodArg::Implicit => Method::Implicit,
             MethodArg::Lbfgs => Method::Lbfgs,
         },
         parallel_factorization: false,
     };
+    // Planned here as well as in the flow: bad options fail before any work, and an
+    // abandoned run still reports its plan.
+    let plan = plan_fairing(&mesh, &topology, &constraints, &options)?;
 
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -361,30 +533,74 @@ pub fn run(args: &FairArgs) -> Result<()> {
         bar.enable_steady_tick(Duration::from_millis(200));
         bar
     };
-    let mut observer = CliObserver {
-        bar,
-        records: Vec::new(),
-    };
     if !args.quiet && constraints.num_free() == 0 {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
     }
-    let (report, plan) = run_fairing(
-        &mut mesh,
-        &topology,
-        &constraints,
-        &mut energy,
-        &options,
-        Some(&mut monitor as &mut dyn MonitorEnergy),
-        &mut observer,
-    )?;
-    observer.bar.finish_and_clear();
+    let progress = Arc::new(Mutex::new(Progress {
+        positions: mesh.positions.clone(),
+        records: Vec::new(),
+    }));
+    let observer = CliObserver {
+        bar: bar.clone(),
+        progress: Arc::clone(&progress),
+    };
+    let faces = mesh.faces.clone();
+    let held = n - constraints.num_free();
+    let boundary_vertices = constraints.boundary;
+    let setup = FlowSetup {
+        energy: FlowEnergyKind::from(args.energy),
+        laplacian: args.laplacian.into(),
+        radius_rule,
+        default_radius: args.radius == RadiusArgs::default(),
+        quiet: args.quiet,
+    };
+    let _graceful = args.save_on_interrupt.then(signals::graceful);
+    let outcome = supervise(deadline, &interrupt, move || {
+        run_flow(
+            mesh,
+            topology,
+            constraints,
+            setup,
+            options,
+            deadline,
+            observer,
+        )
+    })?;
+    bar.finish_and_clear();
+
+    let (mesh, report, details) = match outcome {
+        Outcome::Finished(done) => {
+            let done = done?;
+            (done.mesh, done.report, Some(done.details))
+        }
+        Outcome::Abandoned(reason) => {
+            // The flow is inside a long phase (a factorisation, an energy evaluation): take
+            // its last accepted state; the thread ends with the process.
+            let p = progress.lock().unwrap_or_else(|e| e.into_inner());
+            let mesh = TriMesh {
+                positions: p.positions.clone(),
+                faces,
+            };
+            let report = report_from_records(&p.records, reason, n - held, held);
+            (mesh, report, None)
+        }
+    };
+    let interrupted = report.stop_reason == StopReason::Interrupted;
+    if interrupted && !args.save_on_interrupt {
+        return Err(Error::Interrupted("interrupted; nothing written".into()));
+    }
+    let records = progress
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .records
+        .clone();
 
     write_mesh(output, &mesh)?;
     if let Some(path) = &args.log {
-        write_log(path, &observer.records)?;
+        write_log(path, &records)?;
     }
     if let Some(path) = &args.plot {
-        write_plot(path, &observer.records)?;
+        write_plot(path, &records)?;
     }
 
     if args.json {
@@ -392,12 +608,18 @@ pub fn run(args: &FairArgs) -> Result<()> {
             args,
             &report,
             &plan,
-            vertices_used,
-            &constraints,
-            &monitor_info,
+            boundary_vertices,
+            details.as_ref(),
         ));
     } else if !args.quiet {
         print_summary(output, &report, &plan);
+    }
+    if interrupted {
+        return Err(Error::Interrupted(format!(
+            "interrupted after {} accepted steps; wrote the last accepted state to {}",
+            report.accepted_steps,
+            output.display()
+        )));
     }
     Ok(())
 }
@@ -409,18 +631,21 @@ struct MonitorInfo {
     vertices_left_out: usize,
 }
 
+/// The run's summary; `details` is `None` for an abandoned run (what only the finished flow
+/// knows is then `null`).
 fn summary_json(
     args: &FairArgs,
     report: &FlowReport,
     plan: &FairingPlan,
-    vertices_used: usize,
-    constraints: &Constraints,
-    monitor: &MonitorInfo,
+    boundary_vertices: usize,
+    details: Option<&FlowDetails>,
 ) -> serde_json::Value {
     let laplacian: OperatorKind = args.laplacian.into();
+    let finite = |x: f64| x.is_finite().then_some(x);
+    let monitor = details.map(|d| &d.monitor);
     json!({
-        "initial_energy": report.initial_energy,
-        "final_energy": report.final_energy,
+        "initial_energy": finite(report.initial_energy),
+        "final_energy": finite(report.final_energy),
         "initial_willmore_energy": report.initial_willmore_energy,
         "final_willmore_energy": report.final_willmore_energy,
         "steps": report.steps,
@@ -430,10 +655,10 @@ fn summary_json(
         "stop_reason": report.stop_reason.as_str(),
         "energy": FlowEnergyKind::from(args.energy).name(),
         "laplacian": laplacian.name(),
-        "radius": if laplacian.uses_hats() { monitor.radius } else { None },
+        "radius": if laplacian.uses_hats() { monitor.and_then(|m| m.radius) } else { None },
         "radius_rule": args.radius.describe(),
-        "willmore_vertices_used": monitor.vertices_used,
-        "willmore_vertices_left_out": monitor.vertices_left_out,
+        "willmore_vertices_used": monitor.map(|m| m.vertices_used),
+        "willmore_vertices_left_out": monitor.map(|m| m.vertices_left_out),
         "method": match plan.method { Method::Implicit => "implicit", Method::Lbfgs => "lbfgs" },
         "bounded": plan.bounded,
         "flow_time": report.flow_time,
@@ -442,10 +667,11 @@ fn summary_json(
         "mean_edge_length": plan.mean_edge_length,
         "free_vertices": report.free_vertices,
         "held_vertices": report.held_vertices,
-        "boundary_vertices": constraints.boundary,
-        "vertices_used": vertices_used,
-        "symbolic_factorizations": report.symbolic_factorizations,
-        "numeric_factorizations": report.numeric_factorizations,
+        "boundary_vertices": boundary_vertices,
+        "vertices_used": details.map(|d| d.vertices_used),
+        "symbolic_factorizations": details.map(|_| report.symbolic_factorizations),
+        "numeric_factorizations": details.map(|_| report.numeric_factorizations),
+        "abandoned_mid_step": details.is_none(),
     })
 }
 
