@@ -5,8 +5,8 @@
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{
-    minimize_lbfgs, Constraints, FlowObserver, FlowOptions, ImplicitFlow, Interrupt, LbfgsOptions,
-    StepRecord, StopReason,
+    minimize_lbfgs, Constraints, FlowObserver, FlowOptions, FlowReport, ImplicitFlow, Interrupt,
+    LbfgsOptions, StepRecord, StopReason,
 };
 use fair::io::{read_mesh, write_mesh};
 use fair::mesh::Topology;
@@ -45,49 +45,55 @@ impl FlowObserver for Watcher {
     }
 }
 
-fn flow_options(mesh: &TriMesh, interrupt: &Interrupt) -> FlowOptions {
-    let edge = fair::mesh::measures::mean_edge_length(mesh, &Topology::build(mesh));
-    let mut options = FlowOptions::for_scale(edge, 1.0);
-    options.max_steps = 50;
-    options.rel_tol = 0.0;
-    options.interrupt = Some(interrupt.clone());
-    options
-}
-
-#[test]
-fn an_interrupt_before_the_run_returns_the_input_untouched() {
+/// The implicit W_cot flow on a noisy L3 sphere, with the interrupt requested before the run
+/// (`stop_after = None`) or after that many records.
+fn interrupted_flow(stop_after: Option<usize>) -> (TriMesh, Vec<Vec3>, FlowReport, Watcher) {
     let mesh = noisy_sphere(3);
     let topology = Topology::build(&mesh);
     let constraints = Constraints::new(&mesh, &topology);
     let interrupt = Interrupt::new();
-    interrupt.request();
+    if stop_after.is_none() {
+        interrupt.request();
+    }
     let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
     let mut x = mesh.positions.clone();
     let mut flow = ImplicitFlow::new(&mesh, &topology, &constraints, false).unwrap();
     let mut watcher = Watcher {
         interrupt: interrupt.clone(),
-        stop_after: usize::MAX,
+        stop_after: stop_after.unwrap_or(usize::MAX),
         records: vec![],
         states: vec![],
     };
-    let options = flow_options(&mesh, &interrupt);
+    let edge = fair::mesh::measures::mean_edge_length(&mesh, &topology);
+    let mut options = FlowOptions::for_scale(edge, 1.0);
+    options.max_steps = 50;
+    options.rel_tol = 0.0;
+    options.interrupt = Some(interrupt);
     let report = flow
         .run(&mut x, &mut energy, &options, None, &mut watcher)
         .unwrap();
+    (mesh, x, report, watcher)
+}
+
+#[test]
+fn an_interrupt_before_the_run_returns_the_input_untouched() {
+    let (mesh, x, report, watcher) = interrupted_flow(None);
     assert_eq!(report.stop_reason, StopReason::Interrupted);
     assert_eq!((report.steps, report.accepted_steps), (0, 0));
     assert_eq!(x, mesh.positions, "no step taken, no vertex moved");
     assert_eq!(watcher.states.len(), 1, "row 0's state is reported");
 
+    let topology = Topology::build(&mesh);
+    let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
     let mut y = mesh.positions.clone();
     let lbfgs = LbfgsOptions {
-        interrupt: Some(interrupt.clone()),
+        interrupt: Some(watcher.interrupt.clone()),
         ..LbfgsOptions::default()
     };
     let report = minimize_lbfgs(
         &mut y,
         &mut energy,
-        &constraints,
+        &Constraints::new(&mesh, &topology),
         &lbfgs,
         None,
         &mut fair::flow::NoObserver,
@@ -99,24 +105,8 @@ fn an_interrupt_before_the_run_returns_the_input_untouched() {
 
 #[test]
 fn an_interrupt_mid_run_returns_the_last_accepted_state() {
-    let mesh = noisy_sphere(3);
-    let topology = Topology::build(&mesh);
-    let constraints = Constraints::new(&mesh, &topology);
-    let interrupt = Interrupt::new();
-    let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
-    let mut x = mesh.positions.clone();
-    let mut flow = ImplicitFlow::new(&mesh, &topology, &constraints, false).unwrap();
     // Row 0 and three steps, then the request: the flow stops at its next check.
-    let mut watcher = Watcher {
-        interrupt: interrupt.clone(),
-        stop_after: 3,
-        records: vec![],
-        states: vec![],
-    };
-    let options = flow_options(&mesh, &interrupt);
-    let report = flow
-        .run(&mut x, &mut energy, &options, None, &mut watcher)
-        .unwrap();
+    let (_, x, report, watcher) = interrupted_flow(Some(3));
     assert_eq!(report.stop_reason, StopReason::Interrupted);
     assert_eq!(report.steps, 3, "no step after the request");
     assert!(report.accepted_steps >= 1);
