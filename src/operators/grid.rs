@@ -12,9 +12,53 @@
 
 use crate::{Error, Result, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Marks a vertex that is not in the grid (for example one no face uses).
 pub const NOT_IN_GRID: usize = usize::MAX;
+
+/// One flag per grid slot, set in parallel ([`PointGrid::reached_by_into`]); kept between
+/// calls so that a flow does not allocate it at every evaluation.
+#[derive(Debug, Default)]
+pub struct SlotFlags(Vec<AtomicBool>);
+
+impl SlotFlags {
+    /// The flag of slot `s`.
+    #[inline]
+    pub fn get(&self, s: usize) -> bool {
+        self.0[s].load(Ordering::Relaxed)
+    }
+
+    /// Number of flags.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// True when there is no flag.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// `len` flags, all false (reusing the buffer).
+    fn reset(&mut self, len: usize) {
+        self.0.truncate(len);
+        for h in &mut self.0 {
+            *h.get_mut() = false;
+        }
+        self.0.resize_with(len, || AtomicBool::new(false));
+    }
+}
+
+impl Clone for SlotFlags {
+    fn clone(&self) -> Self {
+        SlotFlags(
+            self.0
+                .iter()
+                .map(|h| AtomicBool::new(h.load(Ordering::Relaxed)))
+                .collect(),
+        )
+    }
+}
 
 /// A radial weight `w(d²)` with bounded support: the kernel of a fixed-radius operator.
 pub trait RadialKernel: Sync {
@@ -171,6 +215,31 @@ impl PointGrid {
     ///
     /// Errors on a non-positive or non-finite radius and on non-finite positions.
     pub fn build(positions: &[Vec3], include: Option<&[bool]>, radius: f64) -> Result<Self> {
+        let mut grid = PointGrid {
+            origin: Vec3::zeros(),
+            cell: 1.0,
+            inv_cell: 1.0,
+            dims: [1, 1, 1],
+            cell_start: Vec::new(),
+            order: Vec::new(),
+            slot_of: Vec::new(),
+            xs: Vec::new(),
+            ys: Vec::new(),
+            zs: Vec::new(),
+        };
+        grid.rebuild(positions, include, radius)?;
+        Ok(grid)
+    }
+
+    /// [`PointGrid::build`] into this grid's own buffers: the same grid, bitwise, with no
+    /// allocation once the buffers are large enough (a flow rebuilds the grid of its hats
+    /// at every evaluation). On error the grid is left unchanged.
+    pub fn rebuild(
+        &mut self,
+        positions: &[Vec3],
+        include: Option<&[bool]>,
+        radius: f64,
+    ) -> Result<()> {
         if !(radius > 0.0 && radius.is_finite()) {
             return Err(Error::BadInput(format!(
                 "query radius must be positive and finite, got {radius}"
@@ -225,43 +294,53 @@ impl PointGrid {
             (cz * dims[1] + cy) * dims[0] + cx
         };
         let ncells = dims[0] * dims[1] * dims[2];
-        let mut cell_start = vec![0usize; ncells + 1];
-        let mut cell_ids = vec![usize::MAX; n];
+        // Counting sort by cell, stable in vertex order. Counts go to cell_start[c + 1];
+        // after the prefix sum cell_start[c] is the first slot of cell c and serves as the
+        // insertion cursor, which leaves it at the cell's end, i.e. the next cell's start;
+        // one shift by one cell restores the starts. The cell of a vertex is computed again
+        // in the second pass (the same arithmetic) instead of being stored.
+        let cell_start = &mut self.cell_start;
+        cell_start.clear();
+        if cell_start.capacity() < ncells + 1 {
+            // Grow once to the bound on the cell count, so that a moving point set does not
+            // grow the buffer again and again.
+            cell_start.reserve_exact(max_cells + 1);
+        }
+        cell_start.resize(ncells + 1, 0);
         for (v, p) in positions.iter().enumerate() {
             if included(v) {
-                let c = cell_of(p);
-                cell_ids[v] = c;
-                cell_start[c + 1] += 1;
+                cell_start[cell_of(p) + 1] += 1;
             }
         }
         for c in 0..ncells {
             cell_start[c + 1] += cell_start[c];
         }
-        let mut fill = cell_start.clone();
-        let mut order = vec![0usize; count];
-        let mut slot_of = vec![NOT_IN_GRID; n];
-        for (v, &c) in cell_ids.iter().enumerate() {
-            if c != usize::MAX {
-                order[fill[c]] = v;
-                slot_of[v] = fill[c];
-                fill[c] += 1;
+        self.order.clear();
+        self.order.resize(count, 0);
+        self.slot_of.clear();
+        self.slot_of.resize(n, NOT_IN_GRID);
+        for (v, p) in positions.iter().enumerate() {
+            if included(v) {
+                let c = cell_of(p);
+                let s = cell_start[c];
+                self.order[s] = v;
+                self.slot_of[v] = s;
+                cell_start[c] = s + 1;
             }
         }
-        let xs = order.iter().map(|&v| positions[v].x).collect();
-        let ys = order.iter().map(|&v| positions[v].y).collect();
-        let zs = order.iter().map(|&v| positions[v].z).collect();
-        Ok(PointGrid {
-            origin: lo,
-            cell,
-            inv_cell,
-            dims,
-            cell_start,
-            order,
-            slot_of,
-            xs,
-            ys,
-            zs,
-        })
+        for c in (0..ncells).rev() {
+            cell_start[c + 1] = cell_start[c];
+        }
+        cell_start[0] = 0;
+        for (col, axis) in [(&mut self.xs, 0), (&mut self.ys, 1), (&mut self.zs, 2)] {
+            col.clear();
+            col.extend(self.order.iter().map(|&v| positions[v][axis]));
+        }
+        self.origin = lo;
+        self.cell = cell;
+        self.inv_cell = inv_cell;
+        self.dims = dims;
+        Ok(())
     }
 
     /// Number of points in the grid.
@@ -386,11 +465,35 @@ impl PointGrid {
         kernel: &K,
         cols: &[&[f64]; N],
     ) -> Vec<([f64; N], u32)> {
+        let mut out = Vec::new();
+        self.kernel_sums_all_into_at(level, kernel, cols, &mut out);
+        out
+    }
+
+    /// [`PointGrid::kernel_sums_all`] into a caller's buffer (resized to one entry per grid
+    /// point, every entry overwritten): no allocation once it is large enough.
+    pub fn kernel_sums_all_into<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        out: &mut Vec<([f64; N], u32)>,
+    ) {
+        self.kernel_sums_all_into_at(SimdLevel::detect(), kernel, cols, out)
+    }
+
+    fn kernel_sums_all_into_at<K: RadialKernel, const N: usize>(
+        &self,
+        level: SimdLevel,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        out: &mut Vec<([f64; N], u32)>,
+    ) {
         for c in cols {
             assert_eq!(c.len(), self.len(), "one value per grid point");
         }
         let level = level.min(SimdLevel::detect_hardware());
-        let mut out = vec![([0.0; N], 0u32); self.len()];
+        out.clear();
+        out.resize(self.len(), ([0.0; N], 0u32));
         const ROWS: usize = 256;
         let chunks = out.par_chunks_mut(ROWS).enumerate();
         match level {
@@ -401,7 +504,6 @@ impl PointGrid {
             }),
             _ => chunks.for_each(|(c, chunk)| self.rows_portable(kernel, cols, ROWS * c, chunk)),
         }
-        out
     }
 
     #[inline(always)]
@@ -482,8 +584,21 @@ impl PointGrid {
     /// the kernel centred at this slot's point reach one of the centres". Parallel over the
     /// centres; cost proportional to their number.
     pub fn reached_by<K: RadialKernel>(&self, kernel: &K, centres: &[[f64; 3]]) -> Vec<bool> {
-        use std::sync::atomic::{AtomicBool, Ordering};
-        let hit: Vec<AtomicBool> = (0..self.len()).map(|_| AtomicBool::new(false)).collect();
+        let mut hit = SlotFlags::default();
+        self.reached_by_into(kernel, centres, &mut hit);
+        hit.0.into_iter().map(AtomicBool::into_inner).collect()
+    }
+
+    /// [`PointGrid::reached_by`] into a reusable buffer (resized to one flag per slot, every
+    /// flag reset first): no allocation once it is large enough.
+    pub fn reached_by_into<K: RadialKernel>(
+        &self,
+        kernel: &K,
+        centres: &[[f64; 3]],
+        hit: &mut SlotFlags,
+    ) {
+        hit.reset(self.len());
+        let hit = &hit.0;
         centres.par_iter().for_each(|&p| {
             self.for_each_run(p, kernel.cutoff(), |a, b| {
                 for (s, h) in hit.iter().enumerate().take(b).skip(a) {
@@ -494,7 +609,6 @@ impl PointGrid {
                 }
             });
         });
-        hit.into_iter().map(AtomicBool::into_inner).collect()
     }
 
     /// The points within `radius` of `p` (strictly closer), as `(slot, squared distance)`,
