@@ -54,7 +54,7 @@ use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::measures::mesh_size;
 use crate::mesh::{all_finite, topology::vertex_corners};
 use crate::operators::boundary::boundary_vertices;
-use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, NOT_IN_GRID};
+use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, SlotFlags, NOT_IN_GRID};
 use crate::operators::laplacian::{check_mesh, LaplacianKind};
 use crate::operators::radius::{RadiusRule, ReferenceLength};
 use crate::{Error, Result, TriMesh, Vec3};
@@ -130,26 +130,48 @@ struct SlotColumns {
     q_bar: [Vec<f64>; 3],
     /// Row-gather results: Ȳ (3), Σ_j K_ij Z̄_j, x̄ (3), Σ_j c_ij d_ij.
     gathered: Vec<[f64; 8]>,
+    /// Per slot: a referenced boundary vertex lies within r (the boundary rule).
+    touches: SlotFlags,
+    /// Kernel sums of the forward pass: `K Y` and `K m` (hp), then `K V` (hp-sym).
+    sums4: Vec<([f64; 4], u32)>,
+    /// Three-column kernel sums: `K V` (hp-sym forward) and `K Q̄` (hp-sym backward).
+    sums3: Vec<([f64; 3], u32)>,
+    /// hp-sym: `V̄/Z` per slot.
+    v_bar_over_z: Vec<[f64; 3]>,
 }
 
 impl SlotColumns {
-    fn resize(&mut self, len: usize) {
-        let cols = self
+    /// Size the columns for `len` slots: those of the forward pass, the hp-sym ones only
+    /// when `symmetric`, the adjoints only when `backward` (a value-only user such as the
+    /// flow's monitor never allocates them). A no-op once sized.
+    fn resize(&mut self, len: usize, symmetric: bool, backward: bool) {
+        let forward = self
             .x
             .iter_mut()
             .chain(self.y.iter_mut())
-            .chain(self.v.iter_mut())
             .chain(self.p.iter_mut())
-            .chain(self.q.iter_mut())
-            .chain(self.p_bar.iter_mut())
-            .chain(self.q_bar.iter_mut())
-            .chain([&mut self.m, &mut self.z, &mut self.z_bar]);
-        for c in cols {
+            .chain([&mut self.m, &mut self.z]);
+        for c in forward {
             c.resize(len, 0.0);
         }
         self.h.resize(len, Vec3::zeros());
         self.used.resize(len, false);
-        self.gathered.resize(len, [0.0; 8]);
+        if symmetric {
+            for c in self.v.iter_mut().chain(self.q.iter_mut()) {
+                c.resize(len, 0.0);
+            }
+        }
+        if backward {
+            for c in self.p_bar.iter_mut().chain([&mut self.z_bar]) {
+                c.resize(len, 0.0);
+            }
+            if symmetric {
+                for c in self.q_bar.iter_mut() {
+                    c.resize(len, 0.0);
+                }
+            }
+            self.gathered.resize(len, [0.0; 8]);
+        }
     }
 }
 
@@ -225,7 +247,8 @@ impl ConsistentWillmore {
             boundary,
             face_cot: vec![[0.0; 3]; nf],
             face_area: vec![0.0; nf],
-            corner_grad: vec![[Vec3::zeros(); 3]; nf],
+            // Sized by the first gradient evaluation.
+            corner_grad: Vec::new(),
             mass: vec![0.0; n],
             y: vec![Vec3::zeros(); n],
             centres: Vec::new(),
@@ -233,7 +256,9 @@ impl ConsistentWillmore {
             grid: None,
             last: HatEvaluation::default(),
         };
-        energy.slots.resize(num_referenced);
+        energy
+            .slots
+            .resize(num_referenced, kind == LaplacianKind::HpSym, false);
         energy.faces_and_vertices(&mesh.positions);
         let area0: f64 = energy.face_area.iter().sum();
         if mode == RadiusMode::TiedToArea && !(area0 > 0.0 && area0.is_finite()) {
@@ -380,14 +405,47 @@ impl ConsistentWillmore {
         }
     }
 
+    /// `W_h` at positions `x` with the hat radius `radius` given explicitly (whatever the
+    /// [`RadiusMode`]; no gradient): what [`crate::flow::ConsistentMonitor`] evaluates at
+    /// every step, with this energy's buffers reused (no allocation after the first call).
+    /// NaN if a referenced vertex's coordinate is not finite or `radius` is not positive
+    /// and finite (unreferenced vertices are ignored, as by
+    /// [`crate::energy::willmore::willmore_energy`]).
+    ///
+    /// # Panics
+    /// If `x.len()` differs from the number of vertices.
+    pub fn value_at_radius(&mut self, x: &[Vec3], radius: f64) -> f64 {
+        assert_eq!(x.len(), self.num_vertices(), "one position per vertex");
+        let finite = x
+            .par_iter()
+            .zip(self.referenced.par_iter())
+            .all(|(p, &r)| !r || p.iter().all(|c| c.is_finite()));
+        if !(finite && radius > 0.0 && radius.is_finite()) {
+            return f64::NAN;
+        }
+        self.forward_at(x, Some(radius))
+    }
+
     /// Forward pass: everything the backward pass needs, and the energy.
+    fn forward(&mut self, x: &[Vec3]) -> f64 {
+        self.forward_at(x, None)
+    }
+
+    /// [`ConsistentWillmore::forward`] at the radius given, or (`None`) the mode's.
     // Columns are indexed by slot and coordinate side by side.
     #[allow(clippy::needless_range_loop)]
-    fn forward(&mut self, x: &[Vec3]) -> f64 {
+    fn forward_at(&mut self, x: &[Vec3], radius: Option<f64>) -> f64 {
         self.faces_and_vertices(x);
         let area: f64 = self.face_area.iter().sum();
-        let r = self.radius_at(area);
-        let Ok(grid) = PointGrid::build(x, Some(&self.referenced), r) else {
+        let r = radius.unwrap_or_else(|| self.radius_at(area));
+        // The grid is rebuilt in its own buffers (no allocation once they are large enough).
+        let built = match self.grid.as_mut() {
+            Some(grid) => grid.rebuild(x, Some(&self.referenced), r),
+            None => PointGrid::build(x, Some(&self.referenced), r).map(|g| {
+                self.grid = Some(g);
+            }),
+        };
+        let Some(grid) = self.grid.as_ref().filter(|_| built.is_ok()) else {
             self.grid = None;
             return f64::NAN;
         };
@@ -396,16 +454,17 @@ impl ConsistentWillmore {
         self.centres.clear();
         self.centres
             .extend(self.boundary.iter().map(|&v| [x[v].x, x[v].y, x[v].z]));
-        let touches = grid.reached_by(&kernel, &self.centres);
+        let sl = &mut self.slots;
+        grid.reached_by_into(&kernel, &self.centres, &mut sl.touches);
 
         let order = grid.order();
-        let sl = &mut self.slots;
         for c in 0..3 {
             fill(&mut sl.x[c], order, |v| x[v][c]);
             fill(&mut sl.y[c], order, |v| self.y[v][c]);
         }
         fill(&mut sl.m, order, |v| self.mass[v]);
-        let sums = grid.kernel_sums_all(&kernel, &[&sl.y[0], &sl.y[1], &sl.y[2], &sl.m]);
+        let mut sums = std::mem::take(&mut sl.sums4);
+        grid.kernel_sums_all_into(&kernel, &[&sl.y[0], &sl.y[1], &sl.y[2], &sl.m], &mut sums);
         let mut neighbours = 0u64;
         for (s, (k, count)) in sums.iter().enumerate() {
             for c in 0..3 {
@@ -414,7 +473,7 @@ impl ConsistentWillmore {
             sl.z[s] = k[3];
             neighbours += *count as u64;
         }
-        drop(sums);
+        sl.sums4 = sums;
         let symmetric = self.kind == LaplacianKind::HpSym;
         if symmetric {
             for c in 0..3 {
@@ -423,18 +482,20 @@ impl ConsistentWillmore {
                     .zip(y.par_iter().zip(z.par_iter()))
                     .for_each(|(v, (&y, &z))| *v = if z > 0.0 { y / z } else { 0.0 });
             }
-            let sums = grid.kernel_sums_all(&kernel, &[&sl.v[0], &sl.v[1], &sl.v[2]]);
+            let mut sums = std::mem::take(&mut sl.sums3);
+            grid.kernel_sums_all_into(&kernel, &[&sl.v[0], &sl.v[1], &sl.v[2]], &mut sums);
             for (s, (k, _)) in sums.iter().enumerate() {
                 for c in 0..3 {
                     sl.q[c][s] = k[c];
                 }
             }
+            sl.sums3 = sums;
         }
         let mut energy = 0.0;
         let mut used_count = 0;
         for s in 0..grid.len() {
             let z = sl.z[s];
-            let used = !touches[s] && z > 0.0;
+            let used = !sl.touches.get(s) && z > 0.0;
             let h = if z > 0.0 {
                 let p = Vec3::new(sl.p[0][s], sl.p[1][s], sl.p[2][s]);
                 if symmetric {
@@ -464,7 +525,6 @@ impl ConsistentWillmore {
                 neighbours as f64 / grid.len() as f64
             },
         };
-        self.grid = Some(grid);
         energy
     }
 
@@ -481,6 +541,9 @@ impl ConsistentWillmore {
         let sl = &mut self.slots;
         // Adjoints of P, Z (and Q) per row.
         let len = grid.len();
+        sl.resize(len, symmetric, true);
+        self.corner_grad
+            .resize(self.faces.len(), [Vec3::zeros(); 3]);
         for s in 0..len {
             let (z, m) = (sl.z[s], sl.m[s]);
             let (mut pb, mut zb, mut qb) = (Vec3::zeros(), 0.0, Vec3::zeros());
@@ -496,16 +559,24 @@ impl ConsistentWillmore {
             }
             for c in 0..3 {
                 sl.p_bar[c][s] = pb[c];
-                sl.q_bar[c][s] = qb[c];
+                if symmetric {
+                    sl.q_bar[c][s] = qb[c];
+                }
             }
             sl.z_bar[s] = zb;
         }
         let kernel = HatKernel::new(r);
         // hp-sym: V̄ = K Q̄, then V = Y/Z passes it on to Y and Z.
-        let mut v_bar_over_z: Option<Vec<[f64; 3]>> = None;
         if symmetric {
-            let sums = grid.kernel_sums_all(&kernel, &[&sl.q_bar[0], &sl.q_bar[1], &sl.q_bar[2]]);
-            let mut direct = vec![[0.0; 3]; len];
+            let mut sums = std::mem::take(&mut sl.sums3);
+            grid.kernel_sums_all_into(
+                &kernel,
+                &[&sl.q_bar[0], &sl.q_bar[1], &sl.q_bar[2]],
+                &mut sums,
+            );
+            let mut direct = std::mem::take(&mut sl.v_bar_over_z);
+            direct.clear();
+            direct.resize(len, [0.0; 3]);
             for (s, (vb, _)) in sums.iter().enumerate() {
                 let z = sl.z[s];
                 if z > 0.0 {
@@ -514,7 +585,8 @@ impl ConsistentWillmore {
                         (vb[0] * sl.v[0][s] + vb[1] * sl.v[1][s] + vb[2] * sl.v[2][s]) / z;
                 }
             }
-            v_bar_over_z = Some(direct);
+            sl.sums3 = sums;
+            sl.v_bar_over_z = direct;
         }
         gather_all(grid, sl, r, symmetric);
         let r_bar: f64 = sl.gathered.iter().map(|g| g[7]).sum::<f64>() / (r * r);
@@ -524,9 +596,9 @@ impl ConsistentWillmore {
         };
         // Vertex adjoints in slot order: Ȳ and m̄.
         for (s, g) in sl.gathered.iter_mut().enumerate() {
-            if let Some(d) = &v_bar_over_z {
+            if symmetric {
                 for c in 0..3 {
-                    g[c] += d[s][c];
+                    g[c] += sl.v_bar_over_z[s][c];
                 }
             }
             if sl.used[s] {
@@ -595,15 +667,15 @@ fn gather_all(grid: &PointGrid, sl: &mut SlotColumns, r: f64, symmetric: bool) {
     let cols: &SlotColumns = sl;
     const ROWS: usize = 128;
     let avx2 = SimdLevel::detect() >= SimdLevel::Avx2;
-    gathered.par_chunks_mut(ROWS).enumerate().for_each_init(
-        || Vec::with_capacity(64),
-        |runs, (c, out)| match (avx2, symmetric) {
-            (true, false) => gather_rows::<false, true>(grid, cols, r, ROWS * c, out, runs),
-            (true, true) => gather_rows::<true, true>(grid, cols, r, ROWS * c, out, runs),
-            (false, false) => gather_rows::<false, false>(grid, cols, r, ROWS * c, out, runs),
-            (false, true) => gather_rows::<true, false>(grid, cols, r, ROWS * c, out, runs),
-        },
-    );
+    gathered
+        .par_chunks_mut(ROWS)
+        .enumerate()
+        .for_each(|(c, out)| match (avx2, symmetric) {
+            (true, false) => gather_rows::<false, true>(grid, cols, r, ROWS * c, out),
+            (true, true) => gather_rows::<true, true>(grid, cols, r, ROWS * c, out),
+            (false, false) => gather_rows::<false, false>(grid, cols, r, ROWS * c, out),
+            (false, true) => gather_rows::<true, false>(grid, cols, r, ROWS * c, out),
+        });
     sl.gathered = gathered;
 }
 
@@ -638,36 +710,49 @@ fn gather_columns(c: &SlotColumns) -> [&[f64]; NC] {
 /// position adjoint `Σ_j (c_ij + c_ji)(x_j − x_i)/(r d_ij)` (3) and `Σ_j c_ij d_ij`, with
 /// `c_ij = P̄_i·Y_j + Z̄_i m_j (+ Q̄_i·V_j)`. `AVX2`: the runs go through
 /// [`avx2::gather_run`] (the caller checked the CPU); otherwise [`gather_lane`] per slot.
-/// `runs` is scratch for the query's slot ranges.
 fn gather_rows<const SYM: bool, const AVX2: bool>(
     grid: &PointGrid,
     c: &SlotColumns,
     r: f64,
     first: usize,
     out: &mut [[f64; 8]],
-    runs: &mut Vec<(usize, usize)>,
 ) {
     let cols = gather_columns(c);
     let ncols = if SYM { NC } else { 11 };
     let inv_r = 1.0 / r;
-    for (k, o) in out.iter_mut().enumerate() {
-        let s = first + k;
-        let own: [f64; NC] = std::array::from_fn(|q| if q < ncols { cols[q][s] } else { 0.0 });
-        let mut acc = [0.0; 8];
-        runs.clear();
-        grid.for_each_run([own[0], own[1], own[2]], r, |a, b| runs.push((a, b)));
-        for &(a, b) in runs.iter() {
+    let gather = |runs: &[(usize, usize)], own: &[f64; NC], acc: &mut [f64; 8]| {
+        for &(a, b) in runs {
             #[cfg(target_arch = "x86_64")]
             if AVX2 {
                 // SAFETY: `gather_all` chooses AVX2 only where `SimdLevel::detect` found AVX2
                 // and FMA; a ≤ b ≤ the columns' length (slots of the grid).
-                unsafe { avx2::gather_run::<SYM>(&cols, &own, inv_r, a, b, &mut acc) };
+                unsafe { avx2::gather_run::<SYM>(&cols, own, inv_r, a, b, acc) };
                 continue;
             }
             for j in a..b {
-                gather_lane::<SYM>(&cols, &own, inv_r, j, &mut acc);
+                gather_lane::<SYM>(&cols, own, inv_r, j, acc);
             }
         }
+    };
+    // The query's runs are collected first (a query has at most (2·3 + 2)² = 64 of them:
+    // cells r/3 wide or wider), in a stack buffer that is drained in order whenever it
+    // fills, so nothing is allocated and the summation order is the runs' order.
+    const RUNS: usize = 64;
+    let mut runs = [(0usize, 0usize); RUNS];
+    for (k, o) in out.iter_mut().enumerate() {
+        let s = first + k;
+        let own: [f64; NC] = std::array::from_fn(|q| if q < ncols { cols[q][s] } else { 0.0 });
+        let mut acc = [0.0; 8];
+        let mut len = 0;
+        grid.for_each_run([own[0], own[1], own[2]], r, |a, b| {
+            if len == RUNS {
+                gather(&runs, &own, &mut acc);
+                len = 0;
+            }
+            runs[len] = (a, b);
+            len += 1;
+        });
+        gather(&runs[..len], &own, &mut acc);
         for e in &mut acc[4..7] {
             *e *= inv_r;
         }
