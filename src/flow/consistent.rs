@@ -8,9 +8,17 @@
 //! figure is scale invariant like W and does not jump when the mesh size h (a maximum over
 //! triangles) changes during the flow. With a fixed reference length or an absolute radius
 //! the radius stays as given.
+//!
+//! Memory: with the hats (`hp`, `hp-sym`) and the lumped mass — the default — the value at
+//! each step is computed by a [`ConsistentWillmore`] kept for the whole run (same
+//! connectivity, same radius, its grid and columns reused), so a step allocates nothing
+//! (`tests/flow_memory.rs`); it equals [`willmore_energy`]'s to rounding
+//! (`tests/flow_monitor.rs`). The other operators and the consistent mass build the
+//! operator afresh at each step ([`ConsistentMonitor::evaluate`]).
 
 use super::energy::MonitorEnergy;
-use crate::energy::willmore::{willmore_energy, WillmoreEnergy, WillmoreOptions};
+use crate::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
+use crate::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
 use crate::operators::belkin::HeatTime;
 use crate::operators::radius::{RadiusRule, ReferenceLength};
 use crate::{Result, TriMesh, Vec3};
@@ -25,6 +33,8 @@ pub struct ConsistentMonitor {
     heat0: Option<f64>,
     tie_to_area: bool,
     initial: WillmoreEnergy,
+    /// `hp`/`hp-sym` with the lumped mass: the value with reused buffers.
+    hats: Option<ConsistentWillmore>,
 }
 
 impl ConsistentMonitor {
@@ -39,14 +49,27 @@ impl ConsistentMonitor {
                 ..
             }
         );
+        let radius0 = initial.curvature.radius;
+        let hats = match radius0 {
+            Some(r) if options.laplacian.kind.uses_hats() && options.mass == MassKind::Lumped => {
+                Some(ConsistentWillmore::new(
+                    mesh,
+                    options.laplacian.kind,
+                    r,
+                    RadiusMode::Fixed,
+                )?)
+            }
+            _ => None,
+        };
         Ok(ConsistentMonitor {
             scratch: mesh.clone(),
             options,
             area0: mesh.area(),
-            radius0: initial.curvature.radius,
+            radius0,
             heat0: initial.curvature.heat_t,
             tie_to_area,
             initial,
+            hats,
         })
     }
 
@@ -72,20 +95,36 @@ impl ConsistentMonitor {
         options
     }
 
-    /// `W_h` at positions `x` with its details; errors as [`willmore_energy`].
+    /// `W_h` at positions `x` with its details (mean curvature vectors, normals, used
+    /// vertices: this builds the operator afresh); errors as [`willmore_energy`].
     pub fn evaluate(&mut self, x: &[Vec3]) -> Result<WillmoreEnergy> {
         self.scratch.positions.copy_from_slice(x);
         let options = self.options_for(self.scratch.area());
         willmore_energy(&self.scratch, &options)
+    }
+
+    /// `W_h` at positions `x` (the number only); NaN where it cannot be evaluated. With the
+    /// hats and the lumped mass this reuses one evaluator's buffers and allocates nothing
+    /// after the first call; otherwise it is [`ConsistentMonitor::evaluate`]'s energy.
+    pub fn energy(&mut self, x: &[Vec3]) -> f64 {
+        if x.len() != self.scratch.num_vertices() {
+            return f64::NAN;
+        }
+        if self.hats.is_none() {
+            return self.evaluate(x).map_or(f64::NAN, |w| w.energy);
+        }
+        self.scratch.positions.copy_from_slice(x);
+        let options = self.options_for(self.scratch.area());
+        match (self.hats.as_mut(), options.laplacian.radius) {
+            (Some(hats), RadiusRule::Absolute(r)) => hats.value_at_radius(x, r),
+            _ => f64::NAN,
+        }
     }
 }
 
 impl MonitorEnergy for ConsistentMonitor {
     /// `W_h` at `x`; NaN where it cannot be evaluated (a degenerate or non-finite mesh).
     fn value(&mut self, x: &[Vec3]) -> f64 {
-        if x.len() != self.scratch.num_vertices() {
-            return f64::NAN;
-        }
-        self.evaluate(x).map_or(f64::NAN, |w| w.energy)
+        self.energy(x)
     }
 }
