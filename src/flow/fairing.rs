@@ -158,6 +158,12 @@ pub fn plan_fairing(
         Extent::Converge => false,
     };
     let smoothing_time = (options.smoothing_length * edge).powi(4);
+    if !positive(smoothing_time) {
+        return Err(Error::BadInput(format!(
+            "smoothing length {:e} with mean edge {edge:e} gives the flow time (L·ē)⁴ = {smoothing_time:e}, outside the floating-point range",
+            options.smoothing_length
+        )));
+    }
     let mut flow = FlowOptions::for_scale(edge, length);
     flow.tau0 = options.tau0 * edge.powi(4);
     flow.tau_max = flow.tau_max.max(flow.tau0);

@@ -429,7 +429,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
     }
     let time_limit = match args.time_limit {
         None => None,
-        Some(t) if t.is_finite() && t > 0.0 => Some(Duration::from_secs_f64(t)),
+        // A limit beyond what a Duration holds is no limit.
+        Some(t) if t.is_finite() && t > 0.0 => Duration::try_from_secs_f64(t).ok(),
         Some(t) => {
             return Err(Error::BadInput(format!(
                 "--time-limit must be a positive number of seconds (got {t})"
@@ -466,7 +467,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         )));
     }
 
-    let deadline = time_limit.map(|l| signals::started() + l);
+    let deadline = time_limit.and_then(|l| signals::started().checked_add(l));
 
     let mesh = load(input, false, args.quiet)?;
     let topology = Topology::build(&mesh);
