@@ -310,3 +310,38 @@ fn the_time_limit_holds_within_a_step() {
         assert!(e <= json["initial_energy"].as_f64().unwrap());
     }
 }
+
+#[test]
+fn time_limits_beyond_any_run_are_no_limit_and_bad_ones_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.obj");
+    write_mesh(&input, &noisy_sphere(2)).unwrap();
+    let output = dir.path().join("out.obj");
+    let run = |limit: &str| {
+        Command::new(fair_bin())
+            .arg(&input)
+            .arg("-o")
+            .arg(&output)
+            .args(["--json", "--time-limit", limit])
+            .output()
+            .unwrap()
+    };
+    for huge in ["1e300", "1e19"] {
+        let r = run(huge);
+        assert_eq!(
+            r.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+        assert_eq!(json["stop_reason"], "flow_time", "{json}");
+    }
+    std::fs::remove_file(&output).unwrap();
+    for bad in ["0", "inf", "nan", "-1e-3"] {
+        let r = run(bad);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "--time-limit {bad}: {stderr}");
+        assert!(!output.exists());
+    }
+}
