@@ -555,7 +555,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         default_radius: args.radius == RadiusArgs::default(),
         quiet: args.quiet,
     };
-    let _graceful = args.save_on_interrupt.then(signals::graceful);
+    let graceful = args.save_on_interrupt.then(signals::graceful);
     let outcome = supervise(deadline, &interrupt, move || {
         run_flow(
             mesh,
@@ -567,6 +567,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
             observer,
         )
     })?;
+    // From here a signal ends the process once the write in progress is complete.
+    drop(graceful);
     bar.finish_and_clear();
 
     let (mesh, report, details) = match outcome {
