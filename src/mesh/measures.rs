@@ -2,6 +2,7 @@
 //! bounding box, area and volume.
 
 use super::topology::Topology;
+use super::validate::is_zero_area;
 use crate::{TriMesh, Vec3};
 use rayon::prelude::*;
 
@@ -29,10 +30,15 @@ pub fn triangle_angles(a: &Vec3, b: &Vec3, c: &Vec3) -> [f64; 3] {
 }
 
 /// Mesh size h: the largest circumradius over the non-degenerate triangles (the paper's
-/// definition). Zero for a mesh without a non-degenerate triangle.
+/// definition). Zero-area triangles in the sense of [`is_zero_area`] — the ones the cotan
+/// assembly skips — are left out here too: a collinear triangle whose cross product is a
+/// rounding error has a finite but astronomically large circumradius, which would make the
+/// hat radius cover the whole mesh and the energy vanish. Zero for a mesh without a
+/// non-degenerate triangle.
 pub fn mesh_size(mesh: &TriMesh) -> f64 {
     (0..mesh.num_faces())
         .into_par_iter()
+        .filter(|&f| !is_zero_area(mesh, f))
         .map(|f| {
             let [a, b, c] = mesh.triangle(f);
             circumradius(&a, &b, &c)
@@ -98,5 +104,29 @@ impl MeshMeasures {
             area: mesh.area(),
             signed_volume: mesh.signed_volume(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mesh_size_ignores_collinear_triangles() {
+        // A right triangle and a collinear one whose third vertex is the (rounded) midpoint
+        // of an edge: its cross product is a rounding error, its circumradius ~1e15.
+        let a = Vec3::new(0.1, 0.7, 0.3);
+        let b = Vec3::new(0.9, 0.2, 0.6);
+        let d = a + (b - a) * 0.3;
+        let mesh = TriMesh::new(
+            vec![a, b, Vec3::new(0.1, 0.7, 1.3), d],
+            vec![[0, 1, 2], [0, 3, 1]],
+        );
+        let good = circumradius(&a, &b, &Vec3::new(0.1, 0.7, 1.3));
+        assert!(is_zero_area(&mesh, 1));
+        // The case the fix is about: finite, huge.
+        let sliver = circumradius(&a, &d, &b);
+        assert!(sliver.is_finite() && sliver > 1e6 * good, "{sliver}");
+        assert_eq!(mesh_size(&mesh), good);
     }
 }
