@@ -8,7 +8,9 @@ use super::loops::{
     split_pinched_boundary_vertices, LoopSelection, PinchedPolicy, SplitVertex,
 };
 use super::refine::{Patch, PatchMesh, RefineOptions};
-use super::triangulate::{triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions};
+use super::triangulate::{
+    encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
+};
 use super::willmore::PatchFlowOptions;
 use crate::mesh::measures::triangle_angles;
 use crate::mesh::Topology;
@@ -180,6 +182,11 @@ impl FillReport {
     }
 }
 
+/// Why a hole whose loop encloses no area ([`encloses_no_area`]) is left open.
+pub const ZERO_AREA_LOOP_REASON: &str = "the loop encloses no area (a slit whose two sides \
+     coincide, or collinear vertices): there is no surface to fill; a slit closes by welding \
+     its duplicate vertices (--repair)";
+
 /// Fill the holes of `mesh` (see the [module documentation](super)).
 ///
 /// The mesh must be edge-manifold and consistently oriented (otherwise
@@ -228,6 +235,12 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         };
         if let Some(reason) = &l.skip {
             report.status = HoleStatus::Skipped(reason.to_string());
+            return (report, None);
+        }
+        let points: Vec<Vec3> = l.vertices.iter().map(|&v| mesh.positions[v]).collect();
+        if encloses_no_area(&points) {
+            report.status = HoleStatus::Skipped(ZERO_AREA_LOOP_REASON.to_string());
+            report.seconds = t0.elapsed().as_secs_f64();
             return (report, None);
         }
         let patch = fill_one(mesh, &topology, &l.vertices, options, &mut report);
@@ -379,6 +392,23 @@ fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
         .reduce(f64::min)
 }
 
+/// Patch faces of zero area in the sense of [`crate::mesh::validate::is_zero_area`].
+fn patch_zero_area_faces(points: &[Vec3], patch: &Patch) -> usize {
+    let k = patch.num_loop_vertices;
+    let pos = |p: usize| {
+        if p < k {
+            points[p]
+        } else {
+            patch.new_positions[p - k]
+        }
+    };
+    let positions: Vec<Vec3> = (0..k + patch.new_positions.len()).map(pos).collect();
+    let sub = TriMesh::new(positions, patch.faces.clone());
+    (0..sub.num_faces())
+        .filter(|&f| crate::mesh::validate::is_zero_area(&sub, f))
+        .count()
+}
+
 /// Triangulate, refine and fair one hole; `None` when it cannot be filled (the report
 /// says why).
 fn fill_one(
@@ -470,5 +500,13 @@ fn fill_one(
     report.new_vertices = patch.new_positions.len();
     report.new_faces = patch.faces.len();
     report.min_angle_deg = patch_min_angle_deg(&ctx.points, &patch);
+    let degenerate = patch_zero_area_faces(&ctx.points, &patch);
+    if degenerate > 0 {
+        let note = format!("{degenerate} zero-area patch face(s) (collinear loop vertices)");
+        report.fairing_note = Some(match report.fairing_note.take() {
+            Some(n) => format!("{n}; {note}"),
+            None => note,
+        });
+    }
     Some(patch)
 }

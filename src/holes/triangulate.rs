@@ -152,6 +152,68 @@ pub fn triangulate_loop(
     Ok(faces)
 }
 
+/// Relative tolerance of [`encloses_no_area`]: a loop counts as enclosing no area when some
+/// triangulation of it has an area of at most this times its perimeter squared (a round
+/// hole has about 0.08 times; a slot of width w and length ℓ has w/(4ℓ)).
+pub const ZERO_AREA_LOOP_RELATIVE: f64 = 1e-10;
+
+/// Largest loop [`encloses_no_area`] confirms with its O(k³) minimum-area triangulation.
+/// Longer loops are never reported as enclosing no area.
+pub const ZERO_AREA_LOOP_MAX_VERTICES: usize = 1000;
+
+/// True when the closed polygon `points` spans (numerically) no area: a slit, whose two
+/// sides run along the same edges (vertices duplicated in place), or a loop whose vertices
+/// are collinear. Such a hole has no surface to fill: any patch is either made of zero-area
+/// triangles or folds back onto itself.
+///
+/// The test is the area of a minimum-area triangulation of the loop (no new vertices)
+/// against [`ZERO_AREA_LOOP_RELATIVE`]·perimeter². It only runs when the loop's vector
+/// area `½ Σ pᵢ × pᵢ₊₁` — a lower bound of the area of any surface spanning it — is below
+/// that bound too, so it costs O(k) on every ordinary hole.
+pub fn encloses_no_area(points: &[Vec3]) -> bool {
+    let k = points.len();
+    if k < 3 {
+        return true;
+    }
+    let perimeter: f64 = (0..k)
+        .map(|i| (points[(i + 1) % k] - points[i]).norm())
+        .sum();
+    let bound = ZERO_AREA_LOOP_RELATIVE * perimeter * perimeter;
+    if bound.is_nan() || bound <= 0.0 {
+        // All vertices coincide (or the coordinates are not finite).
+        return true;
+    }
+    let o = points[0];
+    let vector_area = (1..k - 1)
+        .map(|i| (points[i] - o).cross(&(points[i + 1] - o)))
+        .fold(Vec3::zeros(), |s, c| s + c)
+        * 0.5;
+    if vector_area.norm() > bound || k > ZERO_AREA_LOOP_MAX_VERTICES {
+        return false;
+    }
+    min_triangulation_area(points) <= bound
+}
+
+/// Area of a minimum-area triangulation of the polygon `points` (no new vertices), by the
+/// O(k³) dynamic program over sub-polygons.
+fn min_triangulation_area(points: &[Vec3]) -> f64 {
+    let n = points.len();
+    let mut best = vec![0.0f64; n * n];
+    for gap in 2..n {
+        for i in 0..n - gap {
+            let j = i + gap;
+            let (pi, pj) = (points[i], points[j]);
+            let mut b = f64::INFINITY;
+            for m in i + 1..j {
+                let a = 0.5 * (points[m] - pi).cross(&(pj - pi)).norm();
+                b = b.min(best[i * n + m] + best[m * n + j] + a);
+            }
+            best[i * n + j] = b;
+        }
+    }
+    best[n - 1]
+}
+
 /// Direction into the hole at each loop vertex: the loop tangent crossed with the surface
 /// normal (the mesh lies to the left of the loop, the hole to the right).
 fn hole_side_directions(geometry: &LoopGeometry) -> Vec<Vec3> {
@@ -360,4 +422,60 @@ fn liepa_dp(
         todo.push((m, j));
     }
     Ok(faces)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(k: usize) -> Vec<Vec3> {
+        (0..k)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / k as f64;
+                Vec3::new(t.cos(), t.sin(), 0.3 * (3.0 * t).sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn zero_area_loops_are_recognised() {
+        // A slit: out along a bent chain and back along its copies.
+        let chain = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.2, 0.1),
+            Vec3::new(2.0, 0.1, 0.4),
+            Vec3::new(3.0, 0.5, 0.2),
+        ];
+        let slit: Vec<Vec3> = chain
+            .iter()
+            .chain(chain[1..3].iter().rev())
+            .copied()
+            .collect();
+        assert!(encloses_no_area(&slit));
+        // Collinear points (one a rounded interpolation, so not exactly on the line).
+        let (a, b) = (Vec3::new(0.1, 0.7, 0.3), Vec3::new(0.9, 0.2, 0.6));
+        assert!(encloses_no_area(&[a, b, a + (b - a) * 0.3]));
+        // Ordinary holes, and a thin slot, do enclose area.
+        assert!(!encloses_no_area(&circle(40)));
+        assert!(!encloses_no_area(&[
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(10.0, 0.0, 0.0),
+            Vec3::new(10.0, 1e-6, 0.0),
+            Vec3::new(0.0, 1e-6, 0.0),
+        ]));
+        // A loop with zero vector area that still spans a surface: a figure of eight,
+        // whose two lobes cancel in the vector area, so the triangulation decides.
+        let eight: Vec<Vec3> = (0..64)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 64.0;
+                Vec3::new(t.sin(), (2.0 * t).sin() / 2.0, 0.0)
+            })
+            .collect();
+        let o = eight[0];
+        let vector_area = (1..63)
+            .map(|i| (eight[i] - o).cross(&(eight[i + 1] - o)))
+            .fold(Vec3::zeros(), |s, c| s + c);
+        assert!(vector_area.norm() < 1e-12, "{vector_area}");
+        assert!(!encloses_no_area(&eight));
+    }
 }
