@@ -1,6 +1,6 @@
 //! Validation of a freshly read mesh: hard errors (non-finite coordinates, indices out of
 //! range, faces with a repeated vertex, no faces) and counted warnings (zero-area faces,
-//! duplicate faces, unreferenced vertices) with an opt-in repair.
+//! duplicate faces, unreferenced vertices, duplicate vertices) with an opt-in repair.
 
 use crate::{Error, Result, TriMesh};
 use rayon::prelude::*;
@@ -19,6 +19,10 @@ pub struct ValidationReport {
     pub duplicate_faces: usize,
     /// Vertices no face uses.
     pub unreferenced_vertices: usize,
+    /// Referenced vertices at exactly the position of an earlier referenced vertex: a
+    /// triangle soup, a texture seam or a split pinched vertex (where the faces meeting at
+    /// the position are not connected), or a collapsed edge.
+    pub duplicate_vertices: usize,
 }
 
 impl ValidationReport {
@@ -37,6 +41,12 @@ impl ValidationReport {
                 self.unreferenced_vertices
             ));
         }
+        if self.duplicate_vertices > 0 {
+            w.push(format!(
+                "{} duplicate vertex(es) (at exactly the position of an earlier vertex)",
+                self.duplicate_vertices
+            ));
+        }
         w
     }
 }
@@ -50,6 +60,10 @@ pub struct RepairOptions {
     pub duplicate_faces: bool,
     /// Remove unreferenced vertices (renumbers the rest, keeping their order).
     pub unreferenced_vertices: bool,
+    /// Weld duplicate vertices into the first vertex at their position (faces that then
+    /// repeat a vertex are removed and counted as zero-area faces; the welded copies are
+    /// left unreferenced).
+    pub duplicate_vertices: bool,
 }
 
 impl RepairOptions {
@@ -59,6 +73,7 @@ impl RepairOptions {
             zero_area_faces: true,
             duplicate_faces: true,
             unreferenced_vertices: true,
+            duplicate_vertices: true,
         }
     }
 }
@@ -129,21 +144,63 @@ pub fn count_warnings(mesh: &TriMesh) -> ValidationReport {
     keys.par_sort_unstable();
     let duplicate_faces = keys.windows(2).filter(|w| w[0] == w[1]).count();
     let unreferenced_vertices = mesh.referenced_vertices().iter().filter(|&&u| !u).count();
+    let duplicate_vertices = first_at_same_position(mesh)
+        .iter()
+        .enumerate()
+        .filter(|&(v, &first)| first != v)
+        .count();
     ValidationReport {
         zero_area_faces,
         duplicate_faces,
         unreferenced_vertices,
+        duplicate_vertices,
     }
+}
+
+/// For each vertex, the first referenced vertex at exactly its position (itself when it is
+/// the first, or unreferenced). `-0.0` and `0.0` count as the same coordinate.
+pub fn first_at_same_position(mesh: &TriMesh) -> Vec<usize> {
+    let used = mesh.referenced_vertices();
+    let key = |v: usize| {
+        let p = mesh.positions[v];
+        [
+            (p.x + 0.0).to_bits(),
+            (p.y + 0.0).to_bits(),
+            (p.z + 0.0).to_bits(),
+        ]
+    };
+    let mut order: Vec<usize> = (0..mesh.num_vertices()).filter(|&v| used[v]).collect();
+    order.par_sort_unstable_by_key(|&v| (key(v), v));
+    let mut first: Vec<usize> = (0..mesh.num_vertices()).collect();
+    for w in order.windows(2) {
+        if key(w[0]) == key(w[1]) {
+            first[w[1]] = first[w[0]];
+        }
+    }
+    first
 }
 
 /// Remove what `options` asks for; returns what was removed.
 pub fn repair(mesh: &mut TriMesh, options: RepairOptions) -> ValidationReport {
     let mut removed = ValidationReport::default();
+    if options.duplicate_vertices {
+        let first = first_at_same_position(mesh);
+        removed.duplicate_vertices = first.iter().enumerate().filter(|&(v, &f)| f != v).count();
+        if removed.duplicate_vertices > 0 {
+            for face in &mut mesh.faces {
+                *face = face.map(|v| first[v]);
+            }
+            let before = mesh.faces.len();
+            mesh.faces
+                .retain(|f| f[0] != f[1] && f[1] != f[2] && f[2] != f[0]);
+            removed.zero_area_faces += before - mesh.faces.len();
+        }
+    }
     if options.zero_area_faces {
         let zero: Vec<bool> = (0..mesh.num_faces())
             .map(|f| is_zero_area(mesh, f))
             .collect();
-        removed.zero_area_faces = zero.iter().filter(|&&z| z).count();
+        removed.zero_area_faces += zero.iter().filter(|&&z| z).count();
         let mut f = 0;
         mesh.faces.retain(|_| {
             f += 1;
@@ -159,7 +216,40 @@ pub fn repair(mesh: &mut TriMesh, options: RepairOptions) -> ValidationReport {
     if options.unreferenced_vertices {
         let before = mesh.num_vertices();
         mesh.compact_vertices();
-        removed.unreferenced_vertices = before - mesh.num_vertices();
+        // The welded copies were counted as duplicate vertices.
+        removed.unreferenced_vertices = before - mesh.num_vertices() - removed.duplicate_vertices;
     }
     removed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+
+    #[test]
+    fn duplicate_vertices_are_counted_and_welded() {
+        // Two triangles sharing an edge, written as a soup (six vertices), plus a
+        // degenerate face that the weld turns into a repeated vertex.
+        let p = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, -0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+        ];
+        let mut mesh = TriMesh::new(
+            vec![p[0], p[1], p[2], p[1], p[3], Vec3::new(0.0, 1.0, 0.0), p[0]],
+            vec![[0, 1, 2], [3, 4, 5], [0, 1, 6]],
+        );
+        let report = count_warnings(&mesh);
+        assert_eq!(report.duplicate_vertices, 3, "{report:?}");
+        assert_eq!(report.warnings().len(), 2, "{report:?}"); // + the zero-area face
+        let removed = repair(&mut mesh, RepairOptions::all());
+        assert_eq!(removed.duplicate_vertices, 3);
+        assert_eq!(removed.zero_area_faces, 1);
+        assert_eq!(removed.unreferenced_vertices, 0);
+        assert_eq!(mesh.positions, p.to_vec());
+        assert_eq!(mesh.faces, vec![[0, 1, 2], [1, 3, 2]]);
+        assert_eq!(count_warnings(&mesh), ValidationReport::default());
+    }
 }

@@ -47,6 +47,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         "inconsistent_edges": topology.inconsistent_edges.len(),
         "zero_area_faces": report.zero_area_faces,
         "duplicate_faces": report.duplicate_faces,
+        "duplicate_vertices": report.duplicate_vertices,
         "mesh_size_h": measures.mesh_size_h,
         "mean_edge_length": measures.mean_edge_length,
         "min_angle_deg": measures.min_angle_deg,
@@ -94,8 +95,8 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         topology.inconsistent_edges.len()
     );
     println!(
-        "warnings              {} zero-area faces, {} duplicate faces",
-        report.zero_area_faces, report.duplicate_faces
+        "warnings              {} zero-area faces, {} duplicate faces, {} duplicate vertices",
+        report.zero_area_faces, report.duplicate_faces, report.duplicate_vertices
     );
     println!("mesh size h           {:.6e}", measures.mesh_size_h);
     println!("mean edge length      {:.6e}", measures.mean_edge_length);
