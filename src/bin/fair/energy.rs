@@ -8,6 +8,8 @@ use clap::{Args, ValueEnum};
 use fair::energy::mean_curvature::{diverging_colors, DEFAULT_CLIP_PERCENTILE};
 use fair::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
 use fair::io::{write_atomically, write_mesh_with, Format, VertexAttributes};
+use fair::mesh::measures::mean_edge_length;
+use fair::mesh::Topology;
 use fair::operators::belkin::HeatTime;
 use fair::operators::laplacian::{LaplacianKind, LaplacianOptions};
 use fair::operators::radius::ReferenceLength;
@@ -173,6 +175,7 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
         }
     }
     let mesh = load(&args.mesh, args.repair, false)?;
+    let topology = warn_topology(&args.mesh, &mesh);
     let result = willmore_energy(&mesh, &options)?;
     let c = &result.curvature;
     if !result.energy.is_finite() {
@@ -180,6 +183,20 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
             "the Willmore energy is not finite ({})",
             result.energy
         )));
+    }
+    if let (Some(r), None) = (c.radius, args.radius.radius) {
+        let mean_edge = mean_edge_length(&mesh, &topology);
+        if c.laplacian.uses_hats() && c.mesh_size_h > SLIVER_MESH_SIZE * mean_edge {
+            eprintln!(
+                "fair: warning: {}: the mesh size h = {:.3e} (largest circumradius) is {:.0} mean \
+                 edge lengths, set by a flat sliver, so the rule's hat radius r = {r:.3e} spans \
+                 much of the mesh and W_h is biased low; pass --radius or a smaller \
+                 --radius-scale",
+                args.mesh.display(),
+                c.mesh_size_h,
+                c.mesh_size_h / mean_edge
+            );
+        }
     }
     if c.degenerate_faces > 0 {
         eprintln!(
@@ -274,6 +291,43 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
         stats.0, stats.1, stats.2
     );
     Ok(())
+}
+
+/// Above this many mean edge lengths the mesh size h (largest circumradius) comes from a
+/// sliver, not from the sampling (a regular mesh has h ≈ 0.6 ē), and the radius rule gives
+/// hats far wider than the mesh needs: a warning.
+const SLIVER_MESH_SIZE: f64 = 5.0;
+
+/// Warnings on stderr for the topology problems the energy works through but that change
+/// what its figures mean; returns the topology.
+fn warn_topology(path: &std::path::Path, mesh: &fair::TriMesh) -> Topology {
+    let t = Topology::build(mesh);
+    let path = path.display();
+    if let Some(&e) = t.non_manifold_edges.first() {
+        let [a, b] = t.edges[e];
+        eprintln!(
+            "fair: warning: {path}: {} non-manifold edge(s), first ({a}, {b}): the cotan weights \
+             add up the faces of every sheet meeting there",
+            t.non_manifold_edges.len()
+        );
+    }
+    if let Some(&v) = t.pinched_vertices.first() {
+        eprintln!(
+            "fair: warning: {path}: {} pinched vertex(es), first {v}: the surface sheets meeting \
+             there share one mean curvature vector",
+            t.pinched_vertices.len()
+        );
+    }
+    if let Some(&e) = t.inconsistent_edges.first() {
+        let [a, b] = t.edges[e];
+        eprintln!(
+            "fair: warning: {path}: {} inconsistently oriented edge(s), first ({a}, {b}): W_h \
+             does not depend on the orientation, but the signed mean curvature and the colours \
+             near them do",
+            t.inconsistent_edges.len()
+        );
+    }
+    t
 }
 
 /// Min, max and mean of the signed mean curvature over the used vertices (zeros if none).
