@@ -302,9 +302,11 @@ impl PointGrid {
         let cell_start = &mut self.cell_start;
         cell_start.clear();
         if cell_start.capacity() < ncells + 1 {
-            // Grow once to the bound on the cell count, so that a moving point set does not
-            // grow the buffer again and again.
-            cell_start.reserve_exact(max_cells + 1);
+            // A first build takes what it needs; a rebuild that needs more grows once to
+            // the bound on the cell count, so that a moving point set does not grow the
+            // buffer again and again.
+            let first = cell_start.capacity() == 0;
+            cell_start.reserve_exact(if first { ncells + 1 } else { max_cells + 1 });
         }
         cell_start.resize(ncells + 1, 0);
         for (v, p) in positions.iter().enumerate() {
