@@ -282,7 +282,8 @@ fn require_edge_manifold(topology: &Topology) -> Result<()> {
     if let Some(&e) = topology.inconsistent_edges.first() {
         let [a, b] = topology.edges[e];
         problems.push(format!(
-            "{} inconsistently oriented edge(s), first ({a}, {b})",
+            "{} inconsistently oriented edge(s), first ({a}, {b}) (`fair convert IN -o OUT \
+             --repair` reorients the faces)",
             topology.inconsistent_edges.len()
         ));
     }

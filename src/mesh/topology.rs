@@ -387,7 +387,8 @@ impl Topology {
         if let Some(&e) = self.inconsistent_edges.first() {
             let [a, b] = self.edges[e];
             problems.push(format!(
-                "{} inconsistently oriented edge(s), first ({a}, {b})",
+                "{} inconsistently oriented edge(s), first ({a}, {b}) (`fair convert IN -o OUT \
+                 --repair` reorients the faces)",
                 self.inconsistent_edges.len()
             ));
         }

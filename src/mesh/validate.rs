@@ -222,6 +222,98 @@ pub fn repair(mesh: &mut TriMesh, options: RepairOptions) -> ValidationReport {
     removed
 }
 
+/// Reorient faces so that the two faces of every manifold edge traverse it in opposite
+/// directions; returns how many faces were flipped. Each connected piece (faces joined
+/// across edges with exactly two faces) keeps the orientation of most of its faces, or,
+/// when it is closed, is oriented outward (positive signed volume). A non-orientable piece
+/// (a Möbius strip) keeps its conflicts. Vertices are not touched.
+pub fn orient_consistently(mesh: &mut TriMesh) -> usize {
+    use super::topology::{halfedge_vertices, Topology};
+    let t = Topology::build(mesh);
+    let nf = mesh.num_faces();
+    // The other half-edge of each half-edge on an edge with exactly two faces.
+    let mut first_on_edge = vec![usize::MAX; t.edges.len()];
+    let mut partner = vec![usize::MAX; 3 * nf];
+    for h in 0..3 * nf {
+        let e = t.halfedge_edge[h];
+        if t.edge_face_count[e] != 2 {
+            continue;
+        }
+        if first_on_edge[e] == usize::MAX {
+            first_on_edge[e] = h;
+        } else {
+            partner[h] = first_on_edge[e];
+            partner[first_on_edge[e]] = h;
+        }
+    }
+    let faces = &mesh.faces;
+    let mut flip = vec![false; nf];
+    let mut seen = vec![false; nf];
+    let mut piece = Vec::new();
+    let mut stack = Vec::new();
+    for seed in 0..nf {
+        if seen[seed] {
+            continue;
+        }
+        seen[seed] = true;
+        piece.clear();
+        stack.push(seed);
+        let mut closed = true;
+        while let Some(f) = stack.pop() {
+            piece.push(f);
+            for k in 0..3 {
+                let h = 3 * f + k;
+                let g_h = partner[h];
+                if g_h == usize::MAX {
+                    closed &= t.edge_face_count[t.halfedge_edge[h]] != 1;
+                    continue;
+                }
+                let g = g_h / 3;
+                // End of h as f is oriented now; g must start its half-edge there.
+                let (a, b) = halfedge_vertices(faces, h);
+                let end = if flip[f] { a } else { b };
+                let start_g = halfedge_vertices(faces, g_h).0;
+                if !seen[g] {
+                    seen[g] = true;
+                    flip[g] = start_g != end;
+                    stack.push(g);
+                }
+            }
+        }
+        let flipped = piece.iter().filter(|&&f| flip[f]).count();
+        let invert = if closed {
+            let volume: f64 = piece
+                .iter()
+                .map(|&f| {
+                    let [a, b, c] = mesh.triangle(f);
+                    let v = a.dot(&b.cross(&c));
+                    if flip[f] {
+                        -v
+                    } else {
+                        v
+                    }
+                })
+                .sum();
+            volume < 0.0
+        } else {
+            2 * flipped > piece.len()
+        };
+        if invert {
+            for &f in &piece {
+                flip[f] = !flip[f];
+            }
+        }
+    }
+    let mut count = 0;
+    for (face, &fl) in mesh.faces.iter_mut().zip(&flip) {
+        if fl {
+            face.swap(1, 2);
+            count += 1;
+        }
+    }
+    count
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,5 +343,29 @@ mod tests {
         assert_eq!(mesh.positions, p.to_vec());
         assert_eq!(mesh.faces, vec![[0, 1, 2], [1, 3, 2]]);
         assert_eq!(count_warnings(&mesh), ValidationReport::default());
+    }
+
+    #[test]
+    fn orientation_is_made_consistent_and_outward() {
+        let clean = crate::scenes::icosphere(2);
+        let mut mesh = clean.clone();
+        // (Flipping swaps corners 1 and 2, so flipping back gives the faces bitwise.)
+        for f in [0, 7, 100] {
+            mesh.faces[f].swap(1, 2);
+        }
+        assert_eq!(orient_consistently(&mut mesh), 3);
+        assert!(mesh.faces == clean.faces);
+        // All faces inward: a closed piece is turned outward.
+        for f in &mut mesh.faces {
+            f.swap(1, 2);
+        }
+        assert_eq!(orient_consistently(&mut mesh), clean.num_faces());
+        assert!(mesh.faces == clean.faces);
+        // An open piece keeps its majority orientation.
+        let mut open = crate::scenes::sphere_without_cap(2, 0.5);
+        let reference = open.clone();
+        open.faces[3].swap(1, 2);
+        assert_eq!(orient_consistently(&mut open), 1);
+        assert!(open.faces == reference.faces);
     }
 }

@@ -2,6 +2,7 @@
 
 use super::common::{check_output, load};
 use clap::Args;
+use fair::mesh::validate::orient_consistently;
 use fair::Result;
 use std::path::PathBuf;
 
@@ -13,7 +14,8 @@ pub struct ConvertArgs {
     /// Output mesh; the format follows the extension (.obj .ply .off .stl .glb).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Remove zero-area faces, duplicate faces and unreferenced vertices.
+    /// Remove zero-area faces, duplicate faces and unreferenced vertices, weld duplicate
+    /// vertices, and reorient faces to agree with their neighbours.
     #[arg(long)]
     pub repair: bool,
     /// Allow the output to replace the input file.
@@ -27,6 +29,16 @@ pub struct ConvertArgs {
 /// Run `fair convert`.
 pub fn run(args: &ConvertArgs) -> Result<()> {
     check_output(&args.input, &args.output, args.overwrite)?;
-    let mesh = load(&args.input, args.repair, args.quiet)?;
+    let mut mesh = load(&args.input, args.repair, args.quiet)?;
+    if args.repair {
+        let flipped = orient_consistently(&mut mesh);
+        if flipped > 0 && !args.quiet {
+            eprintln!(
+                "fair: repaired {}: reoriented {flipped} face(s) to agree with their neighbours \
+                 (closed pieces outward)",
+                args.input.display()
+            );
+        }
+    }
     fair::io::write_mesh(&args.output, &mesh)
 }
