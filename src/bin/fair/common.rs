@@ -1,5 +1,6 @@
 //! Helpers shared by the subcommands: loading with warnings, output-path checks, JSON.
 
+use fair::energy::willmore::MeanCurvature;
 use fair::io::{read_mesh, ReadMesh};
 use fair::mesh::validate::{repair, RepairOptions};
 use fair::{Error, Result, TriMesh};
@@ -53,4 +54,26 @@ pub fn print_json(value: &serde_json::Value) {
         "{}",
         serde_json::to_string_pretty(value).expect("JSON values always serialise")
     );
+}
+
+/// Above this many mean edge lengths the mesh size h (largest circumradius) comes from a
+/// sliver, not from the sampling (a regular mesh has h ≈ 0.6 ē), and the radius rule gives
+/// hats far wider than the mesh needs: a warning.
+pub const SLIVER_MESH_SIZE: f64 = 5.0;
+
+/// Warn on stderr when the radius rule took its hat radius from a sliver-inflated mesh size
+/// (call only when the radius came from the rule, not from `--radius`).
+pub fn warn_sliver_radius(path: &Path, c: &MeanCurvature, mean_edge: f64) {
+    let Some(r) = c.radius else { return };
+    if c.laplacian.uses_hats() && c.mesh_size_h > SLIVER_MESH_SIZE * mean_edge {
+        eprintln!(
+            "fair: warning: {}: the mesh size h = {:.3e} (largest circumradius) is {:.0} mean \
+             edge lengths, set by a flat sliver, so the rule's hat radius r = {r:.3e} spans \
+             much of the mesh and W_h is biased low; pass --radius or a smaller \
+             --radius-scale",
+            path.display(),
+            c.mesh_size_h,
+            c.mesh_size_h / mean_edge
+        );
+    }
 }

@@ -2,7 +2,7 @@
 //! [--curvature-out FILE.csv] [--color-by curvature -o OUT.ply|OUT.glb]`: mean curvature
 //! and the discrete Willmore energy of a mesh.
 
-use super::common::{check_output, load, print_json};
+use super::common::{check_output, load, print_json, warn_sliver_radius};
 use super::radius_args::RadiusArgs;
 use clap::{Args, ValueEnum};
 use fair::energy::mean_curvature::{diverging_colors, DEFAULT_CLIP_PERCENTILE};
@@ -184,19 +184,8 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
             result.energy
         )));
     }
-    if let (Some(r), None) = (c.radius, args.radius.radius) {
-        let mean_edge = mean_edge_length(&mesh, &topology);
-        if c.laplacian.uses_hats() && c.mesh_size_h > SLIVER_MESH_SIZE * mean_edge {
-            eprintln!(
-                "fair: warning: {}: the mesh size h = {:.3e} (largest circumradius) is {:.0} mean \
-                 edge lengths, set by a flat sliver, so the rule's hat radius r = {r:.3e} spans \
-                 much of the mesh and W_h is biased low; pass --radius or a smaller \
-                 --radius-scale",
-                args.mesh.display(),
-                c.mesh_size_h,
-                c.mesh_size_h / mean_edge
-            );
-        }
+    if args.radius.radius.is_none() {
+        warn_sliver_radius(&args.mesh, c, mean_edge_length(&mesh, &topology));
     }
     if c.degenerate_faces > 0 {
         eprintln!(
@@ -292,11 +281,6 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
     );
     Ok(())
 }
-
-/// Above this many mean edge lengths the mesh size h (largest circumradius) comes from a
-/// sliver, not from the sampling (a regular mesh has h ≈ 0.6 ē), and the radius rule gives
-/// hats far wider than the mesh needs: a warning.
-const SLIVER_MESH_SIZE: f64 = 5.0;
 
 /// Warnings on stderr for the topology problems the energy works through but that change
 /// what its figures mean; returns the topology.

@@ -133,7 +133,7 @@ pub fn run_fill(
     }
     check_output(input, output, overwrite)?;
     let mut mesh = load(input, false, quiet)?;
-    let report = fill_step(&mut mesh, args, quiet || json)?;
+    let report = fill_step(&mut mesh, args, quiet)?;
     write_mesh(output, &mesh)?;
     if json {
         print_json(&report.to_json());

@@ -2,7 +2,7 @@
 //! vertex order and faces, with an energy monitor (`--log`, `--plot`, `--json`) and a
 //! progress bar on stderr.
 
-use super::common::{check_output, load, print_json};
+use super::common::{check_output, load, print_json, warn_sliver_radius};
 use super::fill::{run_fill, FillArgs};
 use super::radius_args::RadiusArgs;
 use super::signals;
@@ -215,6 +215,10 @@ struct FlowSetup {
     radius_rule: RadiusRule,
     /// No radius flag was given (`mixed` then takes its own hat exponent).
     default_radius: bool,
+    /// No `--radius` was given: the monitor's radius comes from the rule.
+    radius_from_rule: bool,
+    input: PathBuf,
+    mean_edge: f64,
     quiet: bool,
 }
 
@@ -270,6 +274,12 @@ fn run_flow(
         vertices_used: monitor.initial().curvature.vertices_used,
         vertices_left_out: monitor.initial().vertices_left_out(),
     };
+    if !setup.quiet && setup.radius_from_rule {
+        let curvature = &monitor.initial().curvature;
+        observer
+            .bar
+            .suspend(|| warn_sliver_radius(&setup.input, curvature, setup.mean_edge));
+    }
     if !setup.quiet && monitor_info.vertices_left_out > 0 {
         observer.bar.suspend(|| {
             eprintln!(
@@ -553,6 +563,9 @@ pub fn run(args: &FairArgs) -> Result<()> {
         laplacian: args.laplacian.into(),
         radius_rule,
         default_radius: args.radius == RadiusArgs::default(),
+        radius_from_rule: args.radius.radius.is_none(),
+        input: input.to_path_buf(),
+        mean_edge: plan.mean_edge_length,
         quiet: args.quiet,
     };
     let graceful = args.save_on_interrupt.then(signals::graceful);
