@@ -19,6 +19,7 @@
 //! depend on the free positions (the loop and the new vertices).
 
 use super::refine::Patch;
+use crate::flow::StopReason;
 use crate::mesh::Topology;
 use crate::operators::{cotan_stiffness, lumped_mass};
 use crate::{TriMesh, Vec3};
@@ -75,6 +76,8 @@ pub struct FairingOutcome {
     pub used: HoleFairing,
     /// Why the fairing fell back, if it did.
     pub note: Option<String>,
+    /// Set when the flow stopped early (time limit or interrupt) at its last accepted step.
+    pub stopped: Option<StopReason>,
 }
 
 /// One hole's local submesh: vertices `0..num_loop` are the loop's (in loop order),
@@ -199,6 +202,7 @@ pub fn fair_free_vertices(
     let mut steps = 0;
     let mut used = method;
     let mut note = None;
+    let mut stopped = None;
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
@@ -206,13 +210,13 @@ pub fn fair_free_vertices(
             biharmonic_fair(mesh, free)?;
             let start = mesh.positions.clone();
             let before = min_free_angle_deg(mesh, free);
-            steps = crate_flow_fair(mesh, free, energy_vertices, flow)?;
+            (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow)?;
             let after = min_free_angle_deg(mesh, free);
             if after < before.min(MIN_ANGLE_GUARD_DEG) - 1.0 {
                 // The free tangential motion degenerated triangles: redo it along normals.
                 mesh.positions = start;
-                steps =
-                    super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?.steps;
+                let r = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?;
+                (steps, stopped) = (r.steps, r.stopped);
                 used = HoleFairing::WillmoreNormal;
                 note = Some(format!(
                     "the flow degenerated the patch's triangles to {after:.1}° (from \
@@ -222,7 +226,8 @@ pub fn fair_free_vertices(
         }
         HoleFairing::WillmoreNormal => {
             biharmonic_fair(mesh, free)?;
-            steps = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?.steps;
+            let r = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?;
+            (steps, stopped) = (r.steps, r.stopped);
         }
     }
     Ok(FairingOutcome {
@@ -231,6 +236,7 @@ pub fn fair_free_vertices(
         steps,
         used,
         note,
+        stopped,
     })
 }
 
@@ -255,13 +261,14 @@ fn min_free_angle_deg(mesh: &TriMesh, free: &[bool]) -> f64 {
 }
 
 /// The crate's flow ([`crate::flow::fair`]) on the cotan Willmore energy of the energy
-/// vertices, every non-free vertex held, run to convergence; returns the steps taken.
+/// vertices, every non-free vertex held, run to convergence (or to the deadline or an
+/// interrupt of `flow`); returns the steps taken and the early stop, if any.
 fn crate_flow_fair(
     mesh: &mut TriMesh,
     free: &[bool],
     energy_vertices: &[usize],
     flow: &super::willmore::PatchFlowOptions,
-) -> std::result::Result<usize, String> {
+) -> std::result::Result<(usize, Option<StopReason>), String> {
     use crate::energy::cotan_willmore::CotanWillmore;
     use crate::flow::{fair, Constraints, Extent, FairingOptions, NoObserver};
     let n = mesh.num_vertices();
@@ -282,6 +289,10 @@ fn crate_flow_fair(
         max_steps: flow.max_steps,
         tau0: flow.tau0,
         rel_tol: flow.rel_tol,
+        time_limit: flow
+            .deadline
+            .map(|d| d.saturating_duration_since(std::time::Instant::now())),
+        interrupt: flow.interrupt.clone(),
         ..FairingOptions::default()
     };
     let (report, _) = fair(
@@ -294,7 +305,12 @@ fn crate_flow_fair(
         &mut NoObserver,
     )
     .map_err(|e| e.to_string())?;
-    Ok(report.steps)
+    let stopped = matches!(
+        report.stop_reason,
+        StopReason::TimeLimit | StopReason::Interrupted
+    )
+    .then_some(report.stop_reason);
+    Ok((report.steps, stopped))
 }
 
 /// Linear bi-Laplacian fairing: solve `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` for the free

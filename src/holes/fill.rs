@@ -12,12 +12,13 @@ use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
 use super::willmore::PatchFlowOptions;
+use crate::flow::{Interrupt, StopReason};
 use crate::mesh::measures::triangle_angles;
 use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::collections::HashMap;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Options of [`fill_holes`].
 #[derive(Clone, Debug, PartialEq)]
@@ -44,6 +45,12 @@ pub struct FillOptions {
     pub held_rings: usize,
     /// Fill holes in parallel (rayon).
     pub parallel: bool,
+    /// Wall-clock limit from the start of [`fill_holes`]: holes not started by then are
+    /// left open (skipped, with the reason), a patch being faired keeps its last accepted
+    /// step.
+    pub time_limit: Option<Duration>,
+    /// A stop request from another thread (e.g. Ctrl-C), honoured like the time limit.
+    pub interrupt: Option<Interrupt>,
 }
 
 impl Default for FillOptions {
@@ -59,6 +66,8 @@ impl Default for FillOptions {
             flow: PatchFlowOptions::default(),
             held_rings: 2,
             parallel: true,
+            time_limit: None,
+            interrupt: None,
         }
     }
 }
@@ -132,6 +141,9 @@ pub struct HoleReport {
     pub min_angle_deg: Option<f64>,
     /// Wall-clock time spent on this hole.
     pub seconds: f64,
+    /// Set when the time limit or an interrupt left this hole open (not started) or stopped
+    /// its fairing at the last accepted step.
+    pub stopped: Option<StopReason>,
 }
 
 /// Report of [`fill_holes`].
@@ -149,13 +161,16 @@ pub struct FillReport {
     pub fairing: HoleFairing,
     /// Total wall-clock time.
     pub seconds: f64,
+    /// Set when the time limit or an interrupt cut the filling short (holes left open,
+    /// or a patch whose fairing stopped at its last accepted step).
+    pub stop_reason: Option<StopReason>,
 }
 
 impl FillReport {
     /// The report as JSON: `holes_found`, `holes_filled`, `fairing`, `split_vertices`,
-    /// `seconds`, and `holes` with one object per loop (`loop_length`, `status`, `reason`,
+    /// `seconds`, `stop_reason` (`null`, `time_limit` or `interrupted`), and `holes` with one object per loop (`loop_length`, `status`, `reason`,
     /// `new_vertices`, `new_faces`, `energy_before`, `energy_after`, `fairing_steps`,
-    /// `fairing`, `fairing_note`, `min_angle_deg`, `seconds`).
+    /// `fairing`, `fairing_note`, `min_angle_deg`, `seconds`, `stopped`).
     pub fn to_json(&self) -> serde_json::Value {
         let num = |x: Option<f64>| x.filter(|v| v.is_finite());
         serde_json::json!({
@@ -164,6 +179,7 @@ impl FillReport {
             "fairing": self.fairing.name(),
             "split_vertices": self.split_vertices.len(),
             "seconds": self.seconds,
+            "stop_reason": self.stop_reason.map(|r| r.as_str()),
             "holes": self.holes.iter().map(|h| serde_json::json!({
                 "loop_length": h.loop_length,
                 "status": h.status.name(),
@@ -177,6 +193,7 @@ impl FillReport {
                 "fairing_note": h.fairing_note,
                 "min_angle_deg": num(h.min_angle_deg),
                 "seconds": h.seconds,
+                "stopped": h.stopped.map(|r| r.as_str()),
             })).collect::<Vec<_>>(),
         })
     }
@@ -217,6 +234,10 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         keep_largest_boundary: options.keep_largest_boundary,
     };
     let loops = select_loops(mesh, &topology, &selection);
+    let mut options = options.clone();
+    options.flow.deadline = options.time_limit.and_then(|l| start.checked_add(l));
+    options.flow.interrupt = options.interrupt.clone();
+    let options = &options;
     let work = |l: &super::loops::BoundaryLoop| -> (HoleReport, Option<Patch>) {
         let t0 = Instant::now();
         let mut report = HoleReport {
@@ -232,9 +253,15 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
             fairing_note: None,
             min_angle_deg: None,
             seconds: 0.0,
+            stopped: None,
         };
         if let Some(reason) = &l.skip {
             report.status = HoleStatus::Skipped(reason.to_string());
+            return (report, None);
+        }
+        if let Some(stop) = options.flow.halt() {
+            report.status = HoleStatus::Skipped(format!("{}: {}", stop_note(stop), NOT_STARTED));
+            report.stopped = Some(stop);
             return (report, None);
         }
         let points: Vec<Vec3> = l.vertices.iter().map(|&v| mesh.positions[v]).collect();
@@ -259,6 +286,11 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         }
         holes.push(report);
     }
+    // An interrupt outranks the time limit.
+    let stop_reason = holes
+        .iter()
+        .filter_map(|h| h.stopped)
+        .max_by_key(|r| *r == StopReason::Interrupted);
     Ok(FillReport {
         holes_found: holes.len(),
         holes_filled: holes.iter().filter(|h| h.status.is_filled()).count(),
@@ -266,8 +298,20 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         split_vertices,
         fairing: options.fairing,
         seconds: start.elapsed().as_secs_f64(),
+        stop_reason,
     })
 }
+
+/// The note a stop leaves on a hole (its reason, or its fairing note).
+fn stop_note(reason: StopReason) -> &'static str {
+    match reason {
+        StopReason::Interrupted => "interrupted",
+        _ => "time limit reached",
+    }
+}
+
+/// Why a hole not started before the stop is open.
+const NOT_STARTED: &str = "the hole was left open";
 
 fn require_edge_manifold(topology: &Topology) -> Result<()> {
     let mut problems = Vec::new();
@@ -489,7 +533,16 @@ fn fill_one(
             report.energy_after = Some(outcome.energy_after);
             report.fairing_steps = outcome.steps;
             report.fairing = outcome.used;
-            report.fairing_note = outcome.note;
+            report.stopped = outcome.stopped;
+            report.fairing_note = match outcome.stopped {
+                Some(stop) => Some(format!(
+                    "{}: the fairing stopped at its last accepted step ({} steps){}",
+                    stop_note(stop),
+                    outcome.steps,
+                    outcome.note.map(|n| format!("; {n}")).unwrap_or_default()
+                )),
+                None => outcome.note,
+            };
             patch.new_positions = sub.new_positions().to_vec();
         }
         Err(e) => {

@@ -12,11 +12,13 @@
 //! needed heavy backtracking. Held vertices are never written.
 
 use super::fair_patch::SpdPattern;
+use crate::flow::{Interrupt, StopReason};
 use crate::operators::CsrMatrix;
 use crate::{TriMesh, Vec3};
+use std::time::Instant;
 
 /// Stop rules and step control of [`cotan_willmore_flow`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PatchFlowOptions {
     /// Maximum number of steps (accepted or not).
     pub max_steps: usize,
@@ -31,6 +33,23 @@ pub struct PatchFlowOptions {
     /// The continuous Willmore flow is a normal flow; the tangential part of the discrete
     /// cotan gradient only slides vertices and, run long, degenerates triangles.
     pub normal_only: bool,
+    /// Stop at the last accepted step once this instant has passed.
+    pub deadline: Option<Instant>,
+    /// Stop at the last accepted step once a stop is requested.
+    pub interrupt: Option<Interrupt>,
+}
+
+impl PatchFlowOptions {
+    /// Why the flow must stop now, if it must: an interrupt or the deadline.
+    pub fn halt(&self) -> Option<StopReason> {
+        if self.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
+            Some(StopReason::Interrupted)
+        } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(StopReason::TimeLimit)
+        } else {
+            None
+        }
+    }
 }
 
 impl Default for PatchFlowOptions {
@@ -41,6 +60,8 @@ impl Default for PatchFlowOptions {
             tau0: 100.0,
             armijo: 1e-4,
             normal_only: true,
+            deadline: None,
+            interrupt: None,
         }
     }
 }
@@ -54,6 +75,8 @@ pub struct PatchFlowResult {
     pub accepted: usize,
     /// Final energy.
     pub energy: f64,
+    /// Set when the flow stopped early on [`PatchFlowOptions::halt`].
+    pub stopped: Option<StopReason>,
 }
 
 /// Half cotangents of face `(a, b, c)`: entry k for the angle at corner k (edge opposite).
@@ -294,6 +317,10 @@ pub fn cotan_willmore_flow(
     let solver = SpdPattern::new(free_list.len(), &pattern)?;
     let mut trial = mesh.positions.clone();
     while result.steps < options.max_steps {
+        if let Some(reason) = options.halt() {
+            result.stopped = Some(reason);
+            break;
+        }
         result.steps += 1;
         let (s, m) = stiffness_and_mass(&mesh.positions, &mesh.faces);
         let (_, values) = step_matrix(&s, &m, &free_list, &free_index, tau);
