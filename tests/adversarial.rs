@@ -79,6 +79,9 @@ const NULLABLE: &[&str] = &[
     "smoothing_length",
     "reason",
     "fairing_note",
+    // Fill: null unless a time limit or an interrupt cut the filling short.
+    "stop_reason",
+    "stopped",
     "initial_willmore_energy",
     "final_willmore_energy",
     // Per hole, null unless the hole was filled (checked in `fill_report`).

@@ -345,3 +345,90 @@ fn time_limits_beyond_any_run_are_no_limit_and_bad_ones_are_refused() {
         assert!(!output.exists());
     }
 }
+
+// ---- hole filling ----
+
+/// An L5 sphere with 12 caps removed.
+fn sphere_with_holes() -> TriMesh {
+    let mut mesh = icosphere(5);
+    let removed = fair::scenes::remove_caps(&mut mesh, 12, 0.25, 3);
+    assert_eq!(removed, 12);
+    mesh
+}
+
+fn boundary_loops(mesh: &TriMesh) -> usize {
+    Topology::build(mesh).boundary_loops(mesh).len()
+}
+
+#[test]
+fn a_stopped_fill_leaves_the_remaining_holes_open_and_says_why() {
+    use fair::holes::{fill_holes, FillOptions};
+    let input = sphere_with_holes();
+    let holes = boundary_loops(&input);
+    assert_eq!(holes, 12);
+
+    // Interrupted before the first hole: nothing filled, nothing moved.
+    let interrupt = Interrupt::new();
+    interrupt.request();
+    let mut mesh = input.clone();
+    let options = FillOptions {
+        interrupt: Some(interrupt),
+        ..FillOptions::default()
+    };
+    let report = fill_holes(&mut mesh, &options).unwrap();
+    assert_eq!(report.stop_reason, Some(StopReason::Interrupted));
+    assert_eq!((report.holes_found, report.holes_filled), (12, 0));
+    assert!(report
+        .holes
+        .iter()
+        .all(|h| h.stopped == Some(StopReason::Interrupted) && h.status.name() == "skipped"));
+    assert_eq!(mesh, input);
+
+    // A zero time limit: the same, as a time limit.
+    let mut mesh = input.clone();
+    let options = FillOptions {
+        time_limit: Some(Duration::ZERO),
+        ..FillOptions::default()
+    };
+    let report = fill_holes(&mut mesh, &options).unwrap();
+    assert_eq!(report.stop_reason, Some(StopReason::TimeLimit));
+    assert_eq!(report.holes_filled, 0);
+    assert_eq!(mesh, input);
+
+    // No limit: every hole filled, no stop reported.
+    let mut mesh = input.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!(report.stop_reason, None);
+    assert_eq!(report.holes_filled, 12);
+    assert!(report.holes.iter().all(|h| h.stopped.is_none()));
+    assert_eq!(boundary_loops(&mesh), 0);
+}
+
+#[test]
+fn fill_holes_honours_the_time_limit_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in.obj");
+    write_mesh(&input, &sphere_with_holes()).unwrap();
+    let output = dir.path().join("out.obj");
+    // The smallest positive limit: it has passed before the first hole starts.
+    let run = Command::new(fair_bin())
+        .arg(&input)
+        .arg("-o")
+        .arg(&output)
+        .args(["--fill-holes", "--json", "--time-limit", "1e-9"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("left open"), "{stderr}");
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert_eq!(json["stop_reason"], "time_limit", "{json}");
+    assert_eq!(json["holes_filled"], 0);
+    assert!(json["holes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|h| h["stopped"] == "time_limit"));
+    let written = read_mesh(&output).unwrap().mesh;
+    assert_eq!(boundary_loops(&written), 12);
+}

@@ -7,11 +7,14 @@
 //! ([`run_fill`]).
 
 use super::common::{check_output, load, print_json};
+use super::signals;
 use clap::{Args, ValueEnum};
+use fair::flow::StopReason;
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PinchedPolicy};
 use fair::io::write_mesh;
 use fair::{Error, Result, TriMesh};
 use std::path::Path;
+use std::time::Instant;
 
 /// How the patch is faired, on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -84,10 +87,10 @@ impl FillArgs {
     }
 }
 
-/// Fill the holes of an already loaded mesh (the pipeline step); warnings on stderr unless
-/// `quiet`.
-pub fn fill_step(mesh: &mut TriMesh, args: &FillArgs, quiet: bool) -> Result<FillReport> {
-    let report = fill_holes(mesh, &args.options())?;
+/// Fill the holes of an already loaded mesh (the pipeline step) with `options`; warnings on
+/// stderr unless `quiet`.
+pub fn fill_step(mesh: &mut TriMesh, options: &FillOptions, quiet: bool) -> Result<FillReport> {
+    let report = fill_holes(mesh, options)?;
     if !quiet {
         if !report.split_vertices.is_empty() {
             eprintln!(
@@ -96,8 +99,20 @@ pub fn fill_step(mesh: &mut TriMesh, args: &FillArgs, quiet: bool) -> Result<Fil
                 report.split_vertices.len()
             );
         }
+        let left_open = report
+            .holes
+            .iter()
+            .filter(|h| h.stopped.is_some() && !h.status.is_filled())
+            .count();
+        if let (Some(stop), true) = (report.stop_reason, left_open > 0) {
+            eprintln!(
+                "fair: warning: {stop}: {left_open} of {} hole(s) not started, left open",
+                report.holes_found
+            );
+        }
         for (i, h) in report.holes.iter().enumerate() {
-            if let Some(reason) = h.status.reason() {
+            let not_started = h.stopped.is_some() && !h.status.is_filled();
+            if let (Some(reason), false) = (h.status.reason(), not_started) {
                 eprintln!(
                     "fair: hole {i} ({} edges, starting at vertex {}): {}: {reason}",
                     h.loop_length,
@@ -113,38 +128,61 @@ pub fn fill_step(mesh: &mut TriMesh, args: &FillArgs, quiet: bool) -> Result<Fil
     Ok(report)
 }
 
-/// `fair IN -o OUT --fill-holes [--json] [--quiet] [--overwrite]`: read, fill, write
-/// atomically, report. With `json` one object goes to stdout ([`FillReport::to_json`]:
-/// `holes_found`, `holes_filled`, `holes` with `loop_length`, `new_vertices`, `new_faces`,
-/// `energy_before`, `energy_after`, `seconds` and more per hole); otherwise a summary goes
-/// to stderr unless `quiet`.
-pub fn run_fill(
-    input: &Path,
-    output: &Path,
-    overwrite: bool,
-    json: bool,
-    quiet: bool,
-    args: &FillArgs,
-) -> Result<()> {
+/// How `fair IN -o OUT --fill-holes` runs, besides the fill options.
+pub struct FillRun {
+    /// Allow the output to replace the input.
+    pub overwrite: bool,
+    /// One JSON object on stdout.
+    pub json: bool,
+    /// No warnings or summary.
+    pub quiet: bool,
+    /// `--time-limit`, as an instant.
+    pub deadline: Option<Instant>,
+    /// `--save-on-interrupt`.
+    pub save_on_interrupt: bool,
+}
+
+/// `fair IN -o OUT --fill-holes [--json] [--quiet] [--overwrite] [--time-limit S]
+/// [--save-on-interrupt]`: read, fill, write atomically, report. With `json` one object goes
+/// to stdout ([`FillReport::to_json`]: `holes_found`, `holes_filled`, `stop_reason`, `holes`
+/// with `loop_length`, `new_vertices`, `new_faces`, `energy_before`, `energy_after`,
+/// `seconds` and more per hole); otherwise a summary goes to stderr unless `quiet`.
+pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> Result<()> {
     if !args.fill_holes {
         return Err(Error::BadInput(
             "run_fill called without --fill-holes".into(),
         ));
     }
-    check_output(input, output, overwrite)?;
-    let mut mesh = load(input, false, quiet)?;
-    let report = fill_step(&mut mesh, args, quiet)?;
+    check_output(input, output, run.overwrite)?;
+    let mut mesh = load(input, false, run.quiet)?;
+    let mut options = args.options();
+    options.time_limit = run
+        .deadline
+        .map(|d| d.saturating_duration_since(Instant::now()));
+    options.interrupt = Some(signals::interrupt());
+    let graceful = run.save_on_interrupt.then(signals::graceful);
+    let report = fill_step(&mut mesh, &options, run.quiet)?;
+    // From here a signal ends the process once the write in progress is complete.
+    drop(graceful);
+    let interrupted = report.stop_reason == Some(StopReason::Interrupted);
+    if interrupted && !run.save_on_interrupt {
+        return Err(Error::Interrupted("interrupted; nothing written".into()));
+    }
     write_mesh(output, &mesh)?;
-    if json {
+    if run.json {
         print_json(&report.to_json());
-    } else if !quiet {
+    } else if !run.quiet {
         eprintln!(
-            "fair: filled {} of {} hole(s) ({}) in {:.3} s → {}",
+            "fair: filled {} of {} hole(s) ({}) in {:.3} s → {}{}",
             report.holes_filled,
             report.holes_found,
             report.fairing.name(),
             report.seconds,
-            output.display()
+            output.display(),
+            report
+                .stop_reason
+                .map(|r| format!(" (stopped: {r})"))
+                .unwrap_or_default()
         );
         for h in report.holes.iter().filter(|h| h.status.is_filled()) {
             eprintln!(
@@ -159,6 +197,14 @@ pub fn run_fill(
                 h.seconds
             );
         }
+    }
+    if interrupted {
+        return Err(Error::Interrupted(format!(
+            "interrupted after filling {} of {} hole(s); wrote them to {}",
+            report.holes_filled,
+            report.holes_found,
+            output.display()
+        )));
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! progress bar on stderr.
 
 use super::common::{check_output, load, print_json, warn_sliver_radius};
-use super::fill::{run_fill, FillArgs};
+use super::fill::{run_fill, FillArgs, FillRun};
 use super::radius_args::RadiusArgs;
 use super::signals;
 use clap::{Args, ValueEnum};
@@ -109,13 +109,14 @@ pub struct FairArgs {
     #[arg(long, value_name = "TOL", default_value_t = 1e-6)]
     pub tol: f64,
     /// Wall-clock limit in seconds from the start of the command: the flow stops between
-    /// the phases of a step, and a phase still running STOP_GRACE (¼ s) after the limit is
-    /// abandoned; the result of the last accepted step is written.
+    /// the phases of a step, and a phase still running ¼ s after the limit is abandoned;
+    /// the result of the last accepted step is written. With --fill-holes: holes not started
+    /// by then stay open, a patch being faired keeps its last accepted step.
     #[arg(long, value_name = "SECONDS")]
     pub time_limit: Option<f64>,
     /// On Ctrl-C (or SIGTERM/SIGHUP) write the last accepted state (and --log/--plot), then
     /// exit with code 130; without it an interrupted run writes nothing. A second signal
-    /// quits at once without saving.
+    /// quits at once without saving. With --fill-holes: the holes filled so far.
     #[arg(long)]
     pub save_on_interrupt: bool,
     /// The energy the flow minimises.
@@ -403,8 +404,6 @@ pub fn run(args: &FairArgs) -> Result<()> {
             (args.region.is_some(), "--region"),
             (args.converge, "--converge"),
             (args.smoothing_length.is_some(), "--smoothing-length"),
-            (args.time_limit.is_some(), "--time-limit"),
-            (args.save_on_interrupt, "--save-on-interrupt"),
         ];
         if let Some((_, flag)) = fairing_only.iter().find(|(given, _)| *given) {
             return Err(Error::BadInput(format!(
@@ -414,9 +413,13 @@ pub fn run(args: &FairArgs) -> Result<()> {
         return run_fill(
             input,
             output,
-            args.overwrite,
-            args.json,
-            args.quiet,
+            &FillRun {
+                overwrite: args.overwrite,
+                json: args.json,
+                quiet: args.quiet,
+                deadline: deadline(args.time_limit)?,
+                save_on_interrupt: args.save_on_interrupt,
+            },
             &args.fill,
         );
     }
@@ -437,16 +440,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
             }
         }
     }
-    let time_limit = match args.time_limit {
-        None => None,
-        // A limit beyond what a Duration holds is no limit.
-        Some(t) if t.is_finite() && t > 0.0 => Duration::try_from_secs_f64(t).ok(),
-        Some(t) => {
-            return Err(Error::BadInput(format!(
-                "--time-limit must be a positive number of seconds (got {t})"
-            )))
-        }
-    };
+    let deadline = deadline(args.time_limit)?;
     if !(args.tau.is_finite() && args.tau > 0.0) {
         return Err(Error::BadInput(format!(
             "--tau must be positive (got {})",
@@ -476,8 +470,6 @@ pub fn run(args: &FairArgs) -> Result<()> {
             flow_energy_kind.name()
         )));
     }
-
-    let deadline = time_limit.and_then(|l| signals::started().checked_add(l));
 
     let mesh = load(input, false, args.quiet)?;
     let topology = Topology::build(&mesh);
@@ -638,6 +630,20 @@ pub fn run(args: &FairArgs) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+/// The instant `--time-limit` seconds after the start of the command (`None`: no limit, or
+/// a limit beyond what an `Instant` holds).
+fn deadline(time_limit: Option<f64>) -> Result<Option<Instant>> {
+    match time_limit {
+        None => Ok(None),
+        Some(t) if t.is_finite() && t > 0.0 => Ok(Duration::try_from_secs_f64(t)
+            .ok()
+            .and_then(|l| signals::started().checked_add(l))),
+        Some(t) => Err(Error::BadInput(format!(
+            "--time-limit must be a positive number of seconds (got {t})"
+        ))),
+    }
 }
 
 /// What the JSON says about the monitored energy.
