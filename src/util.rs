@@ -1,4 +1,4 @@
-//! Small shared helpers: a seeded random number generator.
+//! Small shared helpers: a seeded random number generator and a reproducible parallel sum.
 
 /// SplitMix64: a tiny, seedable, reproducible generator for noise and jitter in scenes and
 /// tests (not for cryptography).
@@ -35,5 +35,46 @@ impl SplitMix64 {
         let u = self.uniform().max(f64::MIN_POSITIVE);
         let v = self.uniform();
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Terms per block of [`par_sum`].
+const SUM_BLOCK: usize = 4096;
+
+/// `Σ f(i)` over `i in 0..n`, in parallel but bitwise reproducible: blocks of a fixed size
+/// are summed in order and the block sums added in order, so the result has the same bits
+/// on any number of threads. (rayon's `sum` splits the range as work is stolen, so its
+/// rounding, and with it a whole flow's trajectory, could differ from run to run.)
+pub fn par_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
+    use rayon::prelude::*;
+    let blocks: Vec<f64> = (0..n.div_ceil(SUM_BLOCK))
+        .into_par_iter()
+        .map(|b| (b * SUM_BLOCK..((b + 1) * SUM_BLOCK).min(n)).map(&f).sum())
+        .collect();
+    blocks.iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::par_sum;
+
+    #[test]
+    fn par_sum_is_the_blockwise_sequential_sum() {
+        let f = |i: usize| 1.0 / (1.0 + i as f64).powf(1.3);
+        let n = 3 * super::SUM_BLOCK + 17;
+        let blockwise: f64 = (0..n)
+            .collect::<Vec<_>>()
+            .chunks(super::SUM_BLOCK)
+            .map(|c| c.iter().map(|&i| f(i)).sum::<f64>())
+            .sum();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let s = pool.install(|| par_sum(n, f));
+            assert_eq!(s.to_bits(), blockwise.to_bits(), "{threads} threads");
+        }
+        assert_eq!(par_sum(0, f), 0.0);
     }
 }

@@ -15,7 +15,6 @@ use crate::operators::laplacian::{Laplacian, LaplacianKind, LaplacianOptions};
 use crate::operators::mass::consistent_mass;
 use crate::operators::radius::RadiusRule;
 use crate::{Result, TriMesh, Vec3};
-use rayon::prelude::*;
 
 /// Which mass matrix the energy's L² norm uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -180,11 +179,13 @@ pub fn energy_of(
 ) -> f64 {
     match mass {
         MassKind::Lumped => {
-            0.25 * (0..vectors.len())
-                .into_par_iter()
-                .filter(|&i| used[i])
-                .map(|i| lumped[i] * vectors[i].norm_squared())
-                .sum::<f64>()
+            0.25 * crate::util::par_sum(vectors.len(), |i| {
+                if used[i] {
+                    lumped[i] * vectors[i].norm_squared()
+                } else {
+                    0.0
+                }
+            })
         }
         MassKind::Consistent => {
             let mc = consistent_mass(mesh);
@@ -194,11 +195,7 @@ pub fn energy_of(
                 .map(|(h, &u)| if u { *h } else { Vec3::zeros() })
                 .collect();
             let mh = mc.mul_vec3(&masked);
-            0.25 * masked
-                .par_iter()
-                .zip(mh.par_iter())
-                .map(|(a, b)| a.dot(b))
-                .sum::<f64>()
+            0.25 * crate::util::par_sum(masked.len(), |i| masked[i].dot(&mh[i]))
         }
     }
 }

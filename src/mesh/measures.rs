@@ -52,11 +52,10 @@ pub fn mean_edge_length(mesh: &TriMesh, topology: &Topology) -> f64 {
     if topology.edges.is_empty() {
         return 0.0;
     }
-    let total: f64 = topology
-        .edges
-        .par_iter()
-        .map(|&[a, b]| (mesh.positions[a] - mesh.positions[b]).norm())
-        .sum();
+    let total = crate::util::par_sum(topology.edges.len(), |e| {
+        let [a, b] = topology.edges[e];
+        (mesh.positions[a] - mesh.positions[b]).norm()
+    });
     total / topology.edges.len() as f64
 }
 
