@@ -1048,13 +1048,11 @@ fn several_components() {
     }
 }
 
-/// Components of different resolution: the sphere's edges are half the torus's. The
-/// bounded fairing takes its flow time (L·ē)⁴ from the mean edge length of the whole mesh,
-/// so the fine sphere gets 16× its own flow time and its linear step shrinks it by 3.7%
-/// (alone: 0.5%; measured). Needs `fair::flow::fairing` to plan (and run) each connected
-/// component with its own ē and ℓ.
+/// Components of different resolution: the sphere's edges are half the torus's. With one
+/// flow time (L·ē)⁴ from the mean edge length of the whole mesh the fine sphere got 16× its
+/// own and its linear step shrank it by 3.7% (alone: 0.5%; measured); bounded fairing
+/// now gives each connected component its own (L·ē_c)⁴ (`fair::flow::component_time_scale`).
 #[test]
-#[ignore = "bounded fairing uses one global mean edge length (fix in src/flow/fairing.rs)"]
 fn several_components_of_different_resolution() {
     let dir = tempfile::tempdir().unwrap();
     components_case(dir.path(), "components", 1.0);

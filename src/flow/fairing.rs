@@ -174,6 +174,8 @@ pub fn plan_fairing(
     flow.parallel_factorization = options.parallel_factorization;
     flow.linear_step_tau = options.linear_step.then_some(smoothing_time);
     if bounded {
+        // Each connected component is faired for its own (L·ē_c)⁴.
+        flow.time_scale = component_time_scale(mesh, topology, edge);
         // The linear step's τ and the nonlinear flow's time, each (L·ē)⁴.
         flow.max_flow_time = if options.linear_step {
             2.0 * smoothing_time
@@ -196,6 +198,45 @@ pub fn plan_fairing(
         lbfgs,
         method: options.method,
     })
+}
+
+/// Per-vertex time scale `σ = (ē_c/ē)⁴` with `ē_c` the mean edge length of the vertex's
+/// connected component and `ē` the whole mesh's, so that bounded fairing gives every
+/// component the flow time `(L·ē_c)⁴` of its own resolution (a flow time `(L·ē)⁴` would
+/// over-fair a component finer than the mean by `(ē/ē_c)⁴`). `None` when there is one
+/// component or all have the same mean edge length.
+pub fn component_time_scale(mesh: &TriMesh, topology: &Topology, edge: f64) -> Option<Vec<f64>> {
+    let k = topology.num_components;
+    if k < 2 || !(edge.is_finite() && edge > 0.0) {
+        return None;
+    }
+    let mut total = vec![0.0f64; k];
+    let mut count = vec![0usize; k];
+    for &[a, b] in &topology.edges {
+        let c = topology.vertex_component[a];
+        total[c] += (mesh.positions[a] - mesh.positions[b]).norm();
+        count[c] += 1;
+    }
+    let sigma: Vec<f64> = (0..k)
+        .map(|c| {
+            let s = (total[c] / count[c].max(1) as f64 / edge).powi(4);
+            if s.is_finite() && s > 0.0 {
+                s
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    if sigma.iter().all(|&s| (s - 1.0).abs() <= 1e-12) {
+        return None;
+    }
+    Some(
+        topology
+            .vertex_component
+            .iter()
+            .map(|&c| sigma.get(c).copied().unwrap_or(1.0))
+            .collect(),
+    )
 }
 
 /// Fair `mesh` in place (vertex positions only; held vertices bitwise unchanged) by

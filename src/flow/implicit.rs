@@ -45,6 +45,10 @@ pub struct FlowOptions {
     pub time_limit: Option<Duration>,
     /// A stop request from another thread, checked where the time limit is.
     pub interrupt: Option<Interrupt>,
+    /// Per-vertex time scale σ, constant on each connected component: the component moves
+    /// as if its flow time (and every τ) were σ times the flow's (so components of
+    /// different resolution each get their own `ē⁴` time scale). `None`: σ = 1.
+    pub time_scale: Option<Vec<f64>>,
     /// τ of the linear implicit bi-Laplacian step `(M + τ·½SM⁻¹S) x = M x₀` taken first
     /// (kept only if it lowers the flow energy; counts as flow time τ). `None`: no linear
     /// step.
@@ -84,6 +88,7 @@ impl FlowOptions {
             max_flow_time: f64::INFINITY,
             time_limit: None,
             interrupt: None,
+            time_scale: None,
             linear_step_tau: None,
             armijo: 1e-4,
             tau_growth: 2.0,
@@ -117,6 +122,13 @@ impl FlowOptions {
             if !positive(t) {
                 return Err(Error::BadInput(format!(
                     "flow: the linear step's τ must be positive (got {t})"
+                )));
+            }
+        }
+        if let Some(sigma) = &self.time_scale {
+            if let Some(bad) = sigma.iter().find(|&&x| !positive(x)) {
+                return Err(Error::BadInput(format!(
+                    "flow: time scales must be positive and finite (got {bad})"
                 )));
             }
         }
@@ -255,13 +267,25 @@ impl ImplicitFlow {
     /// copied bitwise). This is the classical linear fairing step (with `2τ` it is
     /// `M + τ S M⁻¹ S`).
     pub fn linear_step(&mut self, x: &[Vec3], tau: f64, out: &mut [Vec3]) -> Result<()> {
+        self.linear_step_scaled(x, tau, None, out)
+    }
+
+    /// [`ImplicitFlow::linear_step`] with a per-vertex time scale
+    /// ([`FlowOptions::time_scale`]).
+    fn linear_step_scaled(
+        &mut self,
+        x: &[Vec3],
+        tau: f64,
+        time_scale: Option<&[f64]>,
+        out: &mut [Vec3],
+    ) -> Result<()> {
         self.check_len(x)?;
         self.check_len(out)?;
         let t = Instant::now();
         self.system.update(x);
         // out temporarily holds B x.
         self.system.bending_gradient(x, out);
-        self.system.assemble(tau);
+        self.system.assemble(tau, time_scale);
         self.timings.assembly += t.elapsed().as_secs_f64();
         let nf = self.system.dim();
         for (a, &v) in self.system.free.iter().enumerate() {
@@ -279,10 +303,13 @@ impl ImplicitFlow {
     }
 
     fn check_len(&self, x: &[Vec3]) -> Result<()> {
-        if x.len() != self.n {
+        self.check_len_of(x.len(), "positions")
+    }
+
+    fn check_len_of(&self, len: usize, what: &str) -> Result<()> {
+        if len != self.n {
             return Err(Error::BadInput(format!(
-                "flow: {} positions for a mesh of {} vertices",
-                x.len(),
+                "flow: {len} {what} for a mesh of {} vertices",
                 self.n
             )));
         }
@@ -323,6 +350,10 @@ impl ImplicitFlow {
     ) -> Result<FlowReport> {
         options.check()?;
         self.check_len(positions)?;
+        if let Some(sigma) = &options.time_scale {
+            self.check_len_of(sigma.len(), "time scales")?;
+        }
+        let time_scale = options.time_scale.as_deref();
         if energy.num_vertices() != self.n {
             return Err(Error::BadInput(format!(
                 "flow: the energy is for {} vertices, the mesh has {}",
@@ -424,7 +455,7 @@ impl ImplicitFlow {
             } else {
                 steps += 1;
                 let tau_lin = tau_lin.min(options.max_flow_time);
-                let solved = self.linear_step(&x, tau_lin, &mut trial);
+                let solved = self.linear_step_scaled(&x, tau_lin, time_scale, &mut trial);
                 let mut ok = solved.is_ok() && free.iter().all(|&v| is_finite(&trial[v]));
                 let mut e_t = f64::NAN;
                 if ok {
@@ -497,7 +528,7 @@ impl ImplicitFlow {
             // Assemble and solve (M + τB) Δ = −τ g at the current positions.
             let t = Instant::now();
             self.system.update(&x);
-            self.system.assemble(tau);
+            self.system.assemble(tau, time_scale);
             self.timings.assembly += t.elapsed().as_secs_f64();
             if let Some(reason) = halt(&start) {
                 steps -= 1;

@@ -33,7 +33,10 @@ mod system;
 pub use consistent::ConsistentMonitor;
 pub use constraints::{parse_vertex_list, read_vertex_list, Constraints};
 pub use energy::{FlowEnergy, MonitorEnergy, WeightedSum};
-pub use fairing::{fair, fair_default, plan_fairing, Extent, FairingOptions, FairingPlan, Method};
+pub use fairing::{
+    component_time_scale, fair, fair_default, plan_fairing, Extent, FairingOptions, FairingPlan,
+    Method,
+};
 pub use implicit::{FlowOptions, ImplicitFlow};
 pub use interrupt::Interrupt;
 pub use lbfgs::{minimize_lbfgs, LbfgsOptions};

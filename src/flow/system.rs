@@ -175,8 +175,9 @@ impl BendingSystem {
         });
     }
 
-    /// Fill the values of `M + τB` (after [`BendingSystem::update`]).
-    pub fn assemble(&mut self, tau: f64) {
+    /// Fill the values of `M + τB` (after [`BendingSystem::update`]); with a per-vertex
+    /// `time_scale` σ, of `diag(1/σ) M + τB`.
+    pub fn assemble(&mut self, tau: f64, time_scale: Option<&[f64]>) {
         let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
         let (mass, enters, free, free_index) =
             (&self.mass, &self.enters, &self.free, &self.free_index);
@@ -186,8 +187,11 @@ impl BendingSystem {
             vals.iter_mut().for_each(|v| *v = 0.0);
             let va = free[a];
             // The diagonal is the last entry of the (upper-triangle) column.
+            // A time scale σ (constant on each connected component) runs the vertex's
+            // component at σ times the flow time: (M/σ + τB) Δ = −τ g, i.e. (M + τσB) Δ = −τσg,
+            // still symmetric because B has no entry between components.
             if let Some(d) = vals.last_mut() {
-                *d = mass[va];
+                *d = time_scale.map_or(mass[va], |sigma| mass[va] / sigma[va]);
             }
             let (ri, rv) = (
                 &s_cols[s_offsets[va]..s_offsets[va + 1]],
