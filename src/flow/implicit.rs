@@ -8,7 +8,7 @@ use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
 use super::solver::SparseCholesky;
 use super::step_control::StepControl;
-use super::system::BendingSystem;
+use super::system::{lumped_masses, BendingSystem};
 use crate::energy::cotan_willmore::default_energy_vertices;
 use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh, Vec3};
@@ -186,17 +186,15 @@ impl ImplicitFlow {
         let enters = default_energy_vertices(mesh, topology);
         // Vertices without area (all their faces zero-area) cannot move: hold them.
         let mut held: Vec<bool> = constraints.held().to_vec();
-        let probe = BendingSystem::new(n, &mesh.faces, &vec![true; n], &enters);
-        let mut probe = probe;
-        probe.update(&mesh.positions);
-        for (h, &m) in held.iter_mut().zip(probe.mass()) {
+        let mass = lumped_masses(&mesh.positions, &mesh.faces);
+        for (h, &m) in held.iter_mut().zip(&mass) {
             let has_area = m > 0.0;
             if !has_area {
                 *h = true;
             }
         }
         let system = BendingSystem::new(n, &mesh.faces, &held, &enters);
-        let free_area = system.free.iter().map(|&v| probe.mass()[v]).sum();
+        let free_area = system.free.iter().map(|&v| mass[v]).sum();
         let mut timings = PhaseTimings::default();
         let t = Instant::now();
         let solver = if system.dim() > 0 {

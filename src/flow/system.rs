@@ -125,11 +125,6 @@ impl BendingSystem {
         self.free.len()
     }
 
-    /// Lumped masses of the last [`BendingSystem::update`].
-    pub fn mass(&self) -> &[f64] {
-        &self.mass
-    }
-
     /// Recompute the cotan matrix S and the lumped masses at positions `x` (zero-area faces
     /// left out, as in the energy).
     pub fn update(&mut self, x: &[Vec3]) {
@@ -269,4 +264,18 @@ where
         || par_rows(offsets, lo, mid, left, f),
         || par_rows(offsets, mid, hi, right, f),
     );
+}
+
+/// Lumped masses `m_i = Σ area/3` over the faces of vertex i at positions `x`, zero-area
+/// faces left out as in [`BendingSystem::update`] (without building the cotan pattern).
+pub fn lumped_masses(x: &[Vec3], faces: &[[usize; 3]]) -> Vec<f64> {
+    let mut mass = vec![0.0; x.len()];
+    for f in faces {
+        if let Some((_, area)) = face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
+            for &v in f {
+                mass[v] += area / 3.0;
+            }
+        }
+    }
+    mass
 }
