@@ -279,6 +279,13 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
     } else {
         loops.iter().map(work).collect()
     };
+    // Grow the mesh once to its final size rather than doubling per patch.
+    let patches = results.iter().filter_map(|(_, p)| p.as_ref());
+    let (new_vertices, new_faces) = patches.fold((0, 0), |(v, f), p| {
+        (v + p.new_positions.len(), f + p.faces.len())
+    });
+    mesh.positions.reserve_exact(new_vertices);
+    mesh.faces.reserve_exact(new_faces);
     let mut holes = Vec::with_capacity(results.len());
     for (report, patch) in results {
         if let Some(patch) = patch {
