@@ -33,85 +33,13 @@ use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind;
 use fair::scenes::{add_noise, icosphere, remove_caps, NoiseKind};
 use fair::TriMesh;
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::sync::atomic::Ordering::Relaxed;
 use std::time::Instant;
 
-/// Counts every heap allocation of the process.
-struct Counting;
-
-static CURRENT: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-static WINDOW_PEAK: AtomicUsize = AtomicUsize::new(0);
-static TOTAL: AtomicUsize = AtomicUsize::new(0);
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-static LARGE: AtomicUsize = AtomicUsize::new(0);
-static THRESHOLD: AtomicUsize = AtomicUsize::new(usize::MAX);
-/// `FAIR_MEMORY_TRACE=BYTES`: print a backtrace for every allocation of at least BYTES.
-static TRACE: AtomicUsize = AtomicUsize::new(usize::MAX);
-
-thread_local! {
-    static IN_TRACE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-fn trace(size: usize) {
-    if size < TRACE.load(Relaxed) || IN_TRACE.with(|t| t.replace(true)) {
-        return;
-    }
-    eprintln!(
-        "allocation of {size} bytes:\n{}",
-        std::backtrace::Backtrace::force_capture()
-    );
-    IN_TRACE.with(|t| t.set(false));
-}
-
-fn on_alloc(size: usize) {
-    let now = CURRENT.fetch_add(size, Relaxed) + size;
-    PEAK.fetch_max(now, Relaxed);
-    WINDOW_PEAK.fetch_max(now, Relaxed);
-    TOTAL.fetch_add(size, Relaxed);
-    COUNT.fetch_add(1, Relaxed);
-    LARGEST.fetch_max(size, Relaxed);
-    if size >= THRESHOLD.load(Relaxed) {
-        LARGE.fetch_add(1, Relaxed);
-    }
-    trace(size);
-}
-
-// SAFETY: every call is forwarded to `System`; the counters only observe sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let p = System.alloc(layout);
-        if !p.is_null() {
-            on_alloc(layout.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let p = System.alloc_zeroed(layout);
-        if !p.is_null() {
-            on_alloc(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout);
-        CURRENT.fetch_sub(layout.size(), Relaxed);
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let p = System.realloc(ptr, layout, new_size);
-        if !p.is_null() {
-            CURRENT.fetch_sub(layout.size(), Relaxed);
-            on_alloc(new_size);
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "../tests/support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::*;
 
 /// The counters of one window (since the previous [`Window::take`]).
 #[derive(Clone, Copy, Debug, Default)]

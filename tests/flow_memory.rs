@@ -33,56 +33,13 @@ use fair::operators::grid::PointGrid;
 use fair::operators::laplacian::LaplacianKind;
 use fair::scenes::{add_noise, icosphere, sphere_without_cap, NoiseKind};
 use fair::{TriMesh, Vec3};
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::ops::ControlFlow;
-use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::sync::atomic::Ordering::Relaxed;
 use std::sync::Mutex;
 
-struct Counting;
-
-static TOTAL: AtomicUsize = AtomicUsize::new(0);
-static LARGE: AtomicUsize = AtomicUsize::new(0);
-static LARGEST: AtomicUsize = AtomicUsize::new(0);
-static THRESHOLD: AtomicUsize = AtomicUsize::new(usize::MAX);
-
-fn on_alloc(size: usize) {
-    TOTAL.fetch_add(size, Relaxed);
-    LARGEST.fetch_max(size, Relaxed);
-    if size >= THRESHOLD.load(Relaxed) {
-        LARGE.fetch_add(1, Relaxed);
-    }
-}
-
-// SAFETY: every call is forwarded to `System`; the counters only observe sizes.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let p = System.alloc(layout);
-        if !p.is_null() {
-            on_alloc(layout.size());
-        }
-        p
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let p = System.alloc_zeroed(layout);
-        if !p.is_null() {
-            on_alloc(layout.size());
-        }
-        p
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let p = System.realloc(ptr, layout, new_size);
-        if !p.is_null() {
-            on_alloc(new_size);
-        }
-        p
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::{LARGE, LARGEST, THRESHOLD, TOTAL};
 
 /// The counters are global: the tests of this binary run one at a time (each holds the
 /// lock throughout, so no other test allocates inside a measured window).
