@@ -425,15 +425,18 @@ fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContex
     }
 }
 
-fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
+/// Position of patch vertex `p`: a loop vertex (`points`) or a new one.
+fn patch_point(points: &[Vec3], patch: &Patch, p: usize) -> Vec3 {
     let k = patch.num_loop_vertices;
-    let pos = |p: usize| {
-        if p < k {
-            points[p]
-        } else {
-            patch.new_positions[p - k]
-        }
-    };
+    if p < k {
+        points[p]
+    } else {
+        patch.new_positions[p - k]
+    }
+}
+
+fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
+    let pos = |p: usize| patch_point(points, patch, p);
     patch
         .faces
         .iter()
@@ -446,15 +449,10 @@ fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
 
 /// Patch faces of zero area in the sense of [`crate::mesh::validate::is_zero_area`].
 fn patch_zero_area_faces(points: &[Vec3], patch: &Patch) -> usize {
-    let k = patch.num_loop_vertices;
-    let pos = |p: usize| {
-        if p < k {
-            points[p]
-        } else {
-            patch.new_positions[p - k]
-        }
-    };
-    let positions: Vec<Vec3> = (0..k + patch.new_positions.len()).map(pos).collect();
+    let pos = |p: usize| patch_point(points, patch, p);
+    let positions: Vec<Vec3> = (0..patch.num_loop_vertices + patch.new_positions.len())
+        .map(pos)
+        .collect();
     let sub = TriMesh::new(positions, patch.faces.clone());
     (0..sub.num_faces())
         .filter(|&f| crate::mesh::validate::is_zero_area(&sub, f))
