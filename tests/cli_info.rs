@@ -109,3 +109,35 @@ fn usage_errors_exit_with_code_two() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown extension"));
     assert!(!bad.exists());
 }
+
+/// A reader that closes its end of the pipe early (`fair info M | head -1`) ends the
+/// command quietly (SIGPIPE, as for any Unix filter), never with a panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_is_no_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("sphere.obj");
+    fair::io::write_mesh(&mesh, &fair::scenes::icosphere(6)).unwrap();
+    for args in [&["info"][..], &["info", "--json"], &["energy", "--json"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fair"))
+            .args(args)
+            .arg(&mesh)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        let quiet_end = out.status.success() || out.status.signal() == Some(libc_sigpipe());
+        assert!(quiet_end, "{args:?}: {:?} {stderr}", out.status);
+    }
+}
+
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13 // SIGPIPE on every Unix this runs on (POSIX fixes the value on Linux and BSDs)
+}

@@ -22,6 +22,15 @@ static SIGNALS: AtomicUsize = AtomicUsize::new(0);
 /// write in progress then leaves its hidden temporary file, never a partial output).
 pub fn install() {
     STARTED.get_or_init(Instant::now);
+    // A closed stdout (`fair info M | head -1`) ends the process like any Unix filter
+    // (killed by SIGPIPE) instead of a panic in println!. Outputs are files written before
+    // anything is printed, so none is cut short.
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition at the start of main, before any
+    // other thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let interrupt = INTERRUPT.get_or_init(Interrupt::new).clone();
     let _ = ctrlc::set_handler(move || on_signal(&interrupt));
 }
