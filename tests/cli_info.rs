@@ -141,3 +141,39 @@ fn a_closed_stdout_is_no_panic() {
 fn libc_sigpipe() -> i32 {
     13 // SIGPIPE on every Unix this runs on (POSIX fixes the value on Linux and BSDs)
 }
+
+/// A stdout that cannot be written (`> /dev/full`) is an error with exit code 1 and a
+/// message, not a panic.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_unwritable_stdout_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("sphere.obj");
+    fair::io::write_mesh(&mesh, &fair::scenes::icosphere(2)).unwrap();
+    let out_mesh = dir.path().join("out.obj");
+    let runs: [Vec<&std::ffi::OsStr>; 3] = [
+        vec!["info".as_ref(), mesh.as_os_str()],
+        vec!["energy".as_ref(), mesh.as_os_str(), "--json".as_ref()],
+        vec![
+            mesh.as_os_str(),
+            "-o".as_ref(),
+            out_mesh.as_os_str(),
+            "--json".as_ref(),
+        ],
+    ];
+    for args in runs {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_fair"))
+            .args(&args)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains("cannot write to stdout"), "{stderr}");
+    }
+}

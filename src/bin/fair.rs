@@ -4,6 +4,14 @@
 //! Exit codes: 0 success, 1 failure while computing or writing, 2 bad input or usage, 130
 //! interrupted (Ctrl-C, SIGTERM, SIGHUP).
 
+/// `println!` into the command's stdout buffer, written when the command ends
+/// ([`stdout::flush`]): a stdout that cannot be written is then an error, not a panic.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::stdout::line(format!($($arg)*))
+    };
+}
+
 #[path = "fair/common.rs"]
 mod common;
 #[path = "fair/convert.rs"]
@@ -22,6 +30,8 @@ mod radius_args;
 mod scene;
 #[path = "fair/signals.rs"]
 mod signals;
+#[path = "fair/stdout.rs"]
+mod stdout;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -67,6 +77,9 @@ fn main() -> ExitCode {
         Some(Command::Scene(args)) => scene::run(args),
         None => flow::run(&cli.fair),
     };
+    // What was printed before an error still goes out; the first error is the one reported.
+    let flushed = stdout::flush();
+    let result = result.and(flushed);
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

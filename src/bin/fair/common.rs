@@ -50,7 +50,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Print one JSON object on stdout.
 pub fn print_json(value: &serde_json::Value) {
-    println!(
+    outln!(
         "{}",
         serde_json::to_string_pretty(value).expect("JSON values always serialise")
     );

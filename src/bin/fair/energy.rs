@@ -249,35 +249,37 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
         }));
         return Ok(());
     }
-    println!("file                  {}", args.mesh.display());
-    println!(
+    outln!("file                  {}", args.mesh.display());
+    outln!(
         "laplacian             {} ({} mass)",
         c.laplacian.name(),
         result.mass_kind.name()
     );
-    println!(
+    outln!(
         "vertices              {} ({} used by the energy, {} left out near the boundary)",
         mesh.num_vertices(),
         c.vertices_used,
         left_out
     );
-    println!("mesh size h           {:.6e}", c.mesh_size_h);
+    outln!("mesh size h           {:.6e}", c.mesh_size_h);
     match c.radius {
-        Some(r) => println!("hat radius r          {r:.6e}"),
-        None => println!("hat radius r          -"),
+        Some(r) => outln!("hat radius r          {r:.6e}"),
+        None => outln!("hat radius r          -"),
     }
     if let Some(t) = c.heat_t {
-        println!("heat parameter t      {t:.6e}");
+        outln!("heat parameter t      {t:.6e}");
     }
-    println!("mean support size     {:.1} vertices", c.mean_neighbours);
-    println!(
+    outln!("mean support size     {:.1} vertices", c.mean_neighbours);
+    outln!(
         "willmore energy       {:.9} ({:.6} × 4π)",
         result.energy,
         result.energy / (4.0 * std::f64::consts::PI)
     );
-    println!(
+    outln!(
         "mean curvature H      min {:.6e}, max {:.6e}, mean {:.6e} (used vertices)",
-        stats.0, stats.1, stats.2
+        stats.0,
+        stats.1,
+        stats.2
     );
     Ok(())
 }

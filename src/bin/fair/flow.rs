@@ -698,8 +698,8 @@ fn summary_json(
 }
 
 fn print_summary(output: &Path, report: &FlowReport, plan: &FairingPlan) {
-    println!("output                {}", output.display());
-    println!(
+    outln!("output                {}", output.display());
+    outln!(
         "mode                  {}",
         if plan.bounded {
             format!(
@@ -710,22 +710,27 @@ fn print_summary(output: &Path, report: &FlowReport, plan: &FairingPlan) {
             "to convergence".to_string()
         }
     );
-    println!(
+    outln!(
         "energy                {:.6e} -> {:.6e}",
-        report.initial_energy, report.final_energy
+        report.initial_energy,
+        report.final_energy
     );
     if let (Some(a), Some(b)) = (report.initial_willmore_energy, report.final_willmore_energy) {
-        println!("willmore energy       {a:.6e} -> {b:.6e}");
+        outln!("willmore energy       {a:.6e} -> {b:.6e}");
     }
-    println!(
+    outln!(
         "steps                 {} ({} accepted, {} rejected), stopped: {}",
-        report.steps, report.accepted_steps, report.rejected_steps, report.stop_reason
+        report.steps,
+        report.accepted_steps,
+        report.rejected_steps,
+        report.stop_reason
     );
-    println!(
+    outln!(
         "vertices              {} free, {} held",
-        report.free_vertices, report.held_vertices
+        report.free_vertices,
+        report.held_vertices
     );
-    println!("seconds               {:.3}", report.seconds);
+    outln!("seconds               {:.3}", report.seconds);
 }
 
 fn write_log(path: &Path, records: &[StepRecord]) -> Result<()> {

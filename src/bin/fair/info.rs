@@ -63,49 +63,51 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         return Ok(());
     }
     let yes_no = |b: bool| if b { "yes" } else { "no" };
-    println!("file                  {}", args.mesh.display());
-    println!(
+    outln!("file                  {}", args.mesh.display());
+    outln!(
         "vertices              {} ({} unreferenced)",
         mesh.num_vertices(),
         report.unreferenced_vertices
     );
-    println!("faces                 {}", mesh.num_faces());
-    println!("edges                 {}", topology.edges.len());
-    println!(
+    outln!("faces                 {}", mesh.num_faces());
+    outln!("edges                 {}", topology.edges.len());
+    outln!(
         "boundary              {} edges in {} loop(s) {:?}",
         topology.num_boundary_edges(),
         loops.len(),
         loops
     );
-    println!("components            {}", topology.num_components);
-    println!("euler characteristic  {}", topology.euler_characteristic());
+    outln!("components            {}", topology.num_components);
+    outln!("euler characteristic  {}", topology.euler_characteristic());
     match genus {
-        Some(g) => println!("genus                 {g}"),
-        None => println!("genus                 - (not a closed, oriented manifold)"),
+        Some(g) => outln!("genus                 {g}"),
+        None => outln!("genus                 - (not a closed, oriented manifold)"),
     }
-    println!(
+    outln!(
         "manifold              {} ({} non-manifold edges, {} pinched vertices)",
         yes_no(topology.is_manifold()),
         topology.non_manifold_edges.len(),
         topology.pinched_vertices.len()
     );
-    println!(
+    outln!(
         "oriented              {} ({} inconsistent edges)",
         yes_no(topology.is_consistently_oriented()),
         topology.inconsistent_edges.len()
     );
-    println!(
+    outln!(
         "warnings              {} zero-area faces, {} duplicate faces, {} duplicate vertices",
-        report.zero_area_faces, report.duplicate_faces, report.duplicate_vertices
+        report.zero_area_faces,
+        report.duplicate_faces,
+        report.duplicate_vertices
     );
-    println!("mesh size h           {:.6e}", measures.mesh_size_h);
-    println!("mean edge length      {:.6e}", measures.mean_edge_length);
-    println!("min angle             {:.3} deg", measures.min_angle_deg);
-    println!("area                  {:.6e}", measures.area);
+    outln!("mesh size h           {:.6e}", measures.mesh_size_h);
+    outln!("mean edge length      {:.6e}", measures.mean_edge_length);
+    outln!("min angle             {:.3} deg", measures.min_angle_deg);
+    outln!("area                  {:.6e}", measures.area);
     if topology.is_closed() {
-        println!("volume                {:.6e}", measures.signed_volume);
+        outln!("volume                {:.6e}", measures.signed_volume);
     }
-    println!(
+    outln!(
         "bbox                  [{:.6}, {:.6}, {:.6}] .. [{:.6}, {:.6}, {:.6}]",
         measures.bbox_min.x,
         measures.bbox_min.y,
