@@ -42,25 +42,34 @@ fn run(
     smoothing_length: f64,
     flow_factor: f64,
 ) -> (TriMesh, Outcome) {
+    flow_with(mesh, |options, e| {
+        let t = (smoothing_length * e).powi(4);
+        match recipe {
+            Recipe::Linear => {
+                options.linear_step_tau = Some(t);
+                options.max_steps = 1;
+            }
+            Recipe::Flow => {
+                options.max_flow_time = flow_factor * t;
+            }
+            Recipe::LinearThenFlow => {
+                options.linear_step_tau = Some(t);
+                options.max_flow_time = t + flow_factor * t;
+            }
+        }
+    })
+}
+
+/// The implicit W_cot flow from `mesh` (default constraints) with `FlowOptions::for_scale`
+/// as `set` adjusts them (given the mean edge length ē): the faired mesh and its outcome.
+/// Serves both [`run`] and [`run2`].
+fn flow_with(mesh: &TriMesh, set: impl FnOnce(&mut FlowOptions, f64)) -> (TriMesh, Outcome) {
     let topology = Topology::build(mesh);
     let constraints = Constraints::new(mesh, &topology);
     let e = edge_length(mesh);
     let length = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
-    let t = (smoothing_length * e).powi(4);
     let mut options = FlowOptions::for_scale(e, length);
-    match recipe {
-        Recipe::Linear => {
-            options.linear_step_tau = Some(t);
-            options.max_steps = 1;
-        }
-        Recipe::Flow => {
-            options.max_flow_time = flow_factor * t;
-        }
-        Recipe::LinearThenFlow => {
-            options.linear_step_tau = Some(t);
-            options.max_flow_time = t + flow_factor * t;
-        }
-    }
+    set(&mut options, e);
     let mut out = mesh.clone();
     let mut energy = CotanWillmore::new(mesh, &topology).unwrap();
     let mut flow = ImplicitFlow::new(mesh, &topology, &constraints, false).unwrap();
@@ -226,37 +235,14 @@ fn cap_recovery() {
 
 /// Linear step with τ = (l_lin·ē)⁴ (if any), then the flow for time (l_flow·ē)⁴ (if any).
 fn run2(mesh: &TriMesh, l_lin: Option<f64>, l_flow: Option<f64>) -> (TriMesh, Outcome) {
-    let topology = Topology::build(mesh);
-    let constraints = Constraints::new(mesh, &topology);
-    let e = edge_length(mesh);
-    let length = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
-    let mut options = FlowOptions::for_scale(e, length);
-    let t_lin = l_lin.map(|l| (l * e).powi(4));
-    options.linear_step_tau = t_lin;
-    match l_flow {
-        Some(l) => options.max_flow_time = t_lin.unwrap_or(0.0) + (l * e).powi(4),
-        None => options.max_steps = 1,
-    }
-    let mut out = mesh.clone();
-    let mut energy = CotanWillmore::new(mesh, &topology).unwrap();
-    let mut flow = ImplicitFlow::new(mesh, &topology, &constraints, false).unwrap();
-    let report = flow
-        .run(
-            &mut out.positions,
-            &mut energy,
-            &options,
-            None,
-            &mut NoObserver,
-        )
-        .unwrap();
-    let outcome = Outcome {
-        spread: radial_spread(&out),
-        volume_change: out.signed_volume() / mesh.signed_volume() - 1.0,
-        steps: report.steps,
-        seconds: report.seconds,
-        min_angle: min_angle_deg(&out),
-    };
-    (out, outcome)
+    flow_with(mesh, |options, e| {
+        let t_lin = l_lin.map(|l| (l * e).powi(4));
+        options.linear_step_tau = t_lin;
+        match l_flow {
+            Some(l) => options.max_flow_time = t_lin.unwrap_or(0.0) + (l * e).powi(4),
+            None => options.max_steps = 1,
+        }
+    })
 }
 
 #[test]
