@@ -84,6 +84,46 @@ pub fn face_cotangents_and_area_adjoint(
     grad
 }
 
+/// One face's corner gradients of an energy of `Y = S X` and the lumped masses: `y_bar` are
+/// the adjoints of Y at the face's three corners, `w` its half cotangents and `area_bar` the
+/// adjoint of its area. Y gets `w_k (x_q − x_r)` at q and the opposite at r for the edge
+/// (q, r) opposite corner k, so the result is the adjoint through the cotangents and the
+/// area ([`face_cotangents_and_area_adjoint`]) plus the direct term S·ȳ. The face must be
+/// non-degenerate.
+#[inline]
+pub fn face_corner_gradient(
+    p: &[Vec3; 3],
+    w: &[f64; 3],
+    y_bar: [Vec3; 3],
+    area_bar: f64,
+) -> [Vec3; 3] {
+    let mut cot_bar = [0.0; 3];
+    let mut direct = [Vec3::zeros(); 3];
+    for k in 0..3 {
+        let (q, r) = ((k + 1) % 3, (k + 2) % 3);
+        let dz = y_bar[q] - y_bar[r];
+        cot_bar[k] = dz.dot(&(p[q] - p[r]));
+        direct[q] += dz * w[k];
+        direct[r] -= dz * w[k];
+    }
+    let g = face_cotangents_and_area_adjoint(p, cot_bar, area_bar);
+    [g[0] + direct[0], g[1] + direct[1], g[2] + direct[2]]
+}
+
+/// `Σ` of the corner gradients of vertex `i`'s corners (`star[offsets[i]..offsets[i + 1]]`,
+/// corner `c` = face `c / 3`, slot `c % 3`).
+#[inline]
+pub fn gather_corners(
+    offsets: &[usize],
+    star: &[usize],
+    corner_grad: &[[Vec3; 3]],
+    i: usize,
+) -> Vec3 {
+    star[offsets[i]..offsets[i + 1]]
+        .iter()
+        .fold(Vec3::zeros(), |s, &c| s + corner_grad[c / 3][c % 3])
+}
+
 /// Half cotangents and areas of every face at positions `x`, in parallel, into the caller's
 /// buffers (zeros for a degenerate face, which so drops out of S and the masses).
 pub fn face_cotangents_and_areas(
@@ -292,27 +332,13 @@ impl CotanWillmore {
                 let face = &faces[f];
                 let p = [x[face[0]], x[face[1]], x[face[2]]];
                 let t = [vertex[face[0]], vertex[face[1]], vertex[face[2]]];
-                let w = &face_cot[f];
-                // Y_q += w_k (x_q − x_r) and Y_r += w_k (x_r − x_q) for the edge (q, r)
-                // opposite corner k: the adjoint of w_k, and the direct term S·(∂W/∂Y).
-                let mut cot_bar = [0.0; 3];
-                let mut direct = [Vec3::zeros(); 3];
-                for k in 0..3 {
-                    let (q, r) = ((k + 1) % 3, (k + 2) % 3);
-                    let dz = t[q].y_bar - t[r].y_bar;
-                    cot_bar[k] = dz.dot(&(p[q] - p[r]));
-                    direct[q] += dz * w[k];
-                    direct[r] -= dz * w[k];
-                }
+                let y_bar = [t[0].y_bar, t[1].y_bar, t[2].y_bar];
                 let area_bar = (t[0].mass_bar + t[1].mass_bar + t[2].mass_bar) / 3.0;
-                let g = face_cotangents_and_area_adjoint(&p, cot_bar, area_bar);
-                *grad = [g[0] + direct[0], g[1] + direct[1], g[2] + direct[2]];
+                *grad = face_corner_gradient(&p, &face_cot[f], y_bar, area_bar);
             });
         let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
-            *g = star[offsets[i]..offsets[i + 1]]
-                .iter()
-                .fold(Vec3::zeros(), |s, &c| s + corner_grad[c / 3][c % 3]);
+            *g = gather_corners(offsets, star, corner_grad, i);
         });
     }
 

@@ -49,7 +49,7 @@
 //! neighbourhoods (two for hp-sym: `V̄ = K Q̄` first) and O(faces) work; the measured cost
 //! of value and gradient is reported by `examples/energy_choice.rs`.
 
-use super::cotan_willmore::{face_cotangents_and_area_adjoint, face_cotangents_and_areas};
+use super::cotan_willmore::{face_corner_gradient, face_cotangents_and_areas, gather_corners};
 use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::measures::mesh_size;
 use crate::mesh::{all_finite, topology::vertex_corners};
@@ -625,25 +625,12 @@ impl ConsistentWillmore {
                     &gathered[slot_of[face[2]]],
                 ];
                 let yb = |k: usize| Vec3::new(t[k][0], t[k][1], t[k][2]);
-                let w = &face_cot[f];
-                let mut cot_bar = [0.0; 3];
-                let mut direct = [Vec3::zeros(); 3];
-                for k in 0..3 {
-                    let (q, r) = ((k + 1) % 3, (k + 2) % 3);
-                    let dz = yb(q) - yb(r);
-                    cot_bar[k] = dz.dot(&(p[q] - p[r]));
-                    direct[q] += dz * w[k];
-                    direct[r] -= dz * w[k];
-                }
                 let a_bar = area_bar + (t[0][3] + t[1][3] + t[2][3]) / 3.0;
-                let g = face_cotangents_and_area_adjoint(&p, cot_bar, a_bar);
-                *grad = [g[0] + direct[0], g[1] + direct[1], g[2] + direct[2]];
+                *grad = face_corner_gradient(&p, &face_cot[f], [yb(0), yb(1), yb(2)], a_bar);
             });
         let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
-            let mut s = star[offsets[i]..offsets[i + 1]]
-                .iter()
-                .fold(Vec3::zeros(), |s, &c| s + corner_grad[c / 3][c % 3]);
+            let mut s = gather_corners(offsets, star, corner_grad, i);
             let slot = slot_of[i];
             if slot != NOT_IN_GRID {
                 let t = &gathered[slot];
