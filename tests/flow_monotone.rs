@@ -137,12 +137,12 @@ fn run_aggressive(name: &str, mesh: &mut TriMesh) -> FlowReport {
     report
 }
 
-#[test]
-fn noisy_sphere_energy_never_rises() {
-    let mut mesh = icosphere(4);
-    add_noise(&mut mesh, 0.01, NoiseKind::Radial, 2);
+/// The three runs of a scene (its name the prefix of their names): the defaults, to
+/// convergence (up to 60 steps), and the aggressive settings, which must both reject and
+/// take steps.
+fn default_converge_and_aggressive(name: &str, mut mesh: TriMesh) {
     run_and_check(
-        "noisy sphere, default",
+        &format!("{name}, default"),
         &mut mesh.clone(),
         &FairingOptions::default(),
     );
@@ -151,8 +151,12 @@ fn noisy_sphere_energy_never_rises() {
         max_steps: 60,
         ..FairingOptions::default()
     };
-    run_and_check("noisy sphere, to convergence", &mut mesh.clone(), &converge);
-    let report = run_aggressive("noisy sphere, aggressive τ", &mut mesh);
+    run_and_check(
+        &format!("{name}, to convergence"),
+        &mut mesh.clone(),
+        &converge,
+    );
+    let report = run_aggressive(&format!("{name}, aggressive τ"), &mut mesh);
     assert!(
         report.rejected_steps > 0,
         "the aggressive run should exercise rejections"
@@ -161,6 +165,13 @@ fn noisy_sphere_energy_never_rises() {
         report.accepted_steps > 0,
         "the aggressive run should take steps too"
     );
+}
+
+#[test]
+fn noisy_sphere_energy_never_rises() {
+    let mut mesh = icosphere(4);
+    add_noise(&mut mesh, 0.01, NoiseKind::Radial, 2);
+    default_converge_and_aggressive("noisy sphere", mesh);
 }
 
 #[test]
@@ -173,26 +184,7 @@ fn noisy_torus_energy_never_rises() {
         ..TorusParams::default()
     });
     add_noise(&mut mesh, 0.15, NoiseKind::Normal, 2);
-    run_and_check(
-        "noisy torus, default",
-        &mut mesh.clone(),
-        &FairingOptions::default(),
-    );
-    let converge = FairingOptions {
-        extent: Extent::Converge,
-        max_steps: 60,
-        ..FairingOptions::default()
-    };
-    run_and_check("noisy torus, to convergence", &mut mesh.clone(), &converge);
-    let report = run_aggressive("noisy torus, aggressive τ", &mut mesh);
-    assert!(
-        report.rejected_steps > 0,
-        "the aggressive run should exercise rejections"
-    );
-    assert!(
-        report.accepted_steps > 0,
-        "the aggressive run should take steps too"
-    );
+    default_converge_and_aggressive("noisy torus", mesh);
 }
 
 #[test]
