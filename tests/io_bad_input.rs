@@ -170,6 +170,26 @@ fn fair(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
     )
 }
 
+/// Run `fair convert INPUT -o OUTPUT EXTRA…`: exit code and stderr.
+fn convert(input: &Path, output: &Path, extra: &[&str]) -> (Option<i32>, String) {
+    let mut args = vec![
+        "convert".as_ref(),
+        input.as_os_str(),
+        "-o".as_ref(),
+        output.as_os_str(),
+    ];
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    fair(&args)
+}
+
+/// The names of the files in `dir`.
+fn file_names(dir: &Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect()
+}
+
 fn assert_one_line_error(name: &str, what: &str, stderr: &str, path: &Path) {
     let text = stderr.strip_suffix('\n').unwrap_or(stderr);
     assert!(
@@ -201,22 +221,14 @@ fn cli_exits_2_with_one_line_and_no_output() {
 
         let out_dir = tempfile::tempdir().unwrap();
         let out = out_dir.path().join("out.obj");
-        let (code, stderr) = fair(&[
-            "convert".as_ref(),
-            path.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-        ]);
+        let (code, stderr) = convert(&path, &out, &[]);
         assert_eq!(
             code,
             Some(2),
             "{name}: fair convert exit code; stderr: {stderr}"
         );
         assert_one_line_error(name, "convert", &stderr, &path);
-        let left: Vec<_> = std::fs::read_dir(out_dir.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
+        let left = file_names(out_dir.path());
         assert!(
             left.is_empty(),
             "{name}: convert left files behind: {left:?}"
@@ -231,12 +243,7 @@ fn convert_refuses_to_replace_its_input_without_overwrite() {
     fair::io::write_mesh(&path, &fair::scenes::icosphere(1)).unwrap();
     let before = std::fs::read(&path).unwrap();
 
-    let (code, stderr) = fair(&[
-        "convert".as_ref(),
-        path.as_os_str(),
-        "-o".as_ref(),
-        path.as_os_str(),
-    ]);
+    let (code, stderr) = convert(&path, &path, &[]);
     assert_eq!(code, Some(2), "stderr: {stderr}");
     assert_one_line_error("same path", "convert", &stderr, &path);
     assert!(stderr.contains("--overwrite"), "{stderr}");
@@ -244,55 +251,32 @@ fn convert_refuses_to_replace_its_input_without_overwrite() {
 
     // The same file through another spelling of its path is refused too.
     let other = dir.path().join(".").join("mesh.obj");
-    let (code, _) = fair(&[
-        "convert".as_ref(),
-        path.as_os_str(),
-        "-o".as_ref(),
-        other.as_os_str(),
-    ]);
+    let (code, _) = convert(&path, &other, &[]);
     assert_eq!(code, Some(2));
 
-    let (code, stderr) = fair(&[
-        "convert".as_ref(),
-        path.as_os_str(),
-        "-o".as_ref(),
-        path.as_os_str(),
-        "--overwrite".as_ref(),
-    ]);
+    let (code, stderr) = convert(&path, &path, &["--overwrite"]);
     assert_eq!(code, Some(0), "stderr: {stderr}");
     assert_eq!(read_mesh(&path).unwrap().mesh, fair::scenes::icosphere(1));
-    let names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(names, vec![std::ffi::OsString::from("mesh.obj")]);
+    assert_eq!(
+        file_names(dir.path()),
+        vec![std::ffi::OsString::from("mesh.obj")]
+    );
 
     // An output format that does not exist is refused before any work.
     let out = dir.path().join("out.xyz");
-    let (code, stderr) = fair(&[
-        "convert".as_ref(),
-        path.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, stderr) = convert(&path, &out, &[]);
     assert_eq!(code, Some(2), "stderr: {stderr}");
     assert!(!out.exists());
 
     // .gltf is read-only: writing it is a usage error, with no file left behind.
     let out = dir.path().join("out.gltf");
-    let (code, stderr) = fair(&[
-        "convert".as_ref(),
-        path.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, stderr) = convert(&path, &out, &[]);
     assert_eq!(code, Some(2), "stderr: {stderr}");
     assert!(stderr.contains(".glb"), "{stderr}");
-    let names: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
-    assert_eq!(names, vec![std::ffi::OsString::from("mesh.obj")]);
+    assert_eq!(
+        file_names(dir.path()),
+        vec![std::ffi::OsString::from("mesh.obj")]
+    );
 }
 
 /// A tiny deterministic generator for the mutation test.
@@ -374,6 +358,17 @@ fn mutation_seeds(dir: &Path) -> Vec<(&'static str, Vec<u8>)> {
     seeds
 }
 
+/// Read `bytes` with the reader of extension `ext` (a .gltf's buffers relative to `dir`).
+fn read_as(ext: &str, bytes: &[u8], source: &str, dir: &Path) -> fair::Result<fair::TriMesh> {
+    match ext {
+        "obj" => fair::io::obj::read(bytes, source),
+        "ply" => fair::io::ply::read(bytes, source),
+        "off" => fair::io::off::read(bytes, source),
+        "stl" => fair::io::stl::read(bytes, source),
+        _ => fair::io::gltf::read(bytes, source, dir),
+    }
+}
+
 /// Truncated, bit-flipped and byte-overwritten variants of valid files in every format
 /// give errors or meshes, never a panic (each reader is called directly, then the result
 /// is validated as `read_mesh` would). `FAIR_MUTATION_ROUNDS` sets the rounds per seed.
@@ -387,14 +382,8 @@ fn mutated_files_never_panic() {
     let mut rng = Rng(12345);
     for (seed, (ext, valid)) in mutation_seeds(dir.path()).into_iter().enumerate() {
         let source = format!("seed{seed}.{ext}");
-        let parsed = match ext {
-            "obj" => fair::io::obj::read(&valid, &source),
-            "ply" => fair::io::ply::read(&valid, &source),
-            "off" => fair::io::off::read(&valid, &source),
-            "stl" => fair::io::stl::read(&valid, &source),
-            _ => fair::io::gltf::read(&valid, &source, dir.path()),
-        };
-        let mesh = parsed.unwrap_or_else(|e| panic!("{source}: the seed does not read: {e}"));
+        let mesh = read_as(ext, &valid, &source, dir.path())
+            .unwrap_or_else(|e| panic!("{source}: the seed does not read: {e}"));
         fair::mesh::validate::validate(&mesh, &source).unwrap();
         for round in 0..rounds {
             let mut bytes = valid.clone();
@@ -421,14 +410,7 @@ fn mutated_files_never_panic() {
                 }
             }
             let source = format!("mutant{round}-of-seed{seed}.{ext}");
-            let result = match ext {
-                "obj" => fair::io::obj::read(&bytes, &source),
-                "ply" => fair::io::ply::read(&bytes, &source),
-                "off" => fair::io::off::read(&bytes, &source),
-                "stl" => fair::io::stl::read(&bytes, &source),
-                _ => fair::io::gltf::read(&bytes, &source, dir.path()),
-            };
-            match result {
+            match read_as(ext, &bytes, &source, dir.path()) {
                 Ok(m) => {
                     let _ = fair::mesh::validate::validate(&m, &source);
                 }
