@@ -5,6 +5,7 @@
 //! not replace the input without `--overwrite`, and mutated files never panic a reader.
 
 use fair::io::read_mesh;
+use fair::util::SplitMix64;
 use fair::Error;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -279,20 +280,12 @@ fn convert_refuses_to_replace_its_input_without_overwrite() {
     );
 }
 
-/// A tiny deterministic generator for the mutation test.
-struct Rng(u64);
+/// The mutation test's generator: `fair::util::SplitMix64`, drawing indices below `n`.
+struct Rng(SplitMix64);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.0.next_u64() % n.max(1) as u64) as usize
     }
 }
 
@@ -379,7 +372,7 @@ fn mutated_files_never_panic() {
         .ok()
         .and_then(|r| r.parse().ok())
         .unwrap_or(1500);
-    let mut rng = Rng(12345);
+    let mut rng = Rng(SplitMix64::new(12345));
     for (seed, (ext, valid)) in mutation_seeds(dir.path()).into_iter().enumerate() {
         let source = format!("seed{seed}.{ext}");
         let mesh = read_as(ext, &valid, &source, dir.path())
