@@ -226,6 +226,18 @@ impl PatchMesh {
             .filter(|e| e[1] != NO_FACE)
     }
 
+    /// The two faces of the interior edge (a, b), the first holding the half-edge a → b,
+    /// and the vertices opposite the edge in each: `(f1, f2, c, d)`.
+    fn edge_diamond(&self, a: u32, b: u32) -> Option<(u32, u32, u32, u32)> {
+        let [f1, f2] = self.interior_faces(a, b)?;
+        let (f1, f2) = if self.has_halfedge(f1, a, b) {
+            (f1, f2)
+        } else {
+            (f2, f1)
+        };
+        Some((f1, f2, self.opposite(f1, a, b), self.opposite(f2, a, b)))
+    }
+
     /// Vertex of face `f` opposite edge (a, b).
     fn opposite(&self, f: u32, a: u32, b: u32) -> u32 {
         let face = self.faces[f as usize];
@@ -286,15 +298,7 @@ impl PatchMesh {
     /// triangles (its cosine drops by more than `margin`). Returns the two opposite
     /// vertices (the new edge) when it flipped.
     fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> Option<(u32, u32)> {
-        let [f1, f2] = self.interior_faces(a, b)?;
-        // Orient so that f1 holds a → b.
-        let (f1, f2) = if self.has_halfedge(f1, a, b) {
-            (f1, f2)
-        } else {
-            (f2, f1)
-        };
-        let c = self.opposite(f1, a, b);
-        let d = self.opposite(f2, a, b);
+        let (f1, f2, c, d) = self.edge_diamond(a, b)?;
         if c == d || self.edge_taken(c, d) {
             return None;
         }
@@ -405,14 +409,7 @@ impl PatchMesh {
 
     /// Split the interior edge (a, b) at its midpoint.
     fn split_edge(&mut self, a: u32, b: u32) -> Option<u32> {
-        let [f1, f2] = self.interior_faces(a, b)?;
-        let (f1, f2) = if self.has_halfedge(f1, a, b) {
-            (f1, f2)
-        } else {
-            (f2, f1)
-        };
-        let c = self.opposite(f1, a, b);
-        let d = self.opposite(f2, a, b);
+        let (f1, f2, c, d) = self.edge_diamond(a, b)?;
         let mid = 0.5 * (self.positions[a as usize] + self.positions[b as usize]);
         let s = 0.5 * (self.sizing[a as usize] + self.sizing[b as usize]);
         let v = self.add_vertex(mid, s);
