@@ -59,16 +59,21 @@ pub struct HatNormalisers {
 impl HatNormalisers {
     /// Mean of [`HatNormalisers::neighbour_counts`] over the vertices in the grid.
     pub fn mean_neighbours(&self) -> f64 {
-        let (sum, n) = self
-            .neighbour_counts
-            .iter()
-            .filter(|&&c| c > 0)
-            .fold((0u64, 0u64), |(s, n), &c| (s + c as u64, n + 1));
-        if n == 0 {
-            0.0
-        } else {
-            sum as f64 / n as f64
-        }
+        mean_of_nonzero(&self.neighbour_counts)
+    }
+}
+
+/// Mean of the non-zero counts (0 when there is none): the mean support size over the
+/// vertices that have a support.
+pub fn mean_of_nonzero(counts: &[u32]) -> f64 {
+    let (sum, n) = counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .fold((0u64, 0u64), |(s, n), &c| (s + c as u64, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        sum as f64 / n as f64
     }
 }
 

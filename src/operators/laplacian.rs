@@ -379,15 +379,7 @@ impl Laplacian {
             }
             LaplacianKind::Belkin => {
                 let (_, counts) = self.belkin_support();
-                let (s, k) = counts
-                    .iter()
-                    .filter(|&&c| c > 0)
-                    .fold((0u64, 0u64), |(s, k), &c| (s + c as u64, k + 1));
-                if k == 0 {
-                    0.0
-                } else {
-                    s as f64 / k as f64
-                }
+                super::hats::mean_of_nonzero(counts)
             }
         }
     }
