@@ -1,5 +1,8 @@
 //! `fair IN -o OUT --fill-holes` end to end: the JSON contract and exit codes.
 
+mod holes_support;
+
+use holes_support::assert_one_hole_filled_json;
 use std::process::Command;
 
 fn fair() -> Command {
@@ -31,19 +34,7 @@ fn fill_holes_json_contract_and_exit_codes() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    assert_eq!(v["holes_found"], 1);
-    assert_eq!(v["holes_filled"], 1);
-    let h = &v["holes"][0];
-    for key in [
-        "loop_length",
-        "new_vertices",
-        "new_faces",
-        "energy_before",
-        "energy_after",
-        "seconds",
-    ] {
-        assert!(h.get(key).is_some_and(|x| !x.is_null()), "missing {key}");
-    }
+    assert_one_hole_filled_json(&v);
     let filled = fair::io::read_mesh(&output).unwrap().mesh;
     let t = fair::mesh::Topology::build(&filled);
     assert!(t.is_closed() && t.is_manifold());

@@ -109,18 +109,6 @@ fn no_fairing_leaves_a_flat_patch() {
 fn json_report_has_the_contract_keys() {
     let (_, _, report) = fill(3, HoleFairing::Willmore);
     let v = report.to_json();
-    assert_eq!(v["holes_found"], 1);
-    assert_eq!(v["holes_filled"], 1);
-    let h = &v["holes"][0];
-    for key in [
-        "loop_length",
-        "new_vertices",
-        "new_faces",
-        "energy_before",
-        "energy_after",
-        "seconds",
-    ] {
-        assert!(!h[key].is_null(), "missing {key}");
-    }
+    let h = assert_one_hole_filled_json(&v);
     assert!(h["energy_after"].as_f64().unwrap() < h["energy_before"].as_f64().unwrap());
 }

@@ -54,3 +54,25 @@ pub fn errors(mesh: &TriMesh, first: usize, dist: impl Fn(&fair::Vec3) -> f64) -
     let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt();
     (max, rms)
 }
+
+/// The keys of each hole in the JSON fill report (`FillReport::to_json`, `fair … --json`).
+pub const HOLE_JSON_KEYS: [&str; 6] = [
+    "loop_length",
+    "new_vertices",
+    "new_faces",
+    "energy_before",
+    "energy_after",
+    "seconds",
+];
+
+/// Assert that a JSON fill report found and filled exactly one hole and gives every key of
+/// [`HOLE_JSON_KEYS`] for it (present, not null); returns that hole.
+pub fn assert_one_hole_filled_json(report: &serde_json::Value) -> &serde_json::Value {
+    assert_eq!(report["holes_found"], 1);
+    assert_eq!(report["holes_filled"], 1);
+    let h = &report["holes"][0];
+    for key in HOLE_JSON_KEYS {
+        assert!(h.get(key).is_some_and(|x| !x.is_null()), "missing {key}");
+    }
+    h
+}
