@@ -8,6 +8,9 @@
 //! sorted pair distances at least `40·h` wide, so no `d_ij` comes within 20 steps of `r` (the
 //! hats' kink) and the set of used vertices cannot change during a difference.
 
+#[path = "support/fd.rs"]
+mod fd;
+
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::{willmore_energy, MassKind, WillmoreOptions};
 use fair::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
@@ -19,17 +22,10 @@ use fair::operators::radius::RadiusRule;
 use fair::scenes::{icosphere, sphere_without_cap, torus, TorusParams};
 use fair::util::SplitMix64;
 use fair::{TriMesh, Vec3};
+use fd::{central_differences, perturb};
 
 const KINDS: [LaplacianKind; 2] = [LaplacianKind::Hp, LaplacianKind::HpSym];
 const MODES: [RadiusMode; 2] = [RadiusMode::Fixed, RadiusMode::TiedToArea];
-
-/// Move every vertex by a random vector of length up to `amount` (seeded).
-fn perturb(mesh: &mut TriMesh, amount: f64, seed: u64) {
-    let mut rng = SplitMix64::new(seed);
-    for p in &mut mesh.positions {
-        *p += Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * amount;
-    }
-}
 
 /// A random open mesh (see `fair::scenes::random_patch`).
 fn random_patch(nx: usize, ny: usize, seed: u64) -> TriMesh {
@@ -73,23 +69,6 @@ fn radius_in_gap(mesh: &TriMesh, target: f64, margin: f64) -> f64 {
     best
 }
 
-/// Central differences of `energy` at `x` with step `h`, all 3n components.
-fn fd_gradient(energy: &mut ConsistentWillmore, x: &[Vec3], h: f64) -> Vec<Vec3> {
-    let mut xp = x.to_vec();
-    let mut g = vec![Vec3::zeros(); x.len()];
-    for v in 0..x.len() {
-        for c in 0..3 {
-            xp[v][c] = x[v][c] + h;
-            let ep = energy.value(&xp);
-            xp[v][c] = x[v][c] - h;
-            let em = energy.value(&xp);
-            xp[v][c] = x[v][c];
-            g[v][c] = (ep - em) / (2.0 * h);
-        }
-    }
-    g
-}
-
 fn norm(g: &[Vec3]) -> f64 {
     g.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt()
 }
@@ -124,7 +103,7 @@ fn check_gradient(mesh: &TriMesh, kind: LaplacianKind, r: f64, mode: RadiusMode)
     assert!(e.is_finite() && e > 0.0, "energy {e}");
     assert!(g.iter().all(|v| v.iter().all(|c| c.is_finite())));
     let h = 1e-6 * diameter(mesh);
-    let fd = fd_gradient(&mut energy, &x, h);
+    let fd = central_differences(|x| energy.value(x), &x, h);
     Check {
         error: rel_diff(&g, &fd),
         energy: e,

@@ -2,20 +2,15 @@
 //! assembled operators, the gradient against central finite differences on small random
 //! meshes (closed and open), and robustness on degenerate faces.
 
+#[path = "support/fd.rs"]
+mod fd;
+
 use fair::energy::cotan_willmore::{cotan_willmore_energy, CotanWillmore};
 use fair::mesh::Topology;
 use fair::operators::{cotan_stiffness, lumped_mass};
 use fair::scenes::{icosphere, sphere_without_cap, torus, torus_with_hole, TorusParams};
-use fair::util::SplitMix64;
 use fair::{TriMesh, Vec3};
-
-/// Move every vertex by a random vector of length up to `amount` (seeded).
-fn perturb(mesh: &mut TriMesh, amount: f64, seed: u64) {
-    let mut rng = SplitMix64::new(seed);
-    for p in &mut mesh.positions {
-        *p += Vec3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * amount;
-    }
-}
+use fd::{central_differences, perturb};
 
 /// A random open mesh (see `fair::scenes::random_patch`).
 fn random_patch(seed: u64) -> TriMesh {
@@ -33,18 +28,12 @@ fn gradient_error(mesh: &TriMesh) -> (f64, f64) {
     // Step relative to the mesh scale.
     let (lo, hi) = mesh.bounding_box();
     let h = 1e-5 * (hi - lo).norm();
-    let mut xp = x.clone();
+    let fd = central_differences(|x| energy.value(x), &x, h);
     let (mut num, mut den) = (0.0, 0.0);
-    for v in 0..x.len() {
+    for (f, gv) in fd.iter().zip(&g) {
         for c in 0..3 {
-            xp[v][c] = x[v][c] + h;
-            let ep = energy.value(&xp);
-            xp[v][c] = x[v][c] - h;
-            let em = energy.value(&xp);
-            xp[v][c] = x[v][c];
-            let fd = (ep - em) / (2.0 * h);
-            num += (fd - g[v][c]).powi(2);
-            den += g[v][c].powi(2);
+            num += (f[c] - gv[c]).powi(2);
+            den += gv[c].powi(2);
         }
     }
     ((num / den).sqrt(), e)
