@@ -63,6 +63,27 @@ fn log_plot_and_json_follow_their_contracts() {
     assert_eq!(json["laplacian"], "hp");
     assert!(json["radius"].as_f64().unwrap() > 0.0);
     assert_ne!(json["initial_willmore_energy"], json["initial_energy"]);
+    // Where the time went: every phase non-negative; those inside the run (all but the
+    // symbolic analysis, done when the flow is prepared) sum to at most its seconds.
+    let timings = json["timings"].as_object().expect("timings");
+    let phases = [
+        "energy_and_gradient",
+        "assembly",
+        "numeric_factorization",
+        "solve",
+        "monitor",
+    ];
+    assert!(timings["symbolic_factorization"].as_f64().unwrap() >= 0.0);
+    let total: f64 = phases
+        .iter()
+        .map(|k| {
+            let t = timings[*k].as_f64().unwrap();
+            assert!(t >= 0.0, "{k}: {t}");
+            t
+        })
+        .sum();
+    assert!(total <= json["seconds"].as_f64().unwrap() * (1.0 + 1e-9) + 1e-6);
+    assert_eq!(json["abandoned_mid_step"], false);
     let steps = json["steps"].as_u64().unwrap() as usize;
     assert_eq!(
         steps,

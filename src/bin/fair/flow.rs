@@ -693,6 +693,7 @@ fn summary_json(
         "vertices_used": details.map(|d| d.vertices_used),
         "symbolic_factorizations": details.map(|_| report.symbolic_factorizations),
         "numeric_factorizations": details.map(|_| report.numeric_factorizations),
+        "timings": details.map(|_| report.timings),
         "abandoned_mid_step": details.is_none(),
     })
 }
