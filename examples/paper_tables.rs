@@ -21,7 +21,7 @@ use fair::operators::belkin::{BelkinOperator, HeatTime};
 use fair::operators::laplacian::{stiffness_times, LaplacianKind, LaplacianOptions};
 use fair::operators::radius::RadiusRule;
 use fair::operators::{cotan_stiffness_with_boundary, lumped_mass, HatOperator};
-use fair::scenes::{torus, torus_mean_curvature, torus_point, TorusParams};
+use fair::scenes::{split_quad, torus, torus_mean_curvature, torus_point, TorusParams};
 use fair::util::SplitMix64;
 use fair::{TriMesh, Vec3};
 use std::collections::HashMap;
@@ -177,19 +177,13 @@ fn torus_patch(nu: usize, nv: usize, i0: usize, j0: usize, radius: f64) -> (TriM
             // Global cell (i, j), wrapped.
             let i = (i0 + nu - di + ii) % nu;
             let j = (j0 + nv - dj + jj) % nv;
-            let (a, b, c, d) = (
+            let quad = [
                 id(i, j, &mut positions),
                 id(i + 1, j, &mut positions),
                 id(i + 1, j + 1, &mut positions),
                 id(i, j + 1, &mut positions),
-            );
-            if (i + j) % 2 == 0 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
+            ];
+            faces.extend(split_quad(quad, (i + j) % 2 == 0));
         }
     }
     let centre = id(i0, j0, &mut positions);

@@ -107,19 +107,9 @@ fn grid(n: usize) -> TriMesh {
             positions.push(Vec3::new(j as f64, i as f64, 0.0));
         }
     }
-    let mut faces = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            let (a, b, c, d) = (idx(i, j), idx(i, j + 1), idx(i + 1, j + 1), idx(i + 1, j));
-            if (i + j) % 2 == 0 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
-        }
-    }
+    let faces = scenes::grid_faces(n, n, |i, j| {
+        [idx(i, j), idx(i, j + 1), idx(i + 1, j + 1), idx(i + 1, j)]
+    });
     TriMesh::new(positions, faces)
 }
 

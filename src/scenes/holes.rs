@@ -1,4 +1,4 @@
-use super::{icosphere, torus, TorusParams};
+use super::{icosphere, split_quad, torus, TorusParams};
 use crate::util::SplitMix64;
 use crate::{TriMesh, Vec3};
 
@@ -99,19 +99,13 @@ pub fn random_patch(nx: usize, ny: usize, height: f64, seed: u64) -> TriMesh {
     let mut faces = Vec::with_capacity(2 * (nx - 1) * (ny - 1));
     for j in 0..ny - 1 {
         for i in 0..nx - 1 {
-            let (a, b, c, d) = (
+            let quad = [
                 j * nx + i,
                 j * nx + i + 1,
                 (j + 1) * nx + i + 1,
                 (j + 1) * nx + i,
-            );
-            if rng.uniform() < 0.5 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
+            ];
+            faces.extend(split_quad(quad, rng.uniform() < 0.5));
         }
     }
     TriMesh::new(positions, faces)

@@ -1,3 +1,4 @@
+use super::grid_faces;
 use crate::util::SplitMix64;
 use crate::{TriMesh, Vec3};
 use std::f64::consts::TAU;
@@ -76,18 +77,8 @@ pub fn torus(params: &TorusParams) -> TriMesh {
         }
     }
     let idx = |i: usize, j: usize| (i % nu) * nv + (j % nv);
-    let mut faces = Vec::with_capacity(2 * nu * nv);
-    for i in 0..nu {
-        for j in 0..nv {
-            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
-            if (i + j) % 2 == 0 {
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
-            } else {
-                faces.push([a, b, d]);
-                faces.push([b, c, d]);
-            }
-        }
-    }
+    let faces = grid_faces(nu, nv, |i, j| {
+        [idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)]
+    });
     TriMesh::new(positions, faces)
 }
