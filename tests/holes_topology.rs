@@ -6,7 +6,7 @@ mod holes_support;
 use fair::holes::triangulate::{
     triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
-use fair::holes::{fill_holes, FillOptions, HoleFairing, HoleStatus, PinchedPolicy};
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, HoleStatus, PinchedPolicy};
 use fair::mesh::Topology;
 use fair::scenes::{self, TorusParams};
 use fair::{Error, TriMesh, Vec3};
@@ -98,6 +98,15 @@ fn several_holes_in_one_mesh() {
     assert!(diff < 1e-12, "serial and parallel runs differ by {diff}");
 }
 
+/// Fill every hole but the largest boundary loop of each piece, which stays open.
+fn fill_keeping_largest_boundary(mesh: &mut TriMesh) -> FillReport {
+    let options = FillOptions {
+        keep_largest_boundary: true,
+        ..Default::default()
+    };
+    fill_holes(mesh, &options).unwrap()
+}
+
 /// A flat `n × n` grid of unit cells in z = 0, split along alternating diagonals.
 fn grid(n: usize) -> TriMesh {
     let idx = |i: usize, j: usize| i * (n + 1) + j;
@@ -180,14 +189,7 @@ fn a_hole_in_a_plane_stays_flat_and_the_border_stays_open() {
     let faces = mesh.faces.clone();
     mesh.retain_faces(|f| !faces[f].iter().any(|&v| inside[v]));
     let before = mesh.clone();
-    let report = fill_holes(
-        &mut mesh,
-        &FillOptions {
-            keep_largest_boundary: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let report = fill_keeping_largest_boundary(&mut mesh);
     assert_eq!((report.holes_found, report.holes_filled), (2, 1));
     assert_only_appended(&before, &mesh);
     let t = Topology::build(&mesh);
@@ -381,14 +383,7 @@ fn selection_rules_keep_the_largest_boundary_and_limit_hole_size() {
     let largest = lengths[0];
 
     let mut kept = before.clone();
-    let report = fill_holes(
-        &mut kept,
-        &FillOptions {
-            keep_largest_boundary: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let report = fill_keeping_largest_boundary(&mut kept);
     assert_eq!(report.holes_filled, lengths.len() - 1);
     let after = Topology::build(&kept);
     assert_eq!(after.boundary_component_lengths, vec![largest]);
@@ -418,14 +413,7 @@ fn selection_rules_keep_the_largest_boundary_and_limit_hole_size() {
     // An open disc with its only boundary kept: nothing changes.
     let disc = scenes::sphere_without_cap(3, 0.7);
     let mut same = disc.clone();
-    let report = fill_holes(
-        &mut same,
-        &FillOptions {
-            keep_largest_boundary: true,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let report = fill_keeping_largest_boundary(&mut same);
     assert_eq!((report.holes_found, report.holes_filled), (1, 0));
     assert_eq!(same, disc);
 }
