@@ -46,6 +46,16 @@ struct Column {
     errors: Vec<Option<f64>>,
 }
 
+impl Column {
+    /// A column with no errors yet.
+    fn new(name: impl Into<String>) -> Self {
+        Column {
+            name: name.into(),
+            errors: Vec::new(),
+        }
+    }
+}
+
 fn fmt_opt(x: Option<f64>, prec: usize) -> String {
     match x {
         Some(v) if v.is_finite() => format!("{v:.prec$}"),
@@ -252,6 +262,16 @@ fn generic_sphere_point() -> Vec3 {
         .expect("vertices")
 }
 
+/// The vertex of `mesh` nearest to `p` (the first of equally near ones).
+fn nearest_vertex(mesh: &TriMesh, p: &Vec3) -> usize {
+    mesh.positions
+        .iter()
+        .enumerate()
+        .min_by(|a, b| (a.1 - p).norm().total_cmp(&(b.1 - p).norm()))
+        .map(|(i, _)| i)
+        .expect("vertices")
+}
+
 /// Radial noise of amplitude `a` keyed on the exact position, so a vertex gets the same
 /// noise in every patch: `x ← x·(1 + a·u)`, u uniform in [−1, 1].
 fn noisy(x: &Vec3, a: f64) -> Vec3 {
@@ -352,13 +372,7 @@ fn table1_torus(levels: &[usize], budget: usize) {
         "belkin t=0.075r²",
         "belkin t=h^(2/5)",
     ];
-    let mut cols: Vec<Column> = names
-        .iter()
-        .map(|n| Column {
-            name: n.to_string(),
-            errors: Vec::new(),
-        })
-        .collect();
+    let mut cols: Vec<Column> = names.iter().map(|&n| Column::new(n)).collect();
     // One random direction (seeded) for every level, so the shift's effect is comparable
     // across levels; its length is √h/20 at each.
     let mut rng = SplitMix64::new(20110101);
@@ -433,13 +447,7 @@ fn table1_sphere(levels: &[u32], budget: usize) {
         "belkin t=0.075r²",
         "belkin t=h^(2/5)",
     ];
-    let mut cols: Vec<Column> = names
-        .iter()
-        .map(|n| Column {
-            name: n.to_string(),
-            errors: Vec::new(),
-        })
-        .collect();
+    let mut cols: Vec<Column> = names.iter().map(|&n| Column::new(n)).collect();
     let mut hs = Vec::new();
     let p0 = generic_sphere_point();
     for &level in levels {
@@ -461,13 +469,7 @@ fn table1_sphere(levels: &[u32], budget: usize) {
             patch
         };
         let patch = build(r3.max(heat_cut(t_match)));
-        let c = patch
-            .positions
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - p0).norm().total_cmp(&(b.1 - p0).norm()))
-            .map(|(i, _)| i)
-            .expect("vertices");
+        let c = nearest_vertex(&patch, &p0);
         let y = patch.positions[c];
         let exact = -2.0 * y.normalize();
         let est = PointEstimates::new(patch);
@@ -480,13 +482,7 @@ fn table1_sphere(levels: &[u32], budget: usize) {
         let full_n = 10 * 4usize.pow(level) + 2;
         if full_n <= budget {
             let full = build(10.0);
-            let cf = full
-                .positions
-                .iter()
-                .enumerate()
-                .min_by(|a, b| (a.1 - p0).norm().total_cmp(&(b.1 - p0).norm()))
-                .map(|(i, _)| i)
-                .expect("vertices");
+            let cf = nearest_vertex(&full, &p0);
             let fe = PointEstimates::new(full);
             cols[5].errors.push(err(fe.belkin(cf, t_bsw)));
         } else {
@@ -596,17 +592,11 @@ fn table2(levels: &[usize], budget_pairs: f64, jitter: f64) {
     ];
     let mut w_cols: Vec<Column> = settings
         .iter()
-        .map(|(n, _, _)| Column {
-            name: format!("W−W_h {n}"),
-            errors: Vec::new(),
-        })
+        .map(|(n, _, _)| Column::new(format!("W−W_h {n}")))
         .collect();
     let mut p_cols: Vec<Column> = settings
         .iter()
-        .map(|(n, _, _)| Column {
-            name: format!("max |𝐇−𝐇_h| {n}"),
-            errors: Vec::new(),
-        })
+        .map(|(n, _, _)| Column::new(format!("max |𝐇−𝐇_h| {n}")))
         .collect();
     let mut hs = Vec::new();
     let mut values = Vec::new();
