@@ -179,7 +179,7 @@ fn convert(input: &Path, output: &Path, extra: &[&str]) -> (Option<i32>, String)
         "-o".as_ref(),
         output.as_os_str(),
     ];
-    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     fair(&args)
 }
 
