@@ -36,6 +36,9 @@
 //! beat `cotan` on every test (cap error 1.1–1.6× lower, the same denoising and roundness)
 //! at 3–5× the wall time of the cap runs (0.5 s instead of 0.1 s at L5).
 
+#[path = "../tests/support/flat_cap.rs"]
+mod flat_cap;
+
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::{willmore_energy, WillmoreOptions};
 use fair::energy::willmore_gradient::ConsistentWillmore;
@@ -49,6 +52,7 @@ use fair::operators::laplacian::LaplacianKind;
 use fair::operators::radius::RadiusRule;
 use fair::scenes::{add_noise, icosphere, jittered_icosphere, NoiseKind};
 use fair::{TriMesh, Vec3};
+use flat_cap::{cap_error, flattened_cap};
 use std::time::Instant;
 
 /// Best wall-clock seconds of `reps` runs of `f`.
@@ -219,19 +223,10 @@ fn table() {
             } else {
                 icosphere(level)
             };
-            let region: Vec<usize> = (0..sphere.num_vertices())
-                .filter(|&v| sphere.positions[v].z > 0.7)
-                .collect();
-            let mut flat = sphere.clone();
-            for &v in &region {
-                flat.positions[v].z = 0.7;
-            }
+            let (flat, region) = flattened_cap(&sphere, 0.7);
             for (name, kind, hat) in energies() {
                 let run = fair_with(&flat, kind, &hat, Some(&region));
-                let err = region
-                    .iter()
-                    .map(|&v| (run.mesh.positions[v].norm() - 1.0).abs())
-                    .fold(0.0, f64::max);
+                let err = cap_error(&run.mesh, &region);
                 println!(
                     "| {mesh_name}{level} | {} | {name} | {err:.2e} | {} ({}) | {} | {:.1} | {:.1}° | {:.5} |",
                     region.len(),

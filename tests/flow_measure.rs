@@ -12,6 +12,8 @@
 //!   and on real meshes (with and without synthetic noise: how much real shape moves);
 //! * `cap_recovery`: convergence mode on the flattened-cap test of DESIGN §4.
 
+#[path = "support/flat_cap.rs"]
+mod flat_cap;
 mod flow_common;
 
 use fair::energy::cotan_willmore::CotanWillmore;
@@ -19,6 +21,7 @@ use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver};
 use fair::mesh::Topology;
 use fair::scenes::{add_noise, icosphere, jittered_icosphere, NoiseKind};
 use fair::TriMesh;
+use flat_cap::{cap_error, flattened_cap};
 use flow_common::*;
 
 #[derive(Clone, Copy, Debug)]
@@ -183,13 +186,7 @@ fn cap_recovery() {
             ("I", icosphere(level)),
             ("J", jittered_icosphere(level, 0.3, 7)),
         ] {
-            let region: Vec<usize> = (0..sphere.num_vertices())
-                .filter(|&v| sphere.positions[v].z > 0.7)
-                .collect();
-            let mut flat = sphere.clone();
-            for &v in &region {
-                flat.positions[v].z = 0.7;
-            }
+            let (flat, region) = flattened_cap(&sphere, 0.7);
             for linear in [true, false] {
                 for tol in [1e-6, 1e-8] {
                     let mut mesh = flat.clone();
@@ -214,10 +211,7 @@ fn cap_recovery() {
                     )
                     .unwrap();
                     assert!(!plan.bounded);
-                    let err = region
-                        .iter()
-                        .map(|&v| (mesh.positions[v].norm() - 1.0).abs())
-                        .fold(0.0, f64::max);
+                    let err = cap_error(&mesh, &region);
                     assert!(err < 1e-3, "cap error {err:.2e}");
                     println!(
                         "| {name}{level} ({} free) | {linear} | {tol:.0e} | {err:.2e} | {} ({}) | {} | {:.2} |",
