@@ -61,14 +61,15 @@ pub fn print_json(value: &serde_json::Value) {
 /// hats far wider than the mesh needs: a warning.
 pub const SLIVER_MESH_SIZE: f64 = 5.0;
 
-/// Warn on stderr when the radius rule took its hat radius from a sliver-inflated mesh size
+/// Warn on stderr when the radius rule took its hat radius from a mesh size inflated by a
+/// sliver or an outsized face
 /// (call only when the radius came from the rule, not from `--radius`).
 pub fn warn_sliver_radius(path: &Path, c: &MeanCurvature, mean_edge: f64) {
     let Some(r) = c.radius else { return };
     if c.laplacian.uses_hats() && c.mesh_size_h > SLIVER_MESH_SIZE * mean_edge {
         eprintln!(
             "fair: warning: {}: the mesh size h = {:.3e} (largest circumradius) is {:.0} mean \
-             edge lengths, set by a flat sliver, so the rule's hat radius r = {r:.3e} spans \
+             edge lengths, set by a flat sliver or an outsized face, so the rule's hat radius r = {r:.3e} spans \
              much of the mesh and W_h is biased low; pass --radius or a smaller \
              --radius-scale",
             path.display(),
