@@ -108,15 +108,21 @@ fn meshes() -> Vec<(&'static str, TriMesh)> {
     ]
 }
 
+/// `clean` with the tables' ±1% radial noise (seed 1), and its radial spread.
+fn with_radial_noise(clean: &TriMesh) -> (TriMesh, f64) {
+    let mut noisy = clean.clone();
+    add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
+    let spread = radial_spread(&noisy);
+    (noisy, spread)
+}
+
 #[test]
 #[ignore = "measurement: prints the table that decided the defaults"]
 fn denoising_recipes() {
     println!("| mesh | recipe | L | flow time | spread (from) | spread ratio | volume change | round sphere max move | steps | s | min angle |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, clean) in meshes() {
-        let mut noisy = clean.clone();
-        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
-        let s0 = radial_spread(&noisy);
+        let (noisy, s0) = with_radial_noise(&clean);
         for &(recipe, factor) in &[
             (Recipe::Linear, 0.0),
             (Recipe::Flow, 1.0),
@@ -158,9 +164,7 @@ fn denoising_recipes() {
 #[ignore = "measurement: longer smoothing lengths (where noise goes on R, what volume costs)"]
 fn longer_smoothing_lengths() {
     for (name, clean) in meshes() {
-        let mut noisy = clean.clone();
-        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
-        let s0 = radial_spread(&noisy);
+        let (noisy, s0) = with_radial_noise(&clean);
         for l in [2.0, 4.0, 6.0] {
             for recipe in [Recipe::Linear, Recipe::LinearThenFlow] {
                 let (_, o) = run(&noisy, recipe, l, 1.0);
@@ -261,9 +265,7 @@ fn linear_step_size() {
     println!("| mesh | recipe | spread ratio | volume change | round sphere max move | steps |");
     println!("|---|---|---|---|---|---|");
     for (mname, clean) in meshes() {
-        let mut noisy = clean.clone();
-        add_noise(&mut noisy, 0.01, NoiseKind::Radial, 1);
-        let s0 = radial_spread(&noisy);
+        let (noisy, s0) = with_radial_noise(&clean);
         for v in variants {
             let (_, o) = run2(&noisy, v.0, v.1);
             let (round, _) = run2(&clean, v.0, v.1);
