@@ -78,6 +78,9 @@ pub struct FairingOptions {
     pub time_limit: Option<Duration>,
     /// A stop request from another thread (e.g. a Ctrl-C handler).
     pub interrupt: Option<Interrupt>,
+    /// Move vertices along their normals only ([`FlowOptions::normal_only`]; the implicit
+    /// flow only, L-BFGS ignores it).
+    pub normal_only: bool,
     /// The minimiser.
     pub method: Method,
     /// Let faer use rayon in the factorisation (the sequential code was faster on 2 cores).
@@ -95,6 +98,7 @@ impl Default for FairingOptions {
             rel_tol: 1e-6,
             time_limit: None,
             interrupt: None,
+            normal_only: false,
             method: Method::Implicit,
             parallel_factorization: false,
         }
@@ -171,6 +175,7 @@ pub fn plan_fairing(
     flow.rel_tol = options.rel_tol;
     flow.time_limit = options.time_limit;
     flow.interrupt = options.interrupt.clone();
+    flow.normal_only = options.normal_only;
     flow.parallel_factorization = options.parallel_factorization;
     flow.linear_step_tau = options.linear_step.then_some(smoothing_time);
     if bounded {

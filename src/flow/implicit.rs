@@ -45,6 +45,12 @@ pub struct FlowOptions {
     pub time_limit: Option<Duration>,
     /// A stop request from another thread, checked where the time limit is.
     pub interrupt: Option<Interrupt>,
+    /// Move the free vertices along their area-weighted vertex normals only: the gradient
+    /// and the step are projected, `Δ = P (M + τB)⁻¹ P (−τ g)` with `P = diag(n nᵀ)` at the
+    /// current positions (still a descent direction). The continuous Willmore flow is a
+    /// normal flow; the tangential part of the discrete gradient only slides vertices and,
+    /// run long on a free patch, can degenerate its triangles.
+    pub normal_only: bool,
     /// Per-vertex time scale σ, constant on each connected component: the component moves
     /// as if its flow time (and every τ) were σ times the flow's (so components of
     /// different resolution each get their own `ē⁴` time scale). `None`: σ = 1.
@@ -88,6 +94,7 @@ impl FlowOptions {
             max_flow_time: f64::INFINITY,
             time_limit: None,
             interrupt: None,
+            normal_only: false,
             time_scale: None,
             linear_step_tau: None,
             armijo: 1e-4,
@@ -370,6 +377,11 @@ impl ImplicitFlow {
         let mut g = vec![Vec3::zeros(); n];
         let mut g_trial = vec![Vec3::zeros(); n];
         let mut delta = vec![Vec3::zeros(); nf];
+        let mut normals = if options.normal_only {
+            vec![Vec3::zeros(); n]
+        } else {
+            Vec::new()
+        };
 
         let t = Instant::now();
         let mut e = energy.value_and_gradient(&x, &mut g);
@@ -533,8 +545,18 @@ impl ImplicitFlow {
                 stop = Some(reason);
                 break;
             }
+            if options.normal_only {
+                crate::mesh::vertex_normals_into(&x, &self.system.faces, &mut normals);
+            }
+            let project = |v: usize, d: Vec3| {
+                if options.normal_only {
+                    normals[v] * normals[v].dot(&d)
+                } else {
+                    d
+                }
+            };
             for (a, &v) in free.iter().enumerate() {
-                for (c, &gc) in g[v].iter().enumerate() {
+                for (c, &gc) in project(v, g[v]).iter().enumerate() {
                     self.rhs[c * nf + a] = -tau * gc;
                 }
             }
@@ -548,7 +570,8 @@ impl ImplicitFlow {
             let mut finite = solved.is_ok();
             if finite {
                 for (a, d) in delta.iter_mut().enumerate() {
-                    *d = Vec3::new(self.rhs[a], self.rhs[nf + a], self.rhs[2 * nf + a]);
+                    let solution = Vec3::new(self.rhs[a], self.rhs[nf + a], self.rhs[2 * nf + a]);
+                    *d = project(free[a], solution);
                     finite &= is_finite(d);
                     slope += g[free[a]].dot(d);
                 }

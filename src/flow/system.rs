@@ -23,7 +23,7 @@ pub(crate) const HELD: usize = usize::MAX;
 /// Connectivity-derived patterns and the per-step values of S, M and `M + τB`.
 #[derive(Clone, Debug)]
 pub(crate) struct BendingSystem {
-    faces: Vec<[usize; 3]>,
+    pub faces: Vec<[usize; 3]>,
     star_offsets: Vec<usize>,
     star: Vec<usize>,
     enters: Vec<bool>,

@@ -78,19 +78,7 @@ impl TriMesh {
     /// Area-weighted vertex normals, normalised (zero where undefined).
     pub fn vertex_normals(&self) -> Vec<Vec3> {
         let mut normals = vec![Vec3::zeros(); self.positions.len()];
-        for &[a, b, c] in &self.faces {
-            let n = (self.positions[b] - self.positions[a])
-                .cross(&(self.positions[c] - self.positions[a]));
-            normals[a] += n;
-            normals[b] += n;
-            normals[c] += n;
-        }
-        for n in &mut normals {
-            let len = n.norm();
-            if len > 0.0 {
-                *n /= len;
-            }
-        }
+        vertex_normals_into(&self.positions, &self.faces, &mut normals);
         normals
     }
 
@@ -166,5 +154,23 @@ impl TriMesh {
             }
         }
         old_of_new
+    }
+}
+
+/// Area-weighted unit vertex normals of `faces` at `positions` into `normals` (one per
+/// position; zero where undefined), without allocating.
+pub fn vertex_normals_into(positions: &[Vec3], faces: &[[usize; 3]], normals: &mut [Vec3]) {
+    normals.iter_mut().for_each(|n| *n = Vec3::zeros());
+    for &[a, b, c] in faces {
+        let n = (positions[b] - positions[a]).cross(&(positions[c] - positions[a]));
+        normals[a] += n;
+        normals[b] += n;
+        normals[c] += n;
+    }
+    for n in normals.iter_mut() {
+        let len = n.norm();
+        if len > 0.0 {
+            *n /= len;
+        }
     }
 }

@@ -510,6 +510,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         // Set from the deadline when the flow starts (setup counts against the limit).
         time_limit: None,
         interrupt: Some(interrupt.clone()),
+        normal_only: false,
         method: match args.method {
             MethodArg::Implicit => Method::Implicit,
             MethodArg::Lbfgs => Method::Lbfgs,
