@@ -13,13 +13,16 @@
 //!   the held ones H fixed, S and the lumped M assembled once on the current patch.
 //! * [`HoleFairing::Willmore`], the default: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
-//!   biharmonic solution (see [`super::willmore`]).
+//!   biharmonic solution, with the crate's implicit flow ([`crate::flow::fair`]) run to
+//!   convergence on the free vertices; [`HoleFairing::WillmoreNormal`] moves them along
+//!   their normals only ([`crate::flow::FlowOptions::normal_only`]).
 //!
 //! The energy reported before and after is `W_cot` summed over the vertices whose terms
 //! depend on the free positions (the loop and the new vertices).
 
 use super::refine::Patch;
-use crate::flow::StopReason;
+use crate::flow::{Interrupt, StopReason};
+use std::time::Instant;
 use crate::mesh::Topology;
 use crate::operators::{cotan_stiffness, lumped_mass};
 use crate::{TriMesh, Vec3};
@@ -39,8 +42,8 @@ pub enum HoleFairing {
     /// the biharmonic solution.
     #[default]
     Willmore,
-    /// The same energy minimised by this module's own flow restricted to normal motion
-    /// ([`super::willmore`]): vertices move along their normals only, which keeps the
+    /// The same flow restricted to normal motion ([`crate::flow::FlowOptions::normal_only`]):
+    /// vertices move along their normals only, which keeps the
     /// remeshed triangles' shape on irregular holes (the free tangential motion of the
     /// discrete energy slides vertices and degenerates triangles on scans).
     WillmoreNormal,
@@ -59,6 +62,48 @@ impl HoleFairing {
             HoleFairing::WillmoreNormal => "willmore-normal",
             HoleFairing::Biharmonic => "biharmonic",
             HoleFairing::None => "none",
+        }
+    }
+}
+
+/// Stop rules of the Willmore flow on a patch ([`HoleFairing::Willmore`] and
+/// [`HoleFairing::WillmoreNormal`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchFlowOptions {
+    /// Maximum number of steps (accepted or not).
+    pub max_steps: usize,
+    /// Stop when an accepted step at a converged τ lowers the energy by less than this
+    /// fraction.
+    pub rel_tol: f64,
+    /// First τ in units of ē⁴ (ē the mean edge length of the submesh).
+    pub tau0: f64,
+    /// Stop at the last accepted step once this instant has passed.
+    pub deadline: Option<Instant>,
+    /// Stop at the last accepted step once a stop is requested.
+    pub interrupt: Option<Interrupt>,
+}
+
+impl Default for PatchFlowOptions {
+    fn default() -> Self {
+        PatchFlowOptions {
+            max_steps: 200,
+            rel_tol: 1e-7,
+            tau0: 100.0,
+            deadline: None,
+            interrupt: None,
+        }
+    }
+}
+
+impl PatchFlowOptions {
+    /// Why the flow must stop now, if it must: an interrupt or the deadline.
+    pub fn halt(&self) -> Option<StopReason> {
+        if self.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
+            Some(StopReason::Interrupted)
+        } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(StopReason::TimeLimit)
+        } else {
+            None
         }
     }
 }
@@ -196,7 +241,7 @@ pub fn fair_free_vertices(
     free: &[bool],
     energy_vertices: &[usize],
     method: HoleFairing,
-    flow: &super::willmore::PatchFlowOptions,
+    flow: &PatchFlowOptions,
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
     let mut steps = 0;
@@ -210,13 +255,12 @@ pub fn fair_free_vertices(
             biharmonic_fair(mesh, free)?;
             let start = mesh.positions.clone();
             let before = min_free_angle_deg(mesh, free);
-            (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow)?;
+            (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, false)?;
             let after = min_free_angle_deg(mesh, free);
             if after < before.min(MIN_ANGLE_GUARD_DEG) - 1.0 {
                 // The free tangential motion degenerated triangles: redo it along normals.
                 mesh.positions = start;
-                let r = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?;
-                (steps, stopped) = (r.steps, r.stopped);
+                (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, true)?;
                 used = HoleFairing::WillmoreNormal;
                 note = Some(format!(
                     "the flow degenerated the patch's triangles to {after:.1}° (from \
@@ -226,8 +270,7 @@ pub fn fair_free_vertices(
         }
         HoleFairing::WillmoreNormal => {
             biharmonic_fair(mesh, free)?;
-            let r = super::willmore::cotan_willmore_flow(mesh, free, energy_vertices, flow)?;
-            (steps, stopped) = (r.steps, r.stopped);
+            (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, true)?;
         }
     }
     Ok(FairingOutcome {
@@ -262,12 +305,14 @@ fn min_free_angle_deg(mesh: &TriMesh, free: &[bool]) -> f64 {
 
 /// The crate's flow ([`crate::flow::fair`]) on the cotan Willmore energy of the energy
 /// vertices, every non-free vertex held, run to convergence (or to the deadline or an
-/// interrupt of `flow`); returns the steps taken and the early stop, if any.
+/// interrupt of `flow`), the free vertices moving along their normals only if
+/// `normal_only`; returns the steps taken and the early stop, if any.
 fn crate_flow_fair(
     mesh: &mut TriMesh,
     free: &[bool],
     energy_vertices: &[usize],
-    flow: &super::willmore::PatchFlowOptions,
+    flow: &PatchFlowOptions,
+    normal_only: bool,
 ) -> std::result::Result<(usize, Option<StopReason>), String> {
     use crate::energy::cotan_willmore::CotanWillmore;
     use crate::flow::{fair, Constraints, Extent, FairingOptions, NoObserver};
@@ -293,6 +338,7 @@ fn crate_flow_fair(
             .deadline
             .map(|d| d.saturating_duration_since(std::time::Instant::now())),
         interrupt: flow.interrupt.clone(),
+        normal_only,
         ..FairingOptions::default()
     };
     let (report, _) = fair(

@@ -2,6 +2,7 @@
 
 use super::fair_patch::{
     biharmonic_fair, cotan_willmore_energy, fair_free_vertices, HoleFairing, LocalSubmesh,
+    PatchFlowOptions,
 };
 use super::loops::{
     boundary_face_of_edge, pinched_boundary_vertices, pinched_error, select_loops,
@@ -11,7 +12,6 @@ use super::refine::{Patch, PatchMesh, RefineOptions};
 use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
-use super::willmore::PatchFlowOptions;
 use crate::flow::{Interrupt, StopReason};
 use crate::mesh::measures::triangle_angles;
 use crate::mesh::Topology;

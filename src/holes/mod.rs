@@ -33,8 +33,7 @@ pub mod fill;
 pub mod loops;
 pub mod refine;
 pub mod triangulate;
-pub mod willmore;
 
-pub use fair_patch::{FairingOutcome, HoleFairing};
+pub use fair_patch::{FairingOutcome, HoleFairing, PatchFlowOptions};
 pub use fill::{fill_holes, FillOptions, FillReport, HoleReport, HoleStatus};
 pub use loops::PinchedPolicy;
