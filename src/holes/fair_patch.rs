@@ -22,7 +22,6 @@
 
 use super::refine::Patch;
 use crate::flow::{Interrupt, StopReason};
-use std::time::Instant;
 use crate::mesh::Topology;
 use crate::operators::{cotan_stiffness, lumped_mass};
 use crate::{TriMesh, Vec3};
@@ -33,6 +32,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use std::collections::HashMap;
+use std::time::Instant;
 
 /// How a hole's patch is faired.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
