@@ -21,16 +21,11 @@
 //! depend on the free positions (the loop and the new vertices).
 
 use super::refine::Patch;
+use crate::flow::solver::SparseCholesky;
 use crate::flow::{Interrupt, StopReason};
 use crate::mesh::Topology;
-use crate::operators::{cotan_stiffness, lumped_mass};
+use crate::operators::{cotan_stiffness, lumped_mass, CsrMatrix};
 use crate::{TriMesh, Vec3};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
-};
-use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, Par, Side};
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -398,84 +393,29 @@ pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result
             }
         }
     }
-    let pattern: Vec<(usize, usize)> = lower.iter().map(|&(i, j, _)| (i, j)).collect();
-    let values: Vec<f64> = lower.iter().map(|t| t.2).collect();
-    let solver = SpdPattern::new(free_list.len(), &pattern)?;
-    let x = solver.solve(&values, &rhs)?;
+    // The lower triangle by rows is the upper triangle by columns (diagonal last), the
+    // layout of the flow's solver.
+    let nf = free_list.len();
+    let a = CsrMatrix::from_triplets(nf, nf, &lower);
+    let not_spd = |e: crate::Error| format!("the fairing system is not positive definite ({e})");
+    let mut solver =
+        SparseCholesky::new(nf, a.row_offsets, a.col_indices, false).map_err(not_spd)?;
+    solver.factorize(&a.values).map_err(not_spd)?;
+    let mut b = vec![0.0; 3 * nf];
+    for (i, r) in rhs.iter().enumerate() {
+        for c in 0..3 {
+            b[c * nf + i] = r[c];
+        }
+    }
+    solver.solve_in_place(&mut b, 3).map_err(not_spd)?;
+    let x: Vec<Vec3> = (0..nf)
+        .map(|i| Vec3::new(b[i], b[nf + i], b[2 * nf + i]))
+        .collect();
+    if !x.iter().all(|p| p.iter().all(|c| c.is_finite())) {
+        return Err("the fairing solve produced non-finite positions".into());
+    }
     for (fi, &v) in free_list.iter().enumerate() {
         mesh.positions[v] = x[fi];
     }
     Ok(())
-}
-
-/// A fixed sparsity pattern (lower triangle, duplicates allowed) with its symbolic
-/// Cholesky factorisation, computed once; each [`SpdPattern::solve`] refactorises
-/// numerically (serially: holes are already solved in parallel).
-pub struct SpdPattern {
-    n: usize,
-    symbolic: SymbolicSparseColMat<usize>,
-    argsort: faer::sparse::Argsort<usize>,
-    cholesky: SymbolicCholesky<usize>,
-}
-
-impl SpdPattern {
-    /// Analyse the pattern `(row, col)` with `row ≥ col` (lower triangle).
-    pub fn new(n: usize, lower: &[(usize, usize)]) -> std::result::Result<SpdPattern, String> {
-        let pairs: Vec<Pair<usize, usize>> = lower
-            .iter()
-            .map(|&(r, c)| Pair { row: r, col: c })
-            .collect();
-        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
-            .map_err(|e| format!("sparse pattern: {e:?}"))?;
-        let cholesky = factorize_symbolic_cholesky(
-            symbolic.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| format!("symbolic Cholesky: {e:?}"))?;
-        Ok(SpdPattern {
-            n,
-            symbolic,
-            argsort,
-            cholesky,
-        })
-    }
-
-    /// Solve `A x = b` for three right-hand sides, with `A`'s values given in the order of
-    /// the pattern passed to [`SpdPattern::new`].
-    pub fn solve(&self, values: &[f64], rhs: &[Vec3]) -> std::result::Result<Vec<Vec3>, String> {
-        let a = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
-            .map_err(|e| format!("sparse matrix: {e:?}"))?;
-        let mut factor = vec![0.0f64; self.cholesky.len_val()];
-        let par = Par::Seq;
-        let scratch = self
-            .cholesky
-            .factorize_numeric_llt_scratch::<f64>(par, Default::default())
-            .or(self.cholesky.solve_in_place_scratch::<f64>(3, par));
-        let mut buffer = MemBuffer::try_new(scratch).map_err(|_| "out of memory".to_string())?;
-        let stack = MemStack::new(&mut buffer);
-        let llt = self
-            .cholesky
-            .factorize_numeric_llt(
-                &mut factor,
-                a.as_ref(),
-                Side::Lower,
-                Default::default(),
-                par,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| format!("the fairing system is not positive definite ({e:?})"))?;
-        let mut b = Mat::<f64>::from_fn(self.n, 3, |i, c| rhs[i][c]);
-        llt.solve_in_place_with_conj(Conj::No, b.as_mut(), par, stack);
-        let out: Vec<Vec3> = (0..self.n)
-            .map(|i| Vec3::new(b[(i, 0)], b[(i, 1)], b[(i, 2)]))
-            .collect();
-        if out.iter().all(|p| p.iter().all(|c| c.is_finite())) {
-            Ok(out)
-        } else {
-            Err("the fairing solve produced non-finite positions".into())
-        }
-    }
 }
