@@ -110,6 +110,32 @@ pub fn face_corner_gradient(
     [g[0] + direct[0], g[1] + direct[1], g[2] + direct[2]]
 }
 
+/// Every face's corner gradients ([`face_corner_gradient`]) into `corner_grad`, in
+/// parallel, zero for a zero-area face; `adjoints(face)` gives the adjoints of Y at the
+/// face's corners and of its area.
+pub fn corner_gradients_into(
+    x: &[Vec3],
+    faces: &[[usize; 3]],
+    face_cot: &[[f64; 3]],
+    face_area: &[f64],
+    corner_grad: &mut [[Vec3; 3]],
+    adjoints: impl Fn(&[usize; 3]) -> ([Vec3; 3], f64) + Sync,
+) {
+    corner_grad
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(f, grad)| {
+            if face_area[f] == 0.0 {
+                *grad = [Vec3::zeros(); 3];
+                return;
+            }
+            let face = &faces[f];
+            let p = [x[face[0]], x[face[1]], x[face[2]]];
+            let (y_bar, area_bar) = adjoints(face);
+            *grad = face_corner_gradient(&p, &face_cot[f], y_bar, area_bar);
+        });
+}
+
 /// `Σ` of the corner gradients of vertex `i`'s corners (`star[offsets[i]..offsets[i + 1]]`,
 /// corner `c` = face `c / 3`, slot `c % 3`).
 #[inline]
@@ -319,23 +345,19 @@ impl CotanWillmore {
     /// Reverse pass after `forward(x, true)`: per-face corner gradients, then per-vertex
     /// gathers.
     fn backward(&mut self, x: &[Vec3], gradient: &mut [Vec3]) {
-        let faces = &self.faces;
-        let (face_cot, face_area, vertex) = (&self.face_cot, &self.face_area, &self.vertex);
-        self.corner_grad
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(f, grad)| {
-                if face_area[f] == 0.0 {
-                    *grad = [Vec3::zeros(); 3];
-                    return;
-                }
-                let face = &faces[f];
-                let p = [x[face[0]], x[face[1]], x[face[2]]];
+        let vertex = &self.vertex;
+        corner_gradients_into(
+            x,
+            &self.faces,
+            &self.face_cot,
+            &self.face_area,
+            &mut self.corner_grad,
+            |face| {
                 let t = [vertex[face[0]], vertex[face[1]], vertex[face[2]]];
                 let y_bar = [t[0].y_bar, t[1].y_bar, t[2].y_bar];
-                let area_bar = (t[0].mass_bar + t[1].mass_bar + t[2].mass_bar) / 3.0;
-                *grad = face_corner_gradient(&p, &face_cot[f], y_bar, area_bar);
-            });
+                (y_bar, (t[0].mass_bar + t[1].mass_bar + t[2].mass_bar) / 3.0)
+            },
+        );
         let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
             *g = gather_corners(offsets, star, corner_grad, i);

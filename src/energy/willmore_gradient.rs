@@ -49,7 +49,7 @@
 //! neighbourhoods (two for hp-sym: `V̄ = K Q̄` first) and O(faces) work; the measured cost
 //! of value and gradient is reported by `examples/energy_choice.rs`.
 
-use super::cotan_willmore::{face_corner_gradient, face_cotangents_and_areas, gather_corners};
+use super::cotan_willmore::{corner_gradients_into, face_cotangents_and_areas, gather_corners};
 use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::measures::mesh_size;
 use crate::mesh::{all_finite, topology::vertex_corners};
@@ -607,27 +607,20 @@ impl ConsistentWillmore {
         }
         // Per face: through Y = S X (cotangents, direct term) and the masses and area.
         let slot_of = grid.slot_of();
-        let faces = &self.faces;
-        let (face_cot, face_area, gathered) = (&self.face_cot, &self.face_area, &sl.gathered);
-        self.corner_grad
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(f, grad)| {
-                if face_area[f] == 0.0 {
-                    *grad = [Vec3::zeros(); 3];
-                    return;
-                }
-                let face = &faces[f];
-                let p = [x[face[0]], x[face[1]], x[face[2]]];
-                let t = [
-                    &gathered[slot_of[face[0]]],
-                    &gathered[slot_of[face[1]]],
-                    &gathered[slot_of[face[2]]],
-                ];
+        let gathered = &sl.gathered;
+        corner_gradients_into(
+            x,
+            &self.faces,
+            &self.face_cot,
+            &self.face_area,
+            &mut self.corner_grad,
+            |face| {
+                let t = face.map(|v| &gathered[slot_of[v]]);
                 let yb = |k: usize| Vec3::new(t[k][0], t[k][1], t[k][2]);
                 let a_bar = area_bar + (t[0][3] + t[1][3] + t[2][3]) / 3.0;
-                *grad = face_corner_gradient(&p, &face_cot[f], [yb(0), yb(1), yb(2)], a_bar);
-            });
+                ([yb(0), yb(1), yb(2)], a_bar)
+            },
+        );
         let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
             let mut s = gather_corners(offsets, star, corner_grad, i);
