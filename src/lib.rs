@@ -9,8 +9,11 @@
 //! * [`scenes`]: generators for test and example meshes (spheres, tori, noise, holes);
 //! * [`operators`], [`energy`], [`flow`], [`holes`]: the Laplace–Beltrami operators of
 //!   Hildebrandt & Polthier (2011), the Willmore energies and their gradients, the implicit
-//!   Willmore flow, and the hole-filling pipeline.
+//!   Willmore flow, and the hole-filling pipeline;
+//! * [`denoise`]: the default fairing of a scan: a noise gauge from the two Laplacians,
+//!   bilateral normal filtering and a vertex update.
 
+pub mod denoise;
 pub mod energy;
 pub mod error;
 pub mod flow;

@@ -77,6 +77,8 @@ const NULLABLE: &[&str] = &[
     "output",
     "max_flow_time",
     "smoothing_length",
+    // Fairing: the denoiser's plan, null when the flow ran.
+    "denoise",
     "reason",
     "fairing_note",
     // Fill: null unless a time limit or an interrupt cut the filling short.
@@ -183,29 +185,41 @@ fn run(dir: &Path, what: &str, args: &[&str], output: Option<&Path>) -> Run {
     run
 }
 
-/// The four runs of a case.
+/// The runs of a case.
 struct Runs {
     info: Run,
     info_text: Run,
     energy: Run,
+    /// The Willmore flow (`--smoothing-length 1.5`, the flow of the earlier default).
     flow: Run,
+    /// The default command (the denoiser).
+    denoise: Run,
     fill: Run,
 }
 
-/// Write `mesh` to `dir/NAME.obj` and run it the four ways (info as text and JSON).
+/// Write `mesh` to `dir/NAME.obj` and run it every way (info as text and JSON, energy, the
+/// flow, the default denoiser, hole filling).
 fn four_ways(dir: &Path, name: &str, mesh: &TriMesh) -> (PathBuf, Runs) {
     let input = dir.join(format!("{name}.obj"));
     fair::io::write_mesh(&input, mesh).unwrap();
     let m = input.file_name().unwrap().to_str().unwrap().to_string();
     let faired = dir.join(format!("{name}-faired.obj"));
     let filled = dir.join(format!("{name}-filled.obj"));
+    let denoised = dir.join(format!("{name}-denoised.obj"));
     let f = faired.file_name().unwrap().to_str().unwrap().to_string();
     let g = filled.file_name().unwrap().to_str().unwrap().to_string();
+    let d = denoised.file_name().unwrap().to_str().unwrap().to_string();
     let runs = Runs {
         info: run(dir, name, &["info", &m, "--json"], None),
         info_text: run(dir, name, &["info", &m], None),
         energy: run(dir, name, &["energy", &m, "--json"], None),
-        flow: run(dir, name, &[&m, "-o", &f, "--json"], Some(&faired)),
+        flow: run(
+            dir,
+            name,
+            &[&m, "-o", &f, "--json", "--smoothing-length", "1.5"],
+            Some(&faired),
+        ),
+        denoise: run(dir, name, &[&m, "-o", &d, "--json"], Some(&denoised)),
         fill: run(
             dir,
             name,
@@ -602,7 +616,11 @@ fn scale_case(name: &str, s: f64) {
     // unit run only by the rounding of s (not a power of two): measured 3e-16 of the
     // radius. 1e-9 allows for that amplified through the solves, and catches any absolute
     // threshold (which would stop, skip or change a step: differences of 1e-3 or more).
-    for (u, v, what) in [(&unit.flow, &r.flow, "flow"), (&unit.fill, &r.fill, "fill")] {
+    for (u, v, what) in [
+        (&unit.flow, &r.flow, "flow"),
+        (&unit.denoise, &r.denoise, "denoise"),
+        (&unit.fill, &r.fill, "fill"),
+    ] {
         assert!(u.ok() && v.ok(), "{what}");
         let (mu, mv) = (u.output.as_ref().unwrap(), v.output.as_ref().unwrap());
         assert_eq!(mu.faces, mv.faces, "{what}: faces");
@@ -693,7 +711,14 @@ fn duplicated_vertices() {
     let f = run(
         dir.path(),
         "soup",
-        &["welded.obj", "-o", "welded-faired.obj", "--json"],
+        &[
+            "welded.obj",
+            "-o",
+            "welded-faired.obj",
+            "--json",
+            "--smoothing-length",
+            "1.5",
+        ],
         Some(&faired),
     );
     let j = f.json.unwrap();
@@ -792,7 +817,14 @@ fn flipped_faces() {
     let faired = run(
         dir.path(),
         "flipped",
-        &["repaired.obj", "-o", "repaired-faired.obj", "--json"],
+        &[
+            "repaired.obj",
+            "-o",
+            "repaired-faired.obj",
+            "--json",
+            "--smoothing-length",
+            "1.5",
+        ],
         Some(&dir.path().join("repaired-faired.obj")),
     );
     assert!(same_positions(

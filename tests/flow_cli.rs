@@ -24,6 +24,12 @@ fn s(p: &Path) -> &str {
 
 #[test]
 fn log_plot_and_json_follow_their_contracts() {
+    // The default (the denoiser) and the Willmore flow write the same files and keys.
+    check_log_plot_and_json(&[], "converged", "denoise");
+    check_log_plot_and_json(&["--smoothing-length", "1.5"], "flow_time", "implicit");
+}
+
+fn check_log_plot_and_json(extra: &[&str], stop_reason: &str, method: &str) {
     let dir = tempfile::tempdir().unwrap();
     let input = scene("noisy-sphere-4.obj");
     let (out, log, plot) = (
@@ -31,7 +37,7 @@ fn log_plot_and_json_follow_their_contracts() {
         dir.path().join("log.csv"),
         dir.path().join("energy.svg"),
     );
-    let o = fair(&[
+    let mut args = vec![
         s(&input),
         "-o",
         s(&out),
@@ -40,7 +46,9 @@ fn log_plot_and_json_follow_their_contracts() {
         "--plot",
         s(&plot),
         "--json",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = fair(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_slice(&o.stdout).expect("stdout is one JSON object");
@@ -58,7 +66,8 @@ fn log_plot_and_json_follow_their_contracts() {
         assert!(json.get(key).is_some(), "JSON lacks {key}: {json}");
     }
     assert!(json["final_energy"].as_f64().unwrap() < json["initial_energy"].as_f64().unwrap());
-    assert_eq!(json["stop_reason"], "flow_time");
+    assert_eq!(json["stop_reason"], stop_reason);
+    assert_eq!(json["method"], method);
     // The monitored figure is the consistent W_h by default, with its radius reported.
     assert_eq!(json["laplacian"], "hp");
     assert!(json["radius"].as_f64().unwrap() > 0.0);

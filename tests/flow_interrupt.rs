@@ -322,7 +322,7 @@ fn time_limits_beyond_any_run_are_no_limit_and_bad_ones_are_refused() {
             .arg(&input)
             .arg("-o")
             .arg(&output)
-            .args(["--json", "--time-limit", limit])
+            .args(["--json", "--smoothing-length", "1.5", "--time-limit", limit])
             .output()
             .unwrap()
     };

@@ -16,6 +16,8 @@ pub enum StepKind {
     Implicit,
     /// An iteration of L-BFGS.
     Lbfgs,
+    /// An iteration of the denoiser (normal filter + vertex update, [`crate::denoise`]).
+    Denoise,
 }
 
 /// One row of the energy monitor.

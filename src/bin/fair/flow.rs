@@ -1,12 +1,15 @@
-//! `fair IN -o OUT`: fair a mesh with the implicit Willmore flow (or L-BFGS), keeping its
-//! vertex order and faces, with an energy monitor (`--log`, `--plot`, `--json`) and a
-//! progress bar on stderr.
+//! `fair IN -o OUT`: fair a mesh, keeping its vertex order and faces, with an energy
+//! monitor (`--log`, `--plot`, `--json`) and a progress bar on stderr. Without options it
+//! denoises ([`fair::denoise`]: as much smoothing as the measured noise asks for); the
+//! Willmore flow options (`--smoothing-length`, `--converge`, `--fix`, `--region`,
+//! `--energy`, `--method`, `--no-linear-step`) run the implicit Willmore flow (or L-BFGS).
 
 use super::common::{check_output, load, print_json, warn_sliver_radius};
 use super::fill::{run_fill, FillArgs, FillRun};
 use super::radius_args::RadiusArgs;
 use super::signals;
 use clap::{Args, ValueEnum};
+use fair::denoise::{denoise, DenoiseOptions, DenoisePlan};
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::WillmoreOptions;
 use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
@@ -85,10 +88,12 @@ pub enum MethodArg {
 
 /// Arguments of the default command, `fair IN -o OUT`.
 ///
-/// Without held vertices (a closed mesh, or an open mesh whose only held vertices are its
-/// boundary) the default is a bounded amount of fairing: a linear bi-Laplacian step and the
-/// Willmore flow, each for time (L·ē)⁴ with L = --smoothing-length mean edge lengths. With
-/// --fix or --region the default runs to convergence.
+/// Without options it denoises: the noise is measured (the cotan against the consistent
+/// mean curvature) and removed by a Taubin-guided bilateral normal filter and a vertex
+/// update; a clean mesh is left as it is. The Willmore flow runs instead when one of its
+/// options is given: --smoothing-length L (a linear bi-Laplacian step and the flow, each
+/// for time (L·ē)⁴), --converge, --fix or --region (to convergence), --energy, --method or
+/// --no-linear-step.
 #[derive(Args, Debug)]
 pub struct FairArgs {
     /// Input mesh (.obj .ply .off .stl .gltf .glb).
@@ -119,18 +124,19 @@ pub struct FairArgs {
     /// quits at once without saving. With --fill-holes: the holes filled so far.
     #[arg(long)]
     pub save_on_interrupt: bool,
-    /// The energy the flow minimises.
-    #[arg(long, value_enum, default_value_t = EnergyKind::Cotan)]
-    pub energy: EnergyKind,
+    /// The energy the flow minimises (cotan when not given; giving it runs the flow).
+    #[arg(long, value_enum)]
+    pub energy: Option<EnergyKind>,
     /// Operator of the monitored willmore_energy (W_h); its radius is fixed on the input and
     /// then follows the surface's size (r ∝ √area), so the figure stays scale invariant.
     #[arg(long, value_enum, default_value_t = LaplacianKind::Hp)]
     pub laplacian: LaplacianKind,
     #[command(flatten)]
     pub radius: RadiusArgs,
-    /// Bounded fairing: smoothing length L in mean edge lengths (flow time (L·ē)⁴ for the
-    /// linear step and again for the flow) [default: 1.5 unless --fix/--region is given, in
-    /// which case the flow runs to convergence].
+    /// Run the Willmore flow for a bounded time instead of denoising: smoothing length L in
+    /// mean edge lengths (flow time (L·ē)⁴ for the linear step and again for the flow; 1.5
+    /// was the default before the denoiser). With --fix/--region and no L the flow runs to
+    /// convergence.
     #[arg(long, value_name = "L", conflicts_with = "converge")]
     pub smoothing_length: Option<f64>,
     /// Run to convergence even without held vertices (a closed genus-0 mesh then tends to
@@ -140,9 +146,9 @@ pub struct FairArgs {
     /// Skip the linear bi-Laplacian step that starts the flow.
     #[arg(long)]
     pub no_linear_step: bool,
-    /// The minimiser.
-    #[arg(long, value_enum, default_value_t = MethodArg::Implicit)]
-    pub method: MethodArg,
+    /// The flow's minimiser (implicit when not given; giving it runs the flow).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
     /// File of vertex indices to hold (one 0-based index per line, # comments).
     #[arg(long, value_name = "FILE")]
     pub fix: Option<PathBuf>,
@@ -170,6 +176,25 @@ pub struct FairArgs {
     /// Hole filling (`--fill-holes` fills holes instead of fairing the whole mesh).
     #[command(flatten)]
     pub fill: FillArgs,
+}
+
+impl FairArgs {
+    /// The flow energy (cotan unless --energy is given).
+    fn energy_kind(&self) -> FlowEnergyKind {
+        FlowEnergyKind::from(self.energy.unwrap_or(EnergyKind::Cotan))
+    }
+
+    /// True when an option of the Willmore flow is given: the flow runs instead of the
+    /// denoiser.
+    pub fn runs_flow(&self) -> bool {
+        self.smoothing_length.is_some()
+            || self.converge
+            || self.fix.is_some()
+            || self.region.is_some()
+            || self.energy.is_some()
+            || self.method.is_some()
+            || self.no_linear_step
+    }
 }
 
 /// What the flow has done so far, shared with the main thread: every record (for the log
@@ -221,6 +246,8 @@ struct FlowSetup {
     input: PathBuf,
     mean_edge: f64,
     quiet: bool,
+    /// Denoise ([`fair::denoise`]) instead of running the flow.
+    denoise: bool,
 }
 
 /// A flow that ran to its end (whatever stopped it).
@@ -235,6 +262,8 @@ struct FlowDetails {
     /// Vertices whose terms enter the minimised energy.
     vertices_used: usize,
     monitor: MonitorInfo,
+    /// The denoiser's plan, when it ran instead of the flow.
+    denoise: Option<DenoisePlan>,
 }
 
 /// Build the energies and run the fairing (on the flow thread). The wall-clock limit of the
@@ -290,21 +319,43 @@ fn run_flow(
         });
     }
     options.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()));
-    let (report, _) = run_fairing(
-        &mut mesh,
-        &topology,
-        &constraints,
-        energy.as_mut(),
-        &options,
-        Some(&mut monitor as &mut dyn MonitorEnergy),
-        &mut observer,
-    )?;
+    let monitor = Some(&mut monitor as &mut dyn MonitorEnergy);
+    let (report, denoise_plan) = if setup.denoise {
+        let denoise_options = DenoiseOptions {
+            time_limit: options.time_limit,
+            interrupt: options.interrupt.clone(),
+            ..DenoiseOptions::default()
+        };
+        let plan = fair::denoise::plan(&mesh, &topology, &denoise_options)?;
+        let report = denoise(
+            &mut mesh,
+            &topology,
+            constraints.held(),
+            energy.as_mut(),
+            &plan,
+            monitor,
+            &mut observer,
+        )?;
+        (report, Some(plan))
+    } else {
+        let (report, _) = run_fairing(
+            &mut mesh,
+            &topology,
+            &constraints,
+            energy.as_mut(),
+            &options,
+            monitor,
+            &mut observer,
+        )?;
+        (report, None)
+    };
     Ok(FlowDone {
         mesh,
         report,
         details: FlowDetails {
             vertices_used,
             monitor: monitor_info,
+            denoise: denoise_plan,
         },
     })
 }
@@ -461,7 +512,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         }
     }
     let radius_rule = args.radius.rule()?;
-    let flow_energy_kind = FlowEnergyKind::from(args.energy);
+    let flow_energy_kind = args.energy_kind();
     if flow_energy_kind != FlowEnergyKind::Cotan
         && !matches!(args.laplacian, LaplacianKind::Hp | LaplacianKind::HpSym)
     {
@@ -512,8 +563,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
         interrupt: Some(interrupt.clone()),
         normal_only: false,
         method: match args.method {
-            MethodArg::Implicit => Method::Implicit,
-            MethodArg::Lbfgs => Method::Lbfgs,
+            Some(MethodArg::Lbfgs) => Method::Lbfgs,
+            _ => Method::Implicit,
         },
         parallel_factorization: false,
     };
@@ -552,7 +603,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
     let held = n - constraints.num_free();
     let boundary_vertices = constraints.boundary;
     let setup = FlowSetup {
-        energy: FlowEnergyKind::from(args.energy),
+        energy: args.energy_kind(),
         laplacian: args.laplacian.into(),
         radius_rule,
         default_radius: args.radius == RadiusArgs::default(),
@@ -560,6 +611,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         input: input.to_path_buf(),
         mean_edge: plan.mean_edge_length,
         quiet: args.quiet,
+        denoise: !args.runs_flow(),
     };
     let graceful = args.save_on_interrupt.then(signals::graceful);
     let outcome = supervise(deadline, &interrupt, move || {
@@ -621,7 +673,12 @@ pub fn run(args: &FairArgs) -> Result<()> {
             details.as_ref(),
         ));
     } else if !args.quiet {
-        print_summary(output, &report, &plan);
+        print_summary(
+            output,
+            &report,
+            &plan,
+            details.as_ref().and_then(|d| d.denoise.as_ref()),
+        );
     }
     if interrupted {
         return Err(Error::Interrupted(format!(
@@ -666,6 +723,13 @@ fn summary_json(
     let laplacian: OperatorKind = args.laplacian.into();
     let finite = |x: f64| x.is_finite().then_some(x);
     let monitor = details.map(|d| &d.monitor);
+    let denoised = !args.runs_flow();
+    let bounded_flow = plan.bounded && !denoised;
+    let method = match (denoised, plan.method) {
+        (true, _) => "denoise",
+        (false, Method::Implicit) => "implicit",
+        (false, Method::Lbfgs) => "lbfgs",
+    };
     json!({
         "initial_energy": finite(report.initial_energy),
         "final_energy": finite(report.final_energy),
@@ -676,17 +740,18 @@ fn summary_json(
         "rejected_steps": report.rejected_steps,
         "seconds": report.seconds,
         "stop_reason": report.stop_reason.as_str(),
-        "energy": FlowEnergyKind::from(args.energy).name(),
+        "energy": args.energy_kind().name(),
         "laplacian": laplacian.name(),
         "radius": if laplacian.uses_hats() { monitor.and_then(|m| m.radius) } else { None },
         "radius_rule": args.radius.describe(),
         "willmore_vertices_used": monitor.map(|m| m.vertices_used),
         "willmore_vertices_left_out": monitor.map(|m| m.vertices_left_out),
-        "method": match plan.method { Method::Implicit => "implicit", Method::Lbfgs => "lbfgs" },
-        "bounded": plan.bounded,
+        "method": method,
+        "bounded": plan.bounded || denoised,
         "flow_time": report.flow_time,
-        "max_flow_time": if plan.flow.max_flow_time.is_finite() { Some(plan.flow.max_flow_time) } else { None },
-        "smoothing_length": if plan.bounded { Some(args.smoothing_length.unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH)) } else { None },
+        "max_flow_time": if bounded_flow && plan.flow.max_flow_time.is_finite() { Some(plan.flow.max_flow_time) } else { None },
+        "smoothing_length": if bounded_flow { Some(args.smoothing_length.unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH)) } else { None },
+        "denoise": details.and_then(|d| d.denoise.as_ref()),
         "mean_edge_length": plan.mean_edge_length,
         "free_vertices": report.free_vertices,
         "held_vertices": report.held_vertices,
@@ -699,11 +764,29 @@ fn summary_json(
     })
 }
 
-fn print_summary(output: &Path, report: &FlowReport, plan: &FairingPlan) {
+fn print_summary(
+    output: &Path,
+    report: &FlowReport,
+    plan: &FairingPlan,
+    denoised: Option<&DenoisePlan>,
+) {
     outln!("output                {}", output.display());
     outln!(
         "mode                  {}",
-        if plan.bounded {
+        if let Some(d) = denoised {
+            format!(
+                "denoising, noise gauge {:.3} mean edges: {}",
+                d.noise_gauge,
+                if d.iterations == 0 {
+                    "clean, left as it is".to_string()
+                } else {
+                    format!(
+                        "guide {} Taubin pairs, {} normal pass(es) at σr {:.2}, {} vertex passes",
+                        d.guide_passes, d.normal_passes, d.sigma_r, d.vertex_passes
+                    )
+                }
+            )
+        } else if plan.bounded {
             format!(
                 "bounded fairing, flow time {:.3e} (mean edge {:.3e})",
                 plan.flow.max_flow_time, plan.mean_edge_length

@@ -1,0 +1,403 @@
+//! Feature-preserving denoising: the default of `fair IN -o OUT`.
+//!
+//! Willmore flow and the linear bi-Laplacian step remove noise by lowering curvature
+//! everywhere, real features included; on scans they move the surface farther from the
+//! truth than the noise did (see `docs/fairing.md`). The default therefore separates
+//! the two: it measures the noise, then removes that much and no more.
+//!
+//! 1. [`noise::noise_gauge`]: the noise level from the difference of the cotan and the
+//!    consistent (Hildebrandt–Polthier) mean curvature vectors.
+//! 2. [`plan_denoising`]: iterations and filter widths from the gauge (none on a clean
+//!    mesh).
+//! 3. Each iteration smooths a guide mesh ([`taubin`], Taubin 1995), filters the guide's
+//!    face normals bilaterally ([`normals`], Zheng et al. 2011) and moves the vertices of
+//!    the *input* to fit them ([`vertex_update`], Sun et al. 2007): the guide's low-pass
+//!    normals, sharpened at creases by the range weights, with the positions of the data
+//!    (the guide's own positions shrink and are not kept).
+//!
+//! An iteration is kept only if it lowers the flow energy (the cotan Willmore energy by
+//! default), so the energy reported at every step decreases, as in the flow; held
+//! vertices (the boundary, unreferenced vertices) never move.
+
+pub mod noise;
+pub mod normals;
+pub mod taubin;
+pub mod vertex_update;
+
+use crate::flow::energy::{FlowEnergy, MonitorEnergy};
+use crate::flow::interrupt::Interrupt;
+use crate::flow::monitor::{FlowObserver, StepKind, StepRecord};
+use crate::flow::report::{FlowReport, PhaseTimings, StopReason};
+use crate::mesh::measures::mean_edge_length;
+use crate::mesh::Topology;
+use crate::{Error, Result, TriMesh, Vec3};
+use normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings};
+use serde::Serialize;
+use std::time::{Duration, Instant};
+use taubin::taubin_smooth;
+use vertex_update::update_vertices;
+
+/// What the user can set; everything else follows from the noise gauge.
+#[derive(Clone, Debug, Default)]
+pub struct DenoiseOptions {
+    /// The noise gauge in mean edge lengths, instead of measuring it.
+    pub noise: Option<f64>,
+    /// Number of iterations (filter + vertex update), instead of the schedule's.
+    pub iterations: Option<usize>,
+    /// Range width σ_r of the normal filter, instead of the schedule's.
+    pub sigma_r: Option<f64>,
+    /// Taubin pairs of the guide, instead of the schedule's.
+    pub guide_passes: Option<usize>,
+    /// Bilateral passes per iteration, instead of the schedule's.
+    pub normal_passes: Option<usize>,
+    /// Vertex-update passes per iteration, instead of the schedule's.
+    pub vertex_passes: Option<usize>,
+    /// Wall-clock limit, checked between iterations.
+    pub time_limit: Option<Duration>,
+    /// A stop request from another thread.
+    pub interrupt: Option<Interrupt>,
+}
+
+/// The parameters of one denoising run.
+#[derive(Clone, Debug, Serialize)]
+pub struct DenoisePlan {
+    /// The noise gauge, in mean edge lengths (measured or given).
+    pub noise_gauge: f64,
+    /// Iterations of guide + normal filter + vertex update (0: the mesh is left as it is).
+    pub iterations: usize,
+    /// Taubin λ|μ pairs of the guide of the first iteration.
+    pub guide_passes: usize,
+    /// Bilateral passes over the normals per iteration.
+    pub normal_passes: usize,
+    /// Range width σ_r of the normal filter (a distance between unit normals).
+    pub sigma_r: f64,
+    /// Vertex-update passes per iteration.
+    pub vertex_passes: usize,
+    /// Mean edge length ē of the input.
+    pub mean_edge_length: f64,
+    /// Wall-clock limit, checked between iterations.
+    #[serde(skip)]
+    pub time_limit: Option<Duration>,
+    /// A stop request from another thread.
+    #[serde(skip)]
+    pub interrupt: Option<Interrupt>,
+}
+
+/// Below this gauge (in ē) the mesh is taken as clean and left as it is: the clean
+/// benchmark meshes read 0.001–0.02, the armadillo scan 0.040 (its own fine detail); ±0.1 ē
+/// of noise along the normals reads about 0.05, ±0.3 ē 0.10–0.12.
+pub const CLEAN_GAUGE: f64 = 0.045;
+/// The gauge of light noise (±0.3 ē along the normals).
+pub const LIGHT_GAUGE: f64 = 0.11;
+/// The gauge of heavy noise (±1 ē along the normals).
+pub const HEAVY_GAUGE: f64 = 0.17;
+
+/// The schedule: from the noise gauge `g` (in ē) to the filter settings, piecewise linear
+/// between the settings measured best on the benchmark (`docs/fairing.md`):
+///
+/// | gauge | Taubin pairs | normal passes | σ_r | vertex passes |
+/// |---|---|---|---|---|
+/// | < [`CLEAN_GAUGE`] | – (left as it is) | | | |
+/// | [`CLEAN_GAUGE`] | 3 | 1 | 0.3 | 3 |
+/// | [`LIGHT_GAUGE`] | 10 | 1 | 0.3 | 10 |
+/// | ≥ [`HEAVY_GAUGE`] | 30 | 2 | 0.5 | 30 |
+pub fn plan_denoising(noise_gauge: f64, mean_edge: f64, options: &DenoiseOptions) -> DenoisePlan {
+    let g = noise_gauge.max(0.0);
+    let ramp = |lo: f64, hi: f64| ((g - lo) / (hi - lo)).clamp(0.0, 1.0);
+    let (light, heavy) = (
+        ramp(CLEAN_GAUGE, LIGHT_GAUGE),
+        ramp(LIGHT_GAUGE, HEAVY_GAUGE),
+    );
+    // Passes: 3 → 10 up to light noise, 10 → 30 up to heavy noise.
+    let passes = (3.0 + 7.0 * light + 20.0 * heavy).round() as usize;
+    DenoisePlan {
+        noise_gauge: g,
+        iterations: options.iterations.unwrap_or(usize::from(g >= CLEAN_GAUGE)),
+        guide_passes: options.guide_passes.unwrap_or(passes),
+        normal_passes: options
+            .normal_passes
+            .unwrap_or((1.0 + heavy).round() as usize),
+        sigma_r: options.sigma_r.unwrap_or(0.3 + 0.2 * heavy),
+        vertex_passes: options.vertex_passes.unwrap_or(passes),
+        mean_edge_length: mean_edge,
+        time_limit: options.time_limit,
+        interrupt: options.interrupt.clone(),
+    }
+}
+
+/// Measure the noise of `mesh` and plan the run ([`noise::noise_gauge`], [`plan_denoising`]).
+pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Result<DenoisePlan> {
+    check_options(options)?;
+    let edge = mean_edge_length(mesh, topology);
+    if !(edge.is_finite() && edge > 0.0) {
+        return Err(Error::BadInput(
+            "denoising needs a mesh with edges of positive length".into(),
+        ));
+    }
+    let gauge = match options.noise {
+        Some(g) => g,
+        None => noise::noise_gauge(mesh, edge)?,
+    };
+    Ok(plan_denoising(gauge, edge, options))
+}
+
+fn check_options(options: &DenoiseOptions) -> Result<()> {
+    if let Some(g) = options.noise {
+        if !(g.is_finite() && g >= 0.0) {
+            return Err(Error::BadInput(format!(
+                "the noise level must be non-negative (got {g})"
+            )));
+        }
+    }
+    if let Some(s) = options.sigma_r {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(Error::BadInput(format!(
+                "the normal filter's range width must be positive (got {s})"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Scratch buffers of one run, allocated once.
+struct Buffers {
+    rings: FaceRings,
+    geometry: FaceGeometry,
+    guide: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    scratch: Vec<Vec3>,
+    next: Vec<Vec3>,
+}
+
+/// Denoise `mesh` in place as planned by [`plan`] (which also carries the time limit and
+/// the interrupt): `held` vertices (and vertices without
+/// faces) keep their positions bitwise. Every iteration is reported to `observer` as a
+/// [`StepKind::Denoise`] record with the flow `energy` and the `monitor`ed energy; an
+/// iteration that does not lower `energy` is rejected and ends the run.
+pub fn denoise(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+    held: &[bool],
+    energy: &mut dyn FlowEnergy,
+    plan: &DenoisePlan,
+    mut monitor: Option<&mut dyn MonitorEnergy>,
+    observer: &mut dyn FlowObserver,
+) -> Result<FlowReport> {
+    let n = mesh.num_vertices();
+    if held.len() != n || energy.num_vertices() != n {
+        return Err(Error::BadInput(format!(
+            "denoise: {} held flags and an energy for {} vertices, mesh has {n}",
+            held.len(),
+            energy.num_vertices()
+        )));
+    }
+    let start = Instant::now();
+    let mut timings = PhaseTimings::default();
+    let free = held.iter().filter(|&&h| !h).count();
+    let mut x = mesh.positions.clone();
+    let mut e = timed(&mut timings.energy_and_gradient, || energy.value(&x));
+    if !e.is_finite() {
+        return Err(Error::Compute(format!(
+            "denoise: the {} energy of the input is not finite ({e})",
+            energy.name()
+        )));
+    }
+    let mut monitor_value = |x: &[Vec3], t: &mut PhaseTimings| {
+        monitor
+            .as_mut()
+            .map(|m| timed(&mut t.monitor, || m.value(x)))
+    };
+    let mut w = monitor_value(&x, &mut timings);
+    let (e0, w0) = (e, w);
+    let mut record = StepRecord {
+        step: 0,
+        kind: StepKind::Initial,
+        tau: 0.0,
+        step_size: 0.0,
+        energy: e,
+        willmore_energy: w,
+        grad_norm: 0.0,
+        max_displacement: 0.0,
+        accepted: true,
+        seconds: start.elapsed().as_secs_f64(),
+        flow_time: 0.0,
+    };
+    observer.accepted_positions(&x);
+    let mut stop = observer
+        .observe(&record)
+        .is_break()
+        .then_some(StopReason::Observer);
+    if free == 0 || plan.iterations == 0 {
+        stop = stop.or(Some(StopReason::NothingToDo));
+    }
+    let mut buffers = Buffers {
+        rings: FaceRings::new(&mesh.faces, &topology.vertex_faces),
+        geometry: FaceGeometry::default(),
+        guide: Vec::new(),
+        normals: Vec::new(),
+        scratch: Vec::new(),
+        next: Vec::new(),
+    };
+    let (mut steps, mut accepted) = (0usize, 0usize);
+    let mut trial = x.clone();
+    while stop.is_none() {
+        if let Some(reason) = halt(plan, &start) {
+            stop = Some(reason);
+            break;
+        }
+        if steps == plan.iterations {
+            stop = Some(StopReason::Converged);
+            break;
+        }
+        steps += 1;
+        trial.copy_from_slice(&x);
+        timed(&mut timings.assembly, || {
+            iterate(
+                &mut trial,
+                steps == 1,
+                &mesh.faces,
+                topology,
+                held,
+                plan,
+                &mut buffers,
+            )
+        });
+        let e_trial = timed(&mut timings.energy_and_gradient, || energy.value(&trial));
+        let ok = e_trial.is_finite() && e_trial < e;
+        record.step = steps;
+        record.kind = StepKind::Denoise;
+        record.accepted = ok;
+        if ok {
+            record.max_displacement = max_displacement(&x, &trial);
+            std::mem::swap(&mut x, &mut trial);
+            e = e_trial;
+            w = monitor_value(&x, &mut timings);
+            accepted += 1;
+            record.energy = e;
+            record.willmore_energy = w;
+            observer.accepted_positions(&x);
+        } else {
+            record.max_displacement = 0.0;
+            stop = Some(StopReason::Converged);
+        }
+        record.seconds = start.elapsed().as_secs_f64();
+        if observer.observe(&record).is_break() {
+            stop = stop.or(Some(StopReason::Observer));
+        }
+    }
+    mesh.positions.copy_from_slice(&x);
+    Ok(FlowReport {
+        initial_energy: e0,
+        final_energy: e,
+        initial_willmore_energy: w0,
+        final_willmore_energy: w,
+        steps,
+        accepted_steps: accepted,
+        rejected_steps: steps - accepted,
+        seconds: start.elapsed().as_secs_f64(),
+        stop_reason: stop.unwrap_or(StopReason::Converged),
+        flow_time: 0.0,
+        free_vertices: free,
+        held_vertices: n - free,
+        symbolic_factorizations: 0,
+        numeric_factorizations: 0,
+        timings,
+    })
+}
+
+/// One iteration on `x`: smooth a guide (Taubin, first iteration only; later ones start
+/// from the previous result), filter the guide's face normals, then fit the vertices of `x`
+/// to them.
+#[allow(clippy::too_many_arguments)]
+fn iterate(
+    x: &mut Vec<Vec3>,
+    first: bool,
+    faces: &[[usize; 3]],
+    topology: &Topology,
+    held: &[bool],
+    plan: &DenoisePlan,
+    b: &mut Buffers,
+) {
+    b.guide.clone_from(x);
+    if first {
+        taubin_smooth(
+            &mut b.guide,
+            &topology.vertex_neighbours,
+            held,
+            plan.guide_passes,
+            &mut b.next,
+        );
+    }
+    b.geometry.update(&b.guide, faces);
+    b.normals.clone_from(&b.geometry.normals);
+    let sigma_s = mean_ring_distance(&b.rings, &b.geometry.centroids);
+    if sigma_s > 0.0 {
+        bilateral_filter(
+            &b.rings,
+            &b.geometry,
+            sigma_s,
+            plan.sigma_r,
+            plan.normal_passes,
+            &mut b.normals,
+            &mut b.scratch,
+        );
+    }
+    update_vertices(
+        x,
+        faces,
+        &topology.vertex_faces,
+        &b.normals,
+        held,
+        plan.vertex_passes,
+        &mut b.geometry,
+        &mut b.next,
+    );
+}
+
+fn halt(plan: &DenoisePlan, start: &Instant) -> Option<StopReason> {
+    if plan.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
+        Some(StopReason::Interrupted)
+    } else if plan.time_limit.is_some_and(|l| start.elapsed() >= l) {
+        Some(StopReason::TimeLimit)
+    } else {
+        None
+    }
+}
+
+fn max_displacement(a: &[Vec3], b: &[Vec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
+
+fn timed<T>(acc: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let r = f();
+    *acc += t.elapsed().as_secs_f64();
+    r
+}
+
+/// Denoise `mesh` with the defaults of `fair IN -o OUT`: boundary and unreferenced vertices
+/// held, the cotan Willmore energy as the flow energy, no monitor. Non-manifold meshes are
+/// refused.
+pub fn denoise_mesh(
+    mesh: &mut TriMesh,
+    options: &DenoiseOptions,
+) -> Result<(FlowReport, DenoisePlan)> {
+    let topology = Topology::build(mesh);
+    topology.require_manifold("denoising")?;
+    let constraints = crate::flow::Constraints::new(mesh, &topology);
+    let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
+    let plan = plan(mesh, &topology, options)?;
+    let report = denoise(
+        mesh,
+        &topology,
+        constraints.held(),
+        &mut energy,
+        &plan,
+        None,
+        &mut crate::flow::NoObserver,
+    )?;
+    Ok((report, plan))
+}

@@ -1,0 +1,160 @@
+//! Bilateral filtering of face normals (Zheng, Fu, Au and Tai 2011, "Bilateral normal
+//! filtering for mesh denoising"), the first half of each denoising iteration.
+//!
+//! Each face normal is replaced by the normalised weighted mean of the normals of the faces
+//! that share a vertex with it:
+//!
+//! `n_f ← normalise( Σ_g A_g · W_s(|c_f − c_g|) · W_r(|n_f − n_g|) · n_g )`,
+//!
+//! with face areas `A_g`, centroids `c_g`, `W_s(d) = exp(−d²/2σ_s²)` (σ_s the mean distance
+//! between the centroids of neighbouring faces) and `W_r(d) = exp(−d²/2σ_r²)`. The range
+//! weight keeps creases: a face across a sharp edge has a normal far from `n_f` and hardly
+//! contributes.
+
+use crate::mesh::topology::Adjacency;
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// The faces sharing at least one vertex with each face (itself included), as compressed
+/// rows. Depends on the connectivity only, so it is built once per denoising run.
+#[derive(Clone, Debug)]
+pub struct FaceRings {
+    offsets: Vec<usize>,
+    faces: Vec<u32>,
+}
+
+impl FaceRings {
+    /// Build the rings from `vertex_faces`, the faces around each vertex
+    /// ([`crate::mesh::Topology::vertex_faces`]).
+    pub fn new(faces: &[[usize; 3]], vertex_faces: &Adjacency) -> Self {
+        let rows: Vec<Vec<u32>> = faces
+            .par_iter()
+            .map(|face| {
+                let mut ring: Vec<u32> = face
+                    .iter()
+                    .flat_map(|&v| vertex_faces.of(v))
+                    .map(|&g| g as u32)
+                    .collect();
+                ring.sort_unstable();
+                ring.dedup();
+                ring
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(rows.len() + 1);
+        offsets.push(0);
+        for r in &rows {
+            offsets.push(offsets.last().copied().unwrap_or(0) + r.len());
+        }
+        let faces = rows.concat();
+        FaceRings { offsets, faces }
+    }
+
+    /// The ring of face `f`.
+    #[inline]
+    pub fn of(&self, f: usize) -> &[u32] {
+        &self.faces[self.offsets[f]..self.offsets[f + 1]]
+    }
+
+    /// Number of faces.
+    pub fn len(&self) -> usize {
+        self.offsets.len() - 1
+    }
+
+    /// True when there are no faces.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Centroids, unit normals and areas of the faces at the current positions (a zero-area
+/// face gets a zero normal and area, so it contributes nothing).
+#[derive(Clone, Debug, Default)]
+pub struct FaceGeometry {
+    /// Centroid of each face.
+    pub centroids: Vec<Vec3>,
+    /// Unit normal of each face (zero for a zero-area face).
+    pub normals: Vec<Vec3>,
+    /// Area of each face.
+    pub areas: Vec<f64>,
+}
+
+impl FaceGeometry {
+    /// Recompute in place for `positions` (no allocation after the first call).
+    pub fn update(&mut self, positions: &[Vec3], faces: &[[usize; 3]]) {
+        let nf = faces.len();
+        self.centroids.resize(nf, Vec3::zeros());
+        self.normals.resize(nf, Vec3::zeros());
+        self.areas.resize(nf, 0.0);
+        self.centroids
+            .par_iter_mut()
+            .zip(self.normals.par_iter_mut())
+            .zip(self.areas.par_iter_mut())
+            .zip(faces.par_iter())
+            .for_each(|(((c, n), a), &[i, j, k])| {
+                let (p, q, r) = (positions[i], positions[j], positions[k]);
+                *c = (p + q + r) / 3.0;
+                let cross = (q - p).cross(&(r - p));
+                let len = cross.norm();
+                *a = 0.5 * len;
+                *n = if len > 0.0 {
+                    cross / len
+                } else {
+                    Vec3::zeros()
+                };
+            });
+    }
+}
+
+/// The spatial scale σ_s: the mean distance between the centroids of faces in one ring.
+pub fn mean_ring_distance(rings: &FaceRings, centroids: &[Vec3]) -> f64 {
+    let (sum, count) = (0..rings.len())
+        .into_par_iter()
+        .map(|f| {
+            rings.of(f).iter().fold((0.0, 0usize), |(s, c), &g| {
+                let g = g as usize;
+                if g == f {
+                    (s, c)
+                } else {
+                    (s + (centroids[f] - centroids[g]).norm(), c + 1)
+                }
+            })
+        })
+        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if count == 0 {
+        0.0
+    } else {
+        sum / count as f64
+    }
+}
+
+/// `iterations` passes of the bilateral filter over `normals` (in place; `scratch` is
+/// resized and reused). `sigma_s` and `sigma_r` as in the module notes.
+pub fn bilateral_filter(
+    rings: &FaceRings,
+    geometry: &FaceGeometry,
+    sigma_s: f64,
+    sigma_r: f64,
+    iterations: usize,
+    normals: &mut Vec<Vec3>,
+    scratch: &mut Vec<Vec3>,
+) {
+    let inv_s = 1.0 / (2.0 * sigma_s * sigma_s);
+    let inv_r = 1.0 / (2.0 * sigma_r * sigma_r);
+    for _ in 0..iterations {
+        scratch.resize(normals.len(), Vec3::zeros());
+        let current: &[Vec3] = normals;
+        scratch.par_iter_mut().enumerate().for_each(|(f, out)| {
+            let (cf, nf) = (geometry.centroids[f], current[f]);
+            let mut sum = Vec3::zeros();
+            for &g in rings.of(f) {
+                let g = g as usize;
+                let ds = (cf - geometry.centroids[g]).norm_squared();
+                let dr = (nf - current[g]).norm_squared();
+                sum += current[g] * (geometry.areas[g] * (-ds * inv_s - dr * inv_r).exp());
+            }
+            let len = sum.norm();
+            *out = if len > 0.0 { sum / len } else { nf };
+        });
+        std::mem::swap(normals, scratch);
+    }
+}
