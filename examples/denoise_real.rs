@@ -20,7 +20,7 @@ use fair::flow::{Constraints, ImplicitFlow};
 use fair::mesh::distance::PointToMesh;
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
-use fair::util::SplitMix64;
+use fair::scenes::{add_noise as noise_along, NoiseKind};
 use fair::{TriMesh, Vec3};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -87,23 +87,16 @@ fn seed_of(mesh: &str, case: &str) -> u64 {
         })
 }
 
-/// The noisy copy of `mesh` for `case` (seeded per mesh and case).
-fn add_noise(mesh: &TriMesh, edge: f64, case: &str, seed: u64) -> TriMesh {
-    let mut rng = SplitMix64::new(seed);
-    let normals = mesh.vertex_normals();
+/// The noisy copy of `mesh` for `case` (`n0.3`: uniform ±0.3 ē along the normals,
+/// `g0.3`: Gaussian, see [`NoiseKind::Gaussian`], `clean`: none).
+fn add_noise(mesh: &TriMesh, case: &str, seed: u64) -> TriMesh {
     let mut out = mesh.clone();
     let (kind, amplitude) = case.split_at(1);
-    let a: f64 = amplitude.parse().unwrap_or(0.0) * edge;
-    for (p, n) in out.positions.iter_mut().zip(&normals) {
-        match kind {
-            "n" => *p += n * (a * rng.symmetric()),
-            "g" => {
-                let g = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * a;
-                let tangential = g - n * n.dot(&g);
-                *p += n * (a * rng.normal()) + tangential;
-            }
-            _ => {}
-        }
+    let a: f64 = amplitude.parse().unwrap_or(0.0);
+    match kind {
+        "n" => noise_along(&mut out, a, NoiseKind::Normal, seed),
+        "g" => noise_along(&mut out, a, NoiseKind::Gaussian, seed),
+        _ => {}
     }
     out
 }
@@ -275,7 +268,7 @@ fn main() {
         let clean = read.mesh;
         let edge = mean_edge_length(&clean, &Topology::build(&clean));
         for case in &args.cases {
-            let noisy = add_noise(&clean, edge, case, seed_of(name, case));
+            let noisy = add_noise(&clean, case, seed_of(name, case));
             cases.push((name.clone(), case.clone(), clean.clone(), noisy, edge));
         }
     }

@@ -10,6 +10,10 @@ pub enum NoiseKind {
     /// Move each vertex along its vertex normal by `a·ē·u`, u uniform in [−1, 1], with ē the
     /// mean edge length: noise in units of the mesh's own scale.
     Normal,
+    /// Gaussian noise of standard deviation `a·ē` along the vertex normal plus Gaussian
+    /// tangential jitter of standard deviation `a·ē` in each tangent direction (a scanner's
+    /// depth noise and sampling jitter).
+    Gaussian,
 }
 
 /// Add seeded noise of amplitude `amplitude` to every vertex (see [`NoiseKind`]).
@@ -27,12 +31,17 @@ pub fn add_noise(mesh: &mut TriMesh, amplitude: f64, kind: NoiseKind, seed: u64)
                 *p = centroid + (*p - centroid) * (1.0 + amplitude * rng.symmetric());
             }
         }
-        NoiseKind::Normal => {
+        NoiseKind::Normal | NoiseKind::Gaussian => {
             let normals = mesh.vertex_normals();
             let topology = crate::mesh::Topology::build(mesh);
-            let edge = crate::mesh::measures::mean_edge_length(mesh, &topology);
+            let a = amplitude * crate::mesh::measures::mean_edge_length(mesh, &topology);
             for (p, n) in mesh.positions.iter_mut().zip(&normals) {
-                *p += n * (amplitude * edge * rng.symmetric());
+                *p += if kind == NoiseKind::Normal {
+                    n * (a * rng.symmetric())
+                } else {
+                    let g = crate::Vec3::new(rng.normal(), rng.normal(), rng.normal()) * a;
+                    n * (a * rng.normal()) + (g - n * n.dot(&g))
+                };
             }
         }
     }

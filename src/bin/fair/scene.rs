@@ -83,6 +83,8 @@ pub enum NoiseArg {
     Radial,
     /// ±a mean edge lengths along the vertex normal.
     Normal,
+    /// Gaussian, σ = a mean edge lengths along the normal and in the tangent plane.
+    Gaussian,
 }
 
 /// Build the scene the arguments describe.
@@ -111,6 +113,7 @@ pub fn build(args: &SceneArgs) -> TriMesh {
         let kind = match args.noise_kind {
             NoiseArg::Radial => NoiseKind::Radial,
             NoiseArg::Normal => NoiseKind::Normal,
+            NoiseArg::Gaussian => NoiseKind::Gaussian,
         };
         scenes::add_noise(&mut mesh, args.noise, kind, args.seed);
     }

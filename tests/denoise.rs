@@ -1,0 +1,287 @@
+//! The denoiser (`fair::denoise`, the default of `fair IN -o OUT`) piece by piece and as a
+//! whole, on synthetic meshes whose truth is known. Real meshes: tests/denoise_real.rs.
+
+mod flow_common;
+
+use fair::denoise::normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings};
+use fair::denoise::taubin::taubin_smooth;
+use fair::denoise::vertex_update::update_vertices;
+use fair::denoise::{denoise, denoise_mesh, noise::noise_gauge, plan, DenoiseOptions, CLEAN_GAUGE};
+use fair::energy::cotan_willmore::CotanWillmore;
+use fair::flow::{Constraints, Recorder, StepKind};
+use fair::mesh::measures::mean_edge_length;
+use fair::mesh::Topology;
+use fair::scenes::{add_noise, grid_faces, icosphere, sphere_without_cap, NoiseKind};
+use fair::util::SplitMix64;
+use fair::{TriMesh, Vec3};
+
+/// An n × n grid of unit spacing folded by 90° along x = n/2: z = 0 on one side, a vertical
+/// wall on the other. A crease the filter must keep.
+fn folded_sheet(n: usize) -> TriMesh {
+    let half = (n / 2) as f64;
+    let mut positions = Vec::new();
+    for i in 0..=n {
+        for j in 0..=n {
+            let x = i as f64;
+            positions.push(if x <= half {
+                Vec3::new(x, j as f64, 0.0)
+            } else {
+                Vec3::new(half, j as f64, x - half)
+            });
+        }
+    }
+    let id = |i: usize, j: usize| i * (n + 1) + j;
+    let faces = grid_faces(n, n, |i, j| {
+        [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]
+    });
+    TriMesh::new(positions, faces)
+}
+
+fn angle_deg(a: &Vec3, b: &Vec3) -> f64 {
+    a.dot(b).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn rms_z(mesh: &TriMesh) -> f64 {
+    let n = mesh.num_vertices() as f64;
+    (mesh.positions.iter().map(|p| p.z * p.z).sum::<f64>() / n).sqrt()
+}
+
+#[test]
+fn bilateral_filter_smooths_noisy_normals_and_keeps_the_crease() {
+    let mesh = folded_sheet(16);
+    let topology = Topology::build(&mesh);
+    let rings = FaceRings::new(&mesh.faces, &topology.vertex_faces);
+    let mut geometry = FaceGeometry::default();
+    geometry.update(&mesh.positions, &mesh.faces);
+    let truth = geometry.normals.clone();
+    let mut rng = SplitMix64::new(7);
+    let noisy: Vec<Vec3> = truth
+        .iter()
+        .map(|n| {
+            let tilt = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.15;
+            (n + tilt).normalize()
+        })
+        .collect();
+    let worst = |normals: &[Vec3]| {
+        normals
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| angle_deg(a, b))
+            .fold(0.0, f64::max)
+    };
+    let mean = |normals: &[Vec3]| {
+        normals
+            .iter()
+            .zip(&truth)
+            .map(|(a, b)| angle_deg(a, b))
+            .sum::<f64>()
+            / truth.len() as f64
+    };
+    let sigma_s = mean_ring_distance(&rings, &geometry.centroids);
+    let run = |sigma_r: f64| {
+        let (mut normals, mut scratch) = (noisy.clone(), Vec::new());
+        bilateral_filter(
+            &rings,
+            &geometry,
+            sigma_s,
+            sigma_r,
+            4,
+            &mut normals,
+            &mut scratch,
+        );
+        normals
+    };
+    let bilateral = run(0.3);
+    let plain = run(1e6); // no range weight: a plain area- and distance-weighted mean
+    assert!(
+        mean(&bilateral) < 0.4 * mean(&noisy),
+        "noise: {} → {} degrees",
+        mean(&noisy),
+        mean(&bilateral)
+    );
+    // Without the range weight the crease faces are averaged with the other side.
+    assert!(
+        worst(&plain) > 20.0,
+        "plain filter: worst {}°",
+        worst(&plain)
+    );
+    assert!(
+        worst(&bilateral) < 12.0,
+        "bilateral: worst {}°",
+        worst(&bilateral)
+    );
+}
+
+#[test]
+fn vertex_update_fits_the_vertices_to_given_normals() {
+    // A noisy plane with its true normals: the update flattens it (moves along z only).
+    let mut mesh = folded_sheet(0);
+    let n = 12;
+    let mut positions = Vec::new();
+    let mut rng = SplitMix64::new(3);
+    for i in 0..=n {
+        for j in 0..=n {
+            positions.push(Vec3::new(i as f64, j as f64, 0.2 * rng.symmetric()));
+        }
+    }
+    let id = |i: usize, j: usize| i * (n + 1) + j;
+    mesh = TriMesh::new(
+        positions,
+        grid_faces(n, n, |i, j| {
+            [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]
+        }),
+    );
+    let topology = Topology::build(&mesh);
+    let held = vec![false; mesh.num_vertices()];
+    let normals = vec![Vec3::z(); mesh.num_faces()];
+    let before = mesh.clone();
+    let (mut geometry, mut next) = (FaceGeometry::default(), Vec::new());
+    let mut x = mesh.positions.clone();
+    update_vertices(
+        &mut x,
+        &mesh.faces,
+        &topology.vertex_faces,
+        &normals,
+        &held,
+        30,
+        &mut geometry,
+        &mut next,
+    );
+    let after = TriMesh::new(x, mesh.faces.clone());
+    let mean_z = after.positions.iter().map(|p| p.z).sum::<f64>() / after.num_vertices() as f64;
+    let spread = TriMesh::new(
+        after
+            .positions
+            .iter()
+            .map(|p| Vec3::new(p.x, p.y, p.z - mean_z))
+            .collect(),
+        vec![],
+    );
+    assert!(
+        rms_z(&spread) < 0.3 * rms_z(&before),
+        "{} → {}",
+        rms_z(&before),
+        rms_z(&spread)
+    );
+    for (p, q) in before.positions.iter().zip(&after.positions) {
+        assert_eq!((p.x, p.y), (q.x, q.y), "moved along the normals only");
+    }
+}
+
+#[test]
+fn taubin_guide_barely_changes_a_sphere_where_plain_smoothing_shrinks_it() {
+    let sphere = icosphere(3);
+    let topology = Topology::build(&sphere);
+    let held = vec![false; sphere.num_vertices()];
+    let mean_radius = |x: &[Vec3]| x.iter().map(|p| p.norm()).sum::<f64>() / x.len() as f64;
+    let mut x = sphere.positions.clone();
+    taubin_smooth(
+        &mut x,
+        &topology.vertex_neighbours,
+        &held,
+        30,
+        &mut Vec::new(),
+    );
+    let taubin = (mean_radius(&x) - 1.0).abs();
+    // The same 60 umbrella steps, all with λ: plain Laplacian smoothing.
+    let mut y = sphere.positions.clone();
+    for _ in 0..60 {
+        y = (0..y.len())
+            .map(|v| {
+                let ring = topology.vertex_neighbours.of(v);
+                let mean = ring.iter().fold(Vec3::zeros(), |s, &j| s + y[j]) / ring.len() as f64;
+                y[v] + (mean - y[v]) * 0.5
+            })
+            .collect();
+    }
+    let plain = (mean_radius(&y) - 1.0).abs();
+    assert!(
+        taubin < 0.1 * plain,
+        "radius change: λ|μ {taubin}, λ only {plain}"
+    );
+}
+
+#[test]
+fn noise_gauge_grows_with_the_noise_and_reads_near_zero_on_a_clean_mesh() {
+    let clean = icosphere(5);
+    let edge = mean_edge_length(&clean, &Topology::build(&clean));
+    let mut last = noise_gauge(&clean, edge).unwrap();
+    assert!(last < 0.2 * CLEAN_GAUGE, "clean sphere: {last}");
+    for a in [0.1, 0.3, 1.0] {
+        let mut m = clean.clone();
+        add_noise(&mut m, a, NoiseKind::Normal, 11);
+        let g = noise_gauge(&m, edge).unwrap();
+        assert!(g > last, "gauge {g} at ±{a} ē not above {last}");
+        last = g;
+    }
+}
+
+#[test]
+fn a_clean_mesh_is_left_bitwise_unchanged() {
+    let mut sphere = icosphere(4);
+    let before = sphere.clone();
+    let (report, plan) = denoise_mesh(&mut sphere, &DenoiseOptions::default()).unwrap();
+    assert_eq!(plan.iterations, 0);
+    assert_eq!(report.steps, 0);
+    assert_eq!(sphere, before);
+}
+
+#[test]
+fn noisy_open_mesh_is_denoised_with_falling_energy_and_its_boundary_held() {
+    let mut mesh = sphere_without_cap(4, 0.6);
+    add_noise(&mut mesh, 0.5, NoiseKind::Normal, 5);
+    let noisy = mesh.clone();
+    let topology = Topology::build(&mesh);
+    let constraints = Constraints::new(&mesh, &topology);
+    let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
+    let plan = plan(&mesh, &topology, &DenoiseOptions::default()).unwrap();
+    assert!(
+        plan.iterations > 0,
+        "noise not seen: gauge {}",
+        plan.noise_gauge
+    );
+    let mut recorder = Recorder::new();
+    let report = denoise(
+        &mut mesh,
+        &topology,
+        constraints.held(),
+        &mut energy,
+        &plan,
+        None,
+        &mut recorder,
+    )
+    .unwrap();
+    assert!(report.accepted_steps > 0);
+    assert!(report.final_energy < report.initial_energy);
+    let rows = &recorder.records;
+    assert_eq!(rows.len(), report.steps + 1);
+    for w in rows.windows(2) {
+        assert_eq!(w[1].kind, StepKind::Denoise);
+        if w[1].accepted {
+            assert!(w[1].energy < w[0].energy);
+        }
+    }
+    for v in 0..mesh.num_vertices() {
+        if constraints.held()[v] {
+            assert_eq!(
+                mesh.positions[v], noisy.positions[v],
+                "held vertex {v} moved"
+            );
+        }
+    }
+    // Closer to the unit sphere than the noisy input.
+    let off = |m: &TriMesh| {
+        m.positions
+            .iter()
+            .map(|p| (p.norm() - 1.0).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    assert!(
+        off(&mesh) < 0.5 * off(&noisy),
+        "{} → {}",
+        off(&noisy),
+        off(&mesh)
+    );
+    assert!(flow_common::min_angle_deg(&mesh) > 5.0);
+}
