@@ -115,7 +115,6 @@ fn bilateral_filter_smooths_noisy_normals_and_keeps_the_crease() {
 #[test]
 fn vertex_update_fits_the_vertices_to_given_normals() {
     // A noisy plane with its true normals: the update flattens it (moves along z only).
-    let mut mesh = folded_sheet(0);
     let n = 12;
     let mut positions = Vec::new();
     let mut rng = SplitMix64::new(3);
@@ -125,7 +124,7 @@ fn vertex_update_fits_the_vertices_to_given_normals() {
         }
     }
     let id = |i: usize, j: usize| i * (n + 1) + j;
-    mesh = TriMesh::new(
+    let mesh = TriMesh::new(
         positions,
         grid_faces(n, n, |i, j| {
             [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]

@@ -159,14 +159,85 @@ fn check_options(options: &DenoiseOptions) -> Result<()> {
     Ok(())
 }
 
-/// Scratch buffers of one run, allocated once.
-struct Buffers {
+/// One denoising iteration's inputs and scratch buffers (allocated once per run).
+struct Iteration<'a> {
+    faces: &'a [[usize; 3]],
+    topology: &'a Topology,
+    held: &'a [bool],
+    plan: &'a DenoisePlan,
     rings: FaceRings,
     geometry: FaceGeometry,
     guide: Vec<Vec3>,
     normals: Vec<Vec3>,
     scratch: Vec<Vec3>,
     next: Vec<Vec3>,
+}
+
+impl<'a> Iteration<'a> {
+    fn new(
+        faces: &'a [[usize; 3]],
+        topology: &'a Topology,
+        held: &'a [bool],
+        plan: &'a DenoisePlan,
+    ) -> Self {
+        Iteration {
+            faces,
+            topology,
+            held,
+            plan,
+            rings: FaceRings::new(faces, &topology.vertex_faces),
+            geometry: FaceGeometry::default(),
+            guide: Vec::new(),
+            normals: Vec::new(),
+            scratch: Vec::new(),
+            next: Vec::new(),
+        }
+    }
+
+    /// One iteration on `x`: smooth a guide (Taubin, `first` iteration only; later ones
+    /// start from the previous result), filter the guide's face normals, then fit the
+    /// vertices of `x` to them.
+    fn apply(&mut self, x: &mut Vec<Vec3>, first: bool) {
+        self.guide.clone_from(x);
+        if first {
+            taubin_smooth(
+                &mut self.guide,
+                &self.topology.vertex_neighbours,
+                self.held,
+                self.plan.guide_passes,
+                &mut self.next,
+            );
+        }
+        self.filtered_normals_of_guide();
+        update_vertices(
+            x,
+            self.faces,
+            &self.topology.vertex_faces,
+            &self.normals,
+            self.held,
+            self.plan.vertex_passes,
+            &mut self.geometry,
+            &mut self.next,
+        );
+    }
+
+    /// The guide's face normals, bilaterally filtered, into `self.normals`.
+    fn filtered_normals_of_guide(&mut self) {
+        self.geometry.update(&self.guide, self.faces);
+        self.normals.clone_from(&self.geometry.normals);
+        let sigma_s = mean_ring_distance(&self.rings, &self.geometry.centroids);
+        if sigma_s > 0.0 {
+            bilateral_filter(
+                &self.rings,
+                &self.geometry,
+                sigma_s,
+                self.plan.sigma_r,
+                self.plan.normal_passes,
+                &mut self.normals,
+                &mut self.scratch,
+            );
+        }
+    }
 }
 
 /// Denoise `mesh` in place as planned by [`plan`] (which also carries the time limit and
@@ -209,19 +280,7 @@ pub fn denoise(
     };
     let mut w = monitor_value(&x, &mut timings);
     let (e0, w0) = (e, w);
-    let mut record = StepRecord {
-        step: 0,
-        kind: StepKind::Initial,
-        tau: 0.0,
-        step_size: 0.0,
-        energy: e,
-        willmore_energy: w,
-        grad_norm: 0.0,
-        max_displacement: 0.0,
-        accepted: true,
-        seconds: start.elapsed().as_secs_f64(),
-        flow_time: 0.0,
-    };
+    let mut record = StepRecord::initial(e, w, 0.0, start.elapsed().as_secs_f64());
     observer.accepted_positions(&x);
     let mut stop = observer
         .observe(&record)
@@ -230,14 +289,8 @@ pub fn denoise(
     if free == 0 || plan.iterations == 0 {
         stop = stop.or(Some(StopReason::NothingToDo));
     }
-    let mut buffers = Buffers {
-        rings: FaceRings::new(&mesh.faces, &topology.vertex_faces),
-        geometry: FaceGeometry::default(),
-        guide: Vec::new(),
-        normals: Vec::new(),
-        scratch: Vec::new(),
-        next: Vec::new(),
-    };
+    let faces = mesh.faces.clone();
+    let mut iteration = Iteration::new(&faces, topology, held, plan);
     let (mut steps, mut accepted) = (0usize, 0usize);
     let mut trial = x.clone();
     while stop.is_none() {
@@ -252,15 +305,7 @@ pub fn denoise(
         steps += 1;
         trial.copy_from_slice(&x);
         timed(&mut timings.assembly, || {
-            iterate(
-                &mut trial,
-                steps == 1,
-                &mesh.faces,
-                topology,
-                held,
-                plan,
-                &mut buffers,
-            )
+            iteration.apply(&mut trial, steps == 1)
         });
         let e_trial = timed(&mut timings.energy_and_gradient, || energy.value(&trial));
         let ok = e_trial.is_finite() && e_trial < e;
@@ -303,55 +348,6 @@ pub fn denoise(
         numeric_factorizations: 0,
         timings,
     })
-}
-
-/// One iteration on `x`: smooth a guide (Taubin, first iteration only; later ones start
-/// from the previous result), filter the guide's face normals, then fit the vertices of `x`
-/// to them.
-#[allow(clippy::too_many_arguments)]
-fn iterate(
-    x: &mut Vec<Vec3>,
-    first: bool,
-    faces: &[[usize; 3]],
-    topology: &Topology,
-    held: &[bool],
-    plan: &DenoisePlan,
-    b: &mut Buffers,
-) {
-    b.guide.clone_from(x);
-    if first {
-        taubin_smooth(
-            &mut b.guide,
-            &topology.vertex_neighbours,
-            held,
-            plan.guide_passes,
-            &mut b.next,
-        );
-    }
-    b.geometry.update(&b.guide, faces);
-    b.normals.clone_from(&b.geometry.normals);
-    let sigma_s = mean_ring_distance(&b.rings, &b.geometry.centroids);
-    if sigma_s > 0.0 {
-        bilateral_filter(
-            &b.rings,
-            &b.geometry,
-            sigma_s,
-            plan.sigma_r,
-            plan.normal_passes,
-            &mut b.normals,
-            &mut b.scratch,
-        );
-    }
-    update_vertices(
-        x,
-        faces,
-        &topology.vertex_faces,
-        &b.normals,
-        held,
-        plan.vertex_passes,
-        &mut b.geometry,
-        &mut b.next,
-    );
 }
 
 fn halt(plan: &DenoisePlan, start: &Instant) -> Option<StopReason> {

@@ -410,19 +410,7 @@ impl ImplicitFlow {
         };
         let mut w = evaluate_monitor(&x, &mut self.timings);
         let (e0, w0) = (e, w);
-        let mut record = StepRecord {
-            step: 0,
-            kind: StepKind::Initial,
-            tau: 0.0,
-            step_size: 0.0,
-            energy: e,
-            willmore_energy: w,
-            grad_norm: gnorm,
-            max_displacement: 0.0,
-            accepted: true,
-            seconds: start.elapsed().as_secs_f64(),
-            flow_time: 0.0,
-        };
+        let mut record = StepRecord::initial(e, w, gnorm, start.elapsed().as_secs_f64());
         let mut stop = None;
         observer.accepted_positions(&x);
         if observer.observe(&record).is_break() {

@@ -55,6 +55,29 @@ pub const CSV_HEADER: &str =
     "step,tau,step_size,energy,willmore_energy,grad_norm,max_displacement,accepted,seconds";
 
 impl StepRecord {
+    /// Row 0: the input, with its energy, monitored energy and gradient norm, before any
+    /// step (accepted, no displacement, no flow time).
+    pub fn initial(
+        energy: f64,
+        willmore_energy: Option<f64>,
+        grad_norm: f64,
+        seconds: f64,
+    ) -> Self {
+        StepRecord {
+            step: 0,
+            kind: StepKind::Initial,
+            tau: 0.0,
+            step_size: 0.0,
+            energy,
+            willmore_energy,
+            grad_norm,
+            max_displacement: 0.0,
+            accepted: true,
+            seconds,
+            flow_time: 0.0,
+        }
+    }
+
     /// The record as a CSV row matching [`CSV_HEADER`] (full precision; `willmore_energy`
     /// empty when not monitored; `accepted` as `true`/`false`).
     pub fn csv_row(&self) -> String {
