@@ -1,11 +1,14 @@
 //! The triangle mesh and what is derived from it: connectivity ([`topology`]),
-//! measures ([`measures`]) and validation ([`validate`]).
+//! measures ([`measures`]), validation ([`validate`]) and exact point-to-mesh distance
+//! ([`distance`]).
 
+pub mod distance;
 pub mod measures;
 pub mod topology;
 pub mod union_find;
 pub mod validate;
 
+pub use distance::PointToMesh;
 pub use measures::MeshMeasures;
 pub use topology::Topology;
 pub use validate::{RepairOptions, ValidationReport};
