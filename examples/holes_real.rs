@@ -1,0 +1,728 @@
+//! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
+//!
+//!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
+//!
+//! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
+//! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
+//! in `../shared/meshes` (or `$FAIR_TEST_MESHES`), keeps the removed faces as ground truth
+//! and fills them with `fair` (default options) and with CGAL's
+//! `triangulate_refine_and_fair_hole` (biharmonic, its default) through the driver
+//! `$FAIR_CGAL_BENCH` (default `/tmp/peers/cgal_bench`; skipped with a note when missing).
+//! The published holes of stanford-bunny, camelhead and bunny-scan-bun000 are filled too.
+//!
+//! Per hole: RMS and max distance of the new vertices to the removed surface (exact
+//! point–triangle distance) in mean edge lengths of the mesh, the smallest angle of the new
+//! faces and the smallest angle the loop forces (between two consecutive loop edges).
+//! Times are medians of `--runs` fills of the whole mesh (default 3), for both tools.
+
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
+use fair::mesh::measures::{mean_edge_length, triangle_angles};
+use fair::mesh::union_find::UnionFind;
+use fair::mesh::{PointToMesh, Topology};
+use fair::util::SplitMix64;
+use fair::{TriMesh, Vec3};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Closed meshes that get cut holes.
+const CLOSED: [&str; 6] = [
+    "spot",
+    "armadillo",
+    "fertility",
+    "rocker-arm",
+    "bob_tri",
+    "fandisk",
+];
+/// Meshes filled at their published holes.
+const PUBLISHED: [&str; 3] = ["stanford-bunny", "camelhead", "bunny-scan-bun000"];
+/// Cut hole areas, fractions of the mesh's area (cut largest first).
+const FRACTIONS: [f64; 3] = [0.08, 0.03, 0.01];
+
+/// Command-line settings of the benchmark.
+struct Settings {
+    runs: usize,
+    only: Option<Vec<String>>,
+    cgal: Option<PathBuf>,
+    fairing: HoleFairing,
+    held_rings: Option<usize>,
+}
+
+fn settings() -> Settings {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let cgal = std::env::var("FAIR_CGAL_BENCH").unwrap_or_else(|_| "/tmp/peers/cgal_bench".into());
+    let cgal = PathBuf::from(cgal);
+    let cgal = if args.iter().any(|a| a == "--no-cgal") {
+        None
+    } else if cgal.is_file() {
+        Some(cgal)
+    } else {
+        println!(
+            "note: CGAL driver {} not found (build it with ../shared/peers/cgal/build.sh, or set \
+             FAIR_CGAL_BENCH): CGAL columns skipped",
+            cgal.display()
+        );
+        None
+    };
+    let fairing = match value("--fairing").as_deref() {
+        Some("willmore-normal") => HoleFairing::WillmoreNormal,
+        Some("biharmonic") => HoleFairing::Biharmonic,
+        Some("none") => HoleFairing::None,
+        _ => HoleFairing::Willmore,
+    };
+    Settings {
+        runs: value("--runs")
+            .and_then(|r| r.parse().ok())
+            .unwrap_or(3)
+            .max(1),
+        only: value("--only").map(|s| s.split(',').map(str::to_string).collect()),
+        cgal,
+        fairing,
+        held_rings: value("--rings").and_then(|r| r.parse().ok()),
+    }
+}
+
+/// One cut hole: its ground truth and its loop in the cut mesh's numbering.
+struct CutHole {
+    fraction: f64,
+    truth: PointToMesh,
+    loop_vertices: Vec<usize>,
+}
+
+/// Faces adjacent to each face (through shared edges).
+fn face_neighbours(topology: &Topology, f: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..3).filter_map(move |k| {
+        let t = topology.twin[3 * f + k];
+        (t != fair::mesh::topology::NONE).then_some(t / 3)
+    })
+}
+
+fn centroid(mesh: &TriMesh, f: usize) -> Vec3 {
+    let [a, b, c] = mesh.triangle(f);
+    (a + b + c) / 3.0
+}
+
+/// Grow a region from face `seed` in order of distance from its centroid until it covers
+/// `area`, through faces not `blocked`; then add the pockets of unblocked faces it encloses.
+fn grow_region(
+    mesh: &TriMesh,
+    topology: &Topology,
+    seed: usize,
+    area: f64,
+    blocked: &[bool],
+) -> Vec<usize> {
+    let origin = centroid(mesh, seed);
+    let key = |f: usize| (centroid(mesh, f) - origin).norm();
+    let mut in_region = vec![false; mesh.num_faces()];
+    let mut queued = vec![false; mesh.num_faces()];
+    let mut heap = BinaryHeap::new();
+    heap.push((Reverse(ordered(key(seed))), seed));
+    queued[seed] = true;
+    let mut covered = 0.0;
+    while let Some((_, f)) = heap.pop() {
+        if covered >= area {
+            break;
+        }
+        in_region[f] = true;
+        covered += mesh.face_area(f);
+        for g in face_neighbours(topology, f) {
+            if !queued[g] && !blocked[g] {
+                queued[g] = true;
+                heap.push((Reverse(ordered(key(g))), g));
+            }
+        }
+    }
+    close_pockets(mesh, topology, &mut in_region, blocked);
+    (0..mesh.num_faces()).filter(|&f| in_region[f]).collect()
+}
+
+/// A total order key for a non-negative distance.
+fn ordered(d: f64) -> u64 {
+    d.to_bits()
+}
+
+/// Add to the region every component of the remaining faces except the largest.
+fn close_pockets(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], blocked: &[bool]) {
+    let n = mesh.num_faces();
+    let mut uf = UnionFind::new(n);
+    let outside = |f: usize| !in_region[f] && !blocked[f];
+    for f in (0..n).filter(|&f| outside(f)) {
+        for g in face_neighbours(topology, f).filter(|&g| outside(g)) {
+            uf.union(f, g);
+        }
+    }
+    let mut sizes: HashMap<usize, usize> = HashMap::new();
+    for f in (0..n).filter(|&f| outside(f)) {
+        *sizes.entry(uf.find(f)).or_default() += 1;
+    }
+    let Some((&largest, _)) = sizes.iter().max_by_key(|(r, s)| (**s, Reverse(**r))) else {
+        return;
+    };
+    let pockets: Vec<usize> = (0..n)
+        .filter(|&f| outside(f) && uf.find(f) != largest)
+        .collect();
+    pockets.into_iter().for_each(|f| in_region[f] = true);
+}
+
+/// The region's boundary as one simple cycle if the region is a disc (Euler characteristic
+/// 1, every boundary vertex on exactly two boundary edges, one cycle), else `None`.
+fn disc_boundary(mesh: &TriMesh, region: &[usize]) -> Option<Vec<usize>> {
+    let mut edge_count: HashMap<(usize, usize), i32> = HashMap::new();
+    let mut directed: HashMap<usize, Vec<usize>> = HashMap::new();
+    let mut vertices = HashSet::new();
+    for &f in region {
+        let face = mesh.faces[f];
+        for k in 0..3 {
+            let (a, b) = (face[k], face[(k + 1) % 3]);
+            vertices.insert(a);
+            *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    for &f in region {
+        let face = mesh.faces[f];
+        for k in 0..3 {
+            let (a, b) = (face[k], face[(k + 1) % 3]);
+            if edge_count[&(a.min(b), a.max(b))] == 1 {
+                // The remaining mesh traverses b → a: walk the loop in that direction.
+                directed.entry(b).or_default().push(a);
+            }
+        }
+    }
+    let chi = vertices.len() as i64 - edge_count.len() as i64 + region.len() as i64;
+    if chi != 1 || directed.values().any(|v| v.len() != 1) {
+        return None;
+    }
+    let &start = directed.keys().min()?;
+    let mut cycle = vec![start];
+    let mut v = directed[&start][0];
+    while v != start {
+        cycle.push(v);
+        v = directed[&v][0];
+        if cycle.len() > directed.len() {
+            return None;
+        }
+    }
+    (cycle.len() == directed.len()).then_some(cycle)
+}
+
+/// Mark the faces within `rings` vertex rings of `region` as blocked.
+fn block_around(
+    mesh: &TriMesh,
+    topology: &Topology,
+    region: &[usize],
+    rings: usize,
+    blocked: &mut [bool],
+) {
+    let mut frontier: HashSet<usize> = region.iter().flat_map(|&f| mesh.faces[f]).collect();
+    let mut seen = frontier.clone();
+    for _ in 0..=rings {
+        let mut next = HashSet::new();
+        for &v in &frontier {
+            for &f in topology.vertex_faces.of(v) {
+                blocked[f] = true;
+                for w in mesh.faces[f] {
+                    if seen.insert(w) {
+                        next.insert(w);
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+}
+
+/// Cut the seeded holes from a closed mesh; returns the cut mesh and its holes.
+fn cut_holes(mesh: &TriMesh, seed: u64) -> Result<(TriMesh, Vec<CutHole>), String> {
+    let topology = Topology::build(mesh);
+    let total = mesh.area();
+    let mut rng = SplitMix64::new(seed);
+    let mut blocked = vec![false; mesh.num_faces()];
+    let mut removed = vec![false; mesh.num_faces()];
+    let mut cuts: Vec<(f64, Vec<usize>, Vec<usize>)> = Vec::new();
+    for &fraction in &FRACTIONS {
+        let mut found = None;
+        for _ in 0..200 {
+            let seed_face = (rng.next_u64() % mesh.num_faces() as u64) as usize;
+            if blocked[seed_face] {
+                continue;
+            }
+            let region = grow_region(mesh, &topology, seed_face, fraction * total, &blocked);
+            if let Some(cycle) = disc_boundary(mesh, &region) {
+                found = Some((region, cycle));
+                break;
+            }
+        }
+        let (region, cycle) =
+            found.ok_or_else(|| format!("no disc-shaped {:.0} % hole found", 100.0 * fraction))?;
+        region.iter().for_each(|&f| removed[f] = true);
+        block_around(mesh, &topology, &region, 3, &mut blocked);
+        cuts.push((fraction, region, cycle));
+    }
+    let mut cut = mesh.clone();
+    let old_of_new = cut.retain_faces(|f| !removed[f]);
+    let mut new_of_old = vec![usize::MAX; mesh.num_vertices()];
+    for (new, &old) in old_of_new.iter().enumerate() {
+        new_of_old[old] = new;
+    }
+    let holes = cuts
+        .into_iter()
+        .map(|(fraction, region, cycle)| {
+            let faces: Vec<[usize; 3]> = region.iter().map(|&f| mesh.faces[f]).collect();
+            CutHole {
+                fraction,
+                truth: PointToMesh::new(&mesh.positions, &faces),
+                loop_vertices: cycle.iter().map(|&v| new_of_old[v]).collect(),
+            }
+        })
+        .collect();
+    Ok((cut, holes))
+}
+
+/// Smallest angle (degrees) between two consecutive edges of a closed loop.
+fn forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
+    let k = lp.len();
+    (0..k)
+        .map(|i| {
+            let v = mesh.positions[lp[i]];
+            let (a, b) = (
+                mesh.positions[lp[(i + k - 1) % k]] - v,
+                mesh.positions[lp[(i + 1) % k]] - v,
+            );
+            a.angle(&b).to_degrees()
+        })
+        .fold(180.0, f64::min)
+}
+
+/// What one tool's fill gave on one hole.
+#[derive(Clone, Copy, Default)]
+struct HoleResult {
+    new_vertices: usize,
+    rms: Option<f64>,
+    max: Option<f64>,
+    min_angle: Option<f64>,
+}
+
+/// Per-hole results of a filled mesh `out` (input `cut`, `n_in` vertices): new vertices and
+/// faces are assigned to the hole whose loop their patch touches.
+fn evaluate(
+    cut: &TriMesh,
+    out: &TriMesh,
+    loops: &[Vec<usize>],
+    truths: Option<&[&PointToMesh]>,
+    edge: f64,
+) -> Vec<HoleResult> {
+    let n_in = cut.num_vertices();
+    let n = out.num_vertices();
+    let holes = loops.len();
+    let mut hole_of_loop_vertex = HashMap::new();
+    for (h, lp) in loops.iter().enumerate() {
+        lp.iter().for_each(|&v| {
+            hole_of_loop_vertex.insert(v, h);
+        });
+    }
+    let old_faces: HashSet<[usize; 3]> = cut.faces.iter().map(sorted).collect();
+    let new_faces: Vec<[usize; 3]> = out
+        .faces
+        .iter()
+        .filter(|f| !old_faces.contains(&sorted(f)))
+        .copied()
+        .collect();
+    let mut uf = UnionFind::new(n + holes);
+    let node = |v: usize| {
+        if v >= n_in {
+            Some(v)
+        } else {
+            hole_of_loop_vertex.get(&v).map(|h| n + h)
+        }
+    };
+    for f in &new_faces {
+        let nodes: Vec<usize> = f.iter().filter_map(|&v| node(v)).collect();
+        for w in nodes.windows(2) {
+            uf.union(w[0], w[1]);
+        }
+    }
+    let roots: Vec<usize> = (0..holes).map(|h| uf.find(n + h)).collect();
+    let hole_of = |uf: &mut UnionFind, v: usize| {
+        node(v).and_then(|x| roots.iter().position(|&r| r == uf.find(x)))
+    };
+    let mut results = vec![HoleResult::default(); holes];
+    let mut errors: Vec<Vec<f64>> = vec![Vec::new(); holes];
+    for v in n_in..n {
+        if let Some(h) = hole_of(&mut uf, v) {
+            results[h].new_vertices += 1;
+            if let Some(t) = truths {
+                errors[h].push(t[h].distance(&out.positions[v]) / edge);
+            }
+        }
+    }
+    for f in &new_faces {
+        if let Some(h) = hole_of(&mut uf, f[0]) {
+            let [a, b, c] = f.map(|v| out.positions[v]);
+            let t = triangle_angles(&a, &b, &c);
+            let m = t[0].min(t[1]).min(t[2]).to_degrees();
+            results[h].min_angle = Some(results[h].min_angle.map_or(m, |x: f64| x.min(m)));
+        }
+    }
+    for (r, e) in results.iter_mut().zip(&errors) {
+        if !e.is_empty() {
+            r.rms = Some((e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt());
+            r.max = Some(e.iter().copied().fold(0.0, f64::max));
+        }
+    }
+    results
+}
+
+fn sorted(f: &[usize; 3]) -> [usize; 3] {
+    let mut s = *f;
+    s.sort_unstable();
+    s
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Fill with `fair` `runs` times; the last result and the median time.
+fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
+    let mut options = FillOptions {
+        fairing: s.fairing,
+        ..FillOptions::default()
+    };
+    if let Some(r) = s.held_rings {
+        options.held_rings = r;
+    }
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..s.runs {
+        let mut mesh = input.clone();
+        let t = Instant::now();
+        let report = fill_holes(&mut mesh, &options).expect("fill_holes");
+        times.push(t.elapsed().as_secs_f64());
+        last = Some((mesh, report));
+    }
+    let (mesh, report) = last.expect("one run");
+    (mesh, report, median(times))
+}
+
+/// What the CGAL driver gave.
+struct CgalRun {
+    mesh: TriMesh,
+    seconds: f64,
+    min_angle: Option<f64>,
+}
+
+/// Fill `input_path` with the CGAL driver; `None` with a note on failure.
+fn fill_cgal(cgal: &Path, input_path: &Path, dir: &Path, runs: usize) -> Result<CgalRun, String> {
+    let out_path = dir.join("cgal_out.obj");
+    let output = Command::new(cgal)
+        .arg("fill")
+        .arg(input_path)
+        .arg("1")
+        .arg(&out_path)
+        .arg(runs.to_string())
+        .output()
+        .map_err(|e| format!("cannot run {}: {e}", cgal.display()))?;
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let json: serde_json::Value = serde_json::from_str(stdout.trim()).map_err(|_| {
+        format!(
+            "CGAL failed ({}): {}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr).trim()
+        )
+    })?;
+    let mesh = fair::io::read_mesh(&out_path)
+        .map_err(|e| e.to_string())?
+        .mesh;
+    Ok(CgalRun {
+        mesh,
+        seconds: json["time_median_s"].as_f64().unwrap_or(f64::NAN),
+        min_angle: json["min_angle_deg"].as_f64(),
+    })
+}
+
+/// Read a mesh through a file, so both tools see the same numbers.
+fn write_and_reread(mesh: &TriMesh, path: &Path) -> TriMesh {
+    fair::io::write_mesh(path, mesh).expect("write mesh");
+    fair::io::read_mesh(path).expect("reread mesh").mesh
+}
+
+/// Whether CGAL's output keeps the input's vertices first, in order.
+fn keeps_vertices(input: &TriMesh, out: &TriMesh) -> bool {
+    out.num_vertices() >= input.num_vertices()
+        && input
+            .positions
+            .iter()
+            .zip(&out.positions)
+            .all(|(a, b)| a == b)
+}
+
+fn fmt(x: Option<f64>, digits: usize) -> String {
+    x.map(|v| format!("{v:.digits$}"))
+        .unwrap_or_else(|| "–".into())
+}
+
+/// One mesh's summary line.
+struct Summary {
+    mesh: String,
+    holes: String,
+    fair_time: f64,
+    cgal_time: Option<f64>,
+    fair_rms: Option<f64>,
+    cgal_rms: Option<f64>,
+    fair_angle: Option<f64>,
+    cgal_angle: Option<f64>,
+    forced: f64,
+}
+
+fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// Totals over all cut holes.
+#[derive(Default)]
+struct Totals {
+    fair_rms: f64,
+    cgal_rms: f64,
+    holes: usize,
+    worse: usize,
+    slivers: usize,
+}
+
+fn run_cut_mesh(
+    name: &str,
+    dir: &Path,
+    s: &Settings,
+    seed: u64,
+    totals: &mut Totals,
+) -> Option<Summary> {
+    let path = dir.join(format!("{name}.obj"));
+    let mesh = match fair::io::read_mesh(&path) {
+        Ok(r) => r.mesh,
+        Err(e) => {
+            println!("{name}: skipped ({e})");
+            return None;
+        }
+    };
+    let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
+    let (cut, holes) = match cut_holes(&mesh, seed) {
+        Ok(c) => c,
+        Err(e) => {
+            println!("{name}: skipped ({e})");
+            return None;
+        }
+    };
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let cut_path = tmp.path().join(format!("{name}-cut.obj"));
+    let cut = write_and_reread(&cut, &cut_path);
+    let loops: Vec<Vec<usize>> = holes.iter().map(|h| h.loop_vertices.clone()).collect();
+    let truths: Vec<&PointToMesh> = holes.iter().map(|h| &h.truth).collect();
+    let (filled, report, fair_time) = fill_fair(&cut, s);
+    let fair_results = evaluate(&cut, &filled, &loops, Some(&truths), edge);
+    let cgal = s
+        .cgal
+        .as_ref()
+        .map(|c| fill_cgal(c, &cut_path, tmp.path(), s.runs));
+    let cgal = match cgal {
+        Some(Ok(run)) if keeps_vertices(&cut, &run.mesh) => Some(run),
+        Some(Ok(_)) => {
+            println!("{name}: CGAL's output reorders the input vertices; CGAL skipped");
+            None
+        }
+        Some(Err(e)) => {
+            println!("{name}: {e}; CGAL skipped");
+            None
+        }
+        None => None,
+    };
+    let cgal_results = cgal
+        .as_ref()
+        .map(|c| evaluate(&cut, &c.mesh, &loops, Some(&truths), edge));
+    println!(
+        "\n### {name} ({} vertices, mean edge {edge:.4})\n",
+        mesh.num_vertices()
+    );
+    println!("| hole | loop edges | forced angle | new vertices fair / CGAL | RMS fair / CGAL | max fair / CGAL | min angle fair / CGAL | fair time | fair fairing |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut summary = Summary {
+        mesh: name.into(),
+        holes: format!("{}/{}", report.holes_filled, report.holes_found),
+        fair_time,
+        cgal_time: cgal.as_ref().map(|c| c.seconds),
+        fair_rms: None,
+        cgal_rms: None,
+        fair_angle: None,
+        cgal_angle: None,
+        forced: 180.0,
+    };
+    for (h, hole) in holes.iter().enumerate() {
+        let f = fair_results[h];
+        let c = cgal_results.as_ref().map(|r| r[h]).unwrap_or_default();
+        let forced = forced_angle_deg(&cut, &hole.loop_vertices);
+        let fair_hole = report
+            .holes
+            .iter()
+            .find(|r| r.loop_vertices.contains(&hole.loop_vertices[0]));
+        println!(
+            "| {:.0} % | {} | {forced:.1}° | {} / {} | {} / {} | {} / {} | {}° / {}° | {:.3} s | {} |",
+            100.0 * hole.fraction,
+            hole.loop_vertices.len(),
+            f.new_vertices,
+            if cgal_results.is_some() { c.new_vertices.to_string() } else { "–".into() },
+            fmt(f.rms, 3),
+            fmt(c.rms, 3),
+            fmt(f.max, 3),
+            fmt(c.max, 3),
+            fmt(f.min_angle, 1),
+            fmt(c.min_angle, 1),
+            fair_hole.map_or(0.0, |r| r.seconds),
+            fair_hole.map_or("–".into(), |r| r.fairing.name().to_string()),
+        );
+        summary.fair_rms = Some(summary.fair_rms.unwrap_or(0.0) + f.rms.unwrap_or(0.0));
+        if cgal_results.is_some() {
+            summary.cgal_rms = Some(summary.cgal_rms.unwrap_or(0.0) + c.rms.unwrap_or(0.0));
+            totals.cgal_rms += c.rms.unwrap_or(0.0);
+            if f.rms.unwrap_or(0.0) > c.rms.unwrap_or(0.0) {
+                totals.worse += 1;
+            }
+        }
+        totals.fair_rms += f.rms.unwrap_or(0.0);
+        totals.holes += 1;
+        if f.min_angle.is_some_and(|a| a < 20.0_f64.min(forced) - 1e-9) {
+            totals.slivers += 1;
+        }
+        summary.fair_angle = min_opt(summary.fair_angle, f.min_angle);
+        summary.cgal_angle = min_opt(summary.cgal_angle, c.min_angle);
+        summary.forced = summary.forced.min(forced);
+    }
+    Some(summary)
+}
+
+fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
+    let path = dir.join(format!("{name}.obj"));
+    let mesh = match fair::io::read_mesh(&path) {
+        Ok(r) => r.mesh,
+        Err(e) => {
+            println!("{name}: skipped ({e})");
+            return None;
+        }
+    };
+    let topology = Topology::build(&mesh);
+    let forced = topology
+        .boundary_loops(&mesh)
+        .iter()
+        .map(|lp| forced_angle_deg(&mesh, lp))
+        .fold(180.0, f64::min);
+    let (_, report, fair_time) = fill_fair(&mesh, s);
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let cgal = match s
+        .cgal
+        .as_ref()
+        .map(|c| fill_cgal(c, &path, tmp.path(), s.runs))
+    {
+        Some(Ok(run)) => Some(run),
+        Some(Err(e)) => {
+            println!("{name}: {e}; CGAL skipped");
+            None
+        }
+        None => None,
+    };
+    let fair_angle = report
+        .holes
+        .iter()
+        .filter_map(|h| h.min_angle_deg)
+        .reduce(f64::min);
+    let slowest = report
+        .holes
+        .iter()
+        .max_by(|a, b| a.seconds.total_cmp(&b.seconds));
+    if let Some(h) = slowest {
+        println!(
+            "{name}: slowest hole {} edges, {:.3} s, {} new vertices, fairing {}",
+            h.loop_length,
+            h.seconds,
+            h.new_vertices,
+            h.fairing.name()
+        );
+    }
+    Some(Summary {
+        mesh: name.into(),
+        holes: format!("{}/{}", report.holes_filled, report.holes_found),
+        fair_time,
+        cgal_time: cgal.as_ref().map(|c| c.seconds),
+        fair_rms: None,
+        cgal_rms: None,
+        fair_angle,
+        cgal_angle: cgal.and_then(|c| c.min_angle),
+        forced,
+    })
+}
+
+fn main() {
+    let s = settings();
+    let dir = PathBuf::from(
+        std::env::var("FAIR_TEST_MESHES").unwrap_or_else(|_| "../shared/meshes".into()),
+    );
+    let wanted = |name: &str| s.only.as_ref().is_none_or(|o| o.iter().any(|x| x == name));
+    println!(
+        "# Real-mesh hole benchmark (fairing {}, {} runs per fill, median)",
+        s.fairing.name(),
+        s.runs
+    );
+    let mut summaries = Vec::new();
+    let mut totals = Totals::default();
+    for (i, name) in CLOSED.iter().enumerate().filter(|(_, n)| wanted(n)) {
+        summaries.extend(run_cut_mesh(name, &dir, &s, 1000 + i as u64, &mut totals));
+    }
+    for name in PUBLISHED.iter().filter(|n| wanted(n)) {
+        summaries.extend(run_published(name, &dir, &s));
+    }
+    println!("\n## Per mesh\n");
+    println!("| mesh | holes | time fair / CGAL | ratio | RMS sum fair / CGAL | min angle fair / CGAL | forced |");
+    println!("|---|---|---|---|---|---|---|");
+    for m in &summaries {
+        println!(
+            "| {} | {} | {:.3} s / {} | {} | {} / {} | {}° / {}° | {:.1}° |",
+            m.mesh,
+            m.holes,
+            m.fair_time,
+            m.cgal_time.map_or("–".into(), |t| format!("{t:.3} s")),
+            m.cgal_time
+                .map_or("–".into(), |t| format!("{:.2}×", m.fair_time / t)),
+            fmt(m.fair_rms, 3),
+            fmt(m.cgal_rms, 3),
+            fmt(m.fair_angle, 1),
+            fmt(m.cgal_angle, 1),
+            m.forced,
+        );
+    }
+    println!(
+        "\nCut holes: {}; RMS summed fair {:.3} / CGAL {:.3} (ratio {:.2}); holes worse than CGAL: {}; \
+         holes with a new angle below min(20°, forced): {}",
+        totals.holes,
+        totals.fair_rms,
+        totals.cgal_rms,
+        totals.fair_rms / totals.cgal_rms,
+        totals.worse,
+        totals.slivers
+    );
+    if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
+        println!("Load average after the run: {}", load.trim());
+    }
+}
