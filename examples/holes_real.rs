@@ -139,8 +139,49 @@ fn grow_region(
             }
         }
     }
-    close_pockets(mesh, topology, &mut in_region, blocked);
+    for _ in 0..10 {
+        if !tidy(mesh, topology, &mut in_region, blocked) {
+            break;
+        }
+    }
+    if !close_pockets(mesh, topology, &mut in_region, blocked) {
+        return Vec::new();
+    }
     (0..mesh.num_faces()).filter(|&f| in_region[f]).collect()
+}
+
+/// Smooth the region's rim: add the faces with two or more edges on the region, and the
+/// faces around a vertex where the region touches itself (two region fans). Returns
+/// whether anything was added.
+fn tidy(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], blocked: &[bool]) -> bool {
+    let mut add: Vec<usize> = (0..mesh.num_faces())
+        .filter(|&f| !in_region[f] && !blocked[f])
+        .filter(|&f| face_neighbours(topology, f).filter(|&g| in_region[g]).count() >= 2)
+        .collect();
+    for v in 0..mesh.num_vertices() {
+        let faces = topology.vertex_faces.of(v);
+        let inside = faces.iter().filter(|&&f| in_region[f]).count();
+        if inside == 0 || inside == faces.len() {
+            continue;
+        }
+        // Count the region fans around v: region faces with no region neighbour before
+        // them in the fan are starts; more than one start means v is pinched.
+        let starts = faces
+            .iter()
+            .filter(|&&f| in_region[f])
+            .filter(|&&f| {
+                let k = mesh.faces[f].iter().position(|&w| w == v).unwrap_or(0);
+                // The edge (prev corner, v) is shared with the previous face of the fan.
+                let t = topology.twin[3 * f + (k + 2) % 3];
+                t == fair::mesh::topology::NONE || !in_region[t / 3]
+            })
+            .count();
+        if starts > 1 {
+            add.extend(faces.iter().copied().filter(|&f| !in_region[f] && !blocked[f]));
+        }
+    }
+    add.iter().for_each(|&f| in_region[f] = true);
+    !add.is_empty()
 }
 
 /// A total order key for a non-negative distance.
@@ -148,11 +189,12 @@ fn ordered(d: f64) -> u64 {
     d.to_bits()
 }
 
-/// Add to the region every component of the remaining faces except the largest.
-fn close_pockets(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], blocked: &[bool]) {
+/// Add to the region every component of the remaining faces except the largest; false when
+/// such a pocket holds a blocked face (the region encircles an earlier hole).
+fn close_pockets(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], blocked: &[bool]) -> bool {
     let n = mesh.num_faces();
     let mut uf = UnionFind::new(n);
-    let outside = |f: usize| !in_region[f] && !blocked[f];
+    let outside = |f: usize| !in_region[f];
     for f in (0..n).filter(|&f| outside(f)) {
         for g in face_neighbours(topology, f).filter(|&g| outside(g)) {
             uf.union(f, g);
@@ -163,12 +205,16 @@ fn close_pockets(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], bl
         *sizes.entry(uf.find(f)).or_default() += 1;
     }
     let Some((&largest, _)) = sizes.iter().max_by_key(|(r, s)| (**s, Reverse(**r))) else {
-        return;
+        return false;
     };
     let pockets: Vec<usize> = (0..n)
         .filter(|&f| outside(f) && uf.find(f) != largest)
         .collect();
+    if pockets.iter().any(|&f| blocked[f]) {
+        return false;
+    }
     pockets.into_iter().for_each(|f| in_region[f] = true);
+    true
 }
 
 /// The region's boundary as one simple cycle if the region is a disc (Euler characteristic
@@ -197,6 +243,10 @@ fn disc_boundary(mesh: &TriMesh, region: &[usize]) -> Option<Vec<usize>> {
     }
     let chi = vertices.len() as i64 - edge_count.len() as i64 + region.len() as i64;
     if chi != 1 || directed.values().any(|v| v.len() != 1) {
+        if std::env::var("HR_DEBUG").is_ok() {
+            let pinched = directed.values().filter(|v| v.len() != 1).count();
+            eprintln!("reject: chi {chi}, {pinched} pinched, {} faces", region.len());
+        }
         return None;
     }
     let &start = directed.keys().min()?;
@@ -254,6 +304,9 @@ fn cut_holes(mesh: &TriMesh, seed: u64) -> Result<(TriMesh, Vec<CutHole>), Strin
                 continue;
             }
             let region = grow_region(mesh, &topology, seed_face, fraction * total, &blocked);
+            if region.is_empty() {
+                continue;
+            }
             if let Some(cycle) = disc_boundary(mesh, &region) {
                 found = Some((region, cycle));
                 break;
