@@ -29,7 +29,12 @@ fn torus_with_hole_becomes_closed_genus_one() {
     let before = scenes::torus_with_hole(&params, 0.8);
     assert_eq!(Topology::build(&before).num_boundary_loops(), 1);
     let mut mesh = before.clone();
-    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    // The Willmore flow (the default is the triharmonic solve, docs/holes.md: 9.8e-3 here).
+    let willmore = FillOptions {
+        fairing: HoleFairing::Willmore,
+        ..Default::default()
+    };
+    let report = fill_holes(&mut mesh, &willmore).unwrap();
     assert_eq!((report.holes_found, report.holes_filled), (1, 1));
     assert_only_appended(&before, &mesh);
     let t = assert_closed_manifold(&mesh);

@@ -5,17 +5,20 @@
 //! supplies the G¹ boundary condition. The result is read back from the submesh into the
 //! patch: existing vertices of the mesh are never written.
 //!
-//! Two fairings, chosen by [`HoleFairing`] and dispatched in one place,
+//! The fairings, chosen by [`HoleFairing`] and dispatched in one place,
 //! [`fair_free_vertices`]:
 //!
-//! * [`HoleFairing::Biharmonic`], the classical baseline (what CGAL, PMP and libigl do):
-//!   the linear system `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` on the free vertices F with
-//!   the held ones H fixed, S and the lumped M assembled once on the current patch.
-//! * [`HoleFairing::Willmore`], the default: minimise the cotan Willmore energy
+//! * [`HoleFairing::Triharmonic`], the default, and [`HoleFairing::Biharmonic`], the
+//!   classical baseline (what CGAL, PMP and libigl do): the linear system
+//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S M⁻¹ S
+//!   M⁻¹ S` (G²) or `S M⁻¹ S` (G¹), S and the lumped M assembled once on the current patch
+//!   ([`polyharmonic_fair`]).
+//! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
-//!   biharmonic solution, with the crate's implicit flow ([`crate::flow::fair`]) run to
-//!   convergence on the free vertices; [`HoleFairing::WillmoreNormal`] moves them along
-//!   their normals only ([`crate::flow::FlowOptions::normal_only`]).
+//!   polyharmonic solution of order [`PatchFlowOptions::start_order`], with the crate's
+//!   implicit flow ([`crate::flow::fair`]) run to convergence on the free vertices;
+//!   [`HoleFairing::WillmoreNormal`] moves them along their normals only
+//!   ([`crate::flow::FlowOptions::normal_only`]).
 //!
 //! The energy reported before and after is `W_cot` summed over the vertices whose terms
 //! depend on the free positions (the loop and the new vertices).
@@ -34,8 +37,7 @@ use std::time::Instant;
 pub enum HoleFairing {
     /// The crate's implicit Willmore flow ([`crate::flow::fair`], issue 4) on the cotan
     /// Willmore energy, run to convergence with every existing vertex held, starting from
-    /// the biharmonic solution.
-    #[default]
+    /// the biharmonic solution (the most accurate on sphere caps and tori).
     Willmore,
     /// The same flow restricted to normal motion ([`crate::flow::FlowOptions::normal_only`]):
     /// vertices move along their normals only, which keeps the
@@ -45,17 +47,44 @@ pub enum HoleFairing {
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
     /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
+    /// The linear tri-Laplacian fairing `(S M⁻¹ S M⁻¹ S) x = 0` (G² continuation of the
+    /// surrounding curvature; CGAL's `fairing_continuity(2)`), on three held rings: the
+    /// default, the closest to the removed surface on real meshes (docs/holes.md).
+    #[default]
+    Triharmonic,
     /// No fairing: the refined, piecewise flat triangulation.
     None,
 }
 
 impl HoleFairing {
+    /// Rings of held mesh faces the fairing needs around the loop: the rows of its operator
+    /// at the free vertices must be complete (3 for the triharmonic system or start).
+    pub fn rings_needed(self, start_order: usize) -> usize {
+        match self {
+            HoleFairing::Triharmonic => 3,
+            HoleFairing::Willmore | HoleFairing::WillmoreNormal => start_order.max(2),
+            _ => 2,
+        }
+    }
+
+    /// Order of the linear polyharmonic solution this fairing is or starts from (0 for no
+    /// fairing).
+    pub fn linear_order(self, start_order: usize) -> usize {
+        match self {
+            HoleFairing::Biharmonic => 2,
+            HoleFairing::Triharmonic => 3,
+            HoleFairing::Willmore | HoleFairing::WillmoreNormal => start_order,
+            HoleFairing::None => 0,
+        }
+    }
+
     /// Name used in reports and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             HoleFairing::Willmore => "willmore",
             HoleFairing::WillmoreNormal => "willmore-normal",
             HoleFairing::Biharmonic => "biharmonic",
+            HoleFairing::Triharmonic => "triharmonic",
             HoleFairing::None => "none",
         }
     }
@@ -72,6 +101,9 @@ pub struct PatchFlowOptions {
     pub rel_tol: f64,
     /// First τ in units of ē⁴ (ē the mean edge length of the submesh).
     pub tau0: f64,
+    /// Order of the linear polyharmonic solution the flow starts from: 2 biharmonic (G¹),
+    /// 3 triharmonic (G², continues the surrounding curvature).
+    pub start_order: usize,
     /// Stop at the last accepted step once this instant has passed.
     pub deadline: Option<Instant>,
     /// Stop at the last accepted step once a stop is requested.
@@ -84,6 +116,7 @@ impl Default for PatchFlowOptions {
             max_steps: 200,
             rel_tol: 1e-7,
             tau0: 100.0,
+            start_order: 2,
             deadline: None,
             interrupt: None,
         }
@@ -246,8 +279,9 @@ pub fn fair_free_vertices(
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
+        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3)?,
         HoleFairing::Willmore => {
-            biharmonic_fair(mesh, free)?;
+            polyharmonic_fair(mesh, free, flow.start_order)?;
             let start = mesh.positions.clone();
             let before = min_free_angle_deg(mesh, free);
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, false)?;
@@ -264,7 +298,7 @@ pub fn fair_free_vertices(
             }
         }
         HoleFairing::WillmoreNormal => {
-            biharmonic_fair(mesh, free)?;
+            polyharmonic_fair(mesh, free, flow.start_order)?;
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, true)?;
         }
     }
@@ -357,6 +391,51 @@ fn crate_flow_fair(
 /// Linear bi-Laplacian fairing: solve `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` for the free
 /// vertices F with the held vertices H fixed; S and the lumped M on the current positions.
 pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result<(), String> {
+    polyharmonic_fair(mesh, free, 2)
+}
+
+/// The row `row · M⁻¹ S` (sparse, columns ascending), with `acc` and `mark` all-zero
+/// scratch of the mesh's size (left zeroed).
+fn times_inverse_mass_stiffness(
+    row: &[(usize, f64)],
+    s: &CsrMatrix,
+    m: &[f64],
+    acc: &mut [f64],
+    mark: &mut [bool],
+) -> Vec<(usize, f64)> {
+    let mut touched = Vec::new();
+    for &(k, v) in row {
+        if m[k] <= 0.0 {
+            continue;
+        }
+        let (cols, vals) = s.row(k);
+        for (&j, &s_kj) in cols.iter().zip(vals) {
+            if !mark[j] {
+                mark[j] = true;
+                touched.push(j);
+            }
+            acc[j] += v * s_kj / m[k];
+        }
+    }
+    touched.sort_unstable();
+    touched
+        .into_iter()
+        .map(|j| {
+            mark[j] = false;
+            (j, std::mem::take(&mut acc[j]))
+        })
+        .collect()
+}
+
+/// Linear polyharmonic fairing of order `order` ≥ 1: solve `A_FF x_F = −A_FH x_H` with
+/// `A = S (M⁻¹ S)^{order−1}` (symmetric positive definite on the free vertices F), the held
+/// vertices H fixed; S and the lumped M on the current positions. Order 2 is the
+/// bi-Laplacian, 3 the tri-Laplacian (its rows reach three rings from a free vertex).
+pub fn polyharmonic_fair(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    order: usize,
+) -> std::result::Result<(), String> {
     let n = mesh.num_vertices();
     let mut free_index = vec![usize::MAX; n];
     let mut free_list = Vec::new();
@@ -371,25 +450,23 @@ pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result
     }
     let s = cotan_stiffness(mesh).matrix;
     let m = lumped_mass(mesh);
+    let (mut acc, mut mark) = (vec![0.0; n], vec![false; n]);
     let mut lower: Vec<(usize, usize, f64)> = Vec::new();
     let mut rhs = vec![Vec3::zeros(); free_list.len()];
     for (fi, &i) in free_list.iter().enumerate() {
-        let (cols_i, vals_i) = s.row(i);
-        for (&kk, &s_ik) in cols_i.iter().zip(vals_i) {
-            if m[kk] <= 0.0 {
-                continue;
-            }
-            let (cols_k, vals_k) = s.row(kk);
-            for (&j, &s_kj) in cols_k.iter().zip(vals_k) {
-                let a = s_ik * s_kj / m[kk];
-                if free[j] {
-                    let fj = free_index[j];
-                    if fj <= fi {
-                        lower.push((fi, fj, a));
-                    }
-                } else {
-                    rhs[fi] -= mesh.positions[j] * a;
+        let (cols, vals) = s.row(i);
+        let mut row: Vec<(usize, f64)> = cols.iter().copied().zip(vals.iter().copied()).collect();
+        for _ in 1..order.max(1) {
+            row = times_inverse_mass_stiffness(&row, &s, &m, &mut acc, &mut mark);
+        }
+        for (j, a) in row {
+            if free[j] {
+                let fj = free_index[j];
+                if fj <= fi {
+                    lower.push((fi, fj, a));
                 }
+            } else {
+                rhs[fi] -= mesh.positions[j] * a;
             }
         }
     }

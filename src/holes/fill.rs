@@ -1,7 +1,7 @@
 //! The hole-filling pipeline: [`fill_holes`].
 
 use super::fair_patch::{
-    biharmonic_fair, cotan_willmore_energy, fair_free_vertices, HoleFairing, LocalSubmesh,
+    cotan_willmore_energy, fair_free_vertices, polyharmonic_fair, HoleFairing, LocalSubmesh,
     PatchFlowOptions,
 };
 use super::loops::{
@@ -29,7 +29,8 @@ pub struct FillOptions {
     pub keep_largest_boundary: bool,
     /// Pinched boundary vertices: split (default) or refuse.
     pub pinched: PinchedPolicy,
-    /// How the patch is faired (default: cotan Willmore flow to convergence).
+    /// How the patch is faired (default: the linear triharmonic solve, the most accurate
+    /// and fastest on the real-mesh benchmark `examples/holes_real.rs`; see docs/holes.md).
     pub fairing: HoleFairing,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
@@ -41,8 +42,11 @@ pub struct FillOptions {
     /// Stop rules of the Willmore flow on the patch.
     pub flow: PatchFlowOptions,
     /// Rings of held mesh faces around the loop in the local submesh (at least 1: the
-    /// cotan energy of a loop vertex needs its full one-ring).
+    /// cotan energy of a loop vertex needs its full one-ring; raised to what the fairing
+    /// needs, [`HoleFairing::rings_needed`]).
     pub held_rings: usize,
+    /// Angle-improving edge flips on the faired patch (vertices stay put).
+    pub post_flips: bool,
     /// Fill holes in parallel (rayon).
     pub parallel: bool,
     /// Wall-clock limit from the start of [`fill_holes`]: holes not started by then are
@@ -59,12 +63,13 @@ impl Default for FillOptions {
             max_hole_edges: None,
             keep_largest_boundary: false,
             pinched: PinchedPolicy::Split,
-            fairing: HoleFairing::Willmore,
+            fairing: HoleFairing::Triharmonic,
             refine: true,
             refine_options: RefineOptions::default(),
             triangulation: TriangulationOptions::default(),
             flow: PatchFlowOptions::default(),
             held_rings: 2,
+            post_flips: true,
             parallel: true,
             time_limit: None,
             interrupt: None,
@@ -459,6 +464,17 @@ fn patch_zero_area_faces(points: &[Vec3], patch: &Patch) -> usize {
         .count()
 }
 
+/// Angle-improving flips on the faired patch. The vertices stay where the fairing put
+/// them, so the fill's accuracy is unchanged and its smallest angle can only grow (a
+/// refit of the flipped connectivity was tried and brought slivers back).
+fn flip_faired_patch(pm: &mut PatchMesh, patch: &Patch) -> Patch {
+    pm.set_new_positions(&patch.new_positions);
+    if pm.relax() == 0 {
+        return patch.clone();
+    }
+    pm.to_patch()
+}
+
 /// Triangulate, refine and fair one hole; `None` when it cannot be filled (the report
 /// says why).
 fn fill_one(
@@ -505,7 +521,10 @@ fn fill_one(
     if options.refine {
         pm.liepa_refine(ro.density, max_new);
     }
-    let rings = options.held_rings.max(1);
+    let rings = options
+        .held_rings
+        .max(1)
+        .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = pm.to_patch();
     {
         let sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
@@ -516,7 +535,8 @@ fn fill_one(
             // A first linear fairing, so that remeshing works on the smooth surface.
             let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
             let free = sub.free_mask();
-            if biharmonic_fair(&mut sub.mesh, &free).is_ok() {
+            let order = options.fairing.linear_order(options.flow.start_order);
+            if polyharmonic_fair(&mut sub.mesh, &free, order).is_ok() {
                 pm.set_new_positions(sub.new_positions());
             }
         }
@@ -549,6 +569,12 @@ fn fill_one(
                 None => outcome.note,
             };
             patch.new_positions = sub.new_positions().to_vec();
+            if options.post_flips {
+                patch = flip_faired_patch(&mut pm, &patch);
+                let sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+                report.energy_after =
+                    Some(cotan_willmore_energy(&sub.mesh, &sub.energy_vertices()));
+            }
         }
         Err(e) => {
             sub.mesh.positions = backup;

@@ -17,13 +17,16 @@
 //!    patch (split, collapse, flip, tangential smoothing). The loop's edges and vertices are
 //!    never changed.
 //! 4. [`fair_patch`]: the new vertices are free, all others held, on a local submesh (the
-//!    patch plus two rings of held mesh faces: the cotan energy of a loop vertex needs its
-//!    full one-ring); the result is written back. Existing vertices stay bitwise unchanged
-//!    and in order; new vertices are appended. The default fairing minimises the cotan
-//!    Willmore energy with the crate's implicit flow ([`crate::flow::fair`]) to
-//!    convergence, from the linear bi-Laplacian solution, falling back to
-//!    [`willmore`]'s normal-only flow where the free tangential motion degenerates
-//!    triangles; the linear bi-Laplacian `(S M⁻¹ S) x = 0` is the documented baseline.
+//!    patch plus the rings of held mesh faces the fairing's operator needs: two for the
+//!    bi-Laplacian and the cotan energy, three for the tri-Laplacian); the result is
+//!    written back. Existing vertices stay bitwise unchanged and in order; new vertices are
+//!    appended. The default fairing is the linear tri-Laplacian `(S M⁻¹ S M⁻¹ S) x = 0`
+//!    (G²: it continues the surrounding curvature), the closest to the removed surface and
+//!    the fastest on the real-mesh benchmark (`examples/holes_real.rs`, docs/holes.md);
+//!    the cotan Willmore flow ([`crate::flow::fair`], from the linear solution, falling back
+//!    to normal-only motion where free tangential motion degenerates triangles) is the most
+//!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
+//!    patch then gets angle-improving flips (its vertices stay put).
 //! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's topology is built
 //!    once (again only after splitting pinched vertices); holes are independent and
 //!    filled in parallel (rayon), each touching only its own neighbourhood.

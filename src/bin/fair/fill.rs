@@ -26,6 +26,8 @@ pub enum HoleFairingArg {
     WillmoreNormal,
     /// Linear bi-Laplacian (S M⁻¹ S) x = 0 (what CGAL, PMP and libigl do).
     Biharmonic,
+    /// Linear tri-Laplacian (S M⁻¹ S M⁻¹ S) x = 0 (G², CGAL's fairing_continuity(2)).
+    Triharmonic,
     /// No fairing: the refined flat triangulation.
     None,
 }
@@ -57,7 +59,7 @@ pub struct FillArgs {
     #[arg(
         long,
         value_enum,
-        default_value_t = HoleFairingArg::Willmore,
+        default_value_t = HoleFairingArg::Triharmonic,
         requires = "fill_holes"
     )]
     pub hole_fairing: HoleFairingArg,
@@ -76,6 +78,7 @@ impl FillArgs {
                 HoleFairingArg::Willmore => HoleFairing::Willmore,
                 HoleFairingArg::WillmoreNormal => HoleFairing::WillmoreNormal,
                 HoleFairingArg::Biharmonic => HoleFairing::Biharmonic,
+                HoleFairingArg::Triharmonic => HoleFairing::Triharmonic,
                 HoleFairingArg::None => HoleFairing::None,
             },
             pinched: match self.pinched {

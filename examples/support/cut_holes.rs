@@ -1,0 +1,302 @@
+//! Seeded disc-shaped holes cut from a closed mesh, with the removed surface kept as ground
+//! truth: shared by `examples/holes_real.rs` and `tests/holes_real.rs` (included with
+//! `#[path]`).
+
+use fair::mesh::union_find::UnionFind;
+use fair::mesh::{PointToMesh, Topology};
+use fair::util::SplitMix64;
+use fair::{TriMesh, Vec3};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap, HashSet};
+
+/// One cut hole: its ground truth and its loop in the cut mesh's numbering.
+pub struct CutHole {
+    /// The hole's area as a fraction of the mesh's.
+    pub fraction: f64,
+    /// Distance to the removed faces.
+    pub truth: PointToMesh,
+    /// The loop (cut mesh indices), the remaining mesh on its left.
+    pub loop_vertices: Vec<usize>,
+}
+
+/// Faces adjacent to each face (through shared edges).
+fn face_neighbours(topology: &Topology, f: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..3).filter_map(move |k| {
+        let t = topology.twin[3 * f + k];
+        (t != fair::mesh::topology::NONE).then_some(t / 3)
+    })
+}
+
+fn centroid(mesh: &TriMesh, f: usize) -> Vec3 {
+    let [a, b, c] = mesh.triangle(f);
+    (a + b + c) / 3.0
+}
+
+/// Grow a region from face `seed` in order of distance from its centroid until it covers
+/// `area`, through faces not `blocked`; then add the pockets of unblocked faces it encloses.
+fn grow_region(
+    mesh: &TriMesh,
+    topology: &Topology,
+    seed: usize,
+    area: f64,
+    blocked: &[bool],
+) -> Vec<usize> {
+    let origin = centroid(mesh, seed);
+    let key = |f: usize| (centroid(mesh, f) - origin).norm();
+    let mut in_region = vec![false; mesh.num_faces()];
+    let mut queued = vec![false; mesh.num_faces()];
+    let mut heap = BinaryHeap::new();
+    heap.push((Reverse(ordered(key(seed))), seed));
+    queued[seed] = true;
+    let mut covered = 0.0;
+    while let Some((_, f)) = heap.pop() {
+        if covered >= area {
+            break;
+        }
+        in_region[f] = true;
+        covered += mesh.face_area(f);
+        for g in face_neighbours(topology, f) {
+            if !queued[g] && !blocked[g] {
+                queued[g] = true;
+                heap.push((Reverse(ordered(key(g))), g));
+            }
+        }
+    }
+    for _ in 0..10 {
+        if !tidy(mesh, topology, &mut in_region, blocked) {
+            break;
+        }
+    }
+    if !close_pockets(mesh, topology, &mut in_region, blocked) {
+        return Vec::new();
+    }
+    (0..mesh.num_faces()).filter(|&f| in_region[f]).collect()
+}
+
+/// Smooth the region's rim: add the faces with two or more edges on the region, and the
+/// faces around a vertex where the region touches itself (two region fans). Returns
+/// whether anything was added.
+fn tidy(mesh: &TriMesh, topology: &Topology, in_region: &mut [bool], blocked: &[bool]) -> bool {
+    let mut add: Vec<usize> = (0..mesh.num_faces())
+        .filter(|&f| !in_region[f] && !blocked[f])
+        .filter(|&f| {
+            face_neighbours(topology, f)
+                .filter(|&g| in_region[g])
+                .count()
+                >= 2
+        })
+        .collect();
+    for v in 0..mesh.num_vertices() {
+        let faces = topology.vertex_faces.of(v);
+        let inside = faces.iter().filter(|&&f| in_region[f]).count();
+        if inside == 0 || inside == faces.len() {
+            continue;
+        }
+        // Count the region fans around v: region faces with no region neighbour before
+        // them in the fan are starts; more than one start means v is pinched.
+        let starts = faces
+            .iter()
+            .filter(|&&f| in_region[f])
+            .filter(|&&f| {
+                let k = mesh.faces[f].iter().position(|&w| w == v).unwrap_or(0);
+                // The edge (prev corner, v) is shared with the previous face of the fan.
+                let t = topology.twin[3 * f + (k + 2) % 3];
+                t == fair::mesh::topology::NONE || !in_region[t / 3]
+            })
+            .count();
+        if starts > 1 {
+            add.extend(
+                faces
+                    .iter()
+                    .copied()
+                    .filter(|&f| !in_region[f] && !blocked[f]),
+            );
+        }
+    }
+    add.iter().for_each(|&f| in_region[f] = true);
+    !add.is_empty()
+}
+
+/// A total order key for a non-negative distance.
+fn ordered(d: f64) -> u64 {
+    d.to_bits()
+}
+
+/// Add to the region every component of the remaining faces except the largest; false when
+/// such a pocket holds a blocked face (the region encircles an earlier hole).
+fn close_pockets(
+    mesh: &TriMesh,
+    topology: &Topology,
+    in_region: &mut [bool],
+    blocked: &[bool],
+) -> bool {
+    let n = mesh.num_faces();
+    let mut uf = UnionFind::new(n);
+    let outside = |f: usize| !in_region[f];
+    for f in (0..n).filter(|&f| outside(f)) {
+        for g in face_neighbours(topology, f).filter(|&g| outside(g)) {
+            uf.union(f, g);
+        }
+    }
+    let mut sizes: HashMap<usize, usize> = HashMap::new();
+    for f in (0..n).filter(|&f| outside(f)) {
+        *sizes.entry(uf.find(f)).or_default() += 1;
+    }
+    let Some((&largest, _)) = sizes.iter().max_by_key(|(r, s)| (**s, Reverse(**r))) else {
+        return false;
+    };
+    let pockets: Vec<usize> = (0..n)
+        .filter(|&f| outside(f) && uf.find(f) != largest)
+        .collect();
+    if pockets.iter().any(|&f| blocked[f]) {
+        return false;
+    }
+    pockets.into_iter().for_each(|f| in_region[f] = true);
+    true
+}
+
+/// The region's boundary as one simple cycle if the region is a disc (Euler characteristic
+/// 1, every boundary vertex on exactly two boundary edges, one cycle), else `None`.
+fn disc_boundary(mesh: &TriMesh, region: &[usize]) -> Option<Vec<usize>> {
+    let mut edge_count: HashMap<(usize, usize), i32> = HashMap::new();
+    let mut directed: HashMap<usize, Vec<usize>> = HashMap::new();
+    let mut vertices = HashSet::new();
+    for &f in region {
+        let face = mesh.faces[f];
+        for k in 0..3 {
+            let (a, b) = (face[k], face[(k + 1) % 3]);
+            vertices.insert(a);
+            *edge_count.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    for &f in region {
+        let face = mesh.faces[f];
+        for k in 0..3 {
+            let (a, b) = (face[k], face[(k + 1) % 3]);
+            if edge_count[&(a.min(b), a.max(b))] == 1 {
+                // The remaining mesh traverses b → a: walk the loop in that direction.
+                directed.entry(b).or_default().push(a);
+            }
+        }
+    }
+    let chi = vertices.len() as i64 - edge_count.len() as i64 + region.len() as i64;
+    if chi != 1 || directed.values().any(|v| v.len() != 1) {
+        if std::env::var("HR_DEBUG").is_ok() {
+            let pinched = directed.values().filter(|v| v.len() != 1).count();
+            eprintln!(
+                "reject: chi {chi}, {pinched} pinched, {} faces",
+                region.len()
+            );
+        }
+        return None;
+    }
+    let &start = directed.keys().min()?;
+    let mut cycle = vec![start];
+    let mut v = directed[&start][0];
+    while v != start {
+        cycle.push(v);
+        v = directed[&v][0];
+        if cycle.len() > directed.len() {
+            return None;
+        }
+    }
+    (cycle.len() == directed.len()).then_some(cycle)
+}
+
+/// Mark the faces within `rings` vertex rings of `region` as blocked.
+fn block_around(
+    mesh: &TriMesh,
+    topology: &Topology,
+    region: &[usize],
+    rings: usize,
+    blocked: &mut [bool],
+) {
+    let mut frontier: HashSet<usize> = region.iter().flat_map(|&f| mesh.faces[f]).collect();
+    let mut seen = frontier.clone();
+    for _ in 0..=rings {
+        let mut next = HashSet::new();
+        for &v in &frontier {
+            for &f in topology.vertex_faces.of(v) {
+                blocked[f] = true;
+                for w in mesh.faces[f] {
+                    if seen.insert(w) {
+                        next.insert(w);
+                    }
+                }
+            }
+        }
+        frontier = next;
+    }
+}
+
+/// Cut seeded holes of the given area `fractions` (largest first is the easiest to place)
+/// from a closed mesh, each a disc with a simple loop, at least three vertex rings apart;
+/// returns the cut mesh (vertices renumbered in order) and its holes.
+pub fn cut_holes(
+    mesh: &TriMesh,
+    fractions: &[f64],
+    seed: u64,
+) -> Result<(TriMesh, Vec<CutHole>), String> {
+    let topology = Topology::build(mesh);
+    let total = mesh.area();
+    let mut rng = SplitMix64::new(seed);
+    let mut blocked = vec![false; mesh.num_faces()];
+    let mut removed = vec![false; mesh.num_faces()];
+    let mut cuts: Vec<(f64, Vec<usize>, Vec<usize>)> = Vec::new();
+    for &fraction in fractions {
+        let mut found = None;
+        for _ in 0..200 {
+            let seed_face = (rng.next_u64() % mesh.num_faces() as u64) as usize;
+            if blocked[seed_face] {
+                continue;
+            }
+            let region = grow_region(mesh, &topology, seed_face, fraction * total, &blocked);
+            if region.is_empty() {
+                continue;
+            }
+            if let Some(cycle) = disc_boundary(mesh, &region) {
+                found = Some((region, cycle));
+                break;
+            }
+        }
+        let (region, cycle) =
+            found.ok_or_else(|| format!("no disc-shaped {:.0} % hole found", 100.0 * fraction))?;
+        region.iter().for_each(|&f| removed[f] = true);
+        block_around(mesh, &topology, &region, 3, &mut blocked);
+        cuts.push((fraction, region, cycle));
+    }
+    let mut cut = mesh.clone();
+    let old_of_new = cut.retain_faces(|f| !removed[f]);
+    let mut new_of_old = vec![usize::MAX; mesh.num_vertices()];
+    for (new, &old) in old_of_new.iter().enumerate() {
+        new_of_old[old] = new;
+    }
+    let holes = cuts
+        .into_iter()
+        .map(|(fraction, region, cycle)| {
+            let faces: Vec<[usize; 3]> = region.iter().map(|&f| mesh.faces[f]).collect();
+            CutHole {
+                fraction,
+                truth: PointToMesh::new(&mesh.positions, &faces),
+                loop_vertices: cycle.iter().map(|&v| new_of_old[v]).collect(),
+            }
+        })
+        .collect();
+    Ok((cut, holes))
+}
+
+/// Smallest angle (degrees) between two consecutive edges of a closed loop: no triangle at
+/// that corner can have a larger angle there.
+pub fn forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
+    let k = lp.len();
+    (0..k)
+        .map(|i| {
+            let v = mesh.positions[lp[i]];
+            let (a, b) = (
+                mesh.positions[lp[(i + k - 1) % k]] - v,
+                mesh.positions[lp[(i + 1) % k]] - v,
+            );
+            a.angle(&b).to_degrees()
+        })
+        .fold(180.0, f64::min)
+}

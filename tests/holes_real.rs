@@ -1,0 +1,102 @@
+//! Hole filling against ground truth on a real mesh (from `FAIR_TEST_MESHES`; CI:
+//! ../shared/meshes): two seeded holes (3 % and 1 % of the area) cut from bob_tri, filled
+//! with the default pipeline. The new triangles must not be slivers (no angle below 20°
+//! unless the loop forces it) and the new vertices must lie close to the removed surface.
+//! Skipped, with a note, when the variable is not set. The full comparison with CGAL is
+//! `examples/holes_real.rs` (docs/holes.md).
+
+#[path = "../examples/support/cut_holes.rs"]
+mod cut_holes;
+mod holes_support;
+
+use cut_holes::{cut_holes, forced_angle_deg, CutHole};
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
+use fair::mesh::measures::mean_edge_length;
+use fair::mesh::Topology;
+use fair::TriMesh;
+use holes_support::*;
+
+/// The cut mesh and its holes, or `None` (with a note) without `FAIR_TEST_MESHES`.
+fn cut_bob() -> Option<(TriMesh, Vec<CutHole>, f64)> {
+    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+        println!("note: FAIR_TEST_MESHES is not set; skipping the real-mesh accuracy test");
+        return None;
+    };
+    let path = std::path::Path::new(&dir).join("bob_tri.obj");
+    let mesh = fair::io::read_mesh(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .mesh;
+    let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
+    let (cut, holes) = cut_holes(&mesh, &[0.03, 0.01], 1004).expect("two disc holes");
+    Some((cut, holes, edge))
+}
+
+/// RMS distance (mean edge lengths) of each hole's new vertices to its removed surface;
+/// the new vertices are appended hole by hole in the report's order.
+fn rms_per_hole(
+    cut: &TriMesh,
+    filled: &TriMesh,
+    report: &FillReport,
+    holes: &[CutHole],
+    edge: f64,
+) -> Vec<f64> {
+    let mut next = cut.num_vertices();
+    let mut rms = vec![f64::NAN; holes.len()];
+    for h in &report.holes {
+        let new = &filled.positions[next..next + h.new_vertices];
+        next += h.new_vertices;
+        let i = holes
+            .iter()
+            .position(|c| h.loop_vertices.contains(&c.loop_vertices[0]))
+            .expect("the report's loop is a cut hole");
+        let d = holes[i].truth.distances(new);
+        rms[i] = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt() / edge;
+    }
+    rms
+}
+
+fn fill(cut: &TriMesh, fairing: HoleFairing) -> (TriMesh, FillReport) {
+    let mut mesh = cut.clone();
+    let options = FillOptions {
+        fairing,
+        ..FillOptions::default()
+    };
+    let report = fill_holes(&mut mesh, &options).expect("fill");
+    (mesh, report)
+}
+
+#[test]
+fn cut_holes_in_bob_are_filled_close_to_the_truth_without_slivers() {
+    let Some((cut, holes, edge)) = cut_bob() else {
+        return;
+    };
+    let (mesh, report) = fill(&cut, FillOptions::default().fairing);
+    assert_eq!((report.holes_found, report.holes_filled), (2, 2));
+    assert_only_appended(&cut, &mesh);
+    let t = assert_closed_manifold(&mesh);
+    assert_eq!(t.genus(&mesh), Some(1), "bob is a torus again");
+    for h in &report.holes {
+        let forced = forced_angle_deg(&cut, &h.loop_vertices);
+        let angle = h.min_angle_deg.expect("angle");
+        println!(
+            "loop {}: min angle {angle:.1}° (forced {forced:.1}°)",
+            h.loop_length
+        );
+        assert!(angle >= 20.0_f64.min(forced), "a {angle:.1}° sliver");
+    }
+    let rms = rms_per_hole(&cut, &mesh, &report, &holes, edge);
+    let (mesh_b, report_b) = fill(&cut, HoleFairing::Biharmonic);
+    let rms_b = rms_per_hole(&cut, &mesh_b, &report_b, &holes, edge);
+    for (i, hole) in holes.iter().enumerate() {
+        println!(
+            "{:.0} % hole: RMS {:.3} (biharmonic {:.3}) mean edge lengths",
+            100.0 * hole.fraction,
+            rms[i],
+            rms_b[i]
+        );
+        // Measured 0.164 and 0.007 (biharmonic 0.275 and 0.005).
+        assert!(rms[i] < 0.25, "hole {i}: RMS {} mean edge lengths", rms[i]);
+    }
+    let (sum, sum_b): (f64, f64) = (rms.iter().sum(), rms_b.iter().sum());
+    assert!(sum < 0.8 * sum_b, "triharmonic {sum} vs biharmonic {sum_b}");
+}
