@@ -81,7 +81,8 @@ fn settings() -> Settings {
         Some("biharmonic") => HoleFairing::Biharmonic,
         Some("triharmonic") => HoleFairing::Triharmonic,
         Some("none") => HoleFairing::None,
-        _ => HoleFairing::Willmore,
+        Some("willmore") => HoleFairing::Willmore,
+        _ => FillOptions::default().fairing,
     };
     Settings {
         runs: value("--runs")

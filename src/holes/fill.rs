@@ -219,7 +219,7 @@ pub const ZERO_AREA_LOOP_REASON: &str = "the loop encloses no area (a slit whose
 /// open; the call fails only on unusable input.
 pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillReport> {
     let start = Instant::now();
-    crate::mesh::validate::validate(mesh, "hole filling")?;
+    crate::mesh::validate::check(mesh, "hole filling")?;
     let mut topology = Topology::build(mesh);
     require_edge_manifold(&topology)?;
     let pinched = pinched_boundary_vertices(&topology);

@@ -90,6 +90,13 @@ pub fn is_zero_area(mesh: &TriMesh, f: usize) -> bool {
 
 /// Check `mesh` (read from `source`, used in messages) and count its warnings.
 pub fn validate(mesh: &TriMesh, source: &str) -> Result<ValidationReport> {
+    check(mesh, source)?;
+    Ok(count_warnings(mesh))
+}
+
+/// The errors of [`validate`] without counting its warnings (O(V + F), no sorting): for
+/// callers such as hole filling that only need a usable mesh.
+pub fn check(mesh: &TriMesh, source: &str) -> Result<()> {
     let n = mesh.num_vertices();
     if n == 0 {
         return Err(Error::BadInput(format!(
@@ -124,7 +131,7 @@ pub fn validate(mesh: &TriMesh, source: &str) -> Result<ValidationReport> {
             )));
         }
     }
-    Ok(count_warnings(mesh))
+    Ok(())
 }
 
 fn sorted(face: &[usize; 3]) -> [usize; 3] {
