@@ -294,6 +294,23 @@ struct Summary {
     forced: f64,
 }
 
+impl Summary {
+    /// A mesh's line before its holes are added up.
+    fn new(mesh: &str, report: &FillReport, fair_time: f64, cgal_time: Option<f64>) -> Self {
+        Summary {
+            mesh: mesh.into(),
+            holes: format!("{}/{}", report.holes_filled, report.holes_found),
+            fair_time,
+            cgal_time,
+            fair_rms: None,
+            cgal_rms: None,
+            fair_angle: None,
+            cgal_angle: None,
+            forced: 180.0,
+        }
+    }
+}
+
 fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
     match (a, b) {
         (Some(x), Some(y)) => Some(x.min(y)),
@@ -312,6 +329,17 @@ struct Totals {
     slivers: usize,
 }
 
+/// The mesh at `path`, or `None` with a note.
+fn load(path: &Path, name: &str) -> Option<TriMesh> {
+    match fair::io::read_mesh(path) {
+        Ok(r) => Some(r.mesh),
+        Err(e) => {
+            println!("{name}: skipped ({e})");
+            None
+        }
+    }
+}
+
 fn run_cut_mesh(
     name: &str,
     dir: &Path,
@@ -320,13 +348,7 @@ fn run_cut_mesh(
     totals: &mut Totals,
 ) -> Option<Summary> {
     let path = dir.join(format!("{name}.obj"));
-    let mesh = match fair::io::read_mesh(&path) {
-        Ok(r) => r.mesh,
-        Err(e) => {
-            println!("{name}: skipped ({e})");
-            return None;
-        }
-    };
+    let mesh = load(&path, name)?;
     let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
     let (cut, holes) = match cut_holes(&mesh, &FRACTIONS, seed) {
         Ok(c) => c,
@@ -372,17 +394,7 @@ fn run_cut_mesh(
     );
     println!("| hole | loop edges | forced angle | new vertices fair / CGAL | RMS fair / CGAL | max fair / CGAL | min angle fair / CGAL | fair time | fair fairing |");
     println!("|---|---|---|---|---|---|---|---|---|");
-    let mut summary = Summary {
-        mesh: name.into(),
-        holes: format!("{}/{}", report.holes_filled, report.holes_found),
-        fair_time,
-        cgal_time: cgal.as_ref().map(|c| c.seconds),
-        fair_rms: None,
-        cgal_rms: None,
-        fair_angle: None,
-        cgal_angle: None,
-        forced: 180.0,
-    };
+    let mut summary = Summary::new(name, &report, fair_time, cgal.as_ref().map(|c| c.seconds));
     for (h, hole) in holes.iter().enumerate() {
         let f = fair_results[h];
         let c = cgal_results.as_ref().map(|r| r[h]).unwrap_or_default();
@@ -428,13 +440,7 @@ fn run_cut_mesh(
 
 fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
     let path = dir.join(format!("{name}.obj"));
-    let mesh = match fair::io::read_mesh(&path) {
-        Ok(r) => r.mesh,
-        Err(e) => {
-            println!("{name}: skipped ({e})");
-            return None;
-        }
-    };
+    let mesh = load(&path, name)?;
     let topology = Topology::build(&mesh);
     let forced = topology
         .boundary_loops(&mesh)
@@ -474,15 +480,10 @@ fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
         );
     }
     Some(Summary {
-        mesh: name.into(),
-        holes: format!("{}/{}", report.holes_filled, report.holes_found),
-        fair_time,
-        cgal_time: cgal.as_ref().map(|c| c.seconds),
-        fair_rms: None,
-        cgal_rms: None,
         fair_angle,
-        cgal_angle: cgal.and_then(|c| c.min_angle),
+        cgal_angle: cgal.as_ref().and_then(|c| c.min_angle),
         forced,
+        ..Summary::new(name, &report, fair_time, cgal.as_ref().map(|c| c.seconds))
     })
 }
 

@@ -1,6 +1,6 @@
 //! `fair IN -o OUT --fill-holes`: fill the holes of a mesh (boundary loops → Liepa
-//! triangulation → refinement → Willmore fairing of the patch), keeping every input vertex
-//! bitwise and in order and appending the new ones.
+//! triangulation → refinement → fairing of the patch, triharmonic by default), keeping
+//! every input vertex bitwise and in order and appending the new ones.
 //!
 //! [`FillArgs`] is flattened into the default command's arguments (`FairArgs::fill`); when
 //! `--fill-holes` is given the command fills holes instead of fairing the whole mesh
