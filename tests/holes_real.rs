@@ -94,7 +94,7 @@ fn cut_holes_in_bob_are_filled_close_to_the_truth_without_slivers() {
             rms[i],
             rms_b[i]
         );
-        // Measured 0.164 and 0.007 (biharmonic 0.275 and 0.005).
+        // Measured 0.142 and 0.007 (biharmonic 0.269 and 0.006).
         assert!(rms[i] < 0.25, "hole {i}: RMS {} mean edge lengths", rms[i]);
     }
     let (sum, sum_b): (f64, f64) = (rms.iter().sum(), rms_b.iter().sum());

@@ -412,7 +412,14 @@ fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContex
             .map(|&b| (mesh.positions[b] - mesh.positions[a]).norm())
             .sum::<f64>()
             / nb.len().max(1) as f64;
-        sizing.push(mean);
+        let (prev, next) = (lp[(i + k - 1) % k], lp[(i + 1) % k]);
+        let (lp_len, ln_len) = (
+            (mesh.positions[prev] - mesh.positions[a]).norm(),
+            (mesh.positions[next] - mesh.positions[a]).norm(),
+        );
+        // Graded from the loop: a short loop edge gets small triangles next to it instead
+        // of a sliver (docs/holes.md: the minimum of the two was too abrupt).
+        sizing.push(mean.min(0.5 * (lp_len + ln_len)));
     }
     let edge_face_normals = (0..k)
         .map(|i| {

@@ -3,7 +3,8 @@
 //! Two stages, both restricted to the patch (the loop's vertices and edges never change):
 //!
 //! * [`PatchMesh::liepa_refine`]: Liepa's (2003) density control. Each loop vertex gets
-//!   the mean length of its mesh edges as its target size σ; a triangle whose centroid c
+//!   a target size σ (the caller's: in [`super::fill`], the mean length of its mesh edges,
+//!   at most the mean of its two loop edges); a triangle whose centroid c
 //!   satisfies `α·|c − v| > max(σ(c), σ(v))` for all three corners v is split at c (σ(c) =
 //!   mean of the corners), followed by angle-improving edge flips; repeated until nothing
 //!   splits. α = √2.
