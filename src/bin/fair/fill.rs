@@ -1,6 +1,6 @@
 //! `fair IN -o OUT --fill-holes`: fill the holes of a mesh (boundary loops → Liepa
-//! triangulation → refinement → Willmore fairing of the patch), keeping every input vertex
-//! bitwise and in order and appending the new ones.
+//! triangulation → refinement → fairing of the patch, triharmonic by default), keeping
+//! every input vertex bitwise and in order and appending the new ones.
 //!
 //! [`FillArgs`] is flattened into the default command's arguments (`FairArgs::fill`); when
 //! `--fill-holes` is given the command fills holes instead of fairing the whole mesh
@@ -26,6 +26,8 @@ pub enum HoleFairingArg {
     WillmoreNormal,
     /// Linear bi-Laplacian (S M⁻¹ S) x = 0 (what CGAL, PMP and libigl do).
     Biharmonic,
+    /// Linear tri-Laplacian (S M⁻¹ S M⁻¹ S) x = 0 (G², CGAL's fairing_continuity(2)).
+    Triharmonic,
     /// No fairing: the refined flat triangulation.
     None,
 }
@@ -57,7 +59,7 @@ pub struct FillArgs {
     #[arg(
         long,
         value_enum,
-        default_value_t = HoleFairingArg::Willmore,
+        default_value_t = HoleFairingArg::Triharmonic,
         requires = "fill_holes"
     )]
     pub hole_fairing: HoleFairingArg,
@@ -76,6 +78,7 @@ impl FillArgs {
                 HoleFairingArg::Willmore => HoleFairing::Willmore,
                 HoleFairingArg::WillmoreNormal => HoleFairing::WillmoreNormal,
                 HoleFairingArg::Biharmonic => HoleFairing::Biharmonic,
+                HoleFairingArg::Triharmonic => HoleFairing::Triharmonic,
                 HoleFairingArg::None => HoleFairing::None,
             },
             pinched: match self.pinched {
