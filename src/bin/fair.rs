@@ -24,6 +24,8 @@ mod fill;
 mod flow;
 #[path = "fair/info.rs"]
 mod info;
+#[path = "fair/plot.rs"]
+mod plot;
 #[path = "fair/radius_args.rs"]
 mod radius_args;
 #[path = "fair/scene.rs"]
