@@ -10,6 +10,39 @@
 //! * [`operators`], [`energy`], [`flow`], [`holes`]: the Laplace–Beltrami operators of
 //!   Hildebrandt & Polthier (2011), the Willmore energies and their gradients, the implicit
 //!   Willmore flow, and the hole-filling pipeline.
+//!
+//! ## Example
+//!
+//! Generate a noisy icosphere (or read a file with [`io::read_mesh`]), fair it with every
+//! default, and compare the consistent Willmore energy `W_h` before and after (4π for a
+//! round sphere):
+//!
+//! ```
+//! use fair::energy::willmore::{willmore_energy, WillmoreOptions};
+//! use fair::operators::laplacian::LaplacianKind;
+//! use fair::scenes::{add_noise, icosphere, NoiseKind};
+//!
+//! # fn main() -> fair::Result<()> {
+//! let mut mesh = icosphere(3);
+//! add_noise(&mut mesh, 0.01, NoiseKind::Radial, 1);
+//! let options = WillmoreOptions::new(LaplacianKind::Hp);
+//! let before = willmore_energy(&mesh, &options)?.energy;
+//!
+//! let report = fair::flow::fair_default(&mut mesh)?; // vertices move, faces stay
+//! let after = willmore_energy(&mesh, &options)?.energy;
+//! println!(
+//!     "W_h {before:.4} -> {after:.4} (4π = {:.4}) in {} steps",
+//!     4.0 * std::f64::consts::PI,
+//!     report.steps
+//! );
+//! assert!(report.final_energy < report.initial_energy);
+//! assert!((after - 4.0 * std::f64::consts::PI).abs() < (before - 4.0 * std::f64::consts::PI).abs());
+//! // fair::io::write_mesh(std::path::Path::new("faired.obj"), &mesh)?;
+//! # Ok(())
+//! # }
+//! ```
+
+#![deny(missing_docs)]
 
 pub mod energy;
 pub mod error;

@@ -30,7 +30,7 @@
 //! ```
 //!
 //! then `r̄ → Ā = r̄·r/(2A)` (tied radius only), and Ȳ, m̄, Ā back through the per-face half
-//! cotangents and areas with [`face_cotangents_and_area_adjoint`] (the same per-face
+//! cotangents and areas with [`face_cotangents_and_area_adjoint`](crate::energy::cotan_willmore::face_cotangents_and_area_adjoint) (the same per-face
 //! adjoint as the cotan energy). For hp-sym, `𝐇_i = −½(P_i/Z_i + Q_i)` with
 //! `Q_i = Σ_j K_ij V_j`, `V_j = Y_j/Z_j`; then `Q̄_i = −½G_i`, `V̄ = K Q̄`, which adds
 //! `V̄_j/Z_j` to Ȳ_j, `−V̄_j·V_j/Z_j` to Z̄_j and `Q̄_i·V_j` to c_ij.

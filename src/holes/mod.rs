@@ -21,9 +21,9 @@
 //!    full one-ring); the result is written back. Existing vertices stay bitwise unchanged
 //!    and in order; new vertices are appended. The default fairing minimises the cotan
 //!    Willmore energy with the crate's implicit flow ([`crate::flow::fair`]) to
-//!    convergence, from the linear bi-Laplacian solution, falling back to
-//!    [`willmore`]'s normal-only flow where the free tangential motion degenerates
-//!    triangles; the linear bi-Laplacian `(S M⁻¹ S) x = 0` is the documented baseline.
+//!    convergence, from the linear bi-Laplacian solution, falling back to the normal-only
+//!    flow ([`crate::flow::FlowOptions::normal_only`]) where the free tangential motion
+//!    degenerates triangles; the linear bi-Laplacian `(S M⁻¹ S) x = 0` is the documented baseline.
 //! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's topology is built
 //!    once (again only after splitting pinched vertices); holes are independent and
 //!    filled in parallel (rayon), each touching only its own neighbourhood.
