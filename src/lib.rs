@@ -51,6 +51,7 @@ pub mod holes;
 pub mod io;
 pub mod mesh;
 pub mod operators;
+pub mod render;
 pub mod scenes;
 pub mod util;
 

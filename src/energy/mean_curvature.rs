@@ -49,9 +49,6 @@ pub fn diverging_colors(
         let p = percentile.clamp(0.0, 1.0);
         mags[((mags.len() - 1) as f64 * p).round() as usize]
     };
-    const NEG: [f64; 3] = [59.0, 76.0, 192.0];
-    const MID: [f64; 3] = [221.0, 221.0, 221.0];
-    const POS: [f64; 3] = [180.0, 4.0, 38.0];
     const UNUSED: [u8; 3] = [64, 64, 64];
     let colors = (0..values.len())
         .map(|v| {
@@ -59,15 +56,29 @@ pub fn diverging_colors(
                 return UNUSED;
             }
             let x = if values[v].is_finite() && clip > 0.0 {
-                (values[v] / clip).clamp(-1.0, 1.0)
+                values[v] / clip
             } else {
                 0.0
             };
-            let end = if x < 0.0 { NEG } else { POS };
-            let t = x.abs();
-            let mix = |k: usize| (MID[k] + (end[k] - MID[k]) * t).round().clamp(0.0, 255.0) as u8;
-            [mix(0), mix(1), mix(2)]
+            diverging_color(x)
         })
         .collect();
     CurvatureColors { colors, clip }
+}
+
+/// The colour of `x` on the diverging map of [`diverging_colors`]: −1 (and below) blue, 0
+/// light grey, +1 (and above) red, linear in between (non-finite counts as 0).
+pub fn diverging_color(x: f64) -> [u8; 3] {
+    const NEG: [f64; 3] = [59.0, 76.0, 192.0];
+    const MID: [f64; 3] = [221.0, 221.0, 221.0];
+    const POS: [f64; 3] = [180.0, 4.0, 38.0];
+    let x = if x.is_finite() {
+        x.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    };
+    let end = if x < 0.0 { NEG } else { POS };
+    let t = x.abs();
+    let mix = |k: usize| (MID[k] + (end[k] - MID[k]) * t).round().clamp(0.0, 255.0) as u8;
+    [mix(0), mix(1), mix(2)]
 }
