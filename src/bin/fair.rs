@@ -16,6 +16,8 @@ macro_rules! outln {
 mod common;
 #[path = "fair/convert.rs"]
 mod convert;
+#[path = "fair/docs.rs"]
+mod docs;
 #[path = "fair/energy.rs"]
 mod energy;
 #[path = "fair/fill.rs"]
@@ -28,6 +30,8 @@ mod info;
 mod plot;
 #[path = "fair/radius_args.rs"]
 mod radius_args;
+#[path = "fair/render.rs"]
+mod render;
 #[path = "fair/scene.rs"]
 mod scene;
 #[path = "fair/signals.rs"]
@@ -48,7 +52,8 @@ use std::process::ExitCode;
     name = "fair",
     version,
     args_conflicts_with_subcommands = true,
-    subcommand_negates_reqs = true
+    subcommand_negates_reqs = true,
+    after_help = EXAMPLES
 )]
 struct Cli {
     #[command(subcommand)]
@@ -56,6 +61,22 @@ struct Cli {
     #[command(flatten)]
     fair: flow::FairArgs,
 }
+
+/// The examples at the end of `fair --help`.
+const EXAMPLES: &str = "\
+Examples:
+  fair scenes/noisy-sphere-4.obj -o faired.obj --log energy.csv --plot energy.svg
+  fair scan.obj -o closed.obj --fill-holes --snapshot holes.png
+  fair info mesh.ply --json
+  fair energy torus.obj --laplacian hp
+  fair render faired.obj -o view.png --compare scenes/noisy-sphere-4.obj --view front
+  fair convert mesh.stl -o mesh.obj --repair
+  fair scene torus --nu 128 --nv 64 -o torus.obj
+  fair completions bash > /etc/bash_completion.d/fair
+  fair man --out-dir /usr/local/share/man/man1
+
+Every subcommand takes -q/--quiet; those that print results take --json.
+Full reference: docs/cli.md";
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -67,6 +88,12 @@ enum Command {
     Energy(energy::EnergyArgs),
     /// Generate a test mesh (sphere, torus, noisy or with holes).
     Scene(scene::SceneArgs),
+    /// Render a mesh to a PNG picture (headless, deterministic).
+    Render(render::RenderArgs),
+    /// Print a shell completion script for SHELL on stdout.
+    Completions(docs::CompletionsArgs),
+    /// Print the man page fair(1) on stdout, or write every page into a folder.
+    Man(docs::ManArgs),
 }
 
 fn main() -> ExitCode {
@@ -77,6 +104,9 @@ fn main() -> ExitCode {
         Some(Command::Convert(args)) => convert::run(args),
         Some(Command::Energy(args)) => energy::run(args),
         Some(Command::Scene(args)) => scene::run(args),
+        Some(Command::Render(args)) => render::run(args),
+        Some(Command::Completions(args)) => docs::completions(args),
+        Some(Command::Man(args)) => docs::man(args),
         None => flow::run(&cli.fair),
     };
     // What was printed before an error still goes out; the first error is the one reported.

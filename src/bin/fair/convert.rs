@@ -1,9 +1,10 @@
 //! `fair convert IN -o OUT`.
 
-use super::common::{check_output, load};
+use super::common::{check_output, load, print_json};
 use clap::Args;
 use fair::mesh::validate::orient_consistently;
 use fair::Result;
+use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `fair convert`.
@@ -24,14 +25,18 @@ pub struct ConvertArgs {
     /// No warnings on stderr.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Print one JSON object on stdout: input, output, counts written, faces reoriented.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Run `fair convert`.
 pub fn run(args: &ConvertArgs) -> Result<()> {
     check_output(&args.input, &args.output, args.overwrite)?;
     let mut mesh = load(&args.input, args.repair, args.quiet)?;
+    let mut flipped = 0;
     if args.repair {
-        let flipped = orient_consistently(&mut mesh);
+        flipped = orient_consistently(&mut mesh);
         if flipped > 0 && !args.quiet {
             eprintln!(
                 "fair: repaired {}: reoriented {flipped} face(s) to agree with their neighbours \
@@ -40,5 +45,15 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
             );
         }
     }
-    fair::io::write_mesh(&args.output, &mesh)
+    fair::io::write_mesh(&args.output, &mesh)?;
+    if args.json {
+        print_json(&json!({
+            "input": args.input.display().to_string(),
+            "output": args.output.display().to_string(),
+            "vertices": mesh.num_vertices(),
+            "faces": mesh.num_faces(),
+            "reoriented_faces": flipped,
+        }));
+    }
+    Ok(())
 }

@@ -104,6 +104,9 @@ pub struct EnergyArgs {
     /// Remove zero-area and duplicate faces and unreferenced vertices before computing.
     #[arg(long)]
     pub repair: bool,
+    /// No warnings or notes on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 impl EnergyArgs {
@@ -174,8 +177,11 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
             return Err(Error::input(csv, "the CSV output is the input mesh"));
         }
     }
-    let mesh = load(&args.mesh, args.repair, false)?;
-    let topology = warn_topology(&args.mesh, &mesh);
+    let mesh = load(&args.mesh, args.repair, args.quiet)?;
+    let topology = Topology::build(&mesh);
+    if !args.quiet {
+        warn_topology(&args.mesh, &topology);
+    }
     let result = willmore_energy(&mesh, &options)?;
     let c = &result.curvature;
     if !result.energy.is_finite() {
@@ -184,25 +190,10 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
             result.energy
         )));
     }
-    if args.radius.radius.is_none() {
-        warn_sliver_radius(&args.mesh, c, mean_edge_length(&mesh, &topology));
-    }
-    if c.degenerate_faces > 0 {
-        eprintln!(
-            "fair: warning: {}: {} zero-area face(s) skipped in the cotan weights",
-            args.mesh.display(),
-            c.degenerate_faces
-        );
+    if !args.quiet {
+        warn_energy(args, &mesh, &topology, &result);
     }
     let left_out = result.vertices_left_out();
-    if left_out > 0 {
-        eprintln!(
-            "fair: note: {} of {} vertices left out of the energy: their {} support reaches the boundary",
-            left_out,
-            c.referenced_vertices,
-            if c.laplacian == LaplacianKind::Cotan { "one-ring" } else { "test function's" }
-        );
-    }
 
     if let Some(csv) = &args.curvature_out {
         write_atomically(csv, |w| write_csv(w, &result))?;
@@ -284,10 +275,39 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
     Ok(())
 }
 
+/// Warnings on stderr about the energy's inputs: a hat radius set by a sliver, skipped
+/// zero-area faces, vertices left out near the boundary.
+fn warn_energy(
+    args: &EnergyArgs,
+    mesh: &fair::TriMesh,
+    topology: &Topology,
+    result: &WillmoreEnergy,
+) {
+    let c = &result.curvature;
+    if args.radius.radius.is_none() {
+        warn_sliver_radius(&args.mesh, c, mean_edge_length(mesh, topology));
+    }
+    if c.degenerate_faces > 0 {
+        eprintln!(
+            "fair: warning: {}: {} zero-area face(s) skipped in the cotan weights",
+            args.mesh.display(),
+            c.degenerate_faces
+        );
+    }
+    let left_out = result.vertices_left_out();
+    if left_out > 0 {
+        eprintln!(
+            "fair: note: {} of {} vertices left out of the energy: their {} support reaches the boundary",
+            left_out,
+            c.referenced_vertices,
+            if c.laplacian == LaplacianKind::Cotan { "one-ring" } else { "test function's" }
+        );
+    }
+}
+
 /// Warnings on stderr for the topology problems the energy works through but that change
-/// what its figures mean; returns the topology.
-fn warn_topology(path: &std::path::Path, mesh: &fair::TriMesh) -> Topology {
-    let t = Topology::build(mesh);
+/// what its figures mean.
+fn warn_topology(path: &std::path::Path, t: &Topology) {
     let path = path.display();
     if let Some(&e) = t.non_manifold_edges.first() {
         let [a, b] = t.edges[e];
@@ -313,7 +333,6 @@ fn warn_topology(path: &std::path::Path, mesh: &fair::TriMesh) -> Topology {
             t.inconsistent_edges.len()
         );
     }
-    t
 }
 
 /// Min, max and mean of the signed mean curvature over the used vertices (zeros if none).

@@ -13,7 +13,7 @@ use fair::flow::StopReason;
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PinchedPolicy};
 use fair::io::write_mesh;
 use fair::{Error, Result, TriMesh};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// How the patch is faired, on the command line.
@@ -140,6 +140,8 @@ pub struct FillRun {
     pub deadline: Option<Instant>,
     /// `--save-on-interrupt`.
     pub save_on_interrupt: bool,
+    /// `--snapshot FILE.png`: the input beside the filled mesh, patches highlighted.
+    pub snapshot: Option<PathBuf>,
 }
 
 /// `fair IN -o OUT --fill-holes [--json] [--quiet] [--overwrite] [--time-limit S]
@@ -154,6 +156,9 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
         ));
     }
     check_output(input, output, run.overwrite)?;
+    if let Some(path) = &run.snapshot {
+        super::render::check_png(path, "--snapshot")?;
+    }
     let mut mesh = load(input, false, run.quiet)?;
     let mut options = args.options();
     options.time_limit = run
@@ -169,6 +174,9 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
         return Err(Error::Interrupted("interrupted; nothing written".into()));
     }
     write_mesh(output, &mesh)?;
+    if let Some(path) = &run.snapshot {
+        super::render::snapshot(path, input, &mesh, true)?;
+    }
     if run.json {
         print_json(&report.to_json());
     } else if !run.quiet {

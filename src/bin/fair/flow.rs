@@ -158,6 +158,10 @@ pub struct FairArgs {
     /// Plot the energy against the step as SVG.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+    /// Write a before/after picture (PNG): the input beside the output, same camera; with
+    /// --fill-holes the new patches are highlighted.
+    #[arg(long, value_name = "FILE.png")]
+    pub snapshot: Option<PathBuf>,
     /// Print one JSON object on stdout (summary of the run).
     #[arg(long)]
     pub json: bool,
@@ -419,6 +423,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
                 quiet: args.quiet,
                 deadline: deadline(args.time_limit)?,
                 save_on_interrupt: args.save_on_interrupt,
+                snapshot: args.snapshot.clone(),
             },
             &args.fill,
         );
@@ -427,6 +432,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
     for (path, ext, flag) in [
         (args.plot.as_deref(), "svg", "--plot"),
         (args.log.as_deref(), "csv", "--log"),
+        (args.snapshot.as_deref(), "png", "--snapshot"),
     ] {
         if let Some(p) = path {
             let ok = p
@@ -610,6 +616,9 @@ pub fn run(args: &FairArgs) -> Result<()> {
     }
     if let Some(path) = &args.plot {
         super::plot::write_plot(path, &records)?;
+    }
+    if let Some(path) = &args.snapshot {
+        super::render::snapshot(path, input, &mesh, false)?;
     }
 
     if args.json {

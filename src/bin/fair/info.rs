@@ -16,6 +16,9 @@ pub struct InfoArgs {
     /// Print one JSON object on stdout instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Accepted like everywhere; `info` prints no warnings (its counts are the report).
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 /// Run `fair info`.

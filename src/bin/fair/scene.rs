@@ -1,8 +1,10 @@
 //! `fair scene NAME [params] -o FILE`: write a generated mesh.
 
+use super::common::print_json;
 use clap::{Args, ValueEnum};
 use fair::scenes::{self, NoiseKind, TorusParams};
 use fair::{Result, TriMesh};
+use serde_json::json;
 use std::path::PathBuf;
 
 /// The generators.
@@ -74,6 +76,12 @@ pub struct SceneArgs {
     /// Seed of the noise, jitter and hole placement.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Print one JSON object on stdout: the scene, the output and its counts.
+    #[arg(long)]
+    pub json: bool,
+    /// No note on stderr (there is none; accepted like everywhere).
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 /// Kind of noise, on the command line.
@@ -121,5 +129,14 @@ pub fn build(args: &SceneArgs) -> TriMesh {
 pub fn run(args: &SceneArgs) -> Result<()> {
     fair::io::Format::writable_from_path(&args.output)?;
     let mesh = build(args);
-    fair::io::write_mesh(&args.output, &mesh)
+    fair::io::write_mesh(&args.output, &mesh)?;
+    if args.json {
+        print_json(&json!({
+            "scene": args.name.to_possible_value().map(|v| v.get_name().to_string()),
+            "output": args.output.display().to_string(),
+            "vertices": mesh.num_vertices(),
+            "faces": mesh.num_faces(),
+        }));
+    }
+    Ok(())
 }
