@@ -615,7 +615,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         write_log(path, &records)?;
     }
     if let Some(path) = &args.plot {
-        super::plot::write_plot(path, &records)?;
+        super::plot::write_plot(path, &records, &mesh)?;
     }
     if let Some(path) = &args.snapshot {
         super::render::snapshot(path, input, &mesh, false)?;
