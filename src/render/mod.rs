@@ -303,14 +303,14 @@ fn draw_color_bar(image: &mut Image, x0: usize, width: usize, bar: &ColorBar) {
         }
     }
     let ink = [30, 30, 30];
-    let label_x = bar_x + bar_w + scale * 2;
+    let label_x = bar_x + bar_w + scale * 5;
     let labels = [
         (top, format!("+{}", format_value(bar.clip))),
         ((top + bottom) / 2, "0".to_string()),
         (bottom - 1, format!("-{}", format_value(bar.clip))),
     ];
     for (y, text) in labels {
-        for dx in 0..(bar_w / 3).max(2) {
+        for dx in 0..2 * scale {
             image.set(bar_x + bar_w + dx, y, ink);
         }
         let room = (x0 + width).saturating_sub(label_x);
