@@ -2,44 +2,20 @@
 //! results are printed, examples in `fair --help`, shell completions and man pages.
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn fair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fair"))
-        .args(args)
-        .output()
-        .expect("run fair")
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{fair, ok, s, scene};
 
 fn json(out: &Output) -> serde_json::Value {
     ok(out);
     serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// An open mesh: `fair energy` notes the vertices left out near its boundary.
 fn sphere_cap(dir: &Path) -> std::path::PathBuf {
-    let path = dir.join("cap.obj");
-    ok(&fair(&[
-        "scene",
-        "sphere-cap",
-        "--level",
-        "3",
-        "-o",
-        s(&path),
-    ]));
+    let path = scene(dir, "cap.obj", "sphere-cap", &["--level", "3"]);
     path
 }
 

@@ -6,27 +6,10 @@ use fair::scenes::{icosphere, torus, TorusParams};
 use fair::TriMesh;
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn fair(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fair"))
-        .args(args)
-        .output()
-        .expect("run fair")
-}
-
-fn ok(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+#[path = "support/cli.rs"]
+mod cli;
+use cli::{fair, ok, s, scene};
 
 fn read_png(path: &Path) -> Image {
     let file = std::io::BufReader::new(std::fs::File::open(path).expect("the PNG exists"));
@@ -240,18 +223,13 @@ fn bad_sizes_views_and_empty_meshes_are_refused() {
 
 /// A sphere with holes and its filled version, through the binary.
 fn holes_and_filled(dir: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
-    let holes = dir.join("holes.obj");
-    let filled = dir.join("filled.obj");
-    ok(&fair(&[
-        "scene",
+    let holes = scene(
+        dir,
+        "holes.obj",
         "sphere-holes",
-        "--level",
-        "3",
-        "--holes",
-        "3",
-        "-o",
-        s(&holes),
-    ]));
+        &["--level", "3", "--holes", "3"],
+    );
+    let filled = dir.join("filled.obj");
     ok(&fair(&[s(&holes), "-o", s(&filled), "--fill-holes", "-q"]));
     (holes, filled)
 }
@@ -297,15 +275,7 @@ fn cli_highlights_the_filled_patches() {
     );
     let _ = HIGHLIGHT;
     // A mesh that does not start with the original's vertices is refused, nothing written.
-    let other = dir.path().join("ico.obj");
-    ok(&fair(&[
-        "scene",
-        "icosphere",
-        "--level",
-        "2",
-        "-o",
-        s(&other),
-    ]));
+    let other = scene(dir.path(), "ico.obj", "icosphere", &["--level", "2"]);
     let png2 = dir.path().join("refused.png");
     let out = fair(&[
         "render",
@@ -323,16 +293,8 @@ fn cli_highlights_the_filled_patches() {
 #[test]
 fn cli_curvature_and_displacement_colours() {
     let dir = tempfile::tempdir().unwrap();
-    let ico = dir.path().join("ico.obj");
+    let ico = scene(dir.path(), "ico.obj", "icosphere", &["--level", "3"]);
     let big = dir.path().join("big.obj");
-    ok(&fair(&[
-        "scene",
-        "icosphere",
-        "--level",
-        "3",
-        "-o",
-        s(&ico),
-    ]));
     // H > 0 everywhere on an outward sphere: red, never blue.
     let png = dir.path().join("h.png");
     ok(&fair(&[
@@ -355,47 +317,31 @@ fn cli_curvature_and_displacement_colours() {
         mesh.faces.clone(),
     );
     fair::io::write_mesh(&big, &shrunk).unwrap();
-    let zero = dir.path().join("zero.png");
-    ok(&fair(&[
-        "render",
-        s(&ico),
-        "--color-by",
-        "displacement",
-        "--reference",
-        s(&ico),
-        "-o",
-        s(&zero),
-        "-q",
-    ]));
-    let m0 = mean(&covered(&read_png(&zero), 0, 700));
+    let displacement_mean = |reference: &Path, name: &str| {
+        let png = dir.path().join(name);
+        ok(&fair(&[
+            "render",
+            s(&ico),
+            "--color-by",
+            "displacement",
+            "--reference",
+            s(reference),
+            "-o",
+            s(&png),
+            "-q",
+        ]));
+        mean(&covered(&read_png(&png), 0, 700))
+    };
+    let m0 = displacement_mean(&ico, "zero.png");
     assert!(
         (m0[0] - m0[2]).abs() < 10.0,
         "no displacement, no hue: {m0:?}"
     );
     let out = dir.path().join("out.png");
-    ok(&fair(&[
-        "render",
-        s(&ico),
-        "--color-by",
-        "displacement",
-        "--reference",
-        s(&big),
-        "-o",
-        s(&out),
-        "-q",
-    ]));
-    let m1 = mean(&covered(&read_png(&out), 0, 700));
+    let m1 = displacement_mean(&big, "out.png");
     assert!(m1[0] > m1[2] + 60.0, "outward displacement is red: {m1:?}");
     // Different vertex counts: refused.
-    let coarse = dir.path().join("coarse.obj");
-    ok(&fair(&[
-        "scene",
-        "icosphere",
-        "--level",
-        "1",
-        "-o",
-        s(&coarse),
-    ]));
+    let coarse = scene(dir.path(), "coarse.obj", "icosphere", &["--level", "1"]);
     let bad = fair(&[
         "render",
         s(&ico),
@@ -421,15 +367,7 @@ fn cli_curvature_and_displacement_colours() {
 #[test]
 fn cli_refuses_bad_options() {
     let dir = tempfile::tempdir().unwrap();
-    let ico = dir.path().join("ico.obj");
-    ok(&fair(&[
-        "scene",
-        "icosphere",
-        "--level",
-        "1",
-        "-o",
-        s(&ico),
-    ]));
+    let ico = scene(dir.path(), "ico.obj", "icosphere", &["--level", "1"]);
     for args in [
         vec!["--size", "0x10"],
         vec!["--size", "big"],
@@ -450,17 +388,12 @@ fn cli_refuses_bad_options() {
 #[test]
 fn snapshots_of_fairing_and_hole_filling() {
     let dir = tempfile::tempdir().unwrap();
-    let noisy = dir.path().join("noisy.obj");
-    ok(&fair(&[
-        "scene",
+    let noisy = scene(
+        dir.path(),
+        "noisy.obj",
         "icosphere",
-        "--level",
-        "3",
-        "--noise",
-        "0.02",
-        "-o",
-        s(&noisy),
-    ]));
+        &["--level", "3", "--noise", "0.02"],
+    );
     let (faired, snap) = (dir.path().join("faired.obj"), dir.path().join("fair.png"));
     ok(&fair(&[
         s(&noisy),
