@@ -15,8 +15,7 @@ fn json(out: &Output) -> serde_json::Value {
 
 /// An open mesh: `fair energy` notes the vertices left out near its boundary.
 fn sphere_cap(dir: &Path) -> std::path::PathBuf {
-    let path = scene(dir, "cap.obj", "sphere-cap", &["--level", "3"]);
-    path
+    scene(dir, "cap.obj", "sphere-cap", &["--level", "3"])
 }
 
 #[test]
