@@ -373,6 +373,15 @@ fn cli_refuses_bad_options() {
         vec!["--size", "big"],
         vec!["--view", "sideways"],
         vec!["--color-by", "rainbow"],
+        vec!["--reference", s(&ico)],
+        vec!["--original", s(&ico)],
+        vec![
+            "--highlight-new",
+            "--original",
+            s(&ico),
+            "--color-by",
+            "curvature",
+        ],
     ] {
         let png = dir.path().join("x.png");
         let mut all = vec!["render", s(&ico), "-o", s(&png)];

@@ -47,17 +47,17 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub color_by: Option<RenderColorBy>,
     /// The mesh that --color-by displacement measures against.
-    #[arg(long, value_name = "MESH")]
+    #[arg(long, value_name = "MESH", requires = "color_by")]
     pub reference: Option<PathBuf>,
     /// A second mesh drawn to the right with the same camera (before/after).
     #[arg(long, value_name = "OTHER")]
     pub compare: Option<PathBuf>,
     /// Highlight what hole filling added: faces beyond --original's face count (the
     /// original's vertices must come first, unchanged).
-    #[arg(long, requires = "original")]
+    #[arg(long, requires = "original", conflicts_with = "color_by")]
     pub highlight_new: bool,
     /// The mesh before hole filling, for --highlight-new.
-    #[arg(long, value_name = "MESH")]
+    #[arg(long, value_name = "MESH", requires = "highlight_new")]
     pub original: Option<PathBuf>,
     /// Print one JSON object on stdout (size, panels, coverage, colour scale).
     #[arg(long)]
