@@ -13,6 +13,9 @@ const LIGHT: [f64; 3] = [-0.35, 0.55, 0.76];
 const AMBIENT: f64 = 0.28;
 /// Wireframe colour.
 const EDGE_COLOR: [f32; 3] = [35.0, 35.0, 45.0];
+/// Share of the wireframe colour in an edge pixel (the rest is the shaded surface), so a
+/// mesh denser than the pixels turns darker, not black.
+const EDGE_OPACITY: f32 = 0.7;
 
 /// A floating-point colour buffer with a depth buffer (depth grows towards the viewer).
 pub struct Frame {
@@ -174,8 +177,8 @@ fn rasterise(frame: &mut Frame, tri: &Triangle, clip: &Clip, line_width: f64) {
     }
 }
 
-/// The colour at barycentric `w`: interpolated base × lighting, or the edge colour within
-/// half the line width of an edge.
+/// The colour at barycentric `w`: interpolated base × lighting, blended with the edge
+/// colour within half the line width of an edge.
 fn shade(
     tri: &Triangle,
     w: [f64; 3],
@@ -183,18 +186,19 @@ fn shade(
     area2: f64,
     line_width: f64,
 ) -> [f32; 3] {
-    if line_width > 0.0 {
-        let near_edge = (0..3).any(|k| w[k] * area2 / opposite[k].max(1e-12) < 0.5 * line_width);
-        if near_edge {
-            return EDGE_COLOR;
-        }
-    }
+    let near_edge = line_width > 0.0
+        && (0..3).any(|k| w[k] * area2 / opposite[k].max(1e-12) < 0.5 * line_width);
     let mut out = [0.0f32; 3];
     for (k, o) in out.iter_mut().enumerate() {
         let c = w[0] as f32 * tri.base[0][k]
             + w[1] as f32 * tri.base[1][k]
             + w[2] as f32 * tri.base[2][k];
-        *o = (c * tri.lit).clamp(0.0, 255.0);
+        let surface = (c * tri.lit).clamp(0.0, 255.0);
+        *o = if near_edge {
+            EDGE_OPACITY * EDGE_COLOR[k] + (1.0 - EDGE_OPACITY) * surface
+        } else {
+            surface
+        };
     }
     out
 }
