@@ -404,10 +404,14 @@ fn snapshots_of_fairing_and_hole_filling() {
         &["--level", "3", "--noise", "0.02"],
     );
     let (faired, snap) = (dir.path().join("faired.obj"), dir.path().join("fair.png"));
+    // The Willmore flow (the noisy sphere's own minimiser is the sphere), so the
+    // smoothing is strong enough to see in the picture.
     ok(&fair(&[
         s(&noisy),
         "-o",
         s(&faired),
+        "--smoothing-length",
+        "1.5",
         "--snapshot",
         s(&snap),
         "-q",
