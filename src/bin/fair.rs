@@ -53,6 +53,10 @@ struct Cli {
     command: Option<Command>,
     #[command(flatten)]
     fair: flow::FairArgs,
+    /// Also weld vertices at most T apart when reading (exact copies split for their
+    /// attributes, such as texture seams, are always welded); every copy is written back.
+    #[arg(long, global = true, value_name = "T")]
+    weld_tolerance: Option<f64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -70,6 +74,7 @@ enum Command {
 fn main() -> ExitCode {
     signals::install();
     let cli = Cli::parse();
+    common::set_weld_tolerance(cli.weld_tolerance);
     let result = match &cli.command {
         Some(Command::Info(args)) => info::run(args),
         Some(Command::Convert(args)) => convert::run(args),

@@ -854,3 +854,70 @@ pub fn write_glb(
     glb.to_writer(w)
         .map_err(|e| std::io::Error::other(format!("cannot write GLB: {e}")))
 }
+
+/// Parse a glTF or GLB file as [`read`] does, with the weld keys of its vertices and what a
+/// write cannot keep. glTF splits a vertex exactly when its attributes differ, so when any
+/// primitive has attributes besides `POSITION` every vertex gets its own key (exact copies
+/// weld); otherwise all keys are equal (exact copies stay apart, as in a soup).
+pub fn read_document(
+    bytes: &[u8],
+    source: &str,
+    base: &Path,
+) -> Result<(TriMesh, Vec<u64>, Vec<String>)> {
+    let mesh = read(bytes, source, base)?;
+    let document_bytes = if bytes.starts_with(b"glTF") {
+        glb_extent(bytes, source)?
+    } else {
+        bytes
+    };
+    let root = gltf::Gltf::from_slice_without_validation(document_bytes)
+        .map(|g| g.document.into_json())
+        .map_err(|e| {
+            Error::BadInput(format!(
+                "{source}: invalid glTF: {}",
+                one_line(&e.to_string())
+            ))
+        })?;
+    let mut semantics: std::collections::BTreeSet<String> = Default::default();
+    let mut morph = 0usize;
+    for m in &root.meshes {
+        for p in &m.primitives {
+            for s in p.attributes.keys() {
+                semantics.insert(s.to_string());
+            }
+            morph += p.targets.as_ref().map_or(0, Vec::len);
+        }
+    }
+    let split = semantics.iter().any(|s| s != "POSITION");
+    let keys = if split {
+        (0..mesh.num_vertices() as u64).collect()
+    } else {
+        vec![0; mesh.num_vertices()]
+    };
+    semantics.remove("POSITION");
+    let mut lost = Vec::new();
+    if !semantics.is_empty() {
+        let list: Vec<String> = semantics.into_iter().collect();
+        lost.push(format!("vertex attributes {}", list.join(", ")));
+    }
+    let mut add = |n: usize, what: &str| {
+        if n > 0 {
+            lost.push(format!("{n} {what}"));
+        }
+    };
+    add(root.scenes.len(), "scene(s)");
+    add(
+        root.nodes.len(),
+        "node(s) with their transforms (applied to the positions)",
+    );
+    add(root.materials.len(), "material(s)");
+    add(root.textures.len(), "texture(s)");
+    add(root.images.len(), "image(s)");
+    add(root.samplers.len(), "sampler(s)");
+    add(root.cameras.len(), "camera(s)");
+    add(root.skins.len(), "skin(s)");
+    add(root.animations.len(), "animation(s)");
+    add(morph, "morph target(s)");
+    add(root.extensions_used.len(), "extension(s) used");
+    Ok((mesh, keys, lost))
+}

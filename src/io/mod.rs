@@ -7,10 +7,14 @@
 //! vertices can be written back with the input's numbering.
 
 mod atomic;
+pub mod document;
 pub mod gltf;
 pub mod obj;
+pub mod obj_document;
 pub mod off;
+mod off_document;
 pub mod ply;
+pub mod ply_document;
 pub mod stl;
 
 pub use atomic::{block_atomic_writes, write_atomically};
@@ -37,6 +41,18 @@ pub enum Format {
 }
 
 impl Format {
+    /// The format's usual name (`OBJ`, `PLY`, `OFF`, `STL`, `glTF`, `GLB`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Obj => "OBJ",
+            Format::Ply => "PLY",
+            Format::Off => "OFF",
+            Format::Stl => "STL",
+            Format::Gltf => "glTF",
+            Format::Glb => "GLB",
+        }
+    }
+
     /// The format for writing `path`: as [`Format::from_path`], but `.gltf` (which would
     /// need separate buffer files) is refused in favour of `.glb`. A usage error (exit code
     /// 2), raised before any work is done.
@@ -101,7 +117,19 @@ pub struct ReadMesh {
 /// missing or empty file, unknown extension, malformed or truncated content, absurd header
 /// counts, non-finite coordinates, indices out of range, faces with a repeated vertex, a
 /// mesh without faces.
+///
+/// Vertex copies split for their attributes are welded ([`document`]); the mesh is the
+/// file's own when there are none.
 pub fn read_mesh(path: &Path) -> Result<ReadMesh> {
+    let (document, report) = document::read_document(path, &document::ReadOptions::default())?;
+    Ok(ReadMesh {
+        mesh: document.mesh,
+        report,
+    })
+}
+
+/// Read and validate a mesh exactly as the file numbers it, without welding.
+pub fn read_file_mesh(path: &Path) -> Result<ReadMesh> {
     let format = Format::from_path(path)?;
     let bytes = std::fs::read(path).map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
     if bytes.is_empty() {

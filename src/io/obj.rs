@@ -6,22 +6,46 @@
 //! and drops unreferenced ones (see the dependency notes), and fairing must write the
 //! input's numbering back.
 
+pub use super::obj_document::ObjDocument;
 use super::VertexAttributes;
 use crate::{Error, Result, TriMesh, Vec3};
 use std::io::Write;
 
 /// Parse OBJ text; `source` names the file in messages.
 pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    parse(bytes, source, None)
+}
+
+/// Parse OBJ text into the mesh of its `v` and `f` lines and the document that writes every
+/// line back ([`ObjDocument`]).
+pub fn read_document(bytes: Vec<u8>, source: &str) -> Result<(TriMesh, ObjDocument)> {
+    let mut doc = ObjDocument::default();
+    let mesh = parse(&bytes, source, Some(&mut doc))?;
+    doc.text = bytes;
+    Ok((mesh, doc))
+}
+
+/// The reader; with `doc` every line is also recorded.
+fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut ObjDocument>) -> Result<TriMesh> {
     let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
     let mut positions: Vec<Vec3> = Vec::with_capacity(bytes.len() / 64);
     let mut faces: Vec<[usize; 3]> = Vec::with_capacity(bytes.len() / 32);
     let mut polygon: Vec<usize> = Vec::with_capacity(8);
     // Largest positive index seen and its line: forward references are resolved at the end.
     let mut max_index = (0usize, 0usize);
+    let mut offset = 0usize;
     for (number, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = number + 1;
+        let start = offset;
+        offset += raw.len() + 1;
         let line = std::str::from_utf8(raw)
             .map_err(|_| bad(line_no, "binary data in a text OBJ file".into()))?;
+        if let Some(doc) = doc.as_deref_mut() {
+            if start < bytes.len() {
+                doc.record(line, start, positions.len(), faces.len())
+                    .map_err(|msg| bad(line_no, msg))?;
+            }
+        }
         let line = line.trim();
         let mut tokens = line.split_ascii_whitespace();
         match tokens.next() {
@@ -82,6 +106,9 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
                 }
                 for k in 1..polygon.len() - 1 {
                     faces.push([polygon[0], polygon[k], polygon[k + 1]]);
+                }
+                if let Some(doc) = doc.as_deref_mut() {
+                    doc.fan_corners(line, positions.len());
                 }
             }
             _ => {}

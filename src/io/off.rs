@@ -15,6 +15,8 @@
 use crate::{Error, Result, TriMesh, Vec3};
 use std::io::Write;
 
+pub use super::off_document::OffDocument;
+
 /// Fewest bytes a vertex line can take (`0 0 0\n`).
 const MIN_VERTEX_LINE: u64 = 6;
 /// Fewest bytes a face line can take (`3 0 1 2\n`).
@@ -75,6 +77,29 @@ fn parse_keyword(token: &str) -> Option<(bool, bool)> {
 
 /// Parse an OFF file; `source` names the file in messages.
 pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    parse(bytes, source, None)
+}
+
+/// Parse an OFF file into its mesh and the document that writes it back
+/// ([`OffDocument`]).
+pub fn read_document(bytes: &[u8], source: &str) -> Result<(TriMesh, OffDocument)> {
+    let mut doc = OffDocument {
+        text: bytes.to_vec(),
+        ..OffDocument::default()
+    };
+    let mesh = parse(bytes, source, Some(&mut doc))?;
+    Ok((mesh, doc))
+}
+
+/// Byte span of `text` (a slice of `bytes`) in `bytes`.
+fn span(bytes: &[u8], text: &str) -> (usize, usize) {
+    let start = text.as_ptr() as usize - bytes.as_ptr() as usize;
+    (start, start + text.len())
+}
+
+/// The reader; with `doc` the byte spans of the counts, coordinates and element lines are
+/// recorded.
+fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Result<TriMesh> {
     let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
     let mut lines = Lines {
         bytes,
@@ -111,14 +136,14 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         };
     let mut header_line = first_no;
     // Take the next header number, reading further lines when the current one is used up.
-    let mut next_number = |what: &str| -> Result<(usize, u64)> {
+    let mut next_number = |what: &str| -> Result<(usize, u64, (usize, usize))> {
         loop {
             if !pending.is_empty() {
                 let t = pending.remove(0);
                 let v = t
                     .parse::<u64>()
                     .map_err(|_| bad(header_line, format!("bad {what} '{t}' in the OFF header")))?;
-                return Ok((header_line, v));
+                return Ok((header_line, v, span(bytes, t)));
             }
             match lines.next_content(source)? {
                 Some((no, text)) => {
@@ -134,7 +159,7 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         }
     };
     if has_dimension {
-        let (line, dim) = next_number("dimension")?;
+        let (line, dim, _) = next_number("dimension")?;
         if dim < 3 {
             return Err(bad(
                 line,
@@ -142,8 +167,12 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
             ));
         }
     }
-    let (count_line, nv) = next_number("vertex count")?;
-    let (_, nf) = next_number("face count")?;
+    let (count_line, nv, nv_span) = next_number("vertex count")?;
+    let (_, nf, nf_span) = next_number("face count")?;
+    if let Some(doc) = doc.as_deref_mut() {
+        doc.counts = [nv_span, nf_span];
+        doc.homogeneous = homogeneous;
+    }
     // The edge count, when present, is ignored.
 
     // Check the claim against the bytes present before reserving anything.
@@ -200,6 +229,9 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
             ));
         }
         positions.push(Vec3::new(c[0], c[1], c[2]));
+        if let Some(doc) = doc.as_deref_mut() {
+            doc.record_vertex(bytes, text, wanted);
+        }
     }
 
     let mut faces = Vec::with_capacity(nf);
@@ -245,6 +277,9 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         }
         for j in 1..n - 1 {
             faces.push([polygon[0], polygon[j], polygon[j + 1]]);
+        }
+        if let Some(doc) = doc.as_deref_mut() {
+            doc.faces.push(span(bytes, text));
         }
     }
     Ok(TriMesh::new(positions, faces))

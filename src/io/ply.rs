@@ -22,7 +22,7 @@ use std::io::Write;
 
 /// How the body of the file is encoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Encoding {
+pub(super) enum Encoding {
     Ascii,
     LittleEndian,
     BigEndian,
@@ -40,7 +40,7 @@ impl Encoding {
 
 /// A PLY scalar type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Scalar {
+pub(super) enum Scalar {
     I8,
     U8,
     I16,
@@ -67,7 +67,7 @@ impl Scalar {
     }
 
     /// Size in bytes in a binary file.
-    fn size(self) -> usize {
+    pub(super) fn size(self) -> usize {
         match self {
             Scalar::I8 | Scalar::U8 => 1,
             Scalar::I16 | Scalar::U16 => 2,
@@ -79,22 +79,22 @@ impl Scalar {
 
 /// A property: a scalar or a list (count type, item type).
 #[derive(Clone, Copy, Debug)]
-enum Kind {
+pub(super) enum Kind {
     Scalar(Scalar),
     List { count: Scalar, item: Scalar },
 }
 
 #[derive(Clone, Debug)]
-struct Property {
-    name: String,
-    kind: Kind,
+pub(super) struct Property {
+    pub(super) name: String,
+    pub(super) kind: Kind,
 }
 
 #[derive(Clone, Debug)]
-struct Element {
-    name: String,
-    count: u64,
-    properties: Vec<Property>,
+pub(super) struct Element {
+    pub(super) name: String,
+    pub(super) count: u64,
+    pub(super) properties: Vec<Property>,
     /// Header line of the `element` declaration, for messages.
     line: usize,
 }
@@ -126,16 +126,16 @@ impl Element {
 }
 
 #[derive(Debug)]
-struct Header {
-    encoding: Encoding,
-    elements: Vec<Element>,
+pub(super) struct Header {
+    pub(super) encoding: Encoding,
+    pub(super) elements: Vec<Element>,
     /// Byte offset of the body.
-    body_start: usize,
+    pub(super) body_start: usize,
     /// Number of header lines (the body starts on the next line).
-    lines: usize,
+    pub(super) lines: usize,
 }
 
-fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
+pub(super) fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
     let bad = |line: usize, msg: &str| Error::BadInput(format!("{source}:{line}: {msg}"));
     let magic_ok = bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n");
     if !magic_ok {
@@ -262,7 +262,7 @@ fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
 }
 
 /// Why a value could not be read.
-enum ValueError {
+pub(super) enum ValueError {
     /// The file ended.
     End,
     /// An ASCII token that is not a number.
@@ -270,7 +270,7 @@ enum ValueError {
 }
 
 /// A stream of values from the body of the file.
-trait Values {
+pub(super) trait Values {
     /// The next value, read as type `t`.
     fn value(&mut self, t: Scalar) -> std::result::Result<f64, ValueError>;
     /// Skip `n` values of type `t`.
@@ -281,10 +281,10 @@ trait Values {
     fn line(&self) -> Option<usize>;
 }
 
-struct Binary<'a> {
-    data: &'a [u8],
-    pos: usize,
-    big_endian: bool,
+pub(super) struct Binary<'a> {
+    pub(super) data: &'a [u8],
+    pub(super) pos: usize,
+    pub(super) big_endian: bool,
 }
 
 impl Binary<'_> {
@@ -357,10 +357,10 @@ impl Values for Binary<'_> {
     }
 }
 
-struct Ascii<'a> {
-    data: &'a [u8],
-    pos: usize,
-    line: usize,
+pub(super) struct Ascii<'a> {
+    pub(super) data: &'a [u8],
+    pub(super) pos: usize,
+    pub(super) line: usize,
 }
 
 impl<'a> Ascii<'a> {
@@ -414,7 +414,7 @@ impl Values for Ascii<'_> {
 
 /// A list length read as a number: a non-negative integer.
 #[inline]
-fn list_len(n: f64) -> std::result::Result<u64, ValueError> {
+pub(super) fn list_len(n: f64) -> std::result::Result<u64, ValueError> {
     if n >= 0.0 && n.fract() == 0.0 {
         Ok(n as u64)
     } else {
@@ -474,7 +474,11 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
             ["x", "y", "z"][k]
         )));
     }
-    let face = header.elements.iter().find(|e| e.name == "face");
+    let face = header
+        .elements
+        .iter()
+        .find(|e| e.name == "face")
+        .or_else(|| header.elements.iter().find(|e| e.name == "tristrips"));
     if let Some(face) = face {
         match face
             .properties
@@ -534,6 +538,7 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         positions: Vec::with_capacity(num_vertices),
         faces: Vec::with_capacity(num_faces),
         polygon: Vec::with_capacity(16),
+        strips: face.is_some_and(|f| f.name == "tristrips"),
     };
     match encoding {
         Encoding::Ascii => reader.read_body(
@@ -563,6 +568,8 @@ struct Reader<'s> {
     positions: Vec<Vec3>,
     faces: Vec<[usize; 3]>,
     polygon: Vec<usize>,
+    /// The faces are a `tristrips` element (there is no `face` element).
+    strips: bool,
 }
 
 impl Reader<'_> {
@@ -611,6 +618,7 @@ impl Reader<'_> {
             match element.name.as_str() {
                 "vertex" => self.read_vertices(element, values)?,
                 "face" => self.read_faces(element, values)?,
+                "tristrips" if self.strips => self.read_faces(element, values)?,
                 _ => self.skip_element(element, values)?,
             }
         }
@@ -692,6 +700,10 @@ impl Reader<'_> {
                         let len = values
                             .value(count)
                             .map_err(|e| self.value_error(values, element, i, p, e))?;
+                        if self.strips {
+                            self.read_strip(values, element, i, p, len, item)?;
+                            continue;
+                        }
                         if !(len >= 3.0 && len.fract() == 0.0) {
                             return Err(self.error(
                                 values,
@@ -736,6 +748,54 @@ impl Reader<'_> {
                     Kind::List { count, item } => skip_list(values, count, item)
                         .map_err(|e| self.value_error(values, element, i, p, e))?,
                 }
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Reader<'_> {
+    /// One `tristrips` list of `len` indices: strips separated by -1, triangle k of a strip
+    /// (a, b, c) for even k and (b, a, c) for odd k, so all keep the first one's
+    /// orientation; triangles repeating a vertex (the stitches between strips) are skipped.
+    fn read_strip<V: Values>(
+        &mut self,
+        values: &mut V,
+        element: &Element,
+        i: u64,
+        p: &Property,
+        len: f64,
+        item: Scalar,
+    ) -> Result<()> {
+        let n = self.num_vertices;
+        let len = list_len(len).map_err(|e| self.value_error(values, element, i, p, e))?;
+        let mut strip: Vec<usize> = Vec::new();
+        for k in 0..=len {
+            let v = if k == len {
+                -1.0
+            } else {
+                values
+                    .value(item)
+                    .map_err(|e| self.value_error(values, element, i, p, e))?
+            };
+            if v == -1.0 || (item == Scalar::U32 && v == u32::MAX as f64) {
+                for t in 0..strip.len().saturating_sub(2) {
+                    let (a, b, c) = (strip[t], strip[t + 1], strip[t + 2]);
+                    if a != b && b != c && a != c {
+                        self.faces
+                            .push(if t % 2 == 0 { [a, b, c] } else { [b, a, c] });
+                    }
+                }
+                strip.clear();
+            } else if v >= 0.0 && v.fract() == 0.0 && v < n as f64 {
+                strip.push(v as usize);
+            } else {
+                return Err(self.error(
+                    values,
+                    element,
+                    i,
+                    &format!("strip index {v} out of range (the file has {n} vertices)"),
+                ));
             }
         }
         Ok(())

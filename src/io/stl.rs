@@ -336,3 +336,115 @@ pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
     }
     w.write_all(&buf)
 }
+
+/// What an STL file holds besides its triangles: the binary header's 80 bytes and every
+/// triangle's 2 attribute bytes, or the ASCII solid's name.
+#[derive(Clone, Debug, Default)]
+pub struct StlDocument {
+    /// The binary header (`None`: ASCII).
+    header: Option<Vec<u8>>,
+    /// Binary attribute bytes, one value per triangle.
+    attributes: Vec<u16>,
+    /// The ASCII solid's name (the first solid's; `solids` counts them).
+    name: String,
+    solids: usize,
+}
+
+/// Parse an STL file into its mesh ([`read`]) and its document.
+pub fn read_document(bytes: &[u8], source: &str) -> Result<(TriMesh, StlDocument)> {
+    let mesh = read(bytes, source)?;
+    let count = bytes
+        .get(80..HEADER)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let mut doc = StlDocument::default();
+    if count.is_some_and(|n| HEADER + RECORD * n == bytes.len()) {
+        doc.header = Some(bytes[..80].to_vec());
+        doc.attributes = bytes[HEADER..]
+            .chunks_exact(RECORD)
+            .map(|r| u16::from_le_bytes([r[48], r[49]]))
+            .collect();
+    } else {
+        let text = String::from_utf8_lossy(bytes);
+        let mut solids = text
+            .lines()
+            .map(str::trim)
+            .filter(|l| l.len() >= 5 && l[..5].eq_ignore_ascii_case("solid"));
+        doc.name = solids.next().map_or("", |l| l[5..].trim()).to_string();
+        doc.solids = 1 + solids.count();
+    }
+    Ok((mesh, doc))
+}
+
+impl StlDocument {
+    /// What the file holds besides triangles, for the conversion warnings.
+    pub(crate) fn contents(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if !self.name.is_empty() {
+            out.push(format!("the solid name '{}'", self.name));
+        }
+        if let Some(h) = &self.header {
+            if h.iter().any(|&b| b != 0 && b != b' ') {
+                out.push("the 80-byte binary header".into());
+            }
+        }
+        let set = self.attributes.iter().filter(|&&a| a != 0).count();
+        if set > 0 {
+            out.push(format!("{set} triangles' attribute bytes"));
+        }
+        out
+    }
+
+    /// Write the result's triangles in the input's encoding: binary with the header and
+    /// attribute bytes as read (0 for new triangles), or ASCII with the solid's name (several
+    /// solids are written as one).
+    pub(crate) fn write(
+        &self,
+        w: &mut dyn Write,
+        update: &super::document::Update,
+    ) -> std::io::Result<()> {
+        let mesh = update.result;
+        let Some(header) = &self.header else {
+            return self.write_ascii(w, mesh);
+        };
+        let n = u32::try_from(mesh.num_faces()).map_err(|_| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "too many triangles for STL",
+            )
+        })?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
+        out.write_all(header)?;
+        out.write_all(&n.to_le_bytes())?;
+        for f in 0..mesh.num_faces() {
+            let normal = mesh.face_normal(f);
+            let [a, b, c] = mesh.triangle(f);
+            for p in [normal, a, b, c] {
+                for x in [p.x, p.y, p.z] {
+                    out.write_all(&(x as f32).to_le_bytes())?;
+                }
+            }
+            let attribute = self.attributes.get(f).copied().unwrap_or(0);
+            out.write_all(&attribute.to_le_bytes())?;
+        }
+        out.flush()
+    }
+
+    fn write_ascii(&self, w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
+        writeln!(out, "solid {}", self.name)?;
+        for f in 0..mesh.num_faces() {
+            let n = mesh.face_normal(f);
+            writeln!(
+                out,
+                "  facet normal {:e} {:e} {:e}\n    outer loop",
+                n.x, n.y, n.z
+            )?;
+            for p in mesh.triangle(f) {
+                writeln!(out, "      vertex {:e} {:e} {:e}", p.x, p.y, p.z)?;
+            }
+            writeln!(out, "    endloop\n  endfacet")?;
+        }
+        writeln!(out, "endsolid {}", self.name)?;
+        out.flush()
+    }
+}

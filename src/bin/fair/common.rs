@@ -1,15 +1,80 @@
 //! Helpers shared by the subcommands: loading with warnings, output-path checks, JSON.
 
 use fair::energy::willmore::MeanCurvature;
-use fair::io::{read_mesh, ReadMesh};
+use fair::io::document::{read_document, Document, ReadOptions};
+use fair::mesh::validate::ValidationReport;
 use fair::mesh::validate::{repair, RepairOptions};
 use fair::{Error, Result, TriMesh};
 use std::path::Path;
+use std::sync::OnceLock;
+
+/// `--weld-tolerance`, set once from the command line.
+static WELD_TOLERANCE: OnceLock<Option<f64>> = OnceLock::new();
+
+/// Record `--weld-tolerance` for every read of the run.
+pub fn set_weld_tolerance(tolerance: Option<f64>) {
+    let _ = WELD_TOLERANCE.set(tolerance);
+}
+
+/// How files are read in this run.
+pub fn read_options() -> ReadOptions {
+    ReadOptions {
+        weld_tolerance: WELD_TOLERANCE.get().copied().flatten(),
+    }
+}
+
+/// Read a file as a document (its welded mesh validated), with a note on stderr (unless
+/// `quiet`) when vertex copies were welded.
+pub fn read_welded(path: &Path, quiet: bool) -> Result<(Document, ValidationReport)> {
+    let (document, report) = read_document(path, &read_options())?;
+    let merged = document.weld.num_merged();
+    if merged > 0 && !quiet {
+        eprintln!(
+            "fair: note: {}: welded {merged} vertex copies (split for their attributes{}) into \
+             {} vertices; every copy is written back",
+            path.display(),
+            if read_options().weld_tolerance.is_some() {
+                " or within --weld-tolerance"
+            } else {
+                ""
+            },
+            document.weld.num_welded()
+        );
+    }
+    Ok((document, report))
+}
+
+/// Read a document and print its validation warnings on stderr (unless `quiet`).
+pub fn load_document(path: &Path, quiet: bool) -> Result<Document> {
+    let (document, report) = read_welded(path, quiet)?;
+    if !quiet {
+        for w in report.warnings() {
+            eprintln!(
+                "fair: warning: {}: {w} (--repair removes them)",
+                path.display()
+            );
+        }
+    }
+    Ok(document)
+}
+
+/// Write `result` (the document's mesh after fairing or filling) to `output` through the
+/// document, printing what the output format cannot keep (unless `quiet`).
+pub fn save(document: &Document, output: &Path, result: &TriMesh, quiet: bool) -> Result<()> {
+    let warnings = document.write(output, result)?;
+    if !quiet {
+        for w in warnings {
+            eprintln!("fair: warning: {w}");
+        }
+    }
+    Ok(())
+}
 
 /// Read a mesh, print its validation warnings on stderr (unless `quiet`), and repair what
 /// was asked for.
 pub fn load(path: &Path, repair_mesh: bool, quiet: bool) -> Result<TriMesh> {
-    let ReadMesh { mut mesh, report } = read_mesh(path)?;
+    let (document, report) = read_welded(path, quiet)?;
+    let mut mesh = document.mesh;
     if repair_mesh {
         let removed = repair(&mut mesh, RepairOptions::all());
         if !quiet {

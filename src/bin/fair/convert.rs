@@ -1,6 +1,6 @@
 //! `fair convert IN -o OUT`.
 
-use super::common::{check_output, load};
+use super::common::{check_output, load, load_document, save};
 use clap::Args;
 use fair::mesh::validate::orient_consistently;
 use fair::Result;
@@ -29,7 +29,19 @@ pub struct ConvertArgs {
 /// Run `fair convert`.
 pub fn run(args: &ConvertArgs) -> Result<()> {
     check_output(&args.input, &args.output, args.overwrite)?;
+    if !args.repair {
+        let document = load_document(&args.input, args.quiet)?;
+        return save(&document, &args.output, &document.mesh, args.quiet);
+    }
     let mut mesh = load(&args.input, args.repair, args.quiet)?;
+    if !args.quiet {
+        eprintln!(
+            "fair: warning: {}: --repair renumbers the mesh, so only its geometry is written \
+             (texture coordinates, normals, colours, materials, groups and other file data \
+             are not kept); convert without --repair to keep them",
+            args.output.display()
+        );
+    }
     if args.repair {
         let flipped = orient_consistently(&mut mesh);
         if flipped > 0 && !args.quiet {

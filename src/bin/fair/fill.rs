@@ -6,12 +6,11 @@
 //! `--fill-holes` is given the command fills holes instead of fairing the whole mesh
 //! ([`run_fill`]).
 
-use super::common::{check_output, load, print_json};
+use super::common::{check_output, load_document, print_json, save};
 use super::signals;
 use clap::{Args, ValueEnum};
 use fair::flow::StopReason;
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PinchedPolicy};
-use fair::io::write_mesh;
 use fair::{Error, Result, TriMesh};
 use std::path::Path;
 use std::time::Instant;
@@ -154,7 +153,8 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
         ));
     }
     check_output(input, output, run.overwrite)?;
-    let mut mesh = load(input, false, run.quiet)?;
+    let document = load_document(input, run.quiet)?;
+    let mut mesh = document.mesh.clone();
     let mut options = args.options();
     options.time_limit = run
         .deadline
@@ -168,7 +168,7 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
     if interrupted && !run.save_on_interrupt {
         return Err(Error::Interrupted("interrupted; nothing written".into()));
     }
-    write_mesh(output, &mesh)?;
+    save(&document, output, &mesh, run.quiet)?;
     if run.json {
         print_json(&report.to_json());
     } else if !run.quiet {

@@ -2,7 +2,7 @@
 //! vertex order and faces, with an energy monitor (`--log`, `--plot`, `--json`) and a
 //! progress bar on stderr.
 
-use super::common::{check_output, load, print_json, warn_sliver_radius};
+use super::common::{check_output, load_document, print_json, save, warn_sliver_radius};
 use super::fill::{run_fill, FillArgs, FillRun};
 use super::radius_args::RadiusArgs;
 use super::signals;
@@ -15,7 +15,7 @@ use fair::flow::{
     FairingOptions, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, MonitorEnergy,
     StepRecord, StopReason, CSV_HEADER,
 };
-use fair::io::{write_atomically, write_mesh};
+use fair::io::write_atomically;
 use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind as OperatorKind;
 use fair::operators::radius::RadiusRule;
@@ -471,7 +471,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
         )));
     }
 
-    let mesh = load(input, false, args.quiet)?;
+    let document = load_document(input, args.quiet)?;
+    let mesh = document.mesh.clone();
     let topology = Topology::build(&mesh);
     topology.require_manifold("fairing")?;
     let mut constraints = Constraints::new(&mesh, &topology);
@@ -604,7 +605,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         .records
         .clone();
 
-    write_mesh(output, &mesh)?;
+    save(&document, output, &mesh, args.quiet)?;
     if let Some(path) = &args.log {
         write_log(path, &records)?;
     }

@@ -1,8 +1,8 @@
 //! `fair info MESH [--json]`.
 
 use super::common::print_json;
+use super::common::read_welded;
 use clap::Args;
-use fair::io::{read_mesh, ReadMesh};
 use fair::mesh::{MeshMeasures, Topology};
 use fair::Result;
 use serde_json::json;
@@ -20,7 +20,10 @@ pub struct InfoArgs {
 
 /// Run `fair info`.
 pub fn run(args: &InfoArgs) -> Result<()> {
-    let ReadMesh { mesh, report } = read_mesh(&args.mesh)?;
+    let (document, report) = read_welded(&args.mesh, args.json)?;
+    let (file_vertices, welded_vertices) =
+        (document.file_positions.len(), document.weld.num_merged());
+    let mesh = document.mesh;
     let topology = Topology::build(&mesh);
     let measures = MeshMeasures::compute(&mesh, &topology);
     let genus = topology.genus(&mesh);
@@ -30,6 +33,8 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         "vertices": mesh.num_vertices(),
         "referenced_vertices": topology.num_referenced_vertices,
         "unreferenced_vertices": report.unreferenced_vertices,
+        "file_vertices": file_vertices,
+        "welded_vertices": welded_vertices,
         "faces": mesh.num_faces(),
         "edges": topology.edges.len(),
         "boundary_edges": topology.num_boundary_edges(),

@@ -1,0 +1,576 @@
+//! The file behind a mesh: a [`Document`] keeps a file's own vertices, corners, attributes
+//! and statements alongside the welded [`TriMesh`] the numerics see, and writes them back
+//! with the new positions (docs/formats.md has the per-format table).
+//!
+//! **Welding.** A file splits a vertex for its attributes: a textured sphere has two copies
+//! of every seam vertex at exactly the same position with different texture coordinates (and
+//! flat shading splits every corner by its normal). For topology those copies are one
+//! vertex, or the seam reads as a boundary that fairing holds and hole filling calls a slit.
+//! [`Weld`] is a position remap (as meshoptimizer's `generateVertexRemap`): file vertex →
+//! welded vertex, numbered in order of first occurrence. A group of referenced vertices at
+//! exactly the same position is welded when its members do *not* all carry the same
+//! attributes (they were split for them); copies identical in every attribute stay apart,
+//! as today (counted as duplicate vertices, welded by `--repair`), so a bare triangle soup
+//! keeps its numbering. `--weld-tolerance T` ([`ReadOptions::weld_tolerance`]) also welds
+//! every pair of referenced vertices at most `T` apart, whatever their attributes. When
+//! nothing is welded the remap is the identity and the mesh is the file's, vertex order and
+//! unreferenced vertices included.
+//!
+//! **Writing back.** Every copy of a welded vertex gets the welded vertex's new position
+//! (bitwise the same for exact copies; a copy welded by tolerance keeps its offset). Normals
+//! stored in the file are recomputed for the corners around moved vertices (and around new
+//! faces), by [`recompute_normals`]; all other values are written back as they were read.
+//! Writing to the input's own format keeps the document; writing to another format writes
+//! the welded geometry and warns, naming every kind of data the target does not get.
+
+use super::{obj, obj_document, off, ply_document, stl, write_atomically, write_mesh, Format};
+use crate::mesh::union_find::UnionFind;
+use crate::mesh::validate::{validate, ValidationReport};
+use crate::{Error, Result, TriMesh, Vec3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// How a document is read.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ReadOptions {
+    /// Also weld referenced vertices at most this far apart (`None`: only exact copies that
+    /// differ in their attributes).
+    pub weld_tolerance: Option<f64>,
+}
+
+/// The file vertex → welded vertex remap (see the module documentation).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Weld {
+    /// Welded index of each file vertex.
+    pub to_welded: Vec<usize>,
+    /// The first file vertex of each welded vertex.
+    pub first_copy: Vec<usize>,
+}
+
+/// The bit pattern of a position, with `-0.0` and `0.0` the same.
+fn position_key(p: &Vec3) -> [u64; 3] {
+    [
+        (p.x + 0.0).to_bits(),
+        (p.y + 0.0).to_bits(),
+        (p.z + 0.0).to_bits(),
+    ]
+}
+
+impl Weld {
+    /// The identity remap of `n` vertices.
+    pub fn identity(n: usize) -> Weld {
+        Weld {
+            to_welded: (0..n).collect(),
+            first_copy: (0..n).collect(),
+        }
+    }
+
+    /// The remap of `mesh`'s vertices: exact copies whose attribute `keys` (one per vertex)
+    /// differ, and with a `tolerance` every referenced pair at most that far apart.
+    pub fn build(mesh: &TriMesh, keys: &[u64], tolerance: Option<f64>) -> Weld {
+        let n = mesh.num_vertices();
+        let used = mesh.referenced_vertices();
+        let mut sets = UnionFind::new(n);
+        Self::union_attribute_splits(mesh, &used, keys, &mut sets);
+        if let Some(t) = tolerance {
+            Self::union_near(mesh, &used, t, &mut sets);
+        }
+        let mut first_copy = Vec::new();
+        let mut root_index: HashMap<usize, usize> = HashMap::new();
+        let to_welded = (0..n)
+            .map(|v| {
+                let root = sets.find(v);
+                *root_index.entry(root).or_insert_with(|| {
+                    first_copy.push(v);
+                    first_copy.len() - 1
+                })
+            })
+            .collect();
+        Weld {
+            to_welded,
+            first_copy,
+        }
+    }
+
+    /// Union each group of referenced vertices at exactly one position whose keys differ.
+    fn union_attribute_splits(mesh: &TriMesh, used: &[bool], keys: &[u64], sets: &mut UnionFind) {
+        let mut order: Vec<usize> = (0..mesh.num_vertices()).filter(|&v| used[v]).collect();
+        order.sort_unstable_by_key(|&v| (position_key(&mesh.positions[v]), v));
+        let mut start = 0;
+        while start < order.len() {
+            let key = position_key(&mesh.positions[order[start]]);
+            let mut end = start + 1;
+            while end < order.len() && position_key(&mesh.positions[order[end]]) == key {
+                end += 1;
+            }
+            let group = &order[start..end];
+            if group.iter().any(|&v| keys[v] != keys[group[0]]) {
+                for &v in &group[1..] {
+                    sets.union(group[0], v);
+                }
+            }
+            start = end;
+        }
+    }
+
+    /// Union referenced vertices at most `tolerance` apart (a uniform grid of that cell size).
+    fn union_near(mesh: &TriMesh, used: &[bool], tolerance: f64, sets: &mut UnionFind) {
+        let cell = |p: &Vec3| -> [i64; 3] {
+            [
+                (p.x / tolerance).floor() as i64,
+                (p.y / tolerance).floor() as i64,
+                (p.z / tolerance).floor() as i64,
+            ]
+        };
+        let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+        for v in (0..mesh.num_vertices()).filter(|&v| used[v]) {
+            let p = mesh.positions[v];
+            let c = cell(&p);
+            for d in 0..27i64 {
+                let neighbour = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+                for &u in grid.get(&neighbour).map_or(&[][..], |s| s.as_slice()) {
+                    if (mesh.positions[u] - p).norm() <= tolerance {
+                        sets.union(u, v);
+                    }
+                }
+            }
+            grid.entry(c).or_default().push(v);
+        }
+    }
+
+    /// Number of welded vertices.
+    pub fn num_welded(&self) -> usize {
+        self.first_copy.len()
+    }
+
+    /// File vertices merged into an earlier one.
+    pub fn num_merged(&self) -> usize {
+        self.to_welded.len() - self.first_copy.len()
+    }
+
+    /// The welded mesh of file `positions` and `faces`.
+    pub fn apply(&self, positions: &[Vec3], faces: &[[usize; 3]]) -> TriMesh {
+        TriMesh {
+            positions: self.first_copy.iter().map(|&v| positions[v]).collect(),
+            faces: faces.iter().map(|f| f.map(|v| self.to_welded[v])).collect(),
+        }
+    }
+
+    /// New file positions: each copy of a welded vertex gets its new position (bitwise for a
+    /// copy at the welded vertex's old position, with its offset kept otherwise).
+    pub fn write_back(&self, file: &[Vec3], old: &[Vec3], new: &[Vec3]) -> Vec<Vec3> {
+        file.iter()
+            .zip(&self.to_welded)
+            .map(|(p, &w)| {
+                if position_key(&old[w]) == position_key(&new[w]) {
+                    *p
+                } else if position_key(p) == position_key(&old[w]) {
+                    new[w]
+                } else {
+                    p + (new[w] - old[w])
+                }
+            })
+            .collect()
+    }
+}
+
+/// The format-specific part of a document.
+#[derive(Clone, Debug)]
+pub(crate) enum FormatData {
+    Obj(obj_document::ObjDocument),
+    Ply(ply_document::PlyDocument),
+    Off(off::OffDocument),
+    Stl(stl::StlDocument),
+    /// glTF: read flattened; what a write cannot keep is listed.
+    Gltf(Vec<String>),
+}
+
+/// A mesh file as read: its own vertices and data, the weld, and the welded mesh.
+#[derive(Clone, Debug)]
+pub struct Document {
+    /// The file's format.
+    pub format: Format,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// The file's vertex positions (before welding).
+    pub file_positions: Vec<Vec3>,
+    /// The file's triangles in file vertex indices (polygons fan-triangulated).
+    pub file_faces: Vec<[usize; 3]>,
+    /// File vertex → welded vertex.
+    pub weld: Weld,
+    /// The welded mesh: what fairing, hole filling and measures work on.
+    pub mesh: TriMesh,
+    pub(crate) data: FormatData,
+}
+
+/// What a same-format writer gets: the file's vertices at their new positions, vertices and
+/// faces added by hole filling, and the recomputed normals.
+pub(crate) struct Update<'a> {
+    /// New position of each file vertex.
+    pub positions: Vec<Vec3>,
+    /// Position of each file vertex as read.
+    pub file: &'a [Vec3],
+    /// The file's triangles (file vertex indices).
+    pub file_faces: &'a [[usize; 3]],
+    /// Vertices added after the welded ones (file indices continue after the file's).
+    pub new_positions: &'a [Vec3],
+    /// Faces added after the file's triangles, in file vertex indices (new vertices
+    /// numbered from the file's vertex count on).
+    pub new_faces: Vec<[usize; 3]>,
+    /// The result mesh (welded numbering).
+    pub result: &'a TriMesh,
+    /// The welded positions as read.
+    pub old: &'a [Vec3],
+    /// The document's weld.
+    pub weld: &'a Weld,
+    /// Where the output goes.
+    pub output: &'a Path,
+    /// The input's path.
+    pub input: &'a Path,
+    /// Corners of the file's triangles that now use an added vertex (a pinched vertex split
+    /// by hole filling): (triangle, corner 0–2, file index of the added vertex).
+    pub corner_changes: Vec<(usize, usize, usize)>,
+    /// For each added vertex, the file vertex whose attributes it copies.
+    pub sources: Vec<usize>,
+}
+
+impl Update<'_> {
+    /// True when file vertex `v` is written at a new position.
+    pub fn file_moved(&self, v: usize) -> bool {
+        position_key(&self.positions[v]) != position_key(&self.file[v])
+    }
+
+    /// True when welded vertex `w` has a new position (or is new).
+    pub fn moved(&self, w: usize) -> bool {
+        w >= self.old.len() || position_key(&self.old[w]) != position_key(&self.result.positions[w])
+    }
+}
+
+impl Document {
+    /// The welded mesh's validation counts for `source`.
+    fn validate(&self) -> Result<ValidationReport> {
+        let source = self.path.display().to_string();
+        for (f, face) in self.mesh.faces.iter().enumerate() {
+            let file = self.file_faces[f];
+            let distinct = face[0] != face[1] && face[1] != face[2] && face[2] != face[0];
+            let file_distinct = file[0] != file[1] && file[1] != file[2] && file[2] != file[0];
+            if !distinct && file_distinct {
+                return Err(Error::BadInput(format!(
+                    "{source}: welding collapses face {f} (vertices {} {} {} of the file); \
+                     use a smaller --weld-tolerance",
+                    file[0], file[1], file[2]
+                )));
+            }
+        }
+        validate(&self.mesh, &source)
+    }
+
+    /// Write `result` (this document's welded mesh after fairing or hole filling: the same
+    /// vertices first, the same triangles first) to `path`, atomically. Returns the
+    /// warnings: every kind of data the output cannot keep, named.
+    pub fn write(&self, path: &Path, result: &TriMesh) -> Result<Vec<String>> {
+        let out_format = Format::writable_from_path(path)?;
+        let welded = self.weld.num_welded();
+        if result.num_vertices() < welded || result.num_faces() < self.mesh.num_faces() {
+            return Err(Error::Output(format!(
+                "{}: the result has fewer vertices or faces than the document it was read as",
+                path.display()
+            )));
+        }
+        let same = matches!(
+            (self.format, out_format),
+            (Format::Obj, Format::Obj)
+                | (Format::Ply, Format::Ply)
+                | (Format::Off, Format::Off)
+                | (Format::Stl, Format::Stl)
+        );
+        if !same {
+            let lost = self.lost_converting(out_format);
+            write_mesh(path, result)?;
+            return Ok(lost
+                .into_iter()
+                .map(|what| {
+                    format!(
+                        "{}: not kept in {}: {what}",
+                        path.display(),
+                        out_format.name()
+                    )
+                })
+                .collect());
+        }
+        let update = self.update(path, result);
+        let mut warnings = Vec::new();
+        write_atomically(path, |w| match &self.data {
+            FormatData::Obj(d) => d.write(w, &update, &mut warnings),
+            FormatData::Ply(d) => d.write(w, &update, &mut warnings),
+            FormatData::Off(d) => d.write(w, &update, &mut warnings),
+            FormatData::Stl(d) => d.write(w, &update),
+            FormatData::Gltf(_) => unreachable!("glTF output is never the same-format path"),
+        })?;
+        Ok(warnings)
+    }
+
+    /// The positions and added elements for a same-format write of `result` to `output`.
+    fn update<'a>(&'a self, output: &'a Path, result: &'a TriMesh) -> Update<'a> {
+        let welded = self.weld.num_welded();
+        let positions = self.weld.write_back(
+            &self.file_positions,
+            &self.mesh.positions,
+            &result.positions[..welded],
+        );
+        let n_file = self.file_positions.len();
+        let to_file = |w: usize| {
+            if w < welded {
+                self.weld.first_copy[w]
+            } else {
+                n_file + (w - welded)
+            }
+        };
+        let new_faces = result.faces[self.mesh.num_faces()..]
+            .iter()
+            .map(|f| f.map(to_file))
+            .collect();
+        let mut corner_changes = Vec::new();
+        for (t, (now, was)) in result.faces.iter().zip(&self.mesh.faces).enumerate() {
+            for c in 0..3 {
+                if now[c] != was[c] {
+                    corner_changes.push((t, c, to_file(now[c])));
+                }
+            }
+        }
+        let mut update = Update {
+            positions,
+            file: &self.file_positions,
+            file_faces: &self.file_faces,
+            new_positions: &result.positions[welded..],
+            new_faces,
+            result,
+            old: &self.mesh.positions,
+            weld: &self.weld,
+            output,
+            input: &self.path,
+            corner_changes,
+            sources: Vec::new(),
+        };
+        update.sources = added_vertex_sources(&update);
+        update
+    }
+
+    /// What converting to `target` loses, one phrase per kind of data.
+    fn lost_converting(&self, target: Format) -> Vec<String> {
+        let mut lost = match &self.data {
+            FormatData::Obj(d) => d.contents(),
+            FormatData::Ply(d) => d.contents(),
+            FormatData::Off(d) => d.contents(),
+            FormatData::Stl(d) => d.contents(),
+            FormatData::Gltf(list) => list.clone(),
+        };
+        if self.weld.num_merged() > 0 {
+            lost.push(format!(
+                "{} attribute-split vertex copies (written welded)",
+                self.weld.num_merged()
+            ));
+        }
+        if matches!(target, Format::Glb | Format::Gltf) && matches!(self.data, FormatData::Gltf(_))
+        {
+            lost.insert(
+                0,
+                "the glTF document structure (written as one flattened mesh)".into(),
+            );
+        }
+        lost
+    }
+}
+
+/// Read `path` as a document (format by extension), weld it and validate the welded mesh.
+/// Errors as [`super::read_mesh`].
+pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, ValidationReport)> {
+    if let Some(t) = options.weld_tolerance {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::BadInput(format!(
+                "--weld-tolerance must be positive (got {t})"
+            )));
+        }
+    }
+    let format = Format::from_path(path)?;
+    let bytes = std::fs::read(path).map_err(|e| Error::input(path, format!("cannot read: {e}")))?;
+    if bytes.is_empty() {
+        return Err(Error::input(path, "empty file"));
+    }
+    let source = path.display().to_string();
+    let (mesh, keys, data) = match format {
+        Format::Obj => {
+            let (mesh, d) = obj::read_document(bytes, &source)?;
+            let keys = d.vertex_keys(&mesh);
+            (mesh, keys, FormatData::Obj(d))
+        }
+        Format::Ply => {
+            let (mesh, d) = ply_document::read_document(&bytes, &source)?;
+            let keys = d.vertex_keys();
+            (mesh, keys, FormatData::Ply(d))
+        }
+        Format::Off => {
+            let (mesh, d) = off::read_document(&bytes, &source)?;
+            let keys = d.vertex_keys(mesh.num_vertices());
+            (mesh, keys, FormatData::Off(d))
+        }
+        Format::Stl => {
+            let (mesh, d) = stl::read_document(&bytes, &source)?;
+            let keys = vec![0; mesh.num_vertices()];
+            (mesh, keys, FormatData::Stl(d))
+        }
+        Format::Gltf | Format::Glb => {
+            let base = path.parent().unwrap_or(Path::new("."));
+            let (mesh, split, lost) = super::gltf::read_document(&bytes, &source, base)?;
+            (mesh, split, FormatData::Gltf(lost))
+        }
+    };
+    let weld = Weld::build(&mesh, &keys, options.weld_tolerance);
+    let document = Document {
+        format,
+        path: path.to_path_buf(),
+        mesh: weld.apply(&mesh.positions, &mesh.faces),
+        file_positions: mesh.positions,
+        file_faces: mesh.faces,
+        weld,
+        data,
+    };
+    let report = document.validate()?;
+    Ok((document, report))
+}
+
+/// For each vertex added by hole filling, the file vertex whose attributes it copies: for
+/// the copy of a split pinched vertex the file vertex it was split from, otherwise the
+/// one reached first when the sources spread from the loop over the new faces (the first
+/// file vertex if none is connected).
+fn added_vertex_sources(update: &Update) -> Vec<usize> {
+    let welded = update.weld.num_welded();
+    let added = update.new_positions.len();
+    let n_file = update.file.len();
+    let mut reached: Vec<usize> = (0..welded).map(|w| update.weld.first_copy[w]).collect();
+    reached.resize(welded + added, usize::MAX);
+    for &(t, c, v) in &update.corner_changes {
+        reached[welded + (v - n_file)] = update.file_faces[t][c];
+    }
+    let faces = &update.result.faces[update.file_faces.len()..];
+    loop {
+        let mut grew = false;
+        for f in faces {
+            let Some(&known) = f.iter().find(|&&v| reached[v] != usize::MAX) else {
+                continue;
+            };
+            for &b in f {
+                if reached[b] == usize::MAX {
+                    reached[b] = reached[known];
+                    grew = true;
+                }
+            }
+        }
+        if !grew {
+            break;
+        }
+    }
+    reached[welded..]
+        .iter()
+        .map(|&v| if v == usize::MAX { 0 } else { v })
+        .collect()
+}
+
+/// A hash of `values`' bit patterns (for attribute keys).
+pub(crate) fn hash_bits(values: impl IntoIterator<Item = u64>) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for v in values {
+        v.hash(&mut h);
+    }
+    h.finish()
+}
+
+/// Within this angle (1°) the normals a file stores for the copies of one vertex are "the
+/// same" and the vertex is smooth.
+const SMOOTH_COS: f64 = 0.999_847_695_156_391_3;
+
+/// Recompute stored normals after a move.
+///
+/// `corner_slot[3·f + k]` is the normal slot (an index into `slots`, the file's normals)
+/// of corner k of triangle f of the document (`u32::MAX`: none). A slot is recomputed when a
+/// face around one of the welded vertices using it changed (a vertex moved, or a face was
+/// added). Rule: a welded vertex whose slots all held the same normal (within 1°) was
+/// smooth and each of its slots gets its area-weighted vertex normal over all its faces; a
+/// vertex with differing slots has creases (flat or hard-edged shading), and each slot gets
+/// the area-weighted normal of the faces whose corners use it there. A slot shared by
+/// several vertices gets the normalised sum of what each gives it. Returns the new value of
+/// every recomputed slot.
+pub(crate) fn recompute_normals(
+    update: &Update,
+    corner_slot: &[u32],
+    slots: &[Vec3],
+) -> HashMap<usize, Vec3> {
+    let result = update.result;
+    let n = result.num_vertices();
+    let old_faces = corner_slot.len() / 3;
+    let mut vertex_sum = vec![Vec3::zeros(); n];
+    let mut dirty = vec![false; n];
+    let face_sum = |f: &[usize; 3]| {
+        let [a, b, c] = f.map(|v| result.positions[v]);
+        (b - a).cross(&(c - a))
+    };
+    for (i, f) in result.faces.iter().enumerate() {
+        let s = face_sum(f);
+        let changed = i >= old_faces || f.iter().any(|&v| update.moved(v));
+        for &v in f {
+            vertex_sum[v] += s;
+            dirty[v] |= changed;
+        }
+    }
+    let mut first_slot: Vec<Option<Vec3>> = vec![None; n];
+    let mut smooth = vec![true; n];
+    let mut per_slot: HashMap<(usize, usize), Vec3> = HashMap::new();
+    for (c, &slot) in corner_slot.iter().enumerate() {
+        let v = result.faces[c / 3][c % 3];
+        if slot == u32::MAX || !dirty[v] {
+            continue;
+        }
+        let value = slots[slot as usize];
+        match first_slot[v] {
+            None => first_slot[v] = Some(value),
+            Some(first) => {
+                smooth[v] &= first.normalize().dot(&value.normalize()) >= SMOOTH_COS;
+            }
+        }
+        *per_slot
+            .entry((slot as usize, v))
+            .or_insert_with(Vec3::zeros) += face_sum(&result.faces[c / 3]);
+    }
+    let mut out: HashMap<usize, Vec3> = HashMap::new();
+    for ((slot, v), sum) in per_slot {
+        let part = if smooth[v] { vertex_sum[v] } else { sum };
+        *out.entry(slot).or_insert_with(Vec3::zeros) += part.try_normalize(0.0).unwrap_or_default();
+    }
+    for value in out.values_mut() {
+        *value = value.try_normalize(0.0).unwrap_or(Vec3::z());
+    }
+    out
+}
+
+/// The shortest path from folder `from` to `target` (both made absolute), `..` where needed.
+pub(crate) fn relative_path(from: &Path, target: &Path) -> PathBuf {
+    let from = from.canonicalize().unwrap_or_else(|_| from.to_path_buf());
+    let target = target
+        .canonicalize()
+        .unwrap_or_else(|_| target.to_path_buf());
+    let a: Vec<_> = from.components().collect();
+    let b: Vec<_> = target.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return target;
+    }
+    let mut out = PathBuf::new();
+    for _ in common..a.len() {
+        out.push("..");
+    }
+    for c in &b[common..] {
+        out.push(c);
+    }
+    out
+}

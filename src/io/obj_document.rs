@@ -1,0 +1,319 @@
+//! The OBJ document: every line of the file, in order, written back as read except `v`
+//! lines of moved vertices (new coordinates, the rest of the line — `w`, colours — kept),
+//! `vn` lines recomputed around moved vertices, and `mtllib` paths rewritten relative to the
+//! output's folder when it differs from the input's (the `.mtl` and its textures stay where
+//! they are and remain found). Vertices and faces added by hole filling are appended.
+
+use super::document::{hash_bits, recompute_normals, relative_path, Update};
+use crate::{TriMesh, Vec3};
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::path::Path;
+
+/// What a line of the file is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LineKind {
+    /// `v`: the file vertex and the byte where the text after `x y z` starts.
+    Vertex { index: usize, rest: usize },
+    /// `vn`: the normal's index.
+    Normal(usize),
+    /// `mtllib`.
+    Mtllib,
+    /// Anything else, written back verbatim.
+    Other,
+}
+
+#[derive(Clone, Debug)]
+struct Line {
+    start: usize,
+    end: usize,
+    kind: LineKind,
+}
+
+/// Every line of an OBJ file with the corner attributes of its triangles.
+#[derive(Clone, Debug, Default)]
+pub struct ObjDocument {
+    pub(super) text: Vec<u8>,
+    lines: Vec<Line>,
+    /// `vt` values (u, v).
+    uvs: Vec<[f64; 2]>,
+    /// `vn` values.
+    normals: Vec<Vec3>,
+    /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none).
+    corner_vt: Vec<u32>,
+    corner_vn: Vec<u32>,
+    /// Per triangle: its `f` line (index into `lines`) and its place k in the fan
+    /// (corners 0, k, k + 1 of the polygon).
+    triangle_line: Vec<u32>,
+    triangle_fan: Vec<u32>,
+    /// Statements by keyword (for the conversion warnings).
+    keywords: BTreeMap<String, usize>,
+    /// `v` lines with more than `x y z [w]`: colours.
+    colored_vertices: usize,
+}
+
+/// An `f` line with the vertex index of some polygon corners replaced (`vt`/`vn` kept).
+fn write_face(out: &mut dyn Write, raw: &[u8], corners: &[(usize, usize)]) -> std::io::Result<()> {
+    let text = String::from_utf8_lossy(raw);
+    let mut tokens: Vec<String> = text.split_ascii_whitespace().map(str::to_string).collect();
+    for &(j, v) in corners {
+        if let Some(token) = tokens.get_mut(j + 1) {
+            let rest = token.find('/').map_or("", |k| &token[k..]).to_string();
+            *token = format!("{}{rest}", v + 1);
+        }
+    }
+    out.write_all(tokens.join(" ").as_bytes())
+}
+
+/// The 0-based index an OBJ index token means, given `count` elements so far.
+fn resolve(token: Option<&str>, count: usize) -> u32 {
+    match token.and_then(|t| t.parse::<i64>().ok()) {
+        Some(i) if i > 0 && (i as u64) <= count as u64 => (i - 1) as u32,
+        Some(i) if i < 0 && i.unsigned_abs() <= count as u64 => {
+            (count - i.unsigned_abs() as usize) as u32
+        }
+        _ => u32::MAX,
+    }
+}
+
+fn floats<const N: usize>(tokens: &mut std::str::SplitAsciiWhitespace) -> [f64; N] {
+    let mut out = [0.0; N];
+    for slot in &mut out {
+        *slot = tokens.next().and_then(|t| t.parse().ok()).unwrap_or(0.0);
+    }
+    out
+}
+
+impl ObjDocument {
+    /// Record one line (`start`: its byte offset; `vertices`: `v` lines before it).
+    pub(super) fn record(
+        &mut self,
+        line: &str,
+        start: usize,
+        vertices: usize,
+        _faces: usize,
+    ) -> Result<(), String> {
+        let mut tokens = line.split_ascii_whitespace();
+        let keyword = tokens.next().unwrap_or("");
+        let kind = match keyword {
+            "v" => {
+                let mut rest = line.len();
+                let coords: Vec<&str> = line.split_ascii_whitespace().take(4).collect();
+                if let Some(z) = coords.get(3) {
+                    rest = z.as_ptr() as usize - line.as_ptr() as usize + z.len();
+                }
+                if line.split_ascii_whitespace().count() >= 7 {
+                    self.colored_vertices += 1;
+                }
+                LineKind::Vertex {
+                    index: vertices,
+                    rest,
+                }
+            }
+            "vn" => {
+                let [x, y, z] = floats::<3>(&mut tokens);
+                self.normals.push(Vec3::new(x, y, z));
+                LineKind::Normal(self.normals.len() - 1)
+            }
+            "vt" => {
+                self.uvs.push(floats::<2>(&mut tokens));
+                LineKind::Other
+            }
+            "mtllib" => LineKind::Mtllib,
+            _ => LineKind::Other,
+        };
+        if !keyword.is_empty() {
+            let key = if keyword.starts_with('#') {
+                "#"
+            } else {
+                keyword
+            };
+            *self.keywords.entry(key.to_string()).or_default() += 1;
+        }
+        self.lines.push(Line {
+            start,
+            end: start + line.len(),
+            kind,
+        });
+        Ok(())
+    }
+
+    /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line.
+    pub(super) fn fan_corners(&mut self, line: &str, _vertices: usize) {
+        let corners: Vec<(u32, u32)> = line
+            .split_ascii_whitespace()
+            .skip(1)
+            .map(|t| {
+                let mut parts = t.split('/');
+                parts.next();
+                let vt = resolve(parts.next(), self.uvs.len());
+                let vn = resolve(parts.next(), self.normals.len());
+                (vt, vn)
+            })
+            .collect();
+        for k in 1..corners.len().saturating_sub(1) {
+            self.triangle_line.push(self.lines.len() as u32 - 1);
+            self.triangle_fan.push(k as u32);
+            for c in [corners[0], corners[k], corners[k + 1]] {
+                self.corner_vt.push(c.0);
+                self.corner_vn.push(c.1);
+            }
+        }
+    }
+
+    /// One key per file vertex: its `v` line's extra values (colours) and the `vt`/`vn`
+    /// values of its corners; copies that differ in any of them were split for attributes.
+    pub(crate) fn vertex_keys(&self, mesh: &TriMesh) -> Vec<u64> {
+        let n = mesh.num_vertices();
+        let mut lo = vec![u64::MAX; n];
+        let mut hi = vec![0u64; n];
+        for (c, (&vt, &vn)) in self.corner_vt.iter().zip(&self.corner_vn).enumerate() {
+            let uv = self.uvs.get(vt as usize).copied().unwrap_or([f64::NAN; 2]);
+            let nv = self
+                .normals
+                .get(vn as usize)
+                .copied()
+                .unwrap_or(Vec3::repeat(f64::NAN));
+            let h = hash_bits([uv[0], uv[1], nv.x, nv.y, nv.z].map(f64::to_bits));
+            let v = mesh.faces[c / 3][c % 3];
+            lo[v] = lo[v].min(h);
+            hi[v] = hi[v].max(h);
+        }
+        let mut keys: Vec<u64> = (0..n).map(|v| hash_bits([lo[v], hi[v]])).collect();
+        for line in &self.lines {
+            if let LineKind::Vertex { index, rest } = line.kind {
+                let extra = &self.text[line.start + rest..line.end];
+                let extra = String::from_utf8_lossy(extra);
+                let words = extra.split_ascii_whitespace().map(|w| {
+                    w.parse::<f64>()
+                        .map_or(hash_bits(w.bytes().map(u64::from)), f64::to_bits)
+                });
+                keys[index] = hash_bits(std::iter::once(keys[index]).chain(words));
+            }
+        }
+        keys
+    }
+
+    /// What the file holds besides `v x y z` and `f`, one phrase per kind (for the warnings
+    /// of a conversion to another format).
+    pub(crate) fn contents(&self) -> Vec<String> {
+        let count = |k: &str| self.keywords.get(k).copied().unwrap_or(0);
+        let mut out = Vec::new();
+        let mut add = |n: usize, what: &str| {
+            if n > 0 {
+                out.push(format!("{n} {what}"));
+            }
+        };
+        add(count("vt"), "texture coordinates (vt)");
+        add(count("vn"), "normals (vn)");
+        add(self.colored_vertices, "vertex colours (v lines with r g b)");
+        add(count("mtllib"), "material libraries (mtllib)");
+        add(count("usemtl"), "material assignments (usemtl)");
+        add(count("o") + count("g"), "object/group names (o, g)");
+        add(count("s"), "smoothing groups (s)");
+        add(count("l") + count("p"), "line/point elements (l, p)");
+        add(count("#"), "comments");
+        let known = [
+            "v", "vt", "vn", "f", "mtllib", "usemtl", "o", "g", "s", "l", "p", "#",
+        ];
+        let other: Vec<&str> = self
+            .keywords
+            .keys()
+            .map(String::as_str)
+            .filter(|k| !known.contains(k))
+            .collect();
+        let n_other: usize = other.iter().map(|k| count(k)).sum();
+        if n_other > 0 {
+            out.push(format!("{n_other} other statements ({})", other.join(", ")));
+        }
+        out
+    }
+
+    /// Write the document with `update`'s positions, normals and added elements; a
+    /// material library that cannot be found is kept as written, with a warning.
+    pub(crate) fn write(
+        &self,
+        w: &mut dyn Write,
+        update: &Update,
+        warnings: &mut Vec<String>,
+    ) -> std::io::Result<()> {
+        let normals = recompute_normals(update, &self.corner_vn, &self.normals);
+        // Face lines whose corners now use an added vertex: line → (polygon corner, vertex).
+        let mut changed: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
+        for &(t, c, v) in &update.corner_changes {
+            let k = self.triangle_fan[t] as usize;
+            let j = if c == 0 { 0 } else { k + c - 1 };
+            changed
+                .entry(self.triangle_line[t] as usize)
+                .or_default()
+                .push((j, v));
+        }
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
+        for (l, line) in self.lines.iter().enumerate() {
+            let raw = &self.text[line.start..line.end];
+            if let Some(corners) = changed.get(&l) {
+                write_face(&mut out, raw, corners)?;
+                out.write_all(b"\n")?;
+                continue;
+            }
+            match line.kind {
+                LineKind::Vertex { index, rest } if update.file_moved(index) => {
+                    let p = update.positions[index];
+                    write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+                    out.write_all(&raw[rest..])?;
+                }
+                LineKind::Normal(k) if normals.contains_key(&k) => {
+                    let n = normals[&k];
+                    write!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+                }
+                LineKind::Mtllib => self.write_mtllib(&mut out, raw, update, warnings)?,
+                _ => out.write_all(raw)?,
+            }
+            out.write_all(b"\n")?;
+        }
+        for p in update.new_positions {
+            writeln!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+        }
+        for f in &update.new_faces {
+            writeln!(out, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
+        }
+        out.flush()
+    }
+
+    /// An `mtllib` line, its path rewritten relative to the output's folder when that is not
+    /// the input's.
+    fn write_mtllib(
+        &self,
+        out: &mut dyn Write,
+        raw: &[u8],
+        update: &Update,
+        warnings: &mut Vec<String>,
+    ) -> std::io::Result<()> {
+        let folder = |p: &Path| match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        let (from, to) = (folder(update.input), folder(update.output));
+        let same = match (from.canonicalize(), to.canonicalize()) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => false,
+        };
+        let text = String::from_utf8_lossy(raw);
+        let name = text.trim().trim_start_matches("mtllib").trim();
+        if same || name.is_empty() {
+            return out.write_all(raw);
+        }
+        let library = from.join(name);
+        if !library.is_file() {
+            warnings.push(format!(
+                "{}: material library '{name}' not found next to the input; the mtllib line \
+                 is written as it was and will not resolve from the output's folder",
+                update.input.display()
+            ));
+            return out.write_all(raw);
+        }
+        let path = relative_path(&to, &library);
+        let path = path.to_string_lossy().replace('\\', "/");
+        write!(out, "mtllib {path}")
+    }
+}
