@@ -331,20 +331,37 @@ fn seam_split_sphere_is_closed_and_faired_like_any_vertex() {
     }
 }
 
-/// Hole filling a textured OBJ: the file's lines are kept, the patch is appended, and the
-/// result is closed.
+/// Hole filling a textured OBJ: the file's lines are kept; the patch is appended after the
+/// majority material/group/smoothing statements of its loop, with harmonic UVs inside the
+/// loop's UV range, normals, and `v/vt/vn` corners; trimesh reads it textured.
 #[test]
 fn hole_filled_textured_obj_keeps_its_lines() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let split = sphere(true);
-    // A hole away from the seam: the faces around ring 6, segments 5–7.
+    // A hole away from the seam, in the first group: ring 3, segments 5–7.
+    let hole = [5, 6, 7].map(|s| 1 + 2 * SEGMENTS + s);
     let faces: Vec<[usize; 3]> = split
         .faces
         .iter()
         .copied()
-        .filter(|f| !f.contains(&(1 + 5 * SEGMENTS + 6)))
+        .filter(|f| !f.iter().any(|v| hole.contains(v)))
         .collect();
+    // Without the removed vertices (an unreferenced vertex has no UV for trimesh).
+    let keep: Vec<usize> = (0..split.positions.len())
+        .filter(|v| !hole.contains(v))
+        .collect();
+    let mut new_index = vec![usize::MAX; split.positions.len()];
+    for (k, &v) in keep.iter().enumerate() {
+        new_index[v] = k;
+    }
+    let split = Sphere {
+        positions: keep.iter().map(|&v| split.positions[v]).collect(),
+        uvs: keep.iter().map(|&v| split.uvs[v]).collect(),
+        faces: Vec::new(),
+        unique: split.unique - hole.len(),
+    };
+    let faces: Vec<[usize; 3]> = faces.iter().map(|f| f.map(|v| new_index[v])).collect();
     write_textured(d, "holed", &split, &faces);
     let i = info(d, "holed.obj");
     assert_eq!(i["boundary_loops"], 1, "only the hole is a boundary: {i}");
@@ -355,7 +372,6 @@ fn hole_filled_textured_obj_keeps_its_lines() {
     let input = lines(&d.join("holed.obj"));
     let got = lines(&d.join("filled.obj"));
     // Positions are held; the loop vertices' normals are recomputed (new faces around them).
-    assert!(got.len() > input.len());
     let mut recomputed = 0;
     for (a, b) in input.iter().zip(&got) {
         if a.starts_with("vn ") {
@@ -365,12 +381,74 @@ fn hole_filled_textured_obj_keeps_its_lines() {
         }
     }
     assert!(
-        (1..=12).contains(&recomputed),
+        (1..=16).contains(&recomputed),
         "{recomputed} loop normals recomputed"
     );
-    assert!(got[input.len()..]
+    let added = &got[input.len()..];
+    let count = |k: &str| {
+        added
+            .iter()
+            .filter(|l| l.split(' ').next() == Some(k))
+            .count()
+    };
+    let new_vertices = count("v");
+    assert!(new_vertices >= 1);
+    assert_eq!(count("vt"), new_vertices);
+    assert_eq!(count("vn"), new_vertices);
+    let first_face = added.iter().position(|l| l.starts_with("f ")).unwrap();
+    assert_eq!(
+        &added[first_face - 3..first_face],
+        ["g body", "usemtl skin", "s 1"]
+    );
+    assert!(added[first_face..].iter().all(|l| l.starts_with("f ")
+        && l.split(' ')
+            .skip(1)
+            .all(|c| c.split('/').filter(|x| !x.is_empty()).count() == 3)));
+    // The loop's UVs span u in [4/24, 8/24], v in [1 − 4/12, 1 − 2/12]: the harmonic UVs of
+    // the new vertices lie inside (maximum principle), near the removed vertices' own UVs.
+    for l in added.iter().filter(|l| l.starts_with("vt ")) {
+        let uv: Vec<f64> = l.split(' ').skip(1).map(|t| t.parse().unwrap()).collect();
+        assert!(
+            (4.0 / 24.0 - 1e-12..=8.0 / 24.0 + 1e-12).contains(&uv[0]),
+            "{l}"
+        );
+        assert!(
+            (1.0 - 4.0 / 12.0 - 1e-12..=1.0 - 2.0 / 12.0 + 1e-12).contains(&uv[1]),
+            "{l}"
+        );
+    }
+    let script = "import trimesh, json\n\
+        s = trimesh.load('filled.obj', process=False, maintain_order=True)\n\
+        g = list(s.geometry.values()) if hasattr(s, 'geometry') else [s]\n\
+        print(json.dumps([[len(m.vertices), None if m.visual.uv is None else len(m.visual.uv)] for m in g]))";
+    if let Some(out) = python(d, script) {
+        let parts: Vec<(usize, Option<usize>)> = serde_json::from_str(out.trim()).unwrap();
+        assert!(parts.iter().all(|&(v, uv)| uv == Some(v)), "{out}");
+    }
+}
+
+/// A hole across the UV seam: filled, with the documented copy rule and a warning.
+#[test]
+fn hole_across_a_seam_warns() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let split = sphere(true);
+    let seam = 1 + 5 * SEGMENTS;
+    let copy = split.unique + 5;
+    let faces: Vec<[usize; 3]> = split
+        .faces
         .iter()
-        .all(|l| l.starts_with("v ") || l.starts_with("f ")));
+        .copied()
+        .filter(|f| !f.contains(&seam) && !f.contains(&copy))
+        .collect();
+    write_textured(d, "seam", &split, &faces);
+    let out = fair(d, &["seam.obj", "-o", "filled.obj", "--fill-holes"]);
+    assert!(
+        stderr(&out).contains("crosses a UV seam"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(info(d, "filled.obj")["closed"], true);
 }
 
 fn ply_header(format: &str, vertices: usize, faces: usize) -> String {

@@ -177,7 +177,7 @@ impl Weld {
 /// The format-specific part of a document.
 #[derive(Clone, Debug)]
 pub(crate) enum FormatData {
-    Obj(obj_document::ObjDocument),
+    Obj(Box<obj_document::ObjDocument>),
     Ply(ply_document::PlyDocument),
     Off(off::OffDocument),
     Stl(stl::StlDocument),
@@ -402,7 +402,7 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
         Format::Obj => {
             let (mesh, d) = obj::read_document(bytes, &source)?;
             let keys = d.vertex_keys(&mesh);
-            (mesh, keys, FormatData::Obj(d))
+            (mesh, keys, FormatData::Obj(Box::new(d)))
         }
         Format::Ply => {
             let (mesh, d) = ply_document::read_document(&bytes, &source)?;

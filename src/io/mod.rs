@@ -11,6 +11,7 @@ pub mod document;
 pub mod gltf;
 pub mod obj;
 pub mod obj_document;
+mod obj_fill;
 pub mod off;
 mod off_document;
 pub mod ply;

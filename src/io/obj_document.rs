@@ -36,12 +36,21 @@ pub struct ObjDocument {
     pub(super) text: Vec<u8>,
     lines: Vec<Line>,
     /// `vt` values (u, v).
-    uvs: Vec<[f64; 2]>,
+    pub(super) uvs: Vec<[f64; 2]>,
     /// `vn` values.
-    normals: Vec<Vec3>,
+    pub(super) normals: Vec<Vec3>,
     /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none).
-    corner_vt: Vec<u32>,
-    corner_vn: Vec<u32>,
+    pub(super) corner_vt: Vec<u32>,
+    pub(super) corner_vn: Vec<u32>,
+    /// Per file vertex: its `v` line and the `vt` of its first corner.
+    vertex_line: Vec<u32>,
+    first_vt: Vec<u32>,
+    /// The `usemtl`, `o`, `g` and `s` lines in force, and the distinct combinations met.
+    current: [Option<u32>; 4],
+    pub(super) states: Vec<[Option<u32>; 4]>,
+    state_ids: HashMap<[Option<u32>; 4], u32>,
+    /// Per triangle: its combination (index into `states`).
+    pub(super) triangle_state: Vec<u32>,
     /// Per triangle: its `f` line (index into `lines`) and its place k in the fan
     /// (corners 0, k, k + 1 of the polygon).
     triangle_line: Vec<u32>,
@@ -49,7 +58,7 @@ pub struct ObjDocument {
     /// Statements by keyword (for the conversion warnings).
     keywords: BTreeMap<String, usize>,
     /// `v` lines with more than `x y z [w]`: colours.
-    colored_vertices: usize,
+    pub(super) colored_vertices: usize,
 }
 
 /// An `f` line with the vertex index of some polygon corners replaced (`vt`/`vn` kept).
@@ -105,6 +114,7 @@ impl ObjDocument {
                 if line.split_ascii_whitespace().count() >= 7 {
                     self.colored_vertices += 1;
                 }
+                self.vertex_line.push(self.lines.len() as u32);
                 LineKind::Vertex {
                     index: vertices,
                     rest,
@@ -120,7 +130,12 @@ impl ObjDocument {
                 LineKind::Other
             }
             "mtllib" => LineKind::Mtllib,
-            _ => LineKind::Other,
+            _ => {
+                if let Some(k) = ["usemtl", "o", "g", "s"].iter().position(|&k| k == keyword) {
+                    self.current[k] = Some(self.lines.len() as u32);
+                }
+                LineKind::Other
+            }
         };
         if !keyword.is_empty() {
             let key = if keyword.starts_with('#') {
@@ -139,19 +154,31 @@ impl ObjDocument {
     }
 
     /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line.
-    pub(super) fn fan_corners(&mut self, line: &str, _vertices: usize) {
+    pub(super) fn fan_corners(&mut self, line: &str, vertices: usize) {
         let corners: Vec<(u32, u32)> = line
             .split_ascii_whitespace()
             .skip(1)
             .map(|t| {
                 let mut parts = t.split('/');
-                parts.next();
+                let v = resolve(parts.next(), vertices) as usize;
                 let vt = resolve(parts.next(), self.uvs.len());
                 let vn = resolve(parts.next(), self.normals.len());
+                if self.first_vt.len() < vertices {
+                    self.first_vt.resize(vertices, u32::MAX);
+                }
+                if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
+                    *slot = vt;
+                }
                 (vt, vn)
             })
             .collect();
+        let next = self.states.len() as u32;
+        let state = *self.state_ids.entry(self.current).or_insert(next);
+        if state == next {
+            self.states.push(self.current);
+        }
         for k in 1..corners.len().saturating_sub(1) {
+            self.triangle_state.push(state);
             self.triangle_line.push(self.lines.len() as u32 - 1);
             self.triangle_fan.push(k as u32);
             for c in [corners[0], corners[k], corners[k + 1]] {
@@ -159,6 +186,25 @@ impl ObjDocument {
                 self.corner_vn.push(c.1);
             }
         }
+    }
+
+    /// The text of line `l`.
+    pub(super) fn line_text(&self, l: usize) -> &[u8] {
+        &self.text[self.lines[l].start..self.lines[l].end]
+    }
+
+    /// The text after a `v` line's coordinates.
+    pub(super) fn vertex_extra(&self, v: usize) -> Option<String> {
+        let line = &self.lines[*self.vertex_line.get(v)? as usize];
+        let LineKind::Vertex { rest, .. } = line.kind else {
+            return None;
+        };
+        Some(String::from_utf8_lossy(&self.text[line.start + rest..line.end]).into_owned())
+    }
+
+    /// The `vt` of file vertex `v`'s first corner.
+    pub(super) fn first_vt_of(&self, v: usize) -> Option<u32> {
+        self.first_vt.get(v).copied().filter(|&k| k != u32::MAX)
     }
 
     /// One key per file vertex: its `v` line's extra values (colours) and the `vt`/`vn`
@@ -271,12 +317,7 @@ impl ObjDocument {
             }
             out.write_all(b"\n")?;
         }
-        for p in update.new_positions {
-            writeln!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
-        }
-        for f in &update.new_faces {
-            writeln!(out, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1)?;
-        }
+        self.write_added(&mut out, update, warnings)?;
         out.flush()
     }
 

@@ -1,0 +1,376 @@
+//! Attributes of the faces and vertices hole filling adds to an OBJ document, decided when
+//! the document is written (after `fair::holes::fill_holes` returns):
+//!
+//! * each patch (new faces connected through shared vertices) is written after the
+//!   material, object, group and smoothing-group statements (`usemtl`, `o`, `g`, `s`) that
+//!   hold for the majority of the input faces around its loop;
+//! * when every loop vertex has one texture coordinate (the loop lies in one UV chart), the
+//!   new vertices get the discrete harmonic extension of the loop's UVs, and of its vertex
+//!   colours when the file has them (cotan weights on the filled patch, clamped at 0 so
+//!   the maximum principle holds and UVs stay inside the loop's range; conjugate gradients
+//!   to 1e-12). When a loop vertex has several (a UV seam crosses the loop) no extension is
+//!   consistent: the new vertices copy the UV and colour of the loop vertex they are
+//!   reached from, and a warning says so;
+//! * new vertices get the area-weighted vertex normal; loop corners reuse the loop
+//!   vertex's own `vt`/`vn`.
+
+use super::document::Update;
+use super::obj_document::ObjDocument;
+use crate::mesh::union_find::UnionFind;
+use crate::operators::cotan::half_cotangents;
+use std::collections::HashMap;
+use std::io::Write;
+
+/// One patch: its new faces (indices into the result's faces) and the majority state.
+struct Patch {
+    faces: Vec<usize>,
+    /// Loop (input or split-copy) vertices → the vt and vn of their input corners.
+    loop_vt: HashMap<usize, Vec<u32>>,
+    loop_vn: HashMap<usize, u32>,
+    state: Option<u32>,
+}
+
+/// Per-vertex values (u, v, colours) of the new vertices, one row per added vertex.
+type Rows = Vec<Vec<f64>>;
+
+impl ObjDocument {
+    /// Group the new faces into patches with their loops' corners and majority state.
+    fn patches(&self, update: &Update) -> Vec<Patch> {
+        let result = update.result;
+        let old = update.file_faces.len();
+        let mut sets = UnionFind::new(result.num_vertices());
+        for f in &result.faces[old..] {
+            sets.union(f[0], f[1]);
+            sets.union(f[1], f[2]);
+        }
+        let mut index: HashMap<usize, usize> = HashMap::new();
+        let mut patches: Vec<Patch> = Vec::new();
+        let mut on_patch: HashMap<usize, usize> = HashMap::new();
+        for (i, f) in result.faces.iter().enumerate().skip(old) {
+            let root = sets.find(f[0]);
+            let p = *index.entry(root).or_insert_with(|| {
+                patches.push(Patch {
+                    faces: Vec::new(),
+                    loop_vt: HashMap::new(),
+                    loop_vn: HashMap::new(),
+                    state: None,
+                });
+                patches.len() - 1
+            });
+            patches[p].faces.push(i);
+            for &v in f {
+                on_patch.insert(v, p);
+            }
+        }
+        let mut votes: Vec<HashMap<u32, usize>> = vec![HashMap::new(); patches.len()];
+        for (t, f) in result.faces[..old].iter().enumerate() {
+            for (c, &v) in f.iter().enumerate() {
+                let Some(&p) = on_patch.get(&v) else { continue };
+                *votes[p].entry(self.triangle_state[t]).or_default() += 1;
+                let vt = patches[p].loop_vt.entry(v).or_default();
+                let corner = self.corner_vt[3 * t + c];
+                if corner != u32::MAX
+                    && !vt
+                        .iter()
+                        .any(|&k| self.uvs[k as usize] == self.uvs[corner as usize])
+                {
+                    vt.push(corner);
+                }
+                if self.corner_vn[3 * t + c] != u32::MAX {
+                    patches[p]
+                        .loop_vn
+                        .entry(v)
+                        .or_insert(self.corner_vn[3 * t + c]);
+                }
+            }
+        }
+        for (patch, votes) in patches.iter_mut().zip(votes) {
+            patch.state = votes
+                .into_iter()
+                .max_by_key(|&(state, n)| (n, std::cmp::Reverse(state)))
+                .map(|(state, _)| state);
+        }
+        patches
+    }
+
+    /// The values interpolated for one vertex: u, v, then its colour when the file has them.
+    fn loop_values(&self, update: &Update, patch: &Patch, w: usize) -> Option<Vec<f64>> {
+        let mut row = match patch.loop_vt.get(&w) {
+            Some(vt) if vt.len() == 1 => self.uvs[vt[0] as usize].to_vec(),
+            Some(vt) if vt.is_empty() && self.uvs.is_empty() => Vec::new(),
+            _ => return None,
+        };
+        if self.colored_vertices > 0 {
+            row.extend(self.vertex_color(file_vertex(update, w))?);
+        }
+        Some(row)
+    }
+
+    /// Harmonic values of a patch's interior vertices, or `None` across a seam.
+    fn harmonic(&self, update: &Update, patch: &Patch) -> Option<HashMap<usize, Vec<f64>>> {
+        let result = update.result;
+        let mut fixed: HashMap<usize, Vec<f64>> = HashMap::new();
+        for &w in patch.loop_vt.keys() {
+            fixed.insert(w, self.loop_values(update, patch, w)?);
+        }
+        let width = fixed.values().next().map_or(0, Vec::len);
+        if width == 0 {
+            return Some(HashMap::new());
+        }
+        // Weighted graph of the patch: clamped cotan weights per edge.
+        let mut weights: HashMap<(usize, usize), f64> = HashMap::new();
+        for &i in &patch.faces {
+            let f = result.faces[i];
+            let [a, b, c] = f.map(|v| result.positions[v]);
+            let cot = half_cotangents(&a, &b, &c);
+            for k in 0..3 {
+                let (p, q) = (f[(k + 1) % 3], f[(k + 2) % 3]);
+                let w = if cot[k].is_finite() {
+                    cot[k].max(0.0)
+                } else {
+                    0.0
+                };
+                *weights.entry((p.min(q), p.max(q))).or_default() += w + 1e-12;
+            }
+        }
+        let free: Vec<usize> = {
+            let mut v: Vec<usize> = patch
+                .faces
+                .iter()
+                .flat_map(|&i| result.faces[i])
+                .filter(|v| !fixed.contains_key(v))
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        };
+        let slot: HashMap<usize, usize> = free.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        let n = free.len();
+        let mut diag = vec![0.0; n];
+        let mut off: Vec<(usize, usize, f64)> = Vec::new();
+        let mut rhs = vec![vec![0.0; n]; width];
+        for (&(p, q), &w) in &weights {
+            for (a, b) in [(p, q), (q, p)] {
+                let Some(&i) = slot.get(&a) else { continue };
+                diag[i] += w;
+                match slot.get(&b) {
+                    Some(&j) => off.push((i, j, w)),
+                    None => {
+                        for (d, r) in rhs.iter_mut().enumerate() {
+                            r[i] += w * fixed[&b][d];
+                        }
+                    }
+                }
+            }
+        }
+        let apply = |x: &[f64], y: &mut [f64]| {
+            for i in 0..n {
+                y[i] = diag[i] * x[i];
+            }
+            for &(i, j, w) in &off {
+                y[i] -= w * x[j];
+            }
+        };
+        let columns: Vec<Vec<f64>> = rhs.iter().map(|b| conjugate_gradients(&apply, b)).collect();
+        let mut out: HashMap<usize, Vec<f64>> = free
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| (v, columns.iter().map(|c| c[k]).collect()))
+            .collect();
+        out.extend(fixed);
+        Some(out)
+    }
+
+    /// The `r g b` (or more) values after a `v` line's coordinates, if all are numbers.
+    fn vertex_color(&self, file_vertex: usize) -> Option<Vec<f64>> {
+        let text = self.vertex_extra(file_vertex)?;
+        let values: Option<Vec<f64>> = text
+            .split_ascii_whitespace()
+            .map(|t| t.parse().ok())
+            .collect();
+        values
+            .filter(|v| v.len() >= 3)
+            .map(|v| v[v.len() - 3..].to_vec())
+    }
+
+    /// Write the vertices and faces added by hole filling (see the module documentation).
+    pub(super) fn write_added(
+        &self,
+        out: &mut dyn Write,
+        update: &Update,
+        warnings: &mut Vec<String>,
+    ) -> std::io::Result<()> {
+        let welded = update.weld.num_welded();
+        let added = update.new_positions.len();
+        let patches = self.patches(update);
+        let normals = update.result.vertex_normals();
+        let mut values: Rows = vec![Vec::new(); added];
+        for (p, patch) in patches.iter().enumerate() {
+            match self.harmonic(update, patch) {
+                Some(map) => {
+                    for (w, row) in map {
+                        if w >= welded {
+                            values[w - welded] = row;
+                        }
+                    }
+                }
+                None => {
+                    warnings.push(format!(
+                        "{}: filled hole {p} crosses a UV seam (a loop vertex has several \
+                         texture coordinates): its new vertices copy the UV and colour of the \
+                         loop vertex they are reached from, so the texture is stretched there",
+                        update.output.display()
+                    ));
+                    for &i in &patch.faces {
+                        for &w in &update.result.faces[i] {
+                            if w >= welded && values[w - welded].is_empty() {
+                                let source = update.sources[w - welded];
+                                values[w - welded] = self.copied_values(source);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let has_uv = !self.uvs.is_empty();
+        let has_vn = !self.normals.is_empty();
+        for (k, p) in update.new_positions.iter().enumerate() {
+            let row = &values[k];
+            write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+            if self.colored_vertices > 0 && row.len() >= 5 {
+                write!(out, " {:.6} {:.6} {:.6}", row[2], row[3], row[4])?;
+            }
+            writeln!(out)?;
+        }
+        if has_uv {
+            for row in &values {
+                let (u, v) = (
+                    row.first().copied().unwrap_or(0.0),
+                    row.get(1).copied().unwrap_or(0.0),
+                );
+                writeln!(out, "vt {u:?} {v:?}")?;
+            }
+        }
+        if has_vn {
+            for n in &normals[welded..] {
+                writeln!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+            }
+        }
+        for patch in &patches {
+            if let Some(state) = patch.state {
+                let mut in_force: Vec<u32> = self.states[state as usize]
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .collect();
+                in_force.sort_unstable();
+                for line in in_force {
+                    out.write_all(self.line_text(line as usize))?;
+                    writeln!(out)?;
+                }
+            }
+            for &i in &patch.faces {
+                let corners: Vec<String> = update.result.faces[i]
+                    .iter()
+                    .map(|&w| self.corner(update, patch, w, has_uv, has_vn))
+                    .collect();
+                writeln!(out, "f {}", corners.join(" "))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A new vertex's values copied from file vertex `source` (its first corner's UV).
+    fn copied_values(&self, source: usize) -> Vec<f64> {
+        let mut row = self
+            .first_vt_of(source)
+            .map_or(vec![0.0, 0.0], |k| self.uvs[k as usize].to_vec());
+        if let Some(c) = self.vertex_color(source) {
+            row.extend(c);
+        }
+        row
+    }
+
+    /// `v/vt/vn` of one corner of a new face.
+    fn corner(
+        &self,
+        update: &Update,
+        patch: &Patch,
+        w: usize,
+        has_uv: bool,
+        has_vn: bool,
+    ) -> String {
+        let welded = update.weld.num_welded();
+        let v = file_vertex_or_new(update, w) + 1;
+        let (vt, vn) = if w >= welded && !patch.loop_vt.contains_key(&w) {
+            (
+                self.uvs.len() + w - welded + 1,
+                self.normals.len() + w - welded + 1,
+            )
+        } else {
+            let vt = patch
+                .loop_vt
+                .get(&w)
+                .and_then(|l| l.first())
+                .map_or(0, |&k| k as usize + 1);
+            let vn = patch.loop_vn.get(&w).map_or(0, |&k| k as usize + 1);
+            (vt, vn)
+        };
+        match (has_uv && vt > 0, has_vn && vn > 0) {
+            (true, true) => format!("{v}/{vt}/{vn}"),
+            (true, false) => format!("{v}/{vt}"),
+            (false, true) => format!("{v}//{vn}"),
+            (false, false) => format!("{v}"),
+        }
+    }
+}
+
+/// The file vertex behind result vertex `w` (its first copy, or the vertex a split copy
+/// came from).
+fn file_vertex(update: &Update, w: usize) -> usize {
+    let welded = update.weld.num_welded();
+    if w < welded {
+        update.weld.first_copy[w]
+    } else {
+        update.sources[w - welded]
+    }
+}
+
+/// The file index result vertex `w` is written as (added vertices after the file's).
+fn file_vertex_or_new(update: &Update, w: usize) -> usize {
+    let welded = update.weld.num_welded();
+    if w < welded {
+        update.weld.first_copy[w]
+    } else {
+        update.file.len() + w - welded
+    }
+}
+
+/// Solve `A x = b` for the symmetric positive definite `A` given by `apply`.
+fn conjugate_gradients(apply: &dyn Fn(&[f64], &mut [f64]), b: &[f64]) -> Vec<f64> {
+    let n = b.len();
+    let mut x = vec![0.0; n];
+    let mut r = b.to_vec();
+    let mut p = r.clone();
+    let mut ap = vec![0.0; n];
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut rr = dot(&r, &r);
+    let stop = 1e-24 * rr.max(f64::MIN_POSITIVE);
+    for _ in 0..10 * n + 10 {
+        if rr <= stop {
+            break;
+        }
+        apply(&p, &mut ap);
+        let alpha = rr / dot(&p, &ap);
+        for i in 0..n {
+            x[i] += alpha * p[i];
+            r[i] -= alpha * ap[i];
+        }
+        let next = dot(&r, &r);
+        for i in 0..n {
+            p[i] = r[i] + next / rr * p[i];
+        }
+        rr = next;
+    }
+    x
+}
