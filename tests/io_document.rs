@@ -801,3 +801,35 @@ fn weld_tolerance_welds_near_copies() {
         assert!((v[copy][1] - v[original][1]).abs() < 1e-14);
     }
 }
+
+/// A GLB whose every corner is its own vertex (with a NORMAL, as exporters write flat
+/// meshes) welds into a closed sphere; the flattened write names what it drops.
+#[test]
+fn gltf_copies_weld_and_the_flattened_write_warns() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let script = "import trimesh, numpy as np\n\
+        m = trimesh.creation.icosphere(2)\n\
+        f = m.faces.reshape(-1)\n\
+        s = trimesh.Trimesh(m.vertices[f], np.arange(len(f)).reshape(-1, 3), vertex_normals=m.vertex_normals[f], process=False)\n\
+        s.export('soup.glb')\n\
+        print(len(f))";
+    let Some(out) = python(d, script) else { return };
+    let corners: usize = out.trim().parse().unwrap();
+    let i = info(d, "soup.glb");
+    assert_eq!(i["boundary_loops"], 0, "{i}");
+    assert_eq!(i["closed"], true);
+    assert_eq!(i["vertices"], 162);
+    assert_eq!(i["welded_vertices"], corners - 162);
+    let e = stderr(&fair(d, &["soup.glb", "-o", "out.glb"]));
+    for what in [
+        "the glTF document structure (written as one flattened mesh)",
+        "vertex attributes NORMAL",
+        "1 node(s)",
+    ] {
+        assert!(
+            e.contains(&format!("not kept in GLB: {what}")),
+            "{what} missing in: {e}"
+        );
+    }
+}

@@ -476,6 +476,23 @@ fn added_vertex_sources(update: &Update) -> Vec<usize> {
         .collect()
 }
 
+/// Where corner `c` (0–2) of triangle `t` lies in its polygon, for fan-triangulated
+/// polygons whose first triangles are `first_triangle` (ascending): (polygon, corner).
+/// Triangle k of a polygon has the polygon's corners 0, k, k + 1.
+pub(crate) fn polygon_corner(first_triangle: &[usize], t: usize, c: usize) -> (usize, usize) {
+    let polygon = first_triangle.partition_point(|&f| f <= t) - 1;
+    (polygon, fan_corner(t - first_triangle[polygon] + 1, c))
+}
+
+/// The polygon corner of corner `c` of fan triangle `k` (corners 0, k, k + 1).
+pub(crate) fn fan_corner(k: usize, c: usize) -> usize {
+    if c == 0 {
+        0
+    } else {
+        k + c - 1
+    }
+}
+
 /// A hash of `values`' bit patterns (for attribute keys).
 pub(crate) fn hash_bits(values: impl IntoIterator<Item = u64>) -> u64 {
     use std::hash::{Hash, Hasher};

@@ -4,7 +4,7 @@
 //! output's folder when it differs from the input's (the `.mtl` and its textures stay where
 //! they are and remain found). Vertices and faces added by hole filling are appended.
 
-use super::document::{hash_bits, recompute_normals, relative_path, Update};
+use super::document::{fan_corner, hash_bits, recompute_normals, relative_path, Update};
 use crate::{TriMesh, Vec3};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -288,7 +288,7 @@ impl ObjDocument {
         let mut changed: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
         for &(t, c, v) in &update.corner_changes {
             let k = self.triangle_fan[t] as usize;
-            let j = if c == 0 { 0 } else { k + c - 1 };
+            let j = fan_corner(k, c);
             changed
                 .entry(self.triangle_line[t] as usize)
                 .or_default()

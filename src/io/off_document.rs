@@ -4,7 +4,7 @@
 //! the header and the vertices and faces appended to their sections (a new vertex copies the
 //! extra values of the nearest input vertex).
 
-use super::document::{hash_bits, Update};
+use super::document::{hash_bits, polygon_corner, Update};
 use std::io::Write;
 
 /// Byte spans of what an OFF write changes.
@@ -90,12 +90,8 @@ impl OffDocument {
             t += n - 2;
         }
         for &(t, c, v) in &update.corner_changes {
-            let line = first_triangle.partition_point(|&f| f <= t) - 1;
-            let k = t - first_triangle[line] + 1;
-            by_line
-                .entry(line)
-                .or_default()
-                .push((if c == 0 { 0 } else { k + c - 1 }, v));
+            let (line, corner) = polygon_corner(&first_triangle, t, c);
+            by_line.entry(line).or_default().push((corner, v));
         }
         by_line
             .into_iter()

@@ -5,7 +5,7 @@
 //! are appended (their other properties copied from the nearest input vertex, 0 for faces;
 //! a `tristrips` element gets one more strip, `-1`-separated triangles).
 
-use super::document::{hash_bits, recompute_normals, Update};
+use super::document::{hash_bits, polygon_corner, recompute_normals, Update};
 use super::ply::{
     parse_header, Ascii, Binary, Element, Encoding, Kind, Scalar, ValueError, Values,
 };
@@ -322,9 +322,7 @@ fn polygon_changes(
         t += (w[1] - w[0]).saturating_sub(2);
     }
     for &(t, c, v) in changes {
-        let entry = first_triangle.partition_point(|&f| f <= t) - 1;
-        let k = t - first_triangle[entry] + 1;
-        let item = if c == 0 { 0 } else { k + c - 1 };
+        let (entry, item) = polygon_corner(&first_triangle, t, c);
         out.entry(entry).or_default().push((item, v));
     }
     out
