@@ -833,3 +833,74 @@ fn gltf_copies_weld_and_the_flattened_write_warns() {
         );
     }
 }
+
+/// Keenan Crane's Spot (`$FAIR_TEST_MESHES/spot.obj`, shared `v` with per-corner `vt`)
+/// re-exported the way glTF exporters write it, one vertex per (position, UV) pair: it
+/// reads closed with genus 0 and fairs bitwise like the original, and the original keeps
+/// every `vt` and `f` line through fairing.
+#[test]
+fn spot_split_per_uv_fairs_like_the_original() {
+    let Ok(meshes) = std::env::var("FAIR_TEST_MESHES") else {
+        eprintln!("note: FAIR_TEST_MESHES unset; spot test skipped");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let source = Path::new(&meshes).join("spot.obj");
+    let input = lines(&source);
+    let positions: Vec<&String> = input.iter().filter(|l| l.starts_with("v ")).collect();
+    let n = positions.len();
+    // One vertex per (v, vt) pair: the first pair of each v keeps its index, others appended.
+    let mut first: Vec<Option<String>> = vec![None; n];
+    let mut extra: Vec<(usize, String)> = Vec::new();
+    let mut index: std::collections::HashMap<(usize, String), usize> = Default::default();
+    let mut faces = Vec::new();
+    for l in input.iter().filter(|l| l.starts_with("f ")) {
+        let corners: Vec<String> = l
+            .split_whitespace()
+            .skip(1)
+            .map(|c| {
+                let (v, vt) = c.split_once('/').unwrap();
+                let v: usize = v.parse::<usize>().unwrap() - 1;
+                let k = *index.entry((v, vt.to_string())).or_insert_with(|| {
+                    if first[v].is_none() {
+                        first[v] = Some(vt.to_string());
+                        v
+                    } else {
+                        extra.push((v, vt.to_string()));
+                        n + extra.len() - 1
+                    }
+                });
+                format!("{}/{vt}", k + 1)
+            })
+            .collect();
+        faces.push(format!("f {}", corners.join(" ")));
+    }
+    let mut text: Vec<String> = positions.iter().map(|s| s.to_string()).collect();
+    text.extend(extra.iter().map(|(v, _)| positions[*v].clone()));
+    text.extend(input.iter().filter(|l| l.starts_with("vt ")).cloned());
+    text.extend(faces);
+    std::fs::write(d.join("split.obj"), text.join("\n") + "\n").unwrap();
+    std::fs::copy(&source, d.join("spot.obj")).unwrap();
+    let i = info(d, "split.obj");
+    assert!(!extra.is_empty());
+    assert_eq!(i["welded_vertices"], extra.len());
+    assert_eq!(i["boundary_loops"], 0, "{i}");
+    assert_eq!(i["genus"], 0);
+    fair(d, &["split.obj", "-o", "split_out.obj"]);
+    fair(d, &["spot.obj", "-o", "spot_out.obj"]);
+    let (a, b) = (
+        vectors(&lines(&d.join("split_out.obj")), "v"),
+        vectors(&lines(&d.join("spot_out.obj")), "v"),
+    );
+    assert_eq!(&a[..n], &b[..], "the seams fair like any vertex");
+    for (k, (v, _)) in extra.iter().enumerate() {
+        assert_eq!(a[n + k], a[*v], "copy of vertex {v} keeps its position");
+    }
+    let kept = |l: &&String| !l.starts_with("v ");
+    let got = lines(&d.join("spot_out.obj"));
+    assert_eq!(
+        input.iter().filter(kept).collect::<Vec<_>>(),
+        got.iter().filter(kept).collect::<Vec<_>>()
+    );
+}
