@@ -174,6 +174,15 @@ impl Weld {
     }
 }
 
+/// True when two referenced vertices of `mesh` have exactly the same position.
+fn shares_positions(mesh: &TriMesh) -> bool {
+    use crate::mesh::validate::first_at_same_position;
+    first_at_same_position(mesh)
+        .iter()
+        .enumerate()
+        .any(|(v, &first)| first != v)
+}
+
 /// The format-specific part of a document.
 #[derive(Clone, Debug)]
 pub(crate) enum FormatData {
@@ -181,8 +190,12 @@ pub(crate) enum FormatData {
     Ply(ply_document::PlyDocument),
     Off(off::OffDocument),
     Stl(stl::StlDocument),
-    /// glTF: read flattened; what a write cannot keep is listed.
-    Gltf(Vec<String>),
+    /// glTF: read flattened; whether exact copies weld (it has attributes besides
+    /// `POSITION`) and what a write cannot keep.
+    Gltf {
+        split: bool,
+        lost: Vec<String>,
+    },
 }
 
 /// A mesh file as read: its own vertices and data, the weld, and the welded mesh.
@@ -305,7 +318,7 @@ impl Document {
             FormatData::Ply(d) => d.write(w, &update, &mut warnings),
             FormatData::Off(d) => d.write(w, &update, &mut warnings),
             FormatData::Stl(d) => d.write(w, &update),
-            FormatData::Gltf(_) => unreachable!("glTF output is never the same-format path"),
+            FormatData::Gltf { .. } => unreachable!("glTF output is never the same-format path"),
         })?;
         Ok(warnings)
     }
@@ -363,7 +376,7 @@ impl Document {
             FormatData::Ply(d) => d.contents(),
             FormatData::Off(d) => d.contents(),
             FormatData::Stl(d) => d.contents(),
-            FormatData::Gltf(list) => list.clone(),
+            FormatData::Gltf { lost, .. } => lost.clone(),
         };
         if self.weld.num_merged() > 0 {
             lost.push(format!(
@@ -371,7 +384,8 @@ impl Document {
                 self.weld.num_merged()
             ));
         }
-        if matches!(target, Format::Glb | Format::Gltf) && matches!(self.data, FormatData::Gltf(_))
+        if matches!(target, Format::Glb | Format::Gltf)
+            && matches!(self.data, FormatData::Gltf { .. })
         {
             lost.insert(
                 0,
@@ -398,34 +412,43 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
         return Err(Error::input(path, "empty file"));
     }
     let source = path.display().to_string();
-    let (mesh, keys, data) = match format {
+    let (mesh, data) = match format {
         Format::Obj => {
             let (mesh, d) = obj::read_document(bytes, &source)?;
-            let keys = d.vertex_keys(&mesh);
-            (mesh, keys, FormatData::Obj(Box::new(d)))
+            (mesh, FormatData::Obj(Box::new(d)))
         }
         Format::Ply => {
             let (mesh, d) = ply_document::read_document(&bytes, &source)?;
-            let keys = d.vertex_keys();
-            (mesh, keys, FormatData::Ply(d))
+            (mesh, FormatData::Ply(d))
         }
         Format::Off => {
             let (mesh, d) = off::read_document(&bytes, &source)?;
-            let keys = d.vertex_keys(mesh.num_vertices());
-            (mesh, keys, FormatData::Off(d))
+            (mesh, FormatData::Off(d))
         }
         Format::Stl => {
             let (mesh, d) = stl::read_document(&bytes, &source)?;
-            let keys = vec![0; mesh.num_vertices()];
-            (mesh, keys, FormatData::Stl(d))
+            (mesh, FormatData::Stl(d))
         }
         Format::Gltf | Format::Glb => {
             let base = path.parent().unwrap_or(Path::new("."));
             let (mesh, split, lost) = super::gltf::read_document(&bytes, &source, base)?;
-            (mesh, split, FormatData::Gltf(lost))
+            (mesh, FormatData::Gltf { split, lost })
         }
     };
-    let weld = Weld::build(&mesh, &keys, options.weld_tolerance);
+    let n = mesh.num_vertices();
+    // Attribute keys only matter (and are only computed) when positions repeat.
+    let weld = if options.weld_tolerance.is_none() && !shares_positions(&mesh) {
+        Weld::identity(n)
+    } else {
+        let keys = match &data {
+            FormatData::Obj(d) => d.vertex_keys(&mesh),
+            FormatData::Ply(d) => d.vertex_keys(),
+            FormatData::Off(d) => d.vertex_keys(n),
+            FormatData::Gltf { split: true, .. } => (0..n as u64).collect(),
+            FormatData::Stl(_) | FormatData::Gltf { .. } => vec![0; n],
+        };
+        Weld::build(&mesh, &keys, options.weld_tolerance)
+    };
     let document = Document {
         format,
         path: path.to_path_buf(),

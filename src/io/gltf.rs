@@ -855,15 +855,15 @@ pub fn write_glb(
         .map_err(|e| std::io::Error::other(format!("cannot write GLB: {e}")))
 }
 
-/// Parse a glTF or GLB file as [`read`] does, with the weld keys of its vertices and what a
-/// write cannot keep. glTF splits a vertex exactly when its attributes differ, so when any
-/// primitive has attributes besides `POSITION` every vertex gets its own key (exact copies
-/// weld); otherwise all keys are equal (exact copies stay apart, as in a soup).
+/// Parse a glTF or GLB file as [`read`] does, with whether its exact vertex copies weld and
+/// what a write cannot keep. glTF splits a vertex exactly when its attributes differ, so
+/// copies weld when any primitive has attributes besides `POSITION`; otherwise they stay
+/// apart, as in a soup.
 pub fn read_document(
     bytes: &[u8],
     source: &str,
     base: &Path,
-) -> Result<(TriMesh, Vec<u64>, Vec<String>)> {
+) -> Result<(TriMesh, bool, Vec<String>)> {
     let mesh = read(bytes, source, base)?;
     let document_bytes = if bytes.starts_with(b"glTF") {
         glb_extent(bytes, source)?
@@ -889,11 +889,6 @@ pub fn read_document(
         }
     }
     let split = semantics.iter().any(|s| s != "POSITION");
-    let keys = if split {
-        (0..mesh.num_vertices() as u64).collect()
-    } else {
-        vec![0; mesh.num_vertices()]
-    };
     semantics.remove("POSITION");
     let mut lost = Vec::new();
     if !semantics.is_empty() {
@@ -919,5 +914,5 @@ pub fn read_document(
     add(root.animations.len(), "animation(s)");
     add(morph, "morph target(s)");
     add(root.extensions_used.len(), "extension(s) used");
-    Ok((mesh, keys, lost))
+    Ok((mesh, split, lost))
 }

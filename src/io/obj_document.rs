@@ -107,11 +107,10 @@ impl ObjDocument {
         let kind = match keyword {
             "v" => {
                 let mut rest = line.len();
-                let coords: Vec<&str> = line.split_ascii_whitespace().take(4).collect();
-                if let Some(z) = coords.get(3) {
+                if let Some(z) = tokens.nth(2) {
                     rest = z.as_ptr() as usize - line.as_ptr() as usize + z.len();
                 }
-                if line.split_ascii_whitespace().count() >= 7 {
+                if tokens.nth(2).is_some() {
                     self.colored_vertices += 1;
                 }
                 self.vertex_line.push(self.lines.len() as u32);
@@ -143,7 +142,12 @@ impl ObjDocument {
             } else {
                 keyword
             };
-            *self.keywords.entry(key.to_string()).or_default() += 1;
+            match self.keywords.get_mut(key) {
+                Some(count) => *count += 1,
+                None => {
+                    self.keywords.insert(key.to_string(), 1);
+                }
+            }
         }
         self.lines.push(Line {
             start,
