@@ -1,6 +1,6 @@
 //! `fair convert IN -o OUT`.
 
-use super::common::{check_output, load, print_json};
+use super::common::{check_output, load, load_document, print_json, save};
 use clap::Args;
 use fair::mesh::validate::orient_consistently;
 use fair::Result;
@@ -33,27 +33,46 @@ pub struct ConvertArgs {
 /// Run `fair convert`.
 pub fn run(args: &ConvertArgs) -> Result<()> {
     check_output(&args.input, &args.output, args.overwrite)?;
-    let mut mesh = load(&args.input, args.repair, args.quiet)?;
-    let mut flipped = 0;
-    if args.repair {
-        flipped = orient_consistently(&mut mesh);
-        if flipped > 0 && !args.quiet {
-            eprintln!(
-                "fair: repaired {}: reoriented {flipped} face(s) to agree with their neighbours \
-                 (closed pieces outward)",
-                args.input.display()
-            );
-        }
-    }
-    fair::io::write_mesh(&args.output, &mesh)?;
+    let (vertices, faces, flipped) = if args.repair {
+        repair_and_write(args)?
+    } else {
+        // The file's own vertices, corners and data are written back (docs/formats.md).
+        let document = load_document(&args.input, args.quiet)?;
+        save(&document, &args.output, &document.mesh, args.quiet)?;
+        (document.mesh.num_vertices(), document.mesh.num_faces(), 0)
+    };
     if args.json {
         print_json(&json!({
             "input": args.input.display().to_string(),
             "output": args.output.display().to_string(),
-            "vertices": mesh.num_vertices(),
-            "faces": mesh.num_faces(),
+            "vertices": vertices,
+            "faces": faces,
             "reoriented_faces": flipped,
         }));
     }
     Ok(())
+}
+
+/// `--repair`: geometry only (the mesh is renumbered), faces reoriented; returns the counts
+/// written and the number of faces reoriented.
+fn repair_and_write(args: &ConvertArgs) -> Result<(usize, usize, usize)> {
+    let mut mesh = load(&args.input, true, args.quiet)?;
+    if !args.quiet {
+        eprintln!(
+            "fair: warning: {}: --repair renumbers the mesh, so only its geometry is written \
+             (texture coordinates, normals, colours, materials, groups and other file data \
+             are not kept); convert without --repair to keep them",
+            args.output.display()
+        );
+    }
+    let flipped = orient_consistently(&mut mesh);
+    if flipped > 0 && !args.quiet {
+        eprintln!(
+            "fair: repaired {}: reoriented {flipped} face(s) to agree with their neighbours \
+             (closed pieces outward)",
+            args.input.display()
+        );
+    }
+    fair::io::write_mesh(&args.output, &mesh)?;
+    Ok((mesh.num_vertices(), mesh.num_faces(), flipped))
 }

@@ -6,12 +6,11 @@
 //! `--fill-holes` is given the command fills holes instead of fairing the whole mesh
 //! ([`run_fill`]).
 
-use super::common::{check_output, load, print_json};
+use super::common::{check_output, load_document, print_json, save};
 use super::signals;
 use clap::{Args, ValueEnum};
 use fair::flow::StopReason;
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PinchedPolicy};
-use fair::io::write_mesh;
 use fair::{Error, Result, TriMesh};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -162,7 +161,8 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
     if let Some(path) = &run.snapshot {
         super::render::check_png(path, "--snapshot")?;
     }
-    let mut mesh = load(input, false, run.quiet)?;
+    let document = load_document(input, run.quiet)?;
+    let mut mesh = document.mesh.clone();
     let mut options = args.options();
     options.time_limit = run
         .deadline
@@ -176,7 +176,7 @@ pub fn run_fill(input: &Path, output: &Path, run: &FillRun, args: &FillArgs) -> 
     if interrupted && !run.save_on_interrupt {
         return Err(Error::Interrupted("interrupted; nothing written".into()));
     }
-    write_mesh(output, &mesh)?;
+    save(&document, output, &mesh, run.quiet)?;
     if let Some(path) = &run.snapshot {
         super::render::snapshot(path, input, &mesh, true)?;
     }
