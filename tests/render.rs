@@ -340,19 +340,20 @@ fn cli_curvature_and_displacement_colours() {
     let out = dir.path().join("out.png");
     let m1 = displacement_mean(&big, "out.png");
     assert!(m1[0] > m1[2] + 60.0, "outward displacement is red: {m1:?}");
-    // Different vertex counts: refused.
+    // Different vertex counts: the signed distance to the reference surface, outward
+    // from a smaller, coarser sphere: red as well.
     let coarse = scene(dir.path(), "coarse.obj", "icosphere", &["--level", "1"]);
-    let bad = fair(&[
-        "render",
-        s(&ico),
-        "--color-by",
-        "displacement",
-        "--reference",
-        s(&coarse),
-        "-o",
-        s(&out),
-    ]);
-    assert_eq!(bad.status.code(), Some(2));
+    let coarse_mesh = fair::io::read_mesh(&coarse).unwrap().mesh;
+    let small = TriMesh::new(
+        coarse_mesh.positions.iter().map(|p| p * 0.9).collect(),
+        coarse_mesh.faces.clone(),
+    );
+    fair::io::write_mesh(&coarse, &small).unwrap();
+    let m2 = displacement_mean(&coarse, "surface.png");
+    assert!(
+        m2[0] > m2[2] + 60.0,
+        "outside the smaller surface is red: {m2:?}"
+    );
     let bad = fair(&[
         "render",
         s(&ico),

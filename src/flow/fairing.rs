@@ -279,7 +279,9 @@ pub fn fair(
     Ok((report, plan))
 }
 
-/// Fair `mesh` with every default: the cotan Willmore energy as the flow energy, the
+/// Fair `mesh` with every default of the Willmore flow (`fair IN -o OUT --smoothing-length
+/// 1.5`; the command's own default is the denoiser, [`crate::denoise::denoise_mesh`]): the
+/// cotan Willmore energy as the flow energy, the
 /// consistent `W_h` (`hp`, default radius rule) as the monitored energy, boundary and
 /// unreferenced vertices held, [`FairingOptions::default`]. Non-manifold meshes are refused.
 pub fn fair_default(mesh: &mut TriMesh) -> Result<FlowReport> {

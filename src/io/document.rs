@@ -19,7 +19,7 @@
 //! **Writing back.** Every copy of a welded vertex gets the welded vertex's new position
 //! (bitwise the same for exact copies; a copy welded by tolerance keeps its offset). Normals
 //! stored in the file are recomputed for the corners around moved vertices (and around new
-//! faces), by [`recompute_normals`]; all other values are written back as they were read.
+//! faces), by `recompute_normals`; all other values are written back as they were read.
 //! Writing to the input's own format keeps the document; writing to another format writes
 //! the welded geometry and warns, naming every kind of data the target does not get.
 

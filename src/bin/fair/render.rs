@@ -20,8 +20,9 @@ pub enum RenderColorBy {
     /// Signed mean curvature H of the consistent operator (hp, default radius rule); blue
     /// < 0 < red, clipped at the 98th percentile of |H|.
     Curvature,
-    /// Signed displacement from --reference along the reference's vertex normals (vertex i
-    /// against vertex i: the meshes must have the same vertex count, as fairing keeps).
+    /// Signed displacement from --reference: along the reference's vertex normals, vertex i
+    /// against vertex i, when both have the same vertex count (as fairing keeps); otherwise
+    /// the signed distance to the reference surface (outside positive).
     Displacement,
 }
 
@@ -186,8 +187,8 @@ fn panel_colors(
             Some(
                 meshes
                     .iter()
-                    .map(|(p, m)| displacement(p, m, reference))
-                    .collect::<Result<_>>()?,
+                    .map(|(_, m)| displacement(m, reference))
+                    .collect(),
             )
         }
     };
@@ -246,29 +247,43 @@ fn curvature(mesh: &TriMesh) -> Result<(Vec<f64>, Vec<bool>)> {
     Ok((w.curvature.signed, w.curvature.used))
 }
 
-/// Signed displacement (x_i − y_i)·n_i of `mesh` from `reference` (n the reference's
-/// area-weighted vertex normals).
-fn displacement(path: &Path, mesh: &TriMesh, reference: &TriMesh) -> Result<(Vec<f64>, Vec<bool>)> {
-    if mesh.num_vertices() != reference.num_vertices() {
-        return Err(Error::input(
-            path,
-            format!(
-                "{} vertices, the --reference has {}: displacement compares vertex i with \
-                 vertex i",
-                mesh.num_vertices(),
-                reference.num_vertices()
-            ),
-        ));
-    }
-    let normals = reference.vertex_normals();
-    let values = mesh
-        .positions
+/// Signed displacement of `mesh` from `reference`: `(x_i − y_i)·n_i` (n the reference's
+/// area-weighted vertex normals) when the vertex counts agree, else the distance of each
+/// vertex to the reference surface, signed by the nearest face's normal.
+fn displacement(mesh: &TriMesh, reference: &TriMesh) -> (Vec<f64>, Vec<bool>) {
+    let values = if mesh.num_vertices() == reference.num_vertices() {
+        let normals = reference.vertex_normals();
+        mesh.positions
+            .iter()
+            .zip(&reference.positions)
+            .zip(&normals)
+            .map(|((x, y), n)| (x - y).dot(n))
+            .collect()
+    } else {
+        signed_distances(mesh, reference)
+    };
+    (values, vec![true; mesh.num_vertices()])
+}
+
+/// Distance of every vertex of `mesh` to the surface of `reference`, positive on the side
+/// its nearest face's normal points to.
+fn signed_distances(mesh: &TriMesh, reference: &TriMesh) -> Vec<f64> {
+    use fair::mesh::distance::{closest_point_on_triangle, PointToMesh};
+    let surface = PointToMesh::new(&reference.positions, &reference.faces);
+    mesh.positions
         .iter()
-        .zip(&reference.positions)
-        .zip(&normals)
-        .map(|((x, y), n)| (x - y).dot(n))
-        .collect();
-    Ok((values, vec![true; mesh.num_vertices()]))
+        .map(|p| {
+            let (d, f) = surface.closest(p);
+            let [a, b, c] = reference.triangle(f);
+            let q = closest_point_on_triangle(p, &a, &b, &c);
+            let normal = (b - a).cross(&(c - a));
+            if (p - q).dot(&normal) < 0.0 {
+                -d
+            } else {
+                d
+            }
+        })
+        .collect()
 }
 
 /// Faces beyond the original's count in [`HIGHLIGHT`], the rest in [`SURFACE`]; refuses a
