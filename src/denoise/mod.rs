@@ -25,7 +25,7 @@ pub mod taubin;
 pub mod vertex_update;
 
 use crate::flow::energy::{FlowEnergy, MonitorEnergy};
-use crate::flow::interrupt::Interrupt;
+use crate::flow::interrupt::{halt_reason, Interrupt};
 use crate::flow::monitor::{FlowObserver, StepKind, StepRecord};
 use crate::flow::report::{FlowReport, PhaseTimings, StopReason};
 use crate::mesh::measures::mean_edge_length;
@@ -294,7 +294,7 @@ pub fn denoise(
     let (mut steps, mut accepted) = (0usize, 0usize);
     let mut trial = x.clone();
     while stop.is_none() {
-        if let Some(reason) = halt(plan, &start) {
+        if let Some(reason) = halt_reason(plan.interrupt.as_ref(), plan.time_limit, &start) {
             stop = Some(reason);
             break;
         }
@@ -348,16 +348,6 @@ pub fn denoise(
         numeric_factorizations: 0,
         timings,
     })
-}
-
-fn halt(plan: &DenoisePlan, start: &Instant) -> Option<StopReason> {
-    if plan.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
-        Some(StopReason::Interrupted)
-    } else if plan.time_limit.is_some_and(|l| start.elapsed() >= l) {
-        Some(StopReason::TimeLimit)
-    } else {
-        None
-    }
 }
 
 fn max_displacement(a: &[Vec3], b: &[Vec3]) -> f64 {

@@ -3,7 +3,7 @@
 
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
-use super::interrupt::Interrupt;
+use super::interrupt::{halt_reason, Interrupt};
 use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
 use super::solver::SparseCholesky;
@@ -434,15 +434,8 @@ impl ImplicitFlow {
         let (mut steps, mut accepted, mut rejected) = (0usize, 0usize, 0usize);
         let mut flow_time = 0.0;
         // An outside stop request or the wall-clock limit, checked between phases.
-        let halt = |start: &Instant| {
-            if options.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
-                Some(StopReason::Interrupted)
-            } else if options.time_limit.is_some_and(|l| start.elapsed() >= l) {
-                Some(StopReason::TimeLimit)
-            } else {
-                None
-            }
-        };
+        let halt =
+            |start: &Instant| halt_reason(options.interrupt.as_ref(), options.time_limit, start);
 
         // The linear bi-Laplacian step, kept only if it lowers the flow energy.
         if let (None, Some(tau_lin)) = (stop, options.linear_step_tau) {

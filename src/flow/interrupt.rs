@@ -2,10 +2,29 @@
 //! watchdog, a GUI's cancel button) sets, and that the flow checks where it checks its
 //! wall-clock limit — between the phases of a step (assembly, factorisation and solve,
 //! each line-search trial). The flow then returns the positions of its last accepted step
-//! with [`StopReason::Interrupted`](super::StopReason::Interrupted).
+//! with [`StopReason::Interrupted`].
 
+use super::report::StopReason;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Why a run started at `start` must stop now, if it must: `interrupt` was requested
+/// ([`StopReason::Interrupted`], checked first), or the wall-clock `limit` has passed
+/// ([`StopReason::TimeLimit`]). The check the flows make between their phases.
+pub fn halt_reason(
+    interrupt: Option<&Interrupt>,
+    limit: Option<Duration>,
+    start: &Instant,
+) -> Option<StopReason> {
+    if interrupt.is_some_and(|i| i.is_requested()) {
+        Some(StopReason::Interrupted)
+    } else if limit.is_some_and(|l| start.elapsed() >= l) {
+        Some(StopReason::TimeLimit)
+    } else {
+        None
+    }
+}
 
 /// A shared stop request. Clones share one flag: keep one, give one to the flow.
 #[derive(Clone, Debug, Default)]

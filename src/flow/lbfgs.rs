@@ -8,7 +8,7 @@
 
 use super::constraints::Constraints;
 use super::energy::{FlowEnergy, MonitorEnergy};
-use super::interrupt::Interrupt;
+use super::interrupt::{halt_reason, Interrupt};
 use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
 use crate::{Error, Result, Vec3};
@@ -209,12 +209,8 @@ pub fn minimize_lbfgs(
             stop = Some(StopReason::MaxSteps);
             break;
         }
-        if options.interrupt.as_ref().is_some_and(|i| i.is_requested()) {
-            stop = Some(StopReason::Interrupted);
-            break;
-        }
-        if options.time_limit.is_some_and(|l| start.elapsed() >= l) {
-            stop = Some(StopReason::TimeLimit);
+        if let Some(reason) = halt_reason(options.interrupt.as_ref(), options.time_limit, &start) {
+            stop = Some(reason);
             break;
         }
         let Some(current) = state.take() else {
