@@ -117,7 +117,7 @@ fn main() {
         let mass = lumped_mass(&mesh);
         let referenced = mesh.referenced_vertices();
         let r = RadiusRule::default().radius(&mesh);
-        let h = fair::mesh::measures::mesh_size(&mesh);
+        let h = RadiusRule::default().mesh_size(&mesh);
         let (t_index, hats) = best(reps, || {
             HatOperator::new(&mesh.positions, &mass, &boundary, &referenced, r).expect("hats")
         });

@@ -245,7 +245,7 @@ fn icosphere_h(level: u32) -> f64 {
     let (p, f) = icosahedron();
     let base = [p[f[0][0]], p[f[0][1]], p[f[0][2]]];
     let mesh = icosphere_where(level, |t, l| l > 0 || *t == base);
-    fair::mesh::measures::mesh_size(&mesh)
+    fair::mesh::measures::mesh_size(&mesh, fair::mesh::measures::MeshSize::Circumradius)
 }
 
 /// A generic vertex of the icosphere (no symmetry axis or mirror plane through it): the

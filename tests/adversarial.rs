@@ -12,6 +12,7 @@ use fair::scenes::{add_noise, icosphere, NoiseKind};
 use fair::{TriMesh, Vec3};
 use serde_json::Value;
 use std::collections::BTreeSet;
+use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -485,7 +486,8 @@ fn zero_area_triangles() {
 fn collinear_triangles() {
     let dir = tempfile::tempdir().unwrap();
     let mut mesh = noisy_sphere(3, 2);
-    let clean_h = fair::mesh::measures::mesh_size(&mesh);
+    let clean_h =
+        fair::mesh::measures::mesh_size(&mesh, fair::mesh::measures::MeshSize::Circumradius);
     // Split three faces (a, b, c) 1→3 at the midpoint d of their edge ab: (a, b, d) is a
     // collinear "cap" (angle 180° at d), (b, c, d) and (c, a, d) cover the old face.
     for f in [5usize, 300, 900] {
@@ -548,11 +550,38 @@ fn slivers_below_one_degree() {
     let i = r.info.json.as_ref().unwrap();
     assert!(num(i, "min_angle_deg") < 1.0, "{i}");
     assert_eq!(count(i, "zero_area_faces"), 0);
-    // The caps' circumradii (~50 edge lengths) are the mesh size h, which the default
-    // radius rule turns into hats spanning the sphere: warned, with the way out.
+    // The caps' circumradii (~50 edge lengths) would be the paper's mesh size h: the rule
+    // would turn them into hats spanning the sphere. The default h (largest enclosing
+    // radius) gives each cap half its longest edge, so the default W_h is the sphere's,
+    // with no warning ...
     assert!(r.energy.ok());
-    assert_stderr(&r.energy, "set by a flat sliver");
-    assert_stderr(&r.energy, "pass --radius");
+    assert!(!r.energy.stderr.contains("sliver"), "{}", r.energy.stderr);
+    let sphere = |run: &Run| num(run.json.as_ref().unwrap(), "willmore_energy") / (4.0 * PI);
+    assert!(
+        (0.85..1.1).contains(&sphere(&r.energy)),
+        "W_h/4π = {}",
+        sphere(&r.energy)
+    );
+    // ... while the paper's h is warned about, with the ways out ...
+    let paper = run(
+        dir.path(),
+        "slivers",
+        &[
+            "energy",
+            input.to_str().unwrap(),
+            "--json",
+            "--mesh-size",
+            "circumradius",
+        ],
+        None,
+    );
+    assert_stderr(&paper, "set by a flat sliver");
+    assert_stderr(&paper, "--mesh-size enclosing-radius, --radius");
+    assert!(
+        sphere(&paper) < 0.5,
+        "W_h/4π = {} under the paper's h",
+        sphere(&paper)
+    );
     // ... and with an explicit radius W_h is the sphere's again.
     let explicit = run(
         dir.path(),
@@ -567,7 +596,7 @@ fn slivers_below_one_degree() {
         None,
     );
     assert!(!explicit.stderr.contains("sliver"), "{}", explicit.stderr);
-    let w = num(explicit.json.as_ref().unwrap(), "willmore_energy") / (4.0 * std::f64::consts::PI);
+    let w = sphere(&explicit);
     assert!((0.85..1.1).contains(&w), "W_h/4π = {w} at r = 0.3");
     // The flow (W_cot, no radius) keeps the sphere round and lowers its energy.
     assert!(r.flow.ok());

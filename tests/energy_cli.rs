@@ -93,6 +93,7 @@ fn json_has_the_contracted_fields_and_the_library_value() {
         exponent: 0.5,
         scale: 1.5,
         reference_length: fair::operators::ReferenceLength::Fixed(1.0),
+        mesh_size: fair::mesh::measures::MeshSize::EnclosingRadius,
     };
     let lib = willmore_energy(&mesh, &WillmoreOptions::default().with_radius(rule)).unwrap();
     assert!((v["radius"].as_f64().unwrap() - lib.curvature.radius.unwrap()).abs() < 1e-15);

@@ -384,7 +384,7 @@ fn flow_energies_cotan_hp_and_mixed() {
     // The mixed default's W_h: α = ½ and tied to the area (so scale invariant).
     let hp = ConsistentWillmore::from_options(&mesh, &hat).unwrap();
     assert_eq!(hp.radius_mode(), RadiusMode::TiedToArea);
-    let h = fair::mesh::measures::mesh_size(&mesh);
+    let h = fair::mesh::measures::mesh_size(&mesh, fair::mesh::measures::MeshSize::EnclosingRadius);
     let l = (mesh.area() / (4.0 * std::f64::consts::PI)).sqrt();
     assert!((hp.initial_radius() - l * (h / l).sqrt()).abs() < 1e-12);
     let mut weighted = mixed_energy(&mesh, &topology, &hat, 2.0).unwrap();

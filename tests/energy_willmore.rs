@@ -116,7 +116,7 @@ fn torus_pointwise_mean_curvature_converges() {
 /// Unit icosphere with radial noise of amplitude h² (uniform), seeded.
 fn noisy_sphere(level: u32, seed: u64) -> (TriMesh, f64) {
     let mut mesh = icosphere(level);
-    let h = fair::mesh::measures::mesh_size(&mesh);
+    let h = fair::mesh::measures::mesh_size(&mesh, fair::mesh::measures::MeshSize::Circumradius);
     let mut rng = SplitMix64::new(seed);
     for p in &mut mesh.positions {
         *p *= 1.0 + h * h * rng.symmetric();
@@ -323,8 +323,13 @@ fn consistent_mass_energy_is_the_galerkin_norm() {
 fn signed_mean_curvature_follows_the_orientation() {
     let mesh = icosphere(4);
     for kind in LaplacianKind::ALL {
+        // At α = 1/3 (r ≈ 0.19 here): belkin's heat kernel matched to the default α = 1/2
+        // hats (r ≈ 0.08, t = 0.075 r²) is too narrow on this level-4 sphere for a 5 %
+        // pointwise 𝐇 (its tangential part reaches 0.17).
         let opts = WillmoreOptions {
-            laplacian: LaplacianOptions::new(kind).with_heat(HeatTime::MatchHat),
+            laplacian: LaplacianOptions::new(kind)
+                .with_heat(HeatTime::MatchHat)
+                .with_radius(RadiusRule::with_exponent(1.0 / 3.0)),
             ..Default::default()
         };
         let c = mean_curvature_vectors(&mesh, &opts).unwrap();
@@ -336,7 +341,8 @@ fn signed_mean_curvature_follows_the_orientation() {
         };
         for (i, &hh) in c.signed.iter().enumerate() {
             assert!((hh - 1.0).abs() < tol, "{kind}: H = {hh} at {i}");
-            assert!((c.vectors[i] + 2.0 * hh * c.normals[i]).norm() < 2.0 * tol);
+            let off = (c.vectors[i] + 2.0 * hh * c.normals[i]).norm();
+            assert!(off < 2.0 * tol, "{kind}: 𝐇 off −2HN by {off} at {i}");
         }
         let mut flipped = mesh.clone();
         for f in &mut flipped.faces {
@@ -412,4 +418,58 @@ fn bad_data_is_an_input_error() {
     let w = willmore_energy(&line, &WillmoreOptions::new(LaplacianKind::Cotan)).unwrap();
     assert_eq!(w.energy, 0.0);
     assert_eq!(w.curvature.vertices_used, 0);
+}
+
+/// Split face `f` of `mesh` 1→3 at a point just inside its first edge: the face on that edge
+/// becomes a flat sliver (an angle of nearly 180°), whose circumradius is ~1/`offset` times
+/// the edge.
+fn add_flat_sliver(mesh: &mut TriMesh, f: usize, offset: f64) {
+    let [a, b, c] = mesh.faces[f];
+    let mid = (mesh.positions[a] + mesh.positions[b]) / 2.0;
+    let p = mid + (mesh.positions[c] - mid) * offset;
+    let d = mesh.positions.len();
+    mesh.positions.push(p);
+    mesh.faces[f] = [a, b, d];
+    mesh.faces.push([b, c, d]);
+    mesh.faces.push([c, a, d]);
+}
+
+#[test]
+fn one_sliver_cannot_set_the_default_radius() {
+    // A 10k-vertex icosphere and the same sphere with one flat sliver (angle ≈ 179.99°).
+    let clean = icosphere(5);
+    let mut sliver = clean.clone();
+    add_flat_sliver(&mut sliver, 4321, 1e-4);
+    let paper = fair::mesh::measures::MeshSize::Circumradius;
+    let h_paper = |m: &TriMesh| fair::mesh::measures::mesh_size(m, paper);
+    // The paper's h jumps by two orders of magnitude: the failure the default avoids.
+    assert!(h_paper(&sliver) > 50.0 * h_paper(&clean));
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    for rule in [RadiusRule::default(), RadiusRule::with_exponent(1.0 / 3.0)] {
+        let w = |m: &TriMesh| {
+            willmore_energy(
+                m,
+                &WillmoreOptions::new(LaplacianKind::Hp).with_radius(rule),
+            )
+            .unwrap()
+        };
+        let (e0, e1) = (w(&clean), w(&sliver));
+        let (r0, r1) = (e0.curvature.radius.unwrap(), e1.curvature.radius.unwrap());
+        assert!(rel(r1, r0) <= 0.2, "{rule:?}: r {r0} → {r1}");
+        assert!(
+            rel(e1.energy, e0.energy) <= 0.01,
+            "{rule:?}: W_h {} → {}",
+            e0.energy,
+            e1.energy
+        );
+    }
+    // Under the paper's definition the same sliver moves r far beyond 20 %.
+    let paper_rule = RadiusRule::default().with_mesh_size(paper);
+    let r = |m: &TriMesh| paper_rule.radius(m);
+    assert!(
+        rel(r(&sliver), r(&clean)) > 1.0,
+        "{} {}",
+        r(&clean),
+        r(&sliver)
+    );
 }

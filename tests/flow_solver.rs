@@ -7,7 +7,9 @@ mod flow_common;
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::solver::symbolic_factorizations_on_this_thread;
-use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver, StopReason};
+use fair::flow::{
+    Constraints, FlowOptions, ImplicitFlow, LinearSolver, NoObserver, Recorder, StopReason,
+};
 use fair::mesh::Topology;
 use fair::operators::{cotan_stiffness, lumped_mass};
 use fair::scenes::{add_noise, icosphere, sphere_without_cap, NoiseKind};
@@ -121,4 +123,105 @@ fn linear_step_solves_the_assembled_system() {
     assert!(worst <= 1e-10 * scale, "residual {worst:.3e}");
     // And it moved something.
     assert!((0..n).any(|i| out[i] != mesh.positions[i]));
+}
+
+/// A bounded run (finite flow time) on an open noisy mesh with `solver`: the positions,
+/// the report, and the energies of every accepted step.
+fn bounded_run(solver: LinearSolver) -> (Vec<Vec3>, fair::flow::FlowReport, Vec<f64>, f64) {
+    let mut mesh = sphere_without_cap(4, 0.6);
+    add_noise(&mut mesh, 0.01, NoiseKind::Radial, 9);
+    let topology = Topology::build(&mesh);
+    let constraints = Constraints::new(&mesh, &topology);
+    let edge = flow_common::edge_length(&mesh);
+    let mut options = FlowOptions::for_scale(edge, 1.0);
+    options.linear_step_tau = Some((1.5 * edge).powi(4));
+    options.max_flow_time = 4.0 * (1.5 * edge).powi(4);
+    options.solver = solver;
+    let mut flow = ImplicitFlow::new(&mesh, &topology, &constraints, false).unwrap();
+    let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
+    let mut x = mesh.positions.clone();
+    let mut recorder = Recorder::new();
+    let report = flow
+        .run(&mut x, &mut energy, &options, None, &mut recorder)
+        .unwrap();
+    let energies = recorder
+        .records
+        .iter()
+        .filter(|r| r.accepted)
+        .map(|r| r.energy)
+        .collect();
+    (x, report, energies, edge)
+}
+
+#[test]
+fn iterative_solves_match_the_direct_ones_without_a_factorisation() {
+    let (direct, rd, ed, edge) = bounded_run(LinearSolver::Direct);
+    let (iterative, ri, ei, _) = bounded_run(LinearSolver::Auto);
+    assert_eq!(rd.linear_solver, "direct");
+    assert_eq!(ri.linear_solver, "iterative");
+    assert!(rd.numeric_factorizations >= 3, "{rd:?}");
+    // No factorisation, no symbolic analysis: every step by Jacobi-PCG.
+    assert_eq!(ri.numeric_factorizations, 0, "{ri:?}");
+    assert_eq!(ri.symbolic_factorizations, 0);
+    assert_eq!(ri.iterative_solves, ri.steps);
+    assert!(ri.cg_iterations >= ri.steps, "{ri:?}");
+    assert_eq!((rd.steps, rd.accepted_steps), (ri.steps, ri.accepted_steps));
+    // The same trajectory to the solver's accuracy (relative residual 1e-10).
+    let max_diff = direct
+        .iter()
+        .zip(&iterative)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        max_diff <= 1e-7 * edge,
+        "max difference {max_diff:e} (ē = {edge})"
+    );
+    assert!(
+        max_diff > 0.0,
+        "the two methods should differ by rounding at least"
+    );
+    // Every accepted step lowers the energy.
+    for e in [&ed, &ei] {
+        assert!(e.windows(2).all(|w| w[1] < w[0]), "{e:?}");
+    }
+    assert!((ri.final_energy - rd.final_energy).abs() <= 1e-9 * rd.final_energy);
+}
+
+#[test]
+fn jacobi_that_cannot_converge_falls_back_to_the_direct_solve() {
+    // A run to convergence with the iterative method forced: τ grows to the object's scale,
+    // where Jacobi-PCG does not reach 1e-10 in its iteration budget; the run switches to
+    // the factorisation and ends as the direct run does.
+    let mut mesh = icosphere(5);
+    add_noise(&mut mesh, 0.01, NoiseKind::Radial, 4);
+    let topology = Topology::build(&mesh);
+    let constraints = Constraints::new(&mesh, &topology);
+    let edge = flow_common::edge_length(&mesh);
+    let run = |solver: LinearSolver| {
+        let mut options = FlowOptions::for_scale(edge, 1.0);
+        options.solver = solver;
+        let mut flow = ImplicitFlow::new(&mesh, &topology, &constraints, false).unwrap();
+        let mut energy = CotanWillmore::new(&mesh, &topology).unwrap();
+        let mut x = mesh.positions.clone();
+        let r = flow
+            .run(&mut x, &mut energy, &options, None, &mut NoObserver)
+            .unwrap();
+        (x, r)
+    };
+    let (xd, rd) = run(LinearSolver::Direct);
+    let (xi, ri) = run(LinearSolver::Iterative);
+    assert_eq!(ri.linear_solver, "iterative");
+    assert!(
+        ri.iterative_solves >= 1 && ri.numeric_factorizations >= 1,
+        "{ri:?}"
+    );
+    assert_eq!(ri.iterative_solves + ri.numeric_factorizations, ri.steps);
+    assert_eq!(rd.stop_reason, ri.stop_reason);
+    let scale = xd.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let diff = xd
+        .iter()
+        .zip(&xi)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(diff <= 1e-6 * scale, "{diff:e}");
 }

@@ -2,7 +2,7 @@
 //! CSR, transpose, point query, vector loops), the tiny-radius limit = cotan, the parallel
 //! cotan assembly against the triplet reference, the radius rule, the heat kernel.
 
-use fair::mesh::measures::mesh_size;
+use fair::mesh::measures::{mesh_size, MeshSize};
 use fair::mesh::Topology;
 use fair::operators::cotan::cotan_stiffness_triplets;
 use fair::operators::grid::{HatKernel, PointGrid, SimdLevel};
@@ -258,16 +258,20 @@ fn parallel_cotan_assembly_matches_triplets_and_topology() {
 #[test]
 fn radius_rule_values_and_errors() {
     let mesh = icosphere(3);
-    let h = mesh_size(&mesh);
+    let h = mesh_size(&mesh, MeshSize::EnclosingRadius);
+    let h_paper = mesh_size(&mesh, MeshSize::Circumradius);
     let area = mesh.area();
     let l = (area / (4.0 * std::f64::consts::PI)).sqrt();
     let r = RadiusRule::default().radius(&mesh);
-    assert!((r - l * (h / l).powf(1.0 / 3.0)).abs() < 1e-15);
-    assert!((RadiusRule::paper(0.5).radius(&mesh) - h.sqrt()).abs() < 1e-15);
+    assert!((r - l * (h / l).powf(0.5)).abs() < 1e-15);
+    assert!((RadiusRule::paper(0.5).radius(&mesh) - h_paper.sqrt()).abs() < 1e-15);
+    let third = RadiusRule::with_exponent(1.0 / 3.0).with_mesh_size(MeshSize::Circumradius);
+    assert!((third.radius(&mesh) - l * (h_paper / l).powf(1.0 / 3.0)).abs() < 1e-15);
     let custom = RadiusRule::Scaled {
         exponent: 0.25,
         scale: 2.0,
         reference_length: ReferenceLength::Fixed(3.0),
+        mesh_size: MeshSize::EnclosingRadius,
     };
     assert!((custom.radius(&mesh) - 2.0 * 3.0 * (h / 3.0).powf(0.25)).abs() < 1e-14);
     assert_eq!(RadiusRule::Absolute(0.7).radius(&mesh), 0.7);
@@ -287,16 +291,19 @@ fn radius_rule_values_and_errors() {
             exponent: f64::INFINITY,
             scale: 1.0,
             reference_length: ReferenceLength::SphereEquivalent,
+            mesh_size: MeshSize::EnclosingRadius,
         },
         RadiusRule::Scaled {
             exponent: 0.3,
             scale: 0.0,
             reference_length: ReferenceLength::SphereEquivalent,
+            mesh_size: MeshSize::EnclosingRadius,
         },
         RadiusRule::Scaled {
             exponent: 0.3,
             scale: 1.0,
             reference_length: ReferenceLength::Fixed(-2.0),
+            mesh_size: MeshSize::EnclosingRadius,
         },
     ] {
         assert!(

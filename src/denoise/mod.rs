@@ -346,6 +346,9 @@ pub fn denoise(
         held_vertices: n - free,
         symbolic_factorizations: 0,
         numeric_factorizations: 0,
+        linear_solver: "none",
+        iterative_solves: 0,
+        cg_iterations: 0,
         timings,
     })
 }

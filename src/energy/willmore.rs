@@ -46,7 +46,8 @@ pub struct WillmoreOptions {
 }
 
 impl WillmoreOptions {
-    /// Options for `kind` with the default radius rule (α = 1/3, c = 1, ℓ = √(area/4π)).
+    /// Options for `kind` with the default radius rule (α = 1/2, c = 1, ℓ = √(area/4π), h the
+    /// largest enclosing radius).
     pub fn new(kind: LaplacianKind) -> Self {
         WillmoreOptions {
             laplacian: LaplacianOptions::new(kind),
@@ -94,7 +95,7 @@ pub struct MeanCurvature {
     /// Radius of a row's support: r for the hats, the kernel cutoff for `belkin`, 0 for
     /// `cotan`.
     pub support_radius: f64,
-    /// Mesh size h (largest circumradius).
+    /// Mesh size h, under the radius rule's definition ([`crate::mesh::measures::MeshSize`]).
     pub mesh_size_h: f64,
     /// Zero-area faces skipped in the cotan assembly.
     pub degenerate_faces: usize,

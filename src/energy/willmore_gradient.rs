@@ -51,7 +51,6 @@
 
 use super::cotan_willmore::{corner_gradients_into, face_cotangents_and_areas, gather_corners};
 use super::willmore::{MassKind, WillmoreOptions};
-use crate::mesh::measures::mesh_size;
 use crate::mesh::{all_finite, topology::vertex_corners};
 use crate::operators::boundary::boundary_vertices;
 use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, SlotFlags, NOT_IN_GRID};
@@ -283,7 +282,7 @@ impl ConsistentWillmore {
         }
         check_mesh(mesh)?;
         let rule = options.laplacian.radius;
-        let radius = rule.radius_for(mesh_size(mesh), mesh.area())?;
+        let radius = rule.try_radius(mesh)?;
         Self::new(
             mesh,
             options.laplacian.kind,

@@ -15,6 +15,11 @@
 //! (`tests/flow_memory.rs`); it equals [`willmore_energy`]'s to rounding
 //! (`tests/flow_monitor.rs`). The other operators and the consistent mass build the
 //! operator afresh at each step ([`ConsistentMonitor::evaluate`]).
+//!
+//! The input's value is computed once, by [`ConsistentMonitor::new`]: asked again for the
+//! input's positions (a flow's or the denoiser's initial record), the monitor returns it
+//! instead of evaluating the hats a second time (at 655k vertices one evaluation is several
+//! seconds).
 
 use super::energy::MonitorEnergy;
 use crate::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
@@ -27,6 +32,8 @@ use crate::{Result, TriMesh, Vec3};
 #[derive(Clone, Debug)]
 pub struct ConsistentMonitor {
     scratch: TriMesh,
+    /// The input's positions, whose energy is `initial`.
+    positions0: Vec<Vec3>,
     options: WillmoreOptions,
     area0: f64,
     radius0: Option<f64>,
@@ -63,6 +70,7 @@ impl ConsistentMonitor {
         };
         Ok(ConsistentMonitor {
             scratch: mesh.clone(),
+            positions0: mesh.positions.clone(),
             options,
             area0: mesh.area(),
             radius0,
@@ -109,6 +117,9 @@ impl ConsistentMonitor {
     pub fn energy(&mut self, x: &[Vec3]) -> f64 {
         if x.len() != self.scratch.num_vertices() {
             return f64::NAN;
+        }
+        if x == self.positions0.as_slice() {
+            return self.initial.energy;
         }
         if self.hats.is_none() {
             return self.evaluate(x).map_or(f64::NAN, |w| w.energy);

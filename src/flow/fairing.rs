@@ -24,6 +24,7 @@ use super::interrupt::Interrupt;
 use super::lbfgs::{minimize_lbfgs, LbfgsOptions};
 use super::monitor::FlowObserver;
 use super::report::FlowReport;
+use super::step_solver::LinearSolver;
 use crate::mesh::measures::mean_edge_length;
 use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh};
@@ -85,6 +86,9 @@ pub struct FairingOptions {
     pub method: Method,
     /// Let faer use rayon in the factorisation (the sequential code was faster on 2 cores).
     pub parallel_factorization: bool,
+    /// How each step's system is solved (default [`LinearSolver::Auto`]: iterative for
+    /// bounded runs, direct for runs to convergence).
+    pub solver: LinearSolver,
 }
 
 impl Default for FairingOptions {
@@ -101,6 +105,7 @@ impl Default for FairingOptions {
             normal_only: false,
             method: Method::Implicit,
             parallel_factorization: false,
+            solver: LinearSolver::Auto,
         }
     }
 }
@@ -177,6 +182,7 @@ pub fn plan_fairing(
     flow.interrupt = options.interrupt.clone();
     flow.normal_only = options.normal_only;
     flow.parallel_factorization = options.parallel_factorization;
+    flow.solver = options.solver;
     flow.linear_step_tau = options.linear_step.then_some(smoothing_time);
     if bounded {
         // Each connected component is faired for its own (L·ē_c)⁴.

@@ -6,8 +6,8 @@ use super::energy::{FlowEnergy, MonitorEnergy};
 use super::interrupt::{halt_reason, Interrupt};
 use super::monitor::{FlowObserver, StepKind, StepRecord};
 use super::report::{FlowReport, PhaseTimings, StopReason};
-use super::solver::SparseCholesky;
 use super::step_control::StepControl;
+use super::step_solver::{LinearSolver, StepSolver};
 use super::system::{lumped_masses, BendingSystem};
 use crate::energy::cotan_willmore::default_energy_vertices;
 use crate::mesh::Topology;
@@ -69,6 +69,9 @@ pub struct FlowOptions {
     pub max_backtracks: usize,
     /// Let faer use rayon for factorisation and solves (sequential was faster on 2 cores).
     pub parallel_factorization: bool,
+    /// How each step's linear system is solved ([`LinearSolver::Auto`]: iterative when
+    /// `max_flow_time` is finite, direct otherwise).
+    pub solver: LinearSolver,
 }
 
 impl Default for FlowOptions {
@@ -102,6 +105,7 @@ impl FlowOptions {
             tau_shrink: 0.25,
             max_backtracks: 3,
             parallel_factorization: false,
+            solver: LinearSolver::Auto,
         }
     }
 
@@ -150,12 +154,12 @@ impl FlowOptions {
 }
 
 /// A prepared implicit flow on one connectivity with one set of held vertices: the step
-/// matrix's pattern and its symbolic Cholesky analysis (done once, in [`ImplicitFlow::new`]),
-/// and every buffer a step needs.
+/// matrix's pattern, the step solver (its symbolic Cholesky analysis done once, when a step
+/// first needs a factor) and every buffer a step needs.
 pub struct ImplicitFlow {
     n: usize,
     system: BendingSystem,
-    solver: Option<SparseCholesky>,
+    solver: StepSolver,
     held: Vec<bool>,
     free_area: f64,
     rhs: Vec<f64>,
@@ -202,19 +206,8 @@ impl ImplicitFlow {
         }
         let system = BendingSystem::new(n, &mesh.faces, &held, &enters);
         let free_area = system.free.iter().map(|&v| mass[v]).sum();
-        let mut timings = PhaseTimings::default();
-        let t = Instant::now();
-        let solver = if system.dim() > 0 {
-            Some(SparseCholesky::new(
-                system.dim(),
-                system.col_ptr.clone(),
-                system.row_idx.clone(),
-                parallel,
-            )?)
-        } else {
-            None
-        };
-        timings.symbolic_factorization = t.elapsed().as_secs_f64();
+        let timings = PhaseTimings::default();
+        let solver = StepSolver::new(&system, n, parallel);
         let rhs = vec![0.0; 3 * system.dim()];
         Ok(ImplicitFlow {
             n,
@@ -237,18 +230,23 @@ impl ImplicitFlow {
         &self.held
     }
 
-    /// Symbolic analyses done for this flow (1 when any vertex is free, else 0).
+    /// Symbolic analyses done for this flow (1 once a step needed a factor, else 0).
     pub fn symbolic_factorizations(&self) -> usize {
         self.solver
-            .as_ref()
+            .cholesky()
             .map_or(0, |s| s.symbolic_factorizations())
     }
 
     /// Numeric factorisations so far.
     pub fn numeric_factorizations(&self) -> usize {
         self.solver
-            .as_ref()
+            .cholesky()
             .map_or(0, |s| s.numeric_factorizations())
+    }
+
+    /// The step solves so far, by method.
+    pub fn solve_counts(&self) -> super::step_solver::SolveCounts {
+        self.solver.counts()
     }
 
     /// Number of stored entries of the upper triangle of the step matrix.
@@ -256,9 +254,9 @@ impl ImplicitFlow {
         self.system.row_idx.len()
     }
 
-    /// Number of stored entries of the Cholesky factor (0 without free vertices).
+    /// Number of stored entries of the Cholesky factor (0 before a step needed one).
     pub fn factor_nnz(&self) -> usize {
-        self.solver.as_ref().map_or(0, |s| s.factor_nnz())
+        self.solver.cholesky().map_or(0, |s| s.factor_nnz())
     }
 
     /// Cumulative time per phase since [`ImplicitFlow::new`].
@@ -271,8 +269,9 @@ impl ImplicitFlow {
     /// i.e. `(M + τB) Δ = −τ B x` on the free vertices. Writes `x'` to `out` (held vertices
     /// copied bitwise). This is the classical linear fairing step (with `2τ` it is
     /// `M + τ S M⁻¹ S`).
+    /// Solved directly (a factorisation), as the classical step is.
     pub fn linear_step(&mut self, x: &[Vec3], tau: f64, out: &mut [Vec3]) -> Result<()> {
-        self.linear_step_scaled(x, tau, None, out)
+        self.linear_step_scaled(x, tau, None, LinearSolver::Direct, out)
     }
 
     /// [`ImplicitFlow::linear_step`] with a per-vertex time scale
@@ -282,6 +281,7 @@ impl ImplicitFlow {
         x: &[Vec3],
         tau: f64,
         time_scale: Option<&[f64]>,
+        method: LinearSolver,
         out: &mut [Vec3],
     ) -> Result<()> {
         self.check_len(x)?;
@@ -290,7 +290,6 @@ impl ImplicitFlow {
         self.system.update(x);
         // out temporarily holds B x.
         self.system.bending_gradient(x, out);
-        self.system.assemble(tau, time_scale);
         self.timings.assembly += t.elapsed().as_secs_f64();
         let nf = self.system.dim();
         for (a, &v) in self.system.free.iter().enumerate() {
@@ -298,7 +297,7 @@ impl ImplicitFlow {
                 self.rhs[c * nf + a] = -tau * b;
             }
         }
-        self.factor_and_solve()?;
+        self.solve(tau, time_scale, method)?;
         out.copy_from_slice(x);
         for (a, &v) in self.system.free.iter().enumerate() {
             let d = Vec3::new(self.rhs[a], self.rhs[nf + a], self.rhs[2 * nf + a]);
@@ -321,19 +320,17 @@ impl ImplicitFlow {
         Ok(())
     }
 
-    fn factor_and_solve(&mut self) -> Result<()> {
-        let solver = self
-            .solver
-            .as_mut()
-            .ok_or_else(|| Error::Compute("flow: no free vertex".into()))?;
-        let t = Instant::now();
-        let r = solver.factorize(&self.system.values);
-        self.timings.numeric_factorization += t.elapsed().as_secs_f64();
-        r?;
-        let t = Instant::now();
-        let r = solver.solve_in_place(&mut self.rhs, 3);
-        self.timings.solve += t.elapsed().as_secs_f64();
-        r
+    /// Solve the step system for the right-hand sides in `self.rhs` (after
+    /// `self.system.update`), in place.
+    fn solve(&mut self, tau: f64, time_scale: Option<&[f64]>, method: LinearSolver) -> Result<()> {
+        self.solver.solve(
+            &mut self.system,
+            tau,
+            time_scale,
+            method,
+            &mut self.rhs,
+            &mut self.timings,
+        )
     }
 
     /// Run the flow from `positions` (updated in place: free vertices only — held vertices
@@ -359,6 +356,7 @@ impl ImplicitFlow {
             self.check_len_of(sigma.len(), "time scales")?;
         }
         let time_scale = options.time_scale.as_deref();
+        let method = options.solver.resolve(options.max_flow_time);
         if energy.num_vertices() != self.n {
             return Err(Error::BadInput(format!(
                 "flow: the energy is for {} vertices, the mesh has {}",
@@ -368,6 +366,7 @@ impl ImplicitFlow {
         }
         let start = Instant::now();
         let numeric0 = self.numeric_factorizations();
+        let counts0 = self.solve_counts();
         let timings0 = self.timings;
         let n = self.n;
         let nf = self.system.dim();
@@ -446,7 +445,7 @@ impl ImplicitFlow {
             } else {
                 steps += 1;
                 let tau_lin = tau_lin.min(options.max_flow_time);
-                let solved = self.linear_step_scaled(&x, tau_lin, time_scale, &mut trial);
+                let solved = self.linear_step_scaled(&x, tau_lin, time_scale, method, &mut trial);
                 let mut ok = solved.is_ok() && free.iter().all(|&v| is_finite(&trial[v]));
                 let mut e_t = f64::NAN;
                 if ok {
@@ -519,7 +518,6 @@ impl ImplicitFlow {
             // Assemble and solve (M + τB) Δ = −τ g at the current positions.
             let t = Instant::now();
             self.system.update(&x);
-            self.system.assemble(tau, time_scale);
             self.timings.assembly += t.elapsed().as_secs_f64();
             if let Some(reason) = halt(&start) {
                 steps -= 1;
@@ -541,7 +539,7 @@ impl ImplicitFlow {
                     self.rhs[c * nf + a] = -tau * gc;
                 }
             }
-            let solved = self.factor_and_solve();
+            let solved = self.solve(tau, time_scale, method);
             if let Some(reason) = halt(&start) {
                 steps -= 1;
                 stop = Some(reason);
@@ -663,6 +661,7 @@ impl ImplicitFlow {
             positions[v] = x[v];
         }
         let t1 = self.timings;
+        let counts = self.solve_counts();
         Ok(FlowReport {
             initial_energy: e0,
             final_energy: e,
@@ -678,6 +677,11 @@ impl ImplicitFlow {
             held_vertices: n - nf,
             symbolic_factorizations: self.symbolic_factorizations(),
             numeric_factorizations: self.numeric_factorizations() - numeric0,
+            linear_solver: method.name(),
+            iterative_solves: counts.jacobi_solves + counts.reused_factor_solves
+                - counts0.jacobi_solves
+                - counts0.reused_factor_solves,
+            cg_iterations: counts.cg_iterations - counts0.cg_iterations,
             timings: PhaseTimings {
                 energy_and_gradient: t1.energy_and_gradient - timings0.energy_and_gradient,
                 assembly: t1.assembly - timings0.assembly,

@@ -308,6 +308,9 @@ pub fn minimize_lbfgs(
         held_vertices: n - free.len(),
         symbolic_factorizations: 0,
         numeric_factorizations: 0,
+        linear_solver: "none",
+        iterative_solves: 0,
+        cg_iterations: 0,
         timings,
     })
 }

@@ -8,6 +8,9 @@
 //!   and the linear bi-Laplacian step;
 //! * `system` (internal): the step matrix on the free vertices with a fixed pattern;
 //! * [`solver`]: faer's sparse Cholesky, symbolic analysis once, numeric per step;
+//! * [`iterative`]: preconditioned conjugate gradients, three coordinates at once;
+//! * [`step_solver`]: [`LinearSolver`], the choice between them per run (iterative for
+//!   bounded runs, a reused factor for runs to convergence);
 //! * [`interrupt`]: [`Interrupt`], a stop request from another thread (Ctrl-C, a watchdog);
 //! * [`step_control`]: Armijo test, τ growth and shrink;
 //! * [`constraints`]: held vertices (boundary, lists, regions, rings) and vertex-list files;
@@ -23,11 +26,13 @@ pub mod energy;
 pub mod fairing;
 pub mod implicit;
 pub mod interrupt;
+pub mod iterative;
 pub mod lbfgs;
 pub mod monitor;
 pub mod report;
 pub mod solver;
 pub mod step_control;
+pub mod step_solver;
 mod system;
 
 pub use consistent::ConsistentMonitor;
@@ -43,3 +48,4 @@ pub use lbfgs::{minimize_lbfgs, LbfgsOptions};
 pub use monitor::{FlowObserver, NoObserver, Recorder, StepKind, StepRecord, CSV_HEADER};
 pub use report::{FlowReport, PhaseTimings, StopReason};
 pub use step_control::StepControl;
+pub use step_solver::LinearSolver;

@@ -102,6 +102,13 @@ pub struct FlowReport {
     pub symbolic_factorizations: usize,
     /// Numeric Cholesky factorisations.
     pub numeric_factorizations: usize,
+    /// The step solver's method in this run (`iterative`, `direct-reuse` or `direct`;
+    /// [`crate::flow::step_solver::LinearSolver`]).
+    pub linear_solver: &'static str,
+    /// Step systems solved iteratively (Jacobi-PCG, or CG preconditioned by an old factor).
+    pub iterative_solves: usize,
+    /// CG iterations over all iterative solves.
+    pub cg_iterations: usize,
     /// Where the time went.
     pub timings: PhaseTimings,
 }

@@ -244,6 +244,89 @@ impl BendingSystem {
     }
 }
 
+impl BendingSystem {
+    /// `out = (diag(1/σ) M + τB) x` on the free vertices, without the assembled matrix
+    /// (after [`BendingSystem::update`]): `x` and `out` hold three columns (the coordinates)
+    /// of one entry per free vertex, column-major like the direct solver's right-hand side;
+    /// `full` and `z` are scratch buffers of one entry per vertex. Two products with the
+    /// one-ring matrix S instead of one with the two-ring `M + τB`: what the iterative
+    /// solver applies.
+    pub fn apply(
+        &self,
+        tau: f64,
+        time_scale: Option<&[f64]>,
+        x: &[f64],
+        full: &mut [Vec3],
+        z: &mut [Vec3],
+        out: &mut [f64],
+    ) {
+        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
+        let (mass, enters, free, free_index) =
+            (&self.mass, &self.enters, &self.free, &self.free_index);
+        let nf = free.len();
+        full.par_iter_mut().enumerate().for_each(|(v, f)| {
+            let a = free_index[v];
+            *f = if a == HELD {
+                Vec3::zeros()
+            } else {
+                Vec3::new(x[a], x[nf + a], x[2 * nf + a])
+            };
+        });
+        let full = &*full;
+        z.par_iter_mut().enumerate().for_each(|(i, zi)| {
+            if !enters[i] || mass[i] <= 0.0 {
+                *zi = Vec3::zeros();
+                return;
+            }
+            let r = s_offsets[i]..s_offsets[i + 1];
+            let y = s_cols[r.clone()]
+                .iter()
+                .zip(&s_vals[r])
+                .fold(Vec3::zeros(), |s, (&j, &v)| s + full[j] * v);
+            *zi = y / mass[i];
+        });
+        let z = &*z;
+        let (ox, rest) = out.split_at_mut(nf);
+        let (oy, oz) = rest.split_at_mut(nf);
+        (ox, oy, oz)
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(a, (ox, oy, oz))| {
+                let va = free[a];
+                let r = s_offsets[va]..s_offsets[va + 1];
+                let sz = s_cols[r.clone()]
+                    .iter()
+                    .zip(&s_vals[r])
+                    .fold(Vec3::zeros(), |s, (&i, &v)| s + z[i] * v)
+                    * (0.5 * tau);
+                let m = time_scale.map_or(mass[va], |sigma| mass[va] / sigma[va]);
+                *ox = x[a] * m + sz.x;
+                *oy = x[nf + a] * m + sz.y;
+                *oz = x[2 * nf + a] * m + sz.z;
+            });
+    }
+
+    /// The diagonal of `diag(1/σ) M + τB` on the free vertices (after
+    /// [`BendingSystem::update`]), into `out`: `m_a/σ_a + ½τ Σ_i w_i S_ai² / m_i`, the Jacobi
+    /// preconditioner of the iterative solver.
+    pub fn diagonal(&self, tau: f64, time_scale: Option<&[f64]>, out: &mut [f64]) {
+        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
+        let (mass, enters, free) = (&self.mass, &self.enters, &self.free);
+        out.par_iter_mut().enumerate().for_each(|(a, d)| {
+            let va = free[a];
+            let r = s_offsets[va]..s_offsets[va + 1];
+            let bending: f64 = s_cols[r.clone()]
+                .iter()
+                .zip(&s_vals[r])
+                .filter(|&(&i, _)| enters[i] && mass[i] > 0.0)
+                .map(|(&i, &v)| v * v / mass[i])
+                .sum();
+            let m = time_scale.map_or(mass[va], |sigma| mass[va] / sigma[va]);
+            *d = m + 0.5 * tau * bending;
+        });
+    }
+}
+
 /// Run `f(row, values_of_row)` for rows `lo..hi` of a compressed layout in parallel, splitting
 /// the value slice at row boundaries (no allocation).
 fn par_rows<F>(offsets: &[usize], lo: usize, hi: usize, values: &mut [f64], f: &F)

@@ -20,7 +20,6 @@ use super::hats::HatOperator;
 use super::mass::lumped_mass;
 use super::radius::RadiusRule;
 use super::sparse::CsrMatrix;
-use crate::mesh::measures::mesh_size;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::str::FromStr;
@@ -126,7 +125,7 @@ pub struct Laplacian {
     pub stiffness: CotanStiffness,
     /// Lumped vertex masses.
     pub mass: Vec<f64>,
-    /// Mesh size h (largest circumradius).
+    /// Mesh size h, under the radius rule's definition ([`crate::mesh::measures::MeshSize`]).
     pub mesh_size_h: f64,
     /// Total area.
     pub area: f64,
@@ -182,7 +181,7 @@ impl Laplacian {
         let kind = options.kind;
         let (stiffness, boundary) = cotan_stiffness_with_boundary(mesh);
         let mass = lumped_mass(mesh);
-        let mesh_size_h = mesh_size(mesh);
+        let mesh_size_h = options.radius.mesh_size(mesh);
         let area = mass.iter().sum::<f64>();
         let referenced = mesh.referenced_vertices();
         let radius_needed = kind.uses_hats()

@@ -2,8 +2,10 @@
 
 use fair::energy::willmore::MeanCurvature;
 use fair::io::document::{read_document, Document, ReadOptions};
+use fair::mesh::measures::MeshSize;
 use fair::mesh::validate::ValidationReport;
 use fair::mesh::validate::{repair, RepairOptions};
+use fair::operators::radius::RadiusRule;
 use fair::{Error, Result, TriMesh};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -121,22 +123,31 @@ pub fn print_json(value: &serde_json::Value) {
     );
 }
 
-/// Above this many mean edge lengths the mesh size h (largest circumradius) comes from a
-/// sliver, not from the sampling (a regular mesh has h ≈ 0.6 ē), and the radius rule gives
+/// Above this many mean edge lengths the mesh size h comes from a sliver (circumradius) or
+/// an outsized face, not from the sampling (a regular mesh has h ≈ 0.6 ē), and the radius rule gives
 /// hats far wider than the mesh needs: a warning.
 pub const SLIVER_MESH_SIZE: f64 = 5.0;
 
 /// Warn on stderr when the radius rule took its hat radius from a mesh size inflated by a
 /// sliver or an outsized face
 /// (call only when the radius came from the rule, not from `--radius`).
-pub fn warn_sliver_radius(path: &Path, c: &MeanCurvature, mean_edge: f64) {
+pub fn warn_sliver_radius(path: &Path, c: &MeanCurvature, rule: &RadiusRule, mean_edge: f64) {
     let Some(r) = c.radius else { return };
     if c.laplacian.uses_hats() && c.mesh_size_h > SLIVER_MESH_SIZE * mean_edge {
+        let (what, fix) = match rule.mesh_size_kind() {
+            MeshSize::Circumradius => (
+                "largest circumradius",
+                "pass --mesh-size enclosing-radius, --radius or a smaller --radius-scale",
+            ),
+            MeshSize::EnclosingRadius => (
+                "largest enclosing radius",
+                "pass --radius or a smaller --radius-scale",
+            ),
+        };
         eprintln!(
-            "fair: warning: {}: the mesh size h = {:.3e} (largest circumradius) is {:.0} mean \
+            "fair: warning: {}: the mesh size h = {:.3e} ({what}) is {:.0} mean \
              edge lengths, set by a flat sliver or an outsized face, so the rule's hat radius r = {r:.3e} spans \
-             much of the mesh and W_h is biased low; pass --radius or a smaller \
-             --radius-scale",
+             much of the mesh and W_h is biased low; {fix}",
             path.display(),
             c.mesh_size_h,
             c.mesh_size_h / mean_edge

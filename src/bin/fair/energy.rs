@@ -284,8 +284,8 @@ fn warn_energy(
     result: &WillmoreEnergy,
 ) {
     let c = &result.curvature;
-    if args.radius.radius.is_none() {
-        warn_sliver_radius(&args.mesh, c, mean_edge_length(mesh, topology));
+    if let (None, Ok(rule)) = (args.radius.radius, args.radius.rule()) {
+        warn_sliver_radius(&args.mesh, c, &rule, mean_edge_length(mesh, topology));
     }
     if c.degenerate_faces > 0 {
         eprintln!(

@@ -13,6 +13,7 @@ use fair::denoise::{denoise, DenoiseOptions, DenoisePlan};
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::WillmoreOptions;
 use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
+use fair::flow::LinearSolver;
 use fair::flow::{
     fair as run_fairing, plan_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent,
     FairingOptions, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, MonitorEnergy,
@@ -86,6 +87,31 @@ pub enum MethodArg {
     Lbfgs,
 }
 
+/// How the flow's step systems are solved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SolverArg {
+    /// Iterative for bounded runs, direct for runs to convergence.
+    Auto,
+    /// Jacobi-preconditioned conjugate gradients (direct if they do not converge).
+    Iterative,
+    /// Factor once, then conjugate gradients preconditioned by that factor; refactor when
+    /// they take too long.
+    DirectReuse,
+    /// A sparse Cholesky factorisation and direct solve at every step.
+    Direct,
+}
+
+impl From<SolverArg> for LinearSolver {
+    fn from(k: SolverArg) -> Self {
+        match k {
+            SolverArg::Auto => LinearSolver::Auto,
+            SolverArg::Iterative => LinearSolver::Iterative,
+            SolverArg::DirectReuse => LinearSolver::DirectReuse,
+            SolverArg::Direct => LinearSolver::Direct,
+        }
+    }
+}
+
 /// Arguments of the default command, `fair IN -o OUT`.
 ///
 /// Without options it denoises: the noise is measured (the cotan against the consistent
@@ -149,6 +175,10 @@ pub struct FairArgs {
     /// The flow's minimiser (implicit when not given; giving it runs the flow).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+    /// How the implicit flow solves its step systems [default: auto; giving it runs the
+    /// flow].
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverArg>,
     /// File of vertex indices to hold (one 0-based index per line, # comments).
     #[arg(long, value_name = "FILE")]
     pub fix: Option<PathBuf>,
@@ -197,6 +227,7 @@ impl FairArgs {
             || self.region.is_some()
             || self.energy.is_some()
             || self.method.is_some()
+            || self.solver.is_some()
             || self.no_linear_step
     }
 }
@@ -261,6 +292,22 @@ struct FlowDone {
     details: FlowDetails,
 }
 
+/// Wall-clock seconds of the command's phases (the `phase_seconds` of `--json`): where a
+/// large run's time goes besides the flow itself.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+struct PhaseSeconds {
+    /// Reading and welding the input.
+    read: f64,
+    /// Topology, validation, constraints and the fairing plan.
+    prepare: f64,
+    /// Building the flow energy and the monitor (the input's W_h).
+    energies: f64,
+    /// The denoising or the flow (the report's `seconds`).
+    flow: f64,
+    /// Writing the output and the log, plot and snapshot files.
+    write: f64,
+}
+
 /// What only a finished flow knows about its energies.
 struct FlowDetails {
     /// Vertices whose terms enter the minimised energy.
@@ -268,6 +315,8 @@ struct FlowDetails {
     monitor: MonitorInfo,
     /// The denoiser's plan, when it ran instead of the flow.
     denoise: Option<DenoisePlan>,
+    /// Seconds spent building the energies and the monitor, before the flow.
+    energies_seconds: f64,
 }
 
 /// Build the energies and run the fairing (on the flow thread). The wall-clock limit of the
@@ -281,6 +330,7 @@ fn run_flow(
     deadline: Option<Instant>,
     mut observer: CliObserver,
 ) -> Result<FlowDone> {
+    let started = Instant::now();
     // mixed takes W_h at α = ½ (measured best, and cheapest) unless radius flags are given.
     let hat_options = if setup.energy == FlowEnergyKind::Mixed && setup.default_radius {
         mixed_hat_options(setup.laplacian)
@@ -310,9 +360,9 @@ fn run_flow(
     };
     if !setup.quiet && setup.radius_from_rule {
         let curvature = &monitor.initial().curvature;
-        observer
-            .bar
-            .suspend(|| warn_sliver_radius(&setup.input, curvature, setup.mean_edge));
+        observer.bar.suspend(|| {
+            warn_sliver_radius(&setup.input, curvature, &setup.radius_rule, setup.mean_edge)
+        });
     }
     if !setup.quiet && monitor_info.vertices_left_out > 0 {
         observer.bar.suspend(|| {
@@ -323,6 +373,7 @@ fn run_flow(
         });
     }
     options.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+    let energies_seconds = started.elapsed().as_secs_f64();
     let monitor = Some(&mut monitor as &mut dyn MonitorEnergy);
     let (report, denoise_plan) = if setup.denoise {
         let denoise_options = DenoiseOptions {
@@ -360,6 +411,7 @@ fn run_flow(
             vertices_used,
             monitor: monitor_info,
             denoise: denoise_plan,
+            energies_seconds,
         },
     })
 }
@@ -440,6 +492,9 @@ fn report_from_records(
         held_vertices: held,
         symbolic_factorizations: 0,
         numeric_factorizations: 0,
+        linear_solver: "none",
+        iterative_solves: 0,
+        cg_iterations: 0,
         timings: Default::default(),
     }
 }
@@ -528,7 +583,13 @@ pub fn run(args: &FairArgs) -> Result<()> {
         )));
     }
 
+    let clock = Instant::now();
     let document = load_document(input, args.quiet)?;
+    let mut phases = PhaseSeconds {
+        read: clock.elapsed().as_secs_f64(),
+        ..PhaseSeconds::default()
+    };
+    let clock = Instant::now();
     let mesh = document.mesh.clone();
     let topology = Topology::build(&mesh);
     topology.require_manifold("fairing")?;
@@ -574,10 +635,12 @@ pub fn run(args: &FairArgs) -> Result<()> {
             _ => Method::Implicit,
         },
         parallel_factorization: false,
+        solver: args.solver.map_or(LinearSolver::Auto, LinearSolver::from),
     };
     // Planned here as well as in the flow: bad options fail before any work, and an
     // abandoned run still reports its plan.
     let plan = plan_fairing(&mesh, &topology, &constraints, &options)?;
+    phases.prepare = clock.elapsed().as_secs_f64();
 
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -663,6 +726,11 @@ pub fn run(args: &FairArgs) -> Result<()> {
         .records
         .clone();
 
+    if let Some(d) = &details {
+        phases.energies = d.energies_seconds;
+    }
+    phases.flow = report.seconds;
+    let clock = Instant::now();
     save(&document, output, &mesh, args.quiet)?;
     if let Some(path) = &args.log {
         write_log(path, &records)?;
@@ -674,14 +742,12 @@ pub fn run(args: &FairArgs) -> Result<()> {
         super::render::snapshot(path, input, &mesh, false)?;
     }
 
+    phases.write = clock.elapsed().as_secs_f64();
+
     if args.json {
-        print_json(&summary_json(
-            args,
-            &report,
-            &plan,
-            boundary_vertices,
-            details.as_ref(),
-        ));
+        let mut summary = summary_json(args, &report, &plan, boundary_vertices, details.as_ref());
+        summary["phase_seconds"] = json!(phases);
+        print_json(&summary);
     } else if !args.quiet {
         print_summary(
             output,
@@ -769,6 +835,9 @@ fn summary_json(
         "vertices_used": details.map(|d| d.vertices_used),
         "symbolic_factorizations": details.map(|_| report.symbolic_factorizations),
         "numeric_factorizations": details.map(|_| report.numeric_factorizations),
+        "linear_solver": details.map(|_| report.linear_solver),
+        "iterative_solves": details.map(|_| report.iterative_solves),
+        "cg_iterations": details.map(|_| report.cg_iterations),
         "timings": details.map(|_| report.timings),
         "abandoned_mid_step": details.is_none(),
     })
