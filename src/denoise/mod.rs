@@ -289,8 +289,7 @@ pub fn denoise(
     if free == 0 || plan.iterations == 0 {
         stop = stop.or(Some(StopReason::NothingToDo));
     }
-    let faces = mesh.faces.clone();
-    let mut iteration = Iteration::new(&faces, topology, held, plan);
+    let mut iteration = Iteration::new(&mesh.faces, topology, held, plan);
     let (mut steps, mut accepted) = (0usize, 0usize);
     let mut trial = x.clone();
     while stop.is_none() {

@@ -253,7 +253,9 @@ impl CotanWillmore {
             used,
             face_cot: vec![[0.0; 3]; nf],
             face_area: vec![0.0; nf],
-            corner_grad: vec![[Vec3::zeros(); 3]; nf],
+            // Sized by the first gradient evaluation (a caller of `value` only, such as the
+            // denoiser's acceptance test, never needs these 72 bytes per face).
+            corner_grad: Vec::new(),
             vertex: vec![VertexTerms::default(); n],
         })
     }
@@ -299,6 +301,9 @@ impl CotanWillmore {
             return f64::NAN;
         }
         let energy = self.forward(x, true);
+        if self.corner_grad.len() != self.faces.len() {
+            self.corner_grad = vec![[Vec3::zeros(); 3]; self.faces.len()];
+        }
         self.backward(x, gradient);
         energy
     }

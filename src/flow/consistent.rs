@@ -48,7 +48,12 @@ impl ConsistentMonitor {
     /// Prepare the monitor for `mesh` (its positions fix the radius) with `options`.
     /// Errors as [`willmore_energy`] (bad radius parameters, no faces, non-finite input).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
-        let initial = willmore_energy(mesh, &options)?;
+        let mut initial = willmore_energy(mesh, &options)?;
+        // Only the figures are kept: the per-vertex arrays (65 bytes a vertex) are not
+        // needed for the rest of a run.
+        let c = &mut initial.curvature;
+        (c.vectors, c.signed, c.normals, c.used, c.mass) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let tie_to_area = matches!(
             options.laplacian.radius,
             RadiusRule::Scaled {
@@ -81,7 +86,9 @@ impl ConsistentMonitor {
         })
     }
 
-    /// The energy of the input, with its radius, used vertices and mesh size.
+    /// The energy of the input, with its radius, used vertices and mesh size (its
+    /// per-vertex arrays — vectors, signed curvature, normals, used flags, masses — are
+    /// empty: call [`willmore_energy`] for them).
     pub fn initial(&self) -> &WillmoreEnergy {
         &self.initial
     }

@@ -10,7 +10,7 @@ use super::radius_args::RadiusArgs;
 use super::signals;
 use clap::{Args, ValueEnum};
 use fair::denoise::{denoise, DenoiseOptions, DenoisePlan};
-use fair::energy::cotan_willmore::CotanWillmore;
+use fair::energy::cotan_willmore::default_energy_vertices;
 use fair::energy::willmore::WillmoreOptions;
 use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
 use fair::flow::LinearSolver;
@@ -346,7 +346,12 @@ fn run_flow(
                 .curvature
                 .vertices_used
         }
-        _ => CotanWillmore::new(&mesh, &topology)?.vertices_used(),
+        // W_cot's vertices (CotanWillmore::new's selection), counted without building a
+        // second copy of its buffers.
+        _ => default_energy_vertices(&mesh, &topology)
+            .iter()
+            .filter(|&&u| u)
+            .count(),
     };
     // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
     let mut monitor = ConsistentMonitor::new(
