@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--no-flips]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--dp-max K] [--gradation G] [--grade-above N] [--no-flips]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -53,6 +53,8 @@ struct Settings {
     held_rings: Option<usize>,
     start_order: Option<usize>,
     remesh: Option<usize>,
+    dp_max: Option<usize>,
+    gradation: Option<f64>,
 }
 
 fn settings() -> Settings {
@@ -95,6 +97,8 @@ fn settings() -> Settings {
         held_rings: value("--rings").and_then(|r| r.parse().ok()),
         start_order: value("--start").and_then(|r| r.parse().ok()),
         remesh: value("--remesh").and_then(|r| r.parse().ok()),
+        dp_max: value("--dp-max").and_then(|r| r.parse().ok()),
+        gradation: value("--gradation").and_then(|r| r.parse().ok()),
     }
 }
 
@@ -103,6 +107,9 @@ fn settings() -> Settings {
 struct HoleResult {
     new_vertices: usize,
     rms: Option<f64>,
+    /// RMS weighted by each new vertex's share of the new faces' area (a check that a
+    /// fill does not score by where it puts its vertices).
+    area_rms: Option<f64>,
     max: Option<f64>,
     min_angle: Option<f64>,
 }
@@ -151,12 +158,20 @@ fn evaluate(
         node(v).and_then(|x| roots.iter().position(|&r| r == uf.find(x)))
     };
     let mut results = vec![HoleResult::default(); holes];
-    let mut errors: Vec<Vec<f64>> = vec![Vec::new(); holes];
+    let mut errors: Vec<Vec<(f64, f64)>> = vec![Vec::new(); holes];
+    let mut area = vec![0.0; n - n_in];
+    for f in &new_faces {
+        let [a, b, c] = f.map(|v| out.positions[v]);
+        let third = (b - a).cross(&(c - a)).norm() / 6.0;
+        for &v in f.iter().filter(|&&v| v >= n_in) {
+            area[v - n_in] += third;
+        }
+    }
     for v in n_in..n {
         if let Some(h) = hole_of(&mut uf, v) {
             results[h].new_vertices += 1;
             if let Some(t) = truths {
-                errors[h].push(t[h].distance(&out.positions[v]) / edge);
+                errors[h].push((t[h].distance(&out.positions[v]) / edge, area[v - n_in]));
             }
         }
     }
@@ -170,8 +185,11 @@ fn evaluate(
     }
     for (r, e) in results.iter_mut().zip(&errors) {
         if !e.is_empty() {
-            r.rms = Some((e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt());
-            r.max = Some(e.iter().copied().fold(0.0, f64::max));
+            r.rms = Some((e.iter().map(|(x, _)| x * x).sum::<f64>() / e.len() as f64).sqrt());
+            let weight: f64 = e.iter().map(|(_, w)| w).sum();
+            r.area_rms = (weight > 0.0)
+                .then(|| (e.iter().map(|(x, w)| w * x * x).sum::<f64>() / weight).sqrt());
+            r.max = Some(e.iter().map(|(x, _)| *x).fold(0.0, f64::max));
         }
     }
     results
@@ -207,6 +225,19 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     }
     if let Some(r) = s.remesh {
         options.refine_options.remesh_iterations = r;
+    }
+    if let Some(g) = s.gradation {
+        options.refine_options.gradation = g;
+    }
+    if let Some(n) = std::env::args()
+        .position(|a| a == "--grade-above")
+        .and_then(|i| std::env::args().nth(i + 1))
+        .and_then(|n| n.parse().ok())
+    {
+        options.refine_options.grade_above_vertices = n;
+    }
+    if let Some(d) = s.dp_max {
+        options.triangulation.dp_max_vertices = d;
     }
     if let Some(o) = s.start_order {
         options.flow.start_order = o;
@@ -324,6 +355,8 @@ fn min_opt(a: Option<f64>, b: Option<f64>) -> Option<f64> {
 struct Totals {
     fair_rms: f64,
     cgal_rms: f64,
+    fair_area_rms: f64,
+    cgal_area_rms: f64,
     holes: usize,
     worse: usize,
     slivers: usize,
@@ -422,11 +455,13 @@ fn run_cut_mesh(
         if cgal_results.is_some() {
             summary.cgal_rms = Some(summary.cgal_rms.unwrap_or(0.0) + c.rms.unwrap_or(0.0));
             totals.cgal_rms += c.rms.unwrap_or(0.0);
+            totals.cgal_area_rms += c.area_rms.unwrap_or(0.0);
             if f.rms.unwrap_or(0.0) > c.rms.unwrap_or(0.0) {
                 totals.worse += 1;
             }
         }
         totals.fair_rms += f.rms.unwrap_or(0.0);
+        totals.fair_area_rms += f.area_rms.unwrap_or(0.0);
         totals.holes += 1;
         if f.min_angle.is_some_and(|a| a < 20.0_f64.min(forced) - 1e-9) {
             totals.slivers += 1;
@@ -534,6 +569,12 @@ fn main() {
         totals.fair_rms / totals.cgal_rms,
         totals.worse,
         totals.slivers
+    );
+    println!(
+        "Area-weighted RMS summed fair {:.3} / CGAL {:.3} (ratio {:.2})",
+        totals.fair_area_rms,
+        totals.cgal_area_rms,
+        totals.fair_area_rms / totals.cgal_area_rms
     );
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("Load average after the run: {}", load.trim());

@@ -23,13 +23,13 @@
 //! The energy reported before and after is `W_cot` summed over the vertices whose terms
 //! depend on the free positions (the loop and the new vertices).
 
-use super::refine::Patch;
+use super::links::HoleLinks;
+use super::refine::{FastMap, Patch};
 use crate::flow::solver::SparseCholesky;
 use crate::flow::{Interrupt, StopReason};
 use crate::mesh::Topology;
 use crate::operators::{cotan_stiffness, lumped_mass, CsrMatrix};
 use crate::{TriMesh, Vec3};
-use std::collections::HashMap;
 use std::time::Instant;
 
 /// How a hole's patch is faired.
@@ -170,28 +170,28 @@ pub struct LocalSubmesh {
 impl LocalSubmesh {
     /// The patch of the loop `loop_vertices` (global indices) with `rings` rings of mesh
     /// faces around the loop. Only the loop's neighbourhood is visited, through the
-    /// topology's vertex–face lists.
+    /// vertex–face lists of `links`.
     pub fn build(
         mesh: &TriMesh,
-        topology: &Topology,
+        links: &HoleLinks,
         loop_vertices: &[usize],
         patch: &Patch,
         rings: usize,
     ) -> LocalSubmesh {
-        let mut local: HashMap<usize, usize> = HashMap::new();
+        let mut local: FastMap<usize, usize> = FastMap::default();
         let mut global: Vec<usize> = Vec::new();
         for &v in loop_vertices {
             local.insert(v, global.len());
             global.push(v);
         }
         let num_loop = global.len();
-        let mut face_seen: HashMap<usize, ()> = HashMap::new();
+        let mut face_seen: FastMap<usize, ()> = FastMap::default();
         let mut faces: Vec<[usize; 3]> = Vec::new();
         let mut frontier: Vec<usize> = loop_vertices.to_vec();
         for _ in 0..rings.max(1) {
             let mut next = Vec::new();
             for &v in &frontier {
-                for &f in topology.vertex_faces.of(v) {
+                for f in links.faces_of(v) {
                     if face_seen.insert(f, ()).is_some() {
                         continue;
                     }

@@ -4,20 +4,19 @@ use super::fair_patch::{
     cotan_willmore_energy, fair_free_vertices, polyharmonic_fair, HoleFairing, LocalSubmesh,
     PatchFlowOptions,
 };
+use super::links::HoleLinks;
 use super::loops::{
-    boundary_face_of_edge, pinched_boundary_vertices, pinched_error, select_loops,
-    split_pinched_boundary_vertices, LoopSelection, PinchedPolicy, SplitVertex,
+    pinched_error, select_loops, split_pinched_boundary_vertices, LoopSelection, PinchedPolicy,
+    SplitVertex,
 };
-use super::refine::{Patch, PatchMesh, RefineOptions};
+use super::refine::{FastMap, Patch, PatchMesh, RefineOptions};
 use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
 use crate::flow::{Interrupt, StopReason};
 use crate::mesh::measures::triangle_angles;
-use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
-use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 /// Options of [`fill_holes`].
@@ -220,17 +219,17 @@ pub const ZERO_AREA_LOOP_REASON: &str = "the loop encloses no area (a slit whose
 pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillReport> {
     let start = Instant::now();
     crate::mesh::validate::check(mesh, "hole filling")?;
-    let mut topology = Topology::build(mesh);
-    require_edge_manifold(&topology)?;
-    let pinched = pinched_boundary_vertices(&topology);
+    let mut links = HoleLinks::build(mesh);
+    require_edge_manifold(&links)?;
+    let pinched = links.pinched_boundary_vertices(mesh);
     let mut split_vertices = Vec::new();
     if !pinched.is_empty() {
         match options.pinched {
             PinchedPolicy::Refuse => return Err(pinched_error(&pinched)),
             PinchedPolicy::Split => {
-                split_vertices = split_pinched_boundary_vertices(mesh, &topology);
-                topology = Topology::build(mesh);
-                require_edge_manifold(&topology)?;
+                split_vertices = split_pinched_boundary_vertices(mesh, &links);
+                links = HoleLinks::build(mesh);
+                require_edge_manifold(&links)?;
             }
         }
     }
@@ -238,7 +237,7 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         max_hole_edges: options.max_hole_edges,
         keep_largest_boundary: options.keep_largest_boundary,
     };
-    let loops = select_loops(mesh, &topology, &selection);
+    let loops = select_loops(mesh, &links, &selection);
     let mut options = options.clone();
     options.flow.deadline = options.time_limit.and_then(|l| start.checked_add(l));
     options.flow.interrupt = options.interrupt.clone();
@@ -275,7 +274,7 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
             report.seconds = t0.elapsed().as_secs_f64();
             return (report, None);
         }
-        let patch = fill_one(mesh, &topology, &l.vertices, options, &mut report);
+        let patch = fill_one(mesh, &links, &l.vertices, options, &mut report);
         report.seconds = t0.elapsed().as_secs_f64();
         (report, patch)
     };
@@ -325,22 +324,19 @@ fn stop_note(reason: StopReason) -> &'static str {
 /// Why a hole not started before the stop is open.
 const NOT_STARTED: &str = "the hole was left open";
 
-fn require_edge_manifold(topology: &Topology) -> Result<()> {
+fn require_edge_manifold(links: &HoleLinks) -> Result<()> {
     let mut problems = Vec::new();
-    if let Some(&e) = topology.non_manifold_edges.first() {
-        let [a, b] = topology.edges[e];
+    if let Some(&([a, b], count)) = links.non_manifold_edges.first() {
         problems.push(format!(
-            "{} non-manifold edge(s), first ({a}, {b}) with {} faces",
-            topology.non_manifold_edges.len(),
-            topology.edge_face_count[e]
+            "{} non-manifold edge(s), first ({a}, {b}) with {count} faces",
+            links.non_manifold_edges.len(),
         ));
     }
-    if let Some(&e) = topology.inconsistent_edges.first() {
-        let [a, b] = topology.edges[e];
+    if let Some(&[a, b]) = links.inconsistent_edges.first() {
         problems.push(format!(
             "{} inconsistently oriented edge(s), first ({a}, {b}) (`fair convert IN -o OUT \
              --repair` reorients the faces)",
-            topology.inconsistent_edges.len()
+            links.inconsistent_edges.len()
         ));
     }
     if problems.is_empty() {
@@ -380,20 +376,21 @@ struct LoopContext {
     constraints: LoopConstraints,
 }
 
-fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContext {
+fn loop_context(mesh: &TriMesh, links: &HoleLinks, lp: &[usize]) -> LoopContext {
     let k = lp.len();
-    let local: HashMap<usize, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
+    let local: FastMap<usize, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
     let mut constraints = LoopConstraints::none();
     let mut vertex_normals = Vec::with_capacity(k);
     let mut sizing = Vec::with_capacity(k);
     for (i, &a) in lp.iter().enumerate() {
-        for &b in topology.vertex_neighbours.of(a) {
-            if let Some(&j) = local.get(&b) {
+        let nb = links.neighbours(mesh, a);
+        for b in &nb {
+            if let Some(&j) = local.get(b) {
                 constraints.add_edge(i, j);
             }
         }
         let mut n = Vec3::zeros();
-        for &f in topology.vertex_faces.of(a) {
+        for f in links.faces_of(a) {
             let face = mesh.faces[f];
             let [p, q, r] = mesh.triangle(f);
             n += (q - p).cross(&(r - p));
@@ -406,7 +403,6 @@ fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContex
             }
         }
         vertex_normals.push(n.try_normalize(0.0).unwrap_or(Vec3::zeros()));
-        let nb = topology.vertex_neighbours.of(a);
         let mean = nb
             .iter()
             .map(|&b| (mesh.positions[b] - mesh.positions[a]).norm())
@@ -423,7 +419,8 @@ fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContex
     }
     let edge_face_normals = (0..k)
         .map(|i| {
-            boundary_face_of_edge(mesh, topology, lp[i], lp[(i + 1) % k])
+            links
+                .boundary_face_of_edge(mesh, lp[i], lp[(i + 1) % k])
                 .map(|f| mesh.face_normal(f))
                 .filter(|n| n.norm_squared() > 0.0)
         })
@@ -435,6 +432,13 @@ fn loop_context(mesh: &TriMesh, topology: &Topology, lp: &[usize]) -> LoopContex
         sizing,
         constraints,
     }
+}
+
+/// `W_cot` over the loop and new vertices of `patch`: their terms need only their
+/// one-rings, so one ring of mesh faces suffices.
+fn patch_energy(mesh: &TriMesh, links: &HoleLinks, lp: &[usize], patch: &Patch) -> f64 {
+    let sub = LocalSubmesh::build(mesh, links, lp, patch, 1);
+    cotan_willmore_energy(&sub.mesh, &sub.energy_vertices())
 }
 
 /// Position of patch vertex `p`: a loop vertex (`points`) or a new one.
@@ -482,16 +486,35 @@ fn flip_faired_patch(pm: &mut PatchMesh, patch: &Patch) -> Patch {
     pm.to_patch()
 }
 
+/// New vertices a uniform refinement of the triangulation `faces` of the loop `points` to
+/// the loop's mean target size would add: its area over that of an equilateral triangle
+/// of that size.
+fn uniform_vertex_estimate(faces: &[[usize; 3]], points: &[Vec3], sizing: &[f64]) -> f64 {
+    let area: f64 = faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| points[v]);
+            0.5 * (b - a).cross(&(c - a)).norm()
+        })
+        .sum();
+    let mean = sizing.iter().sum::<f64>() / sizing.len().max(1) as f64;
+    if mean > 0.0 {
+        area / (0.433 * mean * mean)
+    } else {
+        0.0
+    }
+}
+
 /// Triangulate, refine and fair one hole; `None` when it cannot be filled (the report
 /// says why).
 fn fill_one(
     mesh: &TriMesh,
-    topology: &Topology,
+    links: &HoleLinks,
     lp: &[usize],
     options: &FillOptions,
     report: &mut HoleReport,
 ) -> Option<Patch> {
-    let ctx = loop_context(mesh, topology, lp);
+    let ctx = loop_context(mesh, links, lp);
     let geometry = LoopGeometry {
         points: &ctx.points,
         edge_face_normals: &ctx.edge_face_normals,
@@ -506,25 +529,16 @@ fn fill_one(
     };
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
     let ro = &options.refine_options;
+    let expected = uniform_vertex_estimate(&faces, &ctx.points, &ctx.sizing);
     // Refinement budget: a generous multiple of what the triangulation's area needs at the
     // loop's mean edge length (guards against runaway refinement of a bad triangulation).
     let max_new = {
-        let area: f64 = faces
-            .iter()
-            .map(|f| {
-                let [a, b, c] = f.map(|v| ctx.points[v]);
-                0.5 * (b - a).cross(&(c - a)).norm()
-            })
-            .sum();
-        let mean = ctx.sizing.iter().sum::<f64>() / ctx.sizing.len().max(1) as f64;
-        let expected = if mean > 0.0 {
-            area / (0.433 * mean * mean)
-        } else {
-            0.0
-        };
         let budget = 8.0 * expected + 4.0 * lp.len() as f64 + 100.0;
         (budget.min(ro.max_new_vertices as f64)) as usize
     };
+    if expected > ro.grade_above_vertices as f64 {
+        pm.set_gradation(ro.gradation);
+    }
     if options.refine {
         pm.liepa_refine(ro.density, max_new);
     }
@@ -533,14 +547,11 @@ fn fill_one(
         .max(1)
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = pm.to_patch();
-    {
-        let sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
-        report.energy_before = Some(cotan_willmore_energy(&sub.mesh, &sub.energy_vertices()));
-    }
+    report.energy_before = Some(patch_energy(mesh, links, lp, &patch));
     if options.refine && ro.remesh_iterations > 0 {
         if options.fairing != HoleFairing::None {
             // A first linear fairing, so that remeshing works on the smooth surface.
-            let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+            let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
             let free = sub.free_mask();
             let order = options.fairing.linear_order(options.flow.start_order);
             if polyharmonic_fair(&mut sub.mesh, &free, order).is_ok() {
@@ -550,7 +561,7 @@ fn fill_one(
         pm.remesh(ro.remesh_iterations, max_new);
         patch = pm.to_patch();
     }
-    let mut sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
+    let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
     let free = sub.free_mask();
     let energy_vertices = sub.energy_vertices();
     let backup = sub.mesh.positions.clone();
@@ -578,9 +589,7 @@ fn fill_one(
             patch.new_positions = sub.new_positions().to_vec();
             if options.post_flips {
                 patch = flip_faired_patch(&mut pm, &patch);
-                let sub = LocalSubmesh::build(mesh, topology, lp, &patch, rings);
-                report.energy_after =
-                    Some(cotan_willmore_energy(&sub.mesh, &sub.energy_vertices()));
+                report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
             }
         }
         Err(e) => {

@@ -2,8 +2,7 @@
 //! (all, at most `max_hole_edges` edges, keep the largest boundary of each component), and
 //! pinched boundary vertices (split or refused).
 
-use crate::mesh::topology::NONE;
-use crate::mesh::Topology;
+use super::links::HoleLinks;
 use crate::{Error, TriMesh};
 use std::collections::HashMap;
 
@@ -67,7 +66,8 @@ pub struct BoundaryLoop {
     /// Vertices in the direction of the boundary half-edges: the mesh lies to the left,
     /// so the patch runs the other way.
     pub vertices: Vec<usize>,
-    /// Connected component (of [`Topology::vertex_component`]) the loop belongs to.
+    /// Connected component the loop belongs to (a representative vertex; `usize::MAX`
+    /// unless [`LoopSelection::keep_largest_boundary`] asked for components).
     pub component: usize,
     /// `None` when the loop is to be filled, otherwise why not.
     pub skip: Option<SkipReason>,
@@ -81,16 +81,6 @@ pub struct LoopSelection {
     /// Leave the largest boundary loop of each connected component open (the outer border
     /// of a scanned disc). Ties go to the loop found first.
     pub keep_largest_boundary: bool,
-}
-
-/// The pinched vertices of `topology` that lie on a boundary edge.
-pub fn pinched_boundary_vertices(topology: &Topology) -> Vec<usize> {
-    topology
-        .pinched_vertices
-        .iter()
-        .copied()
-        .filter(|&v| topology.is_boundary_vertex[v])
-        .collect()
 }
 
 /// A clear error for a mesh with pinched boundary vertices (the policy
@@ -112,46 +102,14 @@ pub fn pinched_error(pinched: &[usize]) -> Error {
 }
 
 /// Split each pinched boundary vertex into one vertex per face fan (see
-/// [`PinchedPolicy::Split`]). `topology` must be the topology of `mesh`; it is stale
+/// [`PinchedPolicy::Split`]). `links` must be the connectivity of `mesh`; it is stale
 /// afterwards when anything was split. Returns the copies made.
-pub fn split_pinched_boundary_vertices(
-    mesh: &mut TriMesh,
-    topology: &Topology,
-) -> Vec<SplitVertex> {
+pub fn split_pinched_boundary_vertices(mesh: &mut TriMesh, links: &HoleLinks) -> Vec<SplitVertex> {
     let mut splits = Vec::new();
-    for v in pinched_boundary_vertices(topology) {
-        let faces: &[usize] = topology.vertex_faces.of(v);
-        // Union faces around v that share an interior edge (v, x).
-        let mut parent: Vec<usize> = (0..faces.len()).collect();
-        fn find(parent: &mut [usize], mut i: usize) -> usize {
-            while parent[i] != i {
-                parent[i] = parent[parent[i]];
-                i = parent[i];
-            }
-            i
-        }
-        let mut by_other: HashMap<usize, Vec<usize>> = HashMap::new();
-        for (slot, &f) in faces.iter().enumerate() {
-            for &x in &mesh.faces[f] {
-                if x != v {
-                    by_other.entry(x).or_default().push(slot);
-                }
-            }
-        }
-        for slots in by_other.values() {
-            if slots.len() == 2 {
-                let (a, b) = (find(&mut parent, slots[0]), find(&mut parent, slots[1]));
-                parent[a] = b;
-            }
-        }
-        let mut fan_of_root: HashMap<usize, usize> = HashMap::new();
-        let mut fan = vec![0usize; faces.len()];
-        for (slot, fan_slot) in fan.iter_mut().enumerate() {
-            let r = find(&mut parent, slot);
-            let next = fan_of_root.len();
-            *fan_slot = *fan_of_root.entry(r).or_insert(next);
-        }
-        let mut copy_of_fan = vec![v; fan_of_root.len()];
+    for v in links.pinched_boundary_vertices(mesh) {
+        let fan = links.fans_of(mesh, v);
+        let fans = fan.iter().max().map_or(0, |&m| m + 1);
+        let mut copy_of_fan = vec![v; fans];
         for copy in copy_of_fan.iter_mut().skip(1) {
             mesh.positions.push(mesh.positions[v]);
             *copy = mesh.positions.len() - 1;
@@ -160,8 +118,9 @@ pub fn split_pinched_boundary_vertices(
                 copy: *copy,
             });
         }
-        for (slot, &f) in faces.iter().enumerate() {
-            let target = copy_of_fan[fan[slot]];
+        let faces: Vec<usize> = links.faces_of(v).collect();
+        for (&f, &fan) in faces.iter().zip(&fan) {
+            let target = copy_of_fan[fan];
             if target != v {
                 for w in mesh.faces[f].iter_mut() {
                     if *w == v {
@@ -176,43 +135,38 @@ pub fn split_pinched_boundary_vertices(
 
 /// True when the consecutive vertices of `cycle` (closing edge included) are boundary
 /// half-edges of `mesh`.
-fn loop_closes(mesh: &TriMesh, topology: &Topology, cycle: &[usize]) -> bool {
+fn loop_closes(mesh: &TriMesh, links: &HoleLinks, cycle: &[usize]) -> bool {
     if cycle.len() < 3 {
         return false;
     }
     let k = cycle.len();
-    (0..k).all(|i| boundary_face_of_edge(mesh, topology, cycle[i], cycle[(i + 1) % k]).is_some())
-}
-
-/// The face holding the boundary half-edge `a → b`, if there is one.
-pub fn boundary_face_of_edge(
-    mesh: &TriMesh,
-    topology: &Topology,
-    a: usize,
-    b: usize,
-) -> Option<usize> {
-    topology.vertex_faces.of(a).iter().copied().find(|&f| {
-        let face = mesh.faces[f];
-        (0..3).any(|k| face[k] == a && face[(k + 1) % 3] == b && topology.twin[3 * f + k] == NONE)
+    (0..k).all(|i| {
+        links
+            .boundary_face_of_edge(mesh, cycle[i], cycle[(i + 1) % k])
+            .is_some()
     })
 }
 
-/// All boundary loops of `mesh` (see [`Topology::boundary_loops`]) with the selection
+/// All boundary loops of `mesh` (see [`HoleLinks::boundary_loops`]) with the selection
 /// applied: each comes back with `skip` set when it is to be left open.
 pub fn select_loops(
     mesh: &TriMesh,
-    topology: &Topology,
+    links: &HoleLinks,
     selection: &LoopSelection,
 ) -> Vec<BoundaryLoop> {
-    let mut loops: Vec<BoundaryLoop> = topology
+    // Components are only needed to find each one's largest boundary.
+    let components = selection
+        .keep_largest_boundary
+        .then(|| links.vertex_components(mesh));
+    let mut loops: Vec<BoundaryLoop> = links
         .boundary_loops(mesh)
         .into_iter()
         .map(|vertices| {
-            let component = vertices
-                .first()
-                .map(|&v| topology.vertex_component[v])
-                .unwrap_or(NONE);
-            let skip = if loop_closes(mesh, topology, &vertices) {
+            let component = match (&components, vertices.first()) {
+                (Some(c), Some(&v)) => c[v],
+                _ => usize::MAX,
+            };
+            let skip = if loop_closes(mesh, links, &vertices) {
                 None
             } else {
                 Some(SkipReason::OpenWalk)

@@ -3,7 +3,8 @@
 //! The pipeline, [`fill_holes`], works hole by hole and only ever touches a hole's patch
 //! and the few rings of the surrounding mesh that its fairing energy needs:
 //!
-//! 1. [`loops`]: boundary loops from the half-edge structure (built once), which of them to
+//! 1. [`loops`]: boundary loops from [`links::HoleLinks`] (the faces around each vertex and
+//!    the boundary half-edges, built once in O(faces); no full topology), which of them to
 //!    fill (all by default, at most `max_hole_edges` edges, optionally leaving the largest
 //!    boundary of each component open), and pinched boundary vertices (split into one copy
 //!    per face fan, or refused with the offending vertex named).
@@ -13,7 +14,8 @@
 //!    a second. The patch never duplicates an existing edge or face, and its faces are
 //!    oriented consistently with the mesh.
 //! 3. [`refine`]: Liepa's density control (centroid splits with angle-improving flips) to
-//!    the edge length of the surrounding mesh, then isotropic remeshing restricted to the
+//!    the edge length of the surrounding mesh (sizes growing away from the loop on holes
+//!    a uniform refinement would give thousands of vertices), then isotropic remeshing restricted to the
 //!    patch (split, collapse, flip, tangential smoothing). The loop's edges and vertices are
 //!    never changed.
 //! 4. [`fair_patch`]: the new vertices are free, all others held, on a local submesh (the
@@ -27,12 +29,13 @@
 //!    to normal-only motion where free tangential motion degenerates triangles) is the most
 //!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
 //!    patch then gets angle-improving flips (its vertices stay put).
-//! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's topology is built
+//! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's connectivity is built
 //!    once (again only after splitting pinched vertices); holes are independent and
 //!    filled in parallel (rayon), each touching only its own neighbourhood.
 
 pub mod fair_patch;
 pub mod fill;
+pub mod links;
 pub mod loops;
 pub mod refine;
 pub mod triangulate;

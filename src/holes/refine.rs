@@ -6,8 +6,9 @@
 //!   a target size σ (the caller's: in [`super::fill`], the mean length of its mesh edges,
 //!   at most the mean of its two loop edges); a triangle whose centroid c
 //!   satisfies `α·|c − v| > max(σ(c), σ(v))` for all three corners v is split at c (σ(c) =
-//!   mean of the corners), followed by angle-improving edge flips; repeated until nothing
-//!   splits. α = √2.
+//!   mean of the corners, raised to `min_i σ_i + g·|c − p_i|` over the loop vertices p_i
+//!   when the sizes grade away from the loop, [`RefineOptions::gradation`]), followed by
+//!   angle-improving edge flips; repeated until nothing splits. α = √2.
 //! * [`PatchMesh::remesh`]: isotropic remeshing (Botsch & Kobbelt 2004) to the target
 //!   sizes: split edges longer than 4/3 of their target, collapse edges shorter than 4/5,
 //!   flip edges where that raises the smaller of the two triangles' minimum angles, and
@@ -42,6 +43,7 @@ pub struct PatchMesh {
     vertex_faces: Vec<Vec<u32>>,
     outer: LoopConstraints,
     new_alive: usize,
+    gradation: f64,
 }
 
 /// Parameters of the refinement.
@@ -53,6 +55,15 @@ pub struct RefineOptions {
     pub remesh_iterations: usize,
     /// Upper bound on new vertices per hole (refinement stops growing the patch there).
     pub max_new_vertices: usize,
+    /// Growth of the target size away from the loop ([`PatchMesh::set_gradation`]): a new
+    /// vertex at distance d from loop vertex i gets at least σ_i + g·d. 0 keeps Liepa's
+    /// uniform sizes; the default 0.2 fills a hole of perimeter P with O(P log P)
+    /// vertices instead of O(P²) (docs/holes.md: 4× faster on large holes, the same
+    /// area-weighted accuracy).
+    pub gradation: f64,
+    /// Grade only holes whose uniform refinement would add more than this many vertices
+    /// (smaller holes keep the surrounding density everywhere).
+    pub grade_above_vertices: usize,
 }
 
 impl Default for RefineOptions {
@@ -61,6 +72,8 @@ impl Default for RefineOptions {
             density: std::f64::consts::SQRT_2,
             remesh_iterations: 6,
             max_new_vertices: 2_000_000,
+            gradation: 0.2,
+            grade_above_vertices: 5000,
         }
     }
 }
@@ -95,9 +108,10 @@ fn min_angle_cos(a: &Vec3, b: &Vec3, c: &Vec3) -> f64 {
     }
 }
 
-/// A fast hasher for the edge map (vertex pairs are well spread already).
+/// A fast hasher for the edge map and the hole's vertex and face maps (integer keys, well
+/// spread already; SipHash showed in the profile).
 #[derive(Clone, Copy, Default)]
-struct PairHasher(u64);
+pub(crate) struct PairHasher(u64);
 
 impl std::hash::Hasher for PairHasher {
     fn finish(&self) -> u64 {
@@ -114,9 +128,15 @@ impl std::hash::Hasher for PairHasher {
     fn write_u64(&mut self, i: u64) {
         self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
     }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
 }
 
-type EdgeMap = HashMap<(u32, u32), [u32; 2], std::hash::BuildHasherDefault<PairHasher>>;
+/// A hash map with integer keys hashed by [`PairHasher`].
+pub(crate) type FastMap<K, V> = HashMap<K, V, std::hash::BuildHasherDefault<PairHasher>>;
+
+type EdgeMap = FastMap<(u32, u32), [u32; 2]>;
 
 impl PatchMesh {
     /// A patch on the loop `points` (held) with target sizes `sizing` and faces in
@@ -138,6 +158,7 @@ impl PatchMesh {
             vertex_faces: vec![Vec::new(); points.len()],
             outer,
             new_alive: 0,
+            gradation: 0.0,
         };
         for f in faces {
             patch.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
@@ -367,33 +388,69 @@ impl PatchMesh {
         flips
     }
 
+    /// Let the target size grow away from the loop: a new vertex at `x` gets at least
+    /// `min_i (σ_i + g·|x − p_i|)` over the loop vertices `p_i` (sizes `σ_i`), so a large
+    /// hole is filled with O(perimeter · log) vertices instead of O(area). 0 (the
+    /// default) keeps Liepa's sizes (the mean of the corners').
+    pub fn set_gradation(&mut self, g: f64) {
+        self.gradation = g.max(0.0);
+    }
+
+    /// The size of a new vertex at `x` whose interpolated size is `interpolated`.
+    fn graded_size(&self, x: &Vec3, interpolated: f64) -> f64 {
+        if self.gradation <= 0.0 {
+            return interpolated;
+        }
+        let g = self.gradation;
+        let graded = (0..self.num_fixed)
+            .map(|i| self.sizing[i] + g * (x - self.positions[i]).norm())
+            .fold(f64::INFINITY, f64::min);
+        interpolated.max(graded)
+    }
+
     /// Liepa's density control (see the module documentation).
     pub fn liepa_refine(&mut self, density: f64, max_new_vertices: usize) {
         let alpha = density;
+        // Graded size of each face's centroid, computed once per face (O(loop) each).
+        let mut graded: Vec<f64> = Vec::new();
         for _ in 0..64 {
             let mut split_any = false;
             let count = self.faces.len();
-            for id in 0..count as u32 {
-                if !self.alive[id as usize] {
+            graded.resize(count, f64::NAN);
+            for (id, graded_size) in graded.iter_mut().enumerate() {
+                if !self.alive[id] {
                     continue;
                 }
                 if self.num_new_vertices() >= max_new_vertices {
                     return;
                 }
-                let f = self.faces[id as usize];
+                let f = self.faces[id];
                 let p = f.map(|v| self.positions[v as usize]);
                 let s = f.map(|v| self.sizing[v as usize]);
                 let c = (p[0] + p[1] + p[2]) / 3.0;
-                let sc = (s[0] + s[1] + s[2]) / 3.0;
-                let split = (0..3).all(|m| {
-                    let d = alpha * (c - p[m]).norm();
-                    d > sc && d > s[m]
-                });
-                if !split {
+                let splits = |sc: f64| {
+                    (0..3).all(|m| {
+                        let d = alpha * (c - p[m]).norm();
+                        d > sc && d > s[m]
+                    })
+                };
+                // The graded size is never below the interpolated one, so a face that
+                // does not split at the interpolated size does not split at all.
+                let mut sc = (s[0] + s[1] + s[2]) / 3.0;
+                if !splits(sc) {
                     continue;
                 }
+                if self.gradation > 0.0 {
+                    if graded_size.is_nan() {
+                        *graded_size = self.graded_size(&c, sc);
+                    }
+                    sc = *graded_size;
+                    if !splits(sc) {
+                        continue;
+                    }
+                }
                 let v = self.add_vertex(c, sc);
-                self.remove_face(id);
+                self.remove_face(id as u32);
                 let [a, b, cc] = f;
                 self.add_face([a, b, v]);
                 self.add_face([b, cc, v]);
@@ -622,6 +679,7 @@ impl PatchMesh {
         let mut sizing = self.sizing[..k].to_vec();
         sizing.extend_from_slice(&new_sizing);
         let mut fresh = PatchMesh::new(&positions[..k], &sizing[..k], &[], outer);
+        fresh.gradation = self.gradation;
         for (p, s) in patch.new_positions.iter().zip(&new_sizing) {
             fresh.add_vertex(*p, *s);
         }

@@ -327,14 +327,19 @@ fn liepa_dp(
     }
     let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let idx = |i: usize, j: usize| i * n + j;
+    // `cells[idx(i, j)]` for the sub-polygon i..=j, and its transpose `by_end[idx(j, i)]`,
+    // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
     let mut cells = vec![INFEASIBLE; n * n];
+    let mut by_end = vec![INFEASIBLE; n * n];
     for i in 0..n - 1 {
-        cells[idx(i, i + 1)] = Cell {
+        let edge = Cell {
             badness: 0.0,
             area: 0.0,
             split: u32::MAX,
             normal: neighbours[i].unwrap_or(Vec3::zeros()),
         };
+        cells[idx(i, i + 1)] = edge;
+        by_end[idx(i + 1, i)] = edge;
     }
     let dihedral = |t: &Vec3, nb: &Option<Vec3>| match nb {
         Some(m) if m.norm_squared() > 0.0 => 1.0 - t.dot(m),
@@ -353,7 +358,7 @@ fn liepa_dp(
             }
             let mut best = INFEASIBLE;
             for m in i + 1..j {
-                let (left, right) = (cells[idx(i, m)], cells[idx(m, j)]);
+                let (left, right) = (cells[idx(i, m)], by_end[idx(j, m)]);
                 if !left.badness.is_finite() || !right.badness.is_finite() {
                     continue;
                 }
@@ -403,6 +408,7 @@ fn liepa_dp(
                 }
             }
             cells[idx(i, j)] = best;
+            by_end[idx(j, i)] = best;
         }
     }
     if !cells[idx(0, n - 1)].badness.is_finite() {

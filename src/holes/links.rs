@@ -1,0 +1,268 @@
+//! The connectivity hole filling needs, and nothing more: [`HoleLinks`].
+//!
+//! [`crate::mesh::Topology`] builds every relation of a mesh (edges, twins, one-rings,
+//! fans of every vertex, components); on a 35k-vertex scan that took several times as long
+//! as filling its holes. Hole filling needs the faces around each vertex, which half-edges
+//! lie on the boundary, the edges that make the mesh unusable (more than two faces, or two
+//! faces running the same way), and the fans of boundary vertices only. [`HoleLinks::build`]
+//! gets all of it from one counting sort of the face corners and one pass over the corners
+//! around each vertex; everything else is derived locally, around the loops, on demand.
+//!
+//! The results agree with [`crate::mesh::Topology`] on the meshes hole filling accepts
+//! (edge-manifold, consistently oriented): the same boundary loops in the same order
+//! ([`HoleLinks::boundary_loops`] walks like [`crate::mesh::Topology::boundary_loops`]),
+//! the same pinched boundary vertices, the same problem edges in the same order.
+
+use crate::mesh::union_find::UnionFind;
+use crate::TriMesh;
+
+/// Half-edge `h = 3f + k` of face `f` runs from corner `k` to corner `k + 1 (mod 3)`.
+#[inline]
+fn halfedge(f: usize, k: usize) -> usize {
+    3 * f + k
+}
+
+/// The connectivity of a mesh that hole filling uses (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct HoleLinks {
+    offsets: Vec<u32>,
+    /// The corners around each vertex `v`, as half-edges `3f + k` leaving `v`.
+    corners: Vec<u32>,
+    /// For each corner of `corners`, the vertices after and before `v` in its face.
+    rings: Vec<[u32; 2]>,
+    boundary_halfedge: Vec<bool>,
+    boundary_vertex: Vec<bool>,
+    /// Edges `[a, b]` (a < b) with more than two faces, and their face counts, in
+    /// lexicographic order.
+    pub non_manifold_edges: Vec<([usize; 2], usize)>,
+    /// Edges `[a, b]` (a < b) whose two faces traverse them in the same direction, in
+    /// lexicographic order.
+    pub inconsistent_edges: Vec<[usize; 2]>,
+}
+
+impl HoleLinks {
+    /// Build from the faces (indices must be valid, as [`crate::mesh::validate::check`]
+    /// ensures).
+    pub fn build(mesh: &TriMesh) -> HoleLinks {
+        let n = mesh.num_vertices();
+        let faces = &mesh.faces;
+        let mut offsets = vec![0u32; n + 1];
+        for f in faces {
+            for &v in f {
+                offsets[v + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut corners = vec![0u32; offsets[n] as usize];
+        let mut rings = vec![[0u32; 2]; offsets[n] as usize];
+        for (fi, f) in faces.iter().enumerate() {
+            for k in 0..3 {
+                let slot = fill[f[k]] as usize;
+                fill[f[k]] += 1;
+                corners[slot] = halfedge(fi, k) as u32;
+                rings[slot] = [f[(k + 1) % 3] as u32, f[(k + 2) % 3] as u32];
+            }
+        }
+        let mut links = HoleLinks {
+            offsets,
+            corners,
+            rings,
+            boundary_halfedge: vec![false; 3 * faces.len()],
+            boundary_vertex: vec![false; n],
+            non_manifold_edges: Vec::new(),
+            inconsistent_edges: Vec::new(),
+        };
+        links.classify_edges();
+        links
+    }
+
+    /// One pass over the corners around each vertex `a`: the half-edge `a → b` of a corner
+    /// is on the boundary when it is the only one and no corner has `b → a`; the edges
+    /// `(a, b)` with `b > a` whose faces are not one each way are recorded as problems.
+    fn classify_edges(&mut self) {
+        let mut problems: Vec<(usize, usize, usize)> = Vec::new();
+        for a in 0..self.offsets.len() - 1 {
+            let range = self.offsets[a] as usize..self.offsets[a + 1] as usize;
+            let ring = &self.rings[range.clone()];
+            let count = |b: u32, side: usize| ring.iter().filter(|r| r[side] == b).count();
+            for (slot, r) in range.clone().zip(ring) {
+                let b = r[0];
+                let (outgoing, incoming) = (count(b, 0), count(b, 1));
+                if outgoing == 1 && incoming == 0 {
+                    self.boundary_halfedge[self.corners[slot] as usize] = true;
+                    self.boundary_vertex[a] = true;
+                    self.boundary_vertex[b as usize] = true;
+                }
+                if (b as usize) > a && (outgoing > 1 || outgoing + incoming > 2) {
+                    problems.push((b as usize, outgoing, incoming));
+                }
+            }
+            // An edge whose faces all run b → a is seen from its incoming side only.
+            for r in ring {
+                let b = r[1];
+                if (b as usize) > a && count(b, 0) == 0 && count(b, 1) > 1 {
+                    problems.push((b as usize, 0, count(b, 1)));
+                }
+            }
+            if !problems.is_empty() {
+                problems.sort_unstable();
+                problems.dedup();
+                for &(b, outgoing, incoming) in &problems {
+                    match outgoing + incoming {
+                        2 => self.inconsistent_edges.push([a, b]),
+                        total => self.non_manifold_edges.push(([a, b], total)),
+                    }
+                }
+                problems.clear();
+            }
+        }
+    }
+
+    /// Faces around vertex `v`.
+    #[inline]
+    pub fn faces_of(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
+        self.corners_of(v).iter().map(|&h| h as usize / 3)
+    }
+
+    /// Number of faces around vertex `v`.
+    #[inline]
+    pub fn valence(&self, v: usize) -> usize {
+        (self.offsets[v + 1] - self.offsets[v]) as usize
+    }
+
+    /// The half-edges `3f + k` leaving `v`, one per face around it.
+    #[inline]
+    fn corners_of(&self, v: usize) -> &[u32] {
+        &self.corners[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+
+    /// True for a vertex on a boundary edge.
+    #[inline]
+    pub fn is_boundary_vertex(&self, v: usize) -> bool {
+        self.boundary_vertex[v]
+    }
+
+    /// The distinct vertices sharing a face with `v` (its one-ring), unordered.
+    pub fn neighbours(&self, mesh: &TriMesh, v: usize) -> Vec<usize> {
+        let mut out: Vec<usize> = Vec::with_capacity(8);
+        for f in self.faces_of(v) {
+            for &w in &mesh.faces[f] {
+                if w != v && !out.contains(&w) {
+                    out.push(w);
+                }
+            }
+        }
+        out
+    }
+
+    /// The face holding the boundary half-edge `a → b`, if there is one.
+    pub fn boundary_face_of_edge(&self, mesh: &TriMesh, a: usize, b: usize) -> Option<usize> {
+        self.corners_of(a)
+            .iter()
+            .map(|&h| h as usize)
+            .find(|&h| self.boundary_halfedge[h] && mesh.faces[h / 3][(h % 3 + 1) % 3] == b)
+            .map(|h| h / 3)
+    }
+
+    /// The half-edge that follows the boundary half-edge `h` along its loop: rotate around
+    /// its end vertex through the faces of its fan to the next boundary half-edge.
+    fn next_boundary_halfedge(&self, mesh: &TriMesh, h: usize) -> Option<usize> {
+        let (f, k) = (h / 3, h % 3);
+        let b = mesh.faces[f][(k + 1) % 3];
+        let mut e = halfedge(f, (k + 1) % 3);
+        for _ in 0..=self.valence(b) {
+            if self.boundary_halfedge[e] {
+                return Some(e);
+            }
+            // e = b → c; its twin c → b lies in the face around b whose corner before b is
+            // c, and the half-edge after the twin leaves b again.
+            let c = mesh.faces[e / 3][(e % 3 + 1) % 3];
+            let range = self.offsets[b] as usize..self.offsets[b + 1] as usize;
+            let slot = range.clone().find(|&s| self.rings[s][1] as usize == c)?;
+            e = self.corners[slot] as usize;
+        }
+        None
+    }
+
+    /// Boundary loops as ordered vertex cycles, in the order of their first half-edge,
+    /// each running in the direction of its half-edges (the mesh on its left); loops
+    /// touching at a pinched vertex come out separately. The walk of
+    /// [`crate::mesh::Topology::boundary_loops`].
+    pub fn boundary_loops(&self, mesh: &TriMesh) -> Vec<Vec<usize>> {
+        let mut visited = vec![false; self.boundary_halfedge.len()];
+        let mut loops = Vec::new();
+        for start in 0..self.boundary_halfedge.len() {
+            if visited[start] || !self.boundary_halfedge[start] {
+                continue;
+            }
+            let mut cycle = Vec::new();
+            let mut h = start;
+            loop {
+                visited[h] = true;
+                cycle.push(mesh.faces[h / 3][h % 3]);
+                match self.next_boundary_halfedge(mesh, h) {
+                    Some(e) if e != start && !visited[e] => h = e,
+                    _ => break,
+                }
+            }
+            loops.push(cycle);
+        }
+        loops
+    }
+
+    /// The faces around `v` grouped into fans (faces joined through an edge `(v, x)` that
+    /// has exactly two faces): for each face of [`HoleLinks::faces_of`], its fan number
+    /// (0, 1, …, in order of first appearance).
+    pub fn fans_of(&self, mesh: &TriMesh, v: usize) -> Vec<usize> {
+        let valence = self.valence(v);
+        let mut sets = UnionFind::new(valence);
+        let mut by_other: Vec<(usize, usize)> = Vec::with_capacity(2 * valence);
+        for (slot, f) in self.faces_of(v).enumerate() {
+            for &x in &mesh.faces[f] {
+                if x != v {
+                    by_other.push((x, slot));
+                }
+            }
+        }
+        by_other.sort_unstable();
+        for group in by_other.chunk_by(|p, q| p.0 == q.0) {
+            if let [(_, s), (_, t)] = group {
+                sets.union(*s, *t);
+            }
+        }
+        let mut fan_of_root = vec![usize::MAX; valence];
+        let mut next = 0;
+        (0..valence)
+            .map(|slot| {
+                let r = sets.find(slot);
+                if fan_of_root[r] == usize::MAX {
+                    fan_of_root[r] = next;
+                    next += 1;
+                }
+                fan_of_root[r]
+            })
+            .collect()
+    }
+
+    /// Boundary vertices whose faces form more than one fan, ascending.
+    pub fn pinched_boundary_vertices(&self, mesh: &TriMesh) -> Vec<usize> {
+        (0..mesh.num_vertices())
+            .filter(|&v| self.boundary_vertex[v])
+            .filter(|&v| self.fans_of(mesh, v).iter().any(|&fan| fan > 0))
+            .collect()
+    }
+
+    /// Connected component of each vertex (faces joined through shared vertices), as a
+    /// representative vertex; only the grouping is meaningful.
+    pub fn vertex_components(&self, mesh: &TriMesh) -> Vec<usize> {
+        let mut sets = UnionFind::new(mesh.num_vertices());
+        for f in &mesh.faces {
+            sets.union(f[0], f[1]);
+            sets.union(f[1], f[2]);
+        }
+        (0..mesh.num_vertices()).map(|v| sets.find(v)).collect()
+    }
+}
