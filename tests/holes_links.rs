@@ -3,6 +3,8 @@
 //! non-manifold and inconsistently oriented edges, and on the shared real meshes (with
 //! `FAIR_TEST_MESHES`).
 
+mod holes_support;
+
 use fair::holes::links::HoleLinks;
 use fair::mesh::topology::{halfedge_vertices, NONE};
 use fair::mesh::Topology;
@@ -78,28 +80,6 @@ fn assert_agrees(mesh: &TriMesh, name: &str) {
     }
 }
 
-/// An icosphere with two faces around vertex 0 removed, not sharing an edge: vertex 0 is
-/// pinched (two fans) and the two holes touch there.
-fn pinched_sphere() -> TriMesh {
-    let mut mesh = scenes::icosphere(3);
-    let t = Topology::build(&mesh);
-    let star: Vec<usize> = t.vertex_faces.of(0).to_vec();
-    let shares_edge = |a: usize, b: usize| {
-        mesh.faces[a]
-            .iter()
-            .filter(|x| mesh.faces[b].contains(x))
-            .count()
-            >= 2
-    };
-    let f2 = *star
-        .iter()
-        .find(|&&f| f != star[0] && !shares_edge(f, star[0]))
-        .unwrap();
-    let f1 = star[0];
-    mesh.retain_faces(|f| f != f1 && f != f2);
-    mesh
-}
-
 #[test]
 fn links_agree_with_the_topology_on_meshes_with_holes() {
     assert_agrees(&scenes::icosphere(2), "closed sphere");
@@ -115,10 +95,10 @@ fn links_agree_with_the_topology_on_meshes_with_holes() {
     assert!(removed > 0);
     assert_agrees(&holes, "five caps");
     assert_agrees(&scenes::random_patch(12, 9, 0.3, 3), "open patch");
-    let pinched = pinched_sphere();
+    let (pinched, v) = holes_support::pinched_sphere();
     assert_eq!(
         HoleLinks::build(&pinched).pinched_boundary_vertices(&pinched),
-        [0]
+        [v]
     );
     assert_agrees(&pinched, "pinched sphere");
 }

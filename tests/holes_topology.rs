@@ -309,29 +309,6 @@ fn the_dynamic_program_avoids_existing_edges() {
     assert!(triangulate_loop(&geometry, &both, &TriangulationOptions::default()).is_err());
 }
 
-/// An icosphere with two faces around one vertex removed, not sharing an edge: the vertex
-/// becomes pinched (two fans), the two holes touch there.
-fn pinched_sphere() -> (TriMesh, usize) {
-    let mut mesh = scenes::icosphere(3);
-    let t = Topology::build(&mesh);
-    let v = 0;
-    let star: Vec<usize> = t.vertex_faces.of(v).to_vec();
-    let f1 = star[0];
-    let shares_edge = |a: usize, b: usize| {
-        mesh.faces[a]
-            .iter()
-            .filter(|x| mesh.faces[b].contains(x))
-            .count()
-            >= 2
-    };
-    let f2 = *star
-        .iter()
-        .find(|&&f| f != f1 && !shares_edge(f, f1))
-        .unwrap();
-    mesh.retain_faces(|f| f != f1 && f != f2);
-    (mesh, v)
-}
-
 #[test]
 fn pinched_boundary_vertices_are_split_or_refused() {
     let (before, v) = pinched_sphere();
