@@ -803,13 +803,15 @@ fn weld_tolerance_welds_near_copies() {
 }
 
 /// A GLB whose every corner is its own vertex (with a NORMAL, as exporters write flat
-/// meshes) welds into a closed sphere; the flattened write names what it drops.
+/// meshes) welds into a closed sphere; GLB → GLB keeps the document (its NORMAL attribute,
+/// its node) with no warning, and every corner of one vertex gets the same position.
 #[test]
-fn gltf_copies_weld_and_the_flattened_write_warns() {
+fn gltf_copies_weld_and_the_document_is_kept() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let script = "import trimesh, numpy as np\n\
         m = trimesh.creation.icosphere(2)\n\
+        m.vertices += 0.02 * np.sin(np.arange(len(m.vertices)))[:, None]\n\
         f = m.faces.reshape(-1)\n\
         s = trimesh.Trimesh(m.vertices[f], np.arange(len(f)).reshape(-1, 3), vertex_normals=m.vertex_normals[f], process=False)\n\
         s.export('soup.glb')\n\
@@ -821,17 +823,28 @@ fn gltf_copies_weld_and_the_flattened_write_warns() {
     assert_eq!(i["closed"], true);
     assert_eq!(i["vertices"], 162);
     assert_eq!(i["welded_vertices"], corners - 162);
-    let e = stderr(&fair(d, &["soup.glb", "-o", "out.glb"]));
-    for what in [
-        "the glTF document structure (written as one flattened mesh)",
-        "vertex attributes NORMAL",
-        "1 node(s)",
-    ] {
-        assert!(
-            e.contains(&format!("not kept in GLB: {what}")),
-            "{what} missing in: {e}"
-        );
-    }
+    let e = stderr(&fair(
+        d,
+        &["soup.glb", "-o", "out.glb", "--method", "implicit"],
+    ));
+    assert!(!e.contains("not kept"), "{e}");
+    let check = "import trimesh, numpy as np\n\
+        a = trimesh.load('soup.glb', force='mesh', process=False)\n\
+        b = trimesh.load('out.glb', force='mesh', process=False)\n\
+        assert len(b.vertices) == len(a.vertices)\n\
+        moved = np.abs(b.vertices - a.vertices).max()\n\
+        _, inverse = np.unique(a.vertices, axis=0, return_inverse=True)\n\
+        inverse = inverse.reshape(-1)\n\
+        spread = max(np.ptp(b.vertices[inverse == k], axis=0).max() for k in range(inverse.max() + 1))\n\
+        print(moved, spread)";
+    let Some(out) = python(d, check) else { return };
+    let v: Vec<f64> = out
+        .split_whitespace()
+        .take(2)
+        .map(|t| t.parse().unwrap())
+        .collect();
+    assert!(v[0] > 1e-4, "nothing moved: {out}");
+    assert_eq!(v[1], 0.0, "copies of one vertex were written apart: {out}");
 }
 
 /// Keenan Crane's Spot (`$FAIR_TEST_MESHES/spot.obj`, shared `v` with per-corner `vt`)

@@ -68,12 +68,23 @@ impl Weld {
     /// The remap of `mesh`'s vertices: exact copies whose attribute `keys` (one per vertex)
     /// differ, and with a `tolerance` every referenced pair at most that far apart.
     pub fn build(mesh: &TriMesh, keys: &[u64], tolerance: Option<f64>) -> Weld {
+        Self::build_in_groups(mesh, keys, &vec![0; mesh.num_vertices()], tolerance)
+    }
+
+    /// As [`Weld::build`], but only vertices of the same group (one per vertex) weld: the
+    /// meshes of a glTF document, each in its own frame, never weld with each other.
+    pub fn build_in_groups(
+        mesh: &TriMesh,
+        keys: &[u64],
+        groups: &[usize],
+        tolerance: Option<f64>,
+    ) -> Weld {
         let n = mesh.num_vertices();
         let used = mesh.referenced_vertices();
         let mut sets = UnionFind::new(n);
-        Self::union_attribute_splits(mesh, &used, keys, &mut sets);
+        Self::union_attribute_splits(mesh, &used, keys, groups, &mut sets);
         if let Some(t) = tolerance {
-            Self::union_near(mesh, &used, t, &mut sets);
+            Self::union_near(mesh, &used, t, groups, &mut sets);
         }
         let mut first_copy = Vec::new();
         let mut root_index: HashMap<usize, usize> = HashMap::new();
@@ -93,14 +104,21 @@ impl Weld {
     }
 
     /// Union each group of referenced vertices at exactly one position whose keys differ.
-    fn union_attribute_splits(mesh: &TriMesh, used: &[bool], keys: &[u64], sets: &mut UnionFind) {
+    fn union_attribute_splits(
+        mesh: &TriMesh,
+        used: &[bool],
+        keys: &[u64],
+        groups: &[usize],
+        sets: &mut UnionFind,
+    ) {
+        let key = |v: usize| (groups[v], position_key(&mesh.positions[v]));
         let mut order: Vec<usize> = (0..mesh.num_vertices()).filter(|&v| used[v]).collect();
-        order.sort_unstable_by_key(|&v| (position_key(&mesh.positions[v]), v));
+        order.sort_unstable_by_key(|&v| (key(v), v));
         let mut start = 0;
         while start < order.len() {
-            let key = position_key(&mesh.positions[order[start]]);
+            let first = key(order[start]);
             let mut end = start + 1;
-            while end < order.len() && position_key(&mesh.positions[order[end]]) == key {
+            while end < order.len() && key(order[end]) == first {
                 end += 1;
             }
             let group = &order[start..end];
@@ -114,7 +132,13 @@ impl Weld {
     }
 
     /// Union referenced vertices at most `tolerance` apart (a uniform grid of that cell size).
-    fn union_near(mesh: &TriMesh, used: &[bool], tolerance: f64, sets: &mut UnionFind) {
+    fn union_near(
+        mesh: &TriMesh,
+        used: &[bool],
+        tolerance: f64,
+        groups: &[usize],
+        sets: &mut UnionFind,
+    ) {
         let cell = |p: &Vec3| -> [i64; 3] {
             [
                 (p.x / tolerance).floor() as i64,
@@ -129,7 +153,7 @@ impl Weld {
             for d in 0..27i64 {
                 let neighbour = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
                 for &u in grid.get(&neighbour).map_or(&[][..], |s| s.as_slice()) {
-                    if (mesh.positions[u] - p).norm() <= tolerance {
+                    if groups[u] == groups[v] && (mesh.positions[u] - p).norm() <= tolerance {
                         sets.union(u, v);
                     }
                 }
@@ -190,12 +214,7 @@ pub(crate) enum FormatData {
     Ply(ply_document::PlyDocument),
     Off(off::OffDocument),
     Stl(stl::StlDocument),
-    /// glTF: read flattened; whether exact copies weld (it has attributes besides
-    /// `POSITION`) and what a write cannot keep.
-    Gltf {
-        split: bool,
-        lost: Vec<String>,
-    },
+    Gltf(Box<super::gltf_document::GltfDocument>),
 }
 
 /// A mesh file as read: its own vertices and data, the weld, and the welded mesh.
@@ -296,10 +315,11 @@ impl Document {
                 | (Format::Ply, Format::Ply)
                 | (Format::Off, Format::Off)
                 | (Format::Stl, Format::Stl)
+                | (Format::Gltf | Format::Glb, Format::Glb)
         );
         if !same {
-            let lost = self.lost_converting(out_format);
-            write_mesh(path, result)?;
+            let lost = self.lost_converting();
+            write_mesh(path, &self.scene(result))?;
             return Ok(lost
                 .into_iter()
                 .map(|what| {
@@ -318,7 +338,7 @@ impl Document {
             FormatData::Ply(d) => d.write(w, &update, &mut warnings),
             FormatData::Off(d) => d.write(w, &update, &mut warnings),
             FormatData::Stl(d) => d.write(w, &update),
-            FormatData::Gltf { .. } => unreachable!("glTF output is never the same-format path"),
+            FormatData::Gltf(d) => d.write(w, &update, &mut warnings),
         })?;
         Ok(warnings)
     }
@@ -370,13 +390,13 @@ impl Document {
     }
 
     /// What converting to `target` loses, one phrase per kind of data.
-    fn lost_converting(&self, target: Format) -> Vec<String> {
+    fn lost_converting(&self) -> Vec<String> {
         let mut lost = match &self.data {
             FormatData::Obj(d) => d.contents(),
             FormatData::Ply(d) => d.contents(),
             FormatData::Off(d) => d.contents(),
             FormatData::Stl(d) => d.contents(),
-            FormatData::Gltf { lost, .. } => lost.clone(),
+            FormatData::Gltf(d) => d.lost.clone(),
         };
         if self.weld.num_merged() > 0 {
             lost.push(format!(
@@ -384,15 +404,27 @@ impl Document {
                 self.weld.num_merged()
             ));
         }
-        if matches!(target, Format::Glb | Format::Gltf)
-            && matches!(self.data, FormatData::Gltf { .. })
-        {
-            lost.insert(
-                0,
-                "the glTF document structure (written as one flattened mesh)".into(),
-            );
-        }
         lost
+    }
+
+    /// The mesh as a scene: for glTF, every instance of every faired mesh with its node
+    /// transform applied (`result` is this document's mesh after fairing or filling); for
+    /// the other formats `result` itself.
+    pub fn scene(&self, result: &TriMesh) -> TriMesh {
+        match &self.data {
+            FormatData::Gltf(d) => d.flatten(result, self.mesh.num_faces()),
+            _ => result.clone(),
+        }
+    }
+
+    /// The file as a scene, as the flattened reader reads it: for glTF every triangle mesh
+    /// instance with its node transform applied (faired or not), exact copies welded; for the
+    /// other formats the welded mesh.
+    pub fn scene_mesh(&self) -> TriMesh {
+        match &self.data {
+            FormatData::Gltf(d) => d.scene.clone(),
+            _ => self.mesh.clone(),
+        }
     }
 }
 
@@ -431,8 +463,9 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
         }
         Format::Gltf | Format::Glb => {
             let base = path.parent().unwrap_or(Path::new("."));
-            let (mesh, split, lost) = super::gltf::read_document(&bytes, &source, base)?;
-            (mesh, FormatData::Gltf { split, lost })
+            let (mesh, d) =
+                super::gltf_document::read_document(&bytes, &source, base, options.weld_tolerance)?;
+            (mesh, FormatData::Gltf(Box::new(d)))
         }
     };
     let n = mesh.num_vertices();
@@ -444,10 +477,15 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
             FormatData::Obj(d) => d.vertex_keys(&mesh),
             FormatData::Ply(d) => d.vertex_keys(),
             FormatData::Off(d) => d.vertex_keys(n),
-            FormatData::Gltf { split: true, .. } => (0..n as u64).collect(),
-            FormatData::Stl(_) | FormatData::Gltf { .. } => vec![0; n],
+            FormatData::Gltf(d) if d.split => (0..n as u64).collect(),
+            FormatData::Stl(_) | FormatData::Gltf(_) => vec![0; n],
         };
-        Weld::build(&mesh, &keys, options.weld_tolerance)
+        match &data {
+            FormatData::Gltf(d) => {
+                Weld::build_in_groups(&mesh, &keys, &d.groups, options.weld_tolerance)
+            }
+            _ => Weld::build(&mesh, &keys, options.weld_tolerance),
+        }
     };
     let document = Document {
         format,

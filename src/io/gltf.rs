@@ -31,44 +31,9 @@ use std::path::Path;
 /// Parse a glTF or GLB file; `base` is the folder external buffers are relative to.
 pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
     let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
-    let document_bytes = if bytes.starts_with(b"glTF") {
-        glb_extent(bytes, source)?
-    } else {
-        let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
-        if first != Some(&b'{') {
-            return Err(bad(
-                "not a glTF file (neither the GLB magic 'glTF' nor a JSON object)".into(),
-            ));
-        }
-        bytes
-    };
-    let invalid = |e: gltf::Error| bad(format!("invalid glTF: {}", one_line(&e.to_string())));
-    let unchecked = gltf::Gltf::from_slice_without_validation(document_bytes).map_err(invalid)?;
-    // gltf-json's validation indexes the POSITION accessor without a bounds check (a
-    // panic on a dangling reference): check those references first.
-    let root = unchecked.document.into_json();
-    for (m, mesh) in root.meshes.iter().enumerate() {
-        for (p, primitive) in mesh.primitives.iter().enumerate() {
-            for (semantic, accessor) in &primitive.attributes {
-                if accessor.value() >= root.accessors.len() {
-                    return Err(bad(format!(
-                        "invalid glTF: mesh {m} primitive {p}: attribute {} refers \
-                         to accessor {}, but there are only {} accessors",
-                        semantic.to_string(),
-                        accessor.value(),
-                        root.accessors.len()
-                    )));
-                }
-            }
-        }
-    }
-    let gltf = gltf::Gltf {
-        document: gltf::Document::from_json(root).map_err(invalid)?,
-        blob: unchecked.blob,
-    };
+    let gltf = parse(bytes, source)?;
     let buffers = load_buffers(&gltf, source, base)?;
     let doc = &gltf.document;
-
     let instances = mesh_instances(doc, source)?;
     // Instancing multiplies the buffer data; bound what it may produce (vertices plus
     // triangles) by the size of the input, so a small file cannot demand a huge mesh: at
@@ -144,61 +109,11 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
                     known
                 }
             };
-            let indices: Vec<usize> = match primitive.indices() {
-                Some(acc) => {
-                    let raw = read_accessor(&acc, &buffers, source, 1)?;
-                    let mut indices = Vec::with_capacity(raw.len());
-                    for (k, &v) in raw.iter().enumerate() {
-                        if !(v >= 0.0 && v < count as f64) {
-                            return Err(bad(format!(
-                                "{at}: index {k} refers to vertex {v}, out of range \
-                                 ({count} vertices)"
-                            )));
-                        }
-                        indices.push(v as usize);
-                    }
-                    indices
-                }
-                None => (0..count).collect(),
-            };
-            let mut push = |t: usize, [a, b, c]: [usize; 3], strict: bool| -> Result<()> {
-                if a == b || b == c || c == a {
-                    if strict {
-                        return Err(bad(format!(
-                            "{at}: triangle {t} repeats a vertex ({a} {b} {c})"
-                        )));
-                    }
-                    return Ok(()); // strips and fans use degenerate triangles as joints
-                }
+            let triangles = primitive_triangles(&primitive, mesh.index(), &buffers, source, count)?;
+            out.faces.extend(triangles.into_iter().map(|[a, b, c]| {
                 let face = if flip { [a, c, b] } else { [a, b, c] };
-                out.faces.push(face.map(|v| v + first));
-                Ok(())
-            };
-            match mode {
-                Mode::Triangles => {
-                    if indices.len() % 3 != 0 {
-                        return Err(bad(format!(
-                            "{at}: {} indices is not a whole number of triangles",
-                            indices.len()
-                        )));
-                    }
-                    for (t, tri) in indices.chunks_exact(3).enumerate() {
-                        push(t, [tri[0], tri[1], tri[2]], true)?;
-                    }
-                }
-                Mode::TriangleStrip => {
-                    for t in 0..indices.len().saturating_sub(2) {
-                        let (a, b, c) = (indices[t], indices[t + 1], indices[t + 2]);
-                        let tri = if t % 2 == 0 { [a, b, c] } else { [b, a, c] };
-                        push(t, tri, false)?;
-                    }
-                }
-                _ => {
-                    for t in 1..indices.len().saturating_sub(1) {
-                        push(t - 1, [indices[0], indices[t], indices[t + 1]], false)?;
-                    }
-                }
-            }
+                face.map(|v| v + first)
+            }));
         }
     }
     if triangle_primitives == 0 {
@@ -210,8 +125,118 @@ pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
     Ok(out)
 }
 
+/// Parse and validate a glTF or GLB file (without loading its buffers).
+pub(super) fn parse(bytes: &[u8], source: &str) -> Result<gltf::Gltf> {
+    let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
+    let document_bytes = if bytes.starts_with(b"glTF") {
+        glb_extent(bytes, source)?
+    } else {
+        let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+        if first != Some(&b'{') {
+            return Err(bad(
+                "not a glTF file (neither the GLB magic 'glTF' nor a JSON object)".into(),
+            ));
+        }
+        bytes
+    };
+    let invalid = |e: gltf::Error| bad(format!("invalid glTF: {}", one_line(&e.to_string())));
+    let unchecked = gltf::Gltf::from_slice_without_validation(document_bytes).map_err(invalid)?;
+    // gltf-json's validation indexes the POSITION accessor without a bounds check (a
+    // panic on a dangling reference): check those references first.
+    let root = unchecked.document.into_json();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            for (semantic, accessor) in &primitive.attributes {
+                if accessor.value() >= root.accessors.len() {
+                    return Err(bad(format!(
+                        "invalid glTF: mesh {m} primitive {p}: attribute {} refers \
+                         to accessor {}, but there are only {} accessors",
+                        semantic.to_string(),
+                        accessor.value(),
+                        root.accessors.len()
+                    )));
+                }
+            }
+        }
+    }
+    Ok(gltf::Gltf {
+        document: gltf::Document::from_json(root).map_err(invalid)?,
+        blob: unchecked.blob,
+    })
+}
+
+/// The triangles of a triangle primitive (`TRIANGLES`, strips and fans converted) over
+/// `count` vertices, in primitive vertex indices; missing indices mean sequential ones.
+/// Strips and fans skip their degenerate joint triangles; a list triangle that repeats a
+/// vertex, or an index out of range, is an error.
+pub(super) fn primitive_triangles(
+    primitive: &gltf::Primitive,
+    mesh: usize,
+    buffers: &[Cow<[u8]>],
+    source: &str,
+    count: usize,
+) -> Result<Vec<[usize; 3]>> {
+    let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
+    let at = format!("mesh {mesh} primitive {}", primitive.index());
+    let indices: Vec<usize> = match primitive.indices() {
+        Some(acc) => {
+            let raw = read_accessor(&acc, buffers, source, 1)?;
+            let mut indices = Vec::with_capacity(raw.len());
+            for (k, &v) in raw.iter().enumerate() {
+                if !(v >= 0.0 && v < count as f64) {
+                    return Err(bad(format!(
+                        "{at}: index {k} refers to vertex {v}, out of range ({count} vertices)"
+                    )));
+                }
+                indices.push(v as usize);
+            }
+            indices
+        }
+        None => (0..count).collect(),
+    };
+    let mut out = Vec::with_capacity(indices.len() / 3 + 2);
+    let mut push = |t: usize, [a, b, c]: [usize; 3], strict: bool| -> Result<()> {
+        if a == b || b == c || c == a {
+            if strict {
+                return Err(bad(format!(
+                    "{at}: triangle {t} repeats a vertex ({a} {b} {c})"
+                )));
+            }
+            return Ok(()); // strips and fans use degenerate triangles as joints
+        }
+        out.push([a, b, c]);
+        Ok(())
+    };
+    match primitive.mode() {
+        Mode::Triangles => {
+            if indices.len() % 3 != 0 {
+                return Err(bad(format!(
+                    "{at}: {} indices is not a whole number of triangles",
+                    indices.len()
+                )));
+            }
+            for (t, tri) in indices.chunks_exact(3).enumerate() {
+                push(t, [tri[0], tri[1], tri[2]], true)?;
+            }
+        }
+        Mode::TriangleStrip => {
+            for t in 0..indices.len().saturating_sub(2) {
+                let (a, b, c) = (indices[t], indices[t + 1], indices[t + 2]);
+                let tri = if t % 2 == 0 { [a, b, c] } else { [b, a, c] };
+                push(t, tri, false)?;
+            }
+        }
+        _ => {
+            for t in 1..indices.len().saturating_sub(1) {
+                push(t - 1, [indices[0], indices[t], indices[t + 1]], false)?;
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// Collapse a possibly multi-line message to one line.
-fn one_line(s: &str) -> String {
+pub(super) fn one_line(s: &str) -> String {
     let s = s.split_whitespace().collect::<Vec<_>>().join(" ");
     if s.chars().count() > 300 {
         let cut: String = s.chars().take(300).collect();
@@ -222,7 +247,7 @@ fn one_line(s: &str) -> String {
 }
 
 /// Check the GLB header and return the bytes it declares.
-fn glb_extent<'a>(bytes: &'a [u8], source: &str) -> Result<&'a [u8]> {
+pub(super) fn glb_extent<'a>(bytes: &'a [u8], source: &str) -> Result<&'a [u8]> {
     let word = |o: usize| {
         bytes
             .get(o..o + 4)
@@ -255,7 +280,11 @@ fn glb_extent<'a>(bytes: &'a [u8], source: &str) -> Result<&'a [u8]> {
 }
 
 /// The data of every buffer, cut to its declared length.
-fn load_buffers<'a>(gltf: &'a gltf::Gltf, source: &str, base: &Path) -> Result<Vec<Cow<'a, [u8]>>> {
+pub(super) fn load_buffers<'a>(
+    gltf: &'a gltf::Gltf,
+    source: &str,
+    base: &Path,
+) -> Result<Vec<Cow<'a, [u8]>>> {
     let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
     let mut out = Vec::new();
     for buffer in gltf.document.buffers() {
@@ -346,7 +375,7 @@ fn has_scheme(uri: &str) -> bool {
 }
 
 /// Decode `%XX` escapes of a relative URI.
-fn percent_decode(uri: &str) -> String {
+pub(super) fn percent_decode(uri: &str) -> String {
     let bytes = uri.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut k = 0;
@@ -366,7 +395,7 @@ fn percent_decode(uri: &str) -> String {
 }
 
 /// The local transform of a node as an f64 matrix.
-fn local_matrix(node: &gltf::Node) -> Matrix4<f64> {
+pub(super) fn local_matrix(node: &gltf::Node) -> Matrix4<f64> {
     match node.transform() {
         gltf::scene::Transform::Matrix { matrix } => Matrix4::from_fn(|r, c| matrix[c][r] as f64),
         gltf::scene::Transform::Decomposed {
@@ -398,7 +427,10 @@ fn local_matrix(node: &gltf::Node) -> Matrix4<f64> {
 /// one world transform): a root that an earlier scene already reached is skipped. Reading
 /// it again made the work scenes × nodes (minutes for a 700 kB file of 20 000 scenes over
 /// one 20 000-node chain) and only duplicated its triangles.
-fn mesh_instances(doc: &gltf::Document, source: &str) -> Result<Vec<(usize, Matrix4<f64>)>> {
+pub(super) fn mesh_instances(
+    doc: &gltf::Document,
+    source: &str,
+) -> Result<Vec<(usize, Matrix4<f64>)>> {
     let scenes: Vec<gltf::Scene> = match doc.default_scene() {
         Some(scene) => vec![scene],
         None => doc.scenes().collect(),
@@ -533,7 +565,7 @@ fn fits(data: &[u8], offset: usize, stride: usize, size: usize, count: usize) ->
 
 /// Read an accessor of `dims` components per element as f64 values (flattened),
 /// sparse substitution included; every access is bounds-checked first.
-fn read_accessor(
+pub(super) fn read_accessor(
     accessor: &gltf::Accessor,
     buffers: &[Cow<[u8]>],
     source: &str,
@@ -552,7 +584,7 @@ fn read_accessor(
         return Err(bad(format!(
             "has type {:?}, expected {}",
             accessor.dimensions(),
-            if dims == 1 { "SCALAR" } else { "VEC3" }
+            ["SCALAR", "VEC2", "VEC3", "VEC4"][dims.clamp(1, 4) - 1]
         )));
     }
     let t = accessor.data_type();
@@ -853,66 +885,4 @@ pub fn write_glb(
     };
     glb.to_writer(w)
         .map_err(|e| std::io::Error::other(format!("cannot write GLB: {e}")))
-}
-
-/// Parse a glTF or GLB file as [`read`] does, with whether its exact vertex copies weld and
-/// what a write cannot keep. glTF splits a vertex exactly when its attributes differ, so
-/// copies weld when any primitive has attributes besides `POSITION`; otherwise they stay
-/// apart, as in a soup.
-pub fn read_document(
-    bytes: &[u8],
-    source: &str,
-    base: &Path,
-) -> Result<(TriMesh, bool, Vec<String>)> {
-    let mesh = read(bytes, source, base)?;
-    let document_bytes = if bytes.starts_with(b"glTF") {
-        glb_extent(bytes, source)?
-    } else {
-        bytes
-    };
-    let root = gltf::Gltf::from_slice_without_validation(document_bytes)
-        .map(|g| g.document.into_json())
-        .map_err(|e| {
-            Error::BadInput(format!(
-                "{source}: invalid glTF: {}",
-                one_line(&e.to_string())
-            ))
-        })?;
-    let mut semantics: std::collections::BTreeSet<String> = Default::default();
-    let mut morph = 0usize;
-    for m in &root.meshes {
-        for p in &m.primitives {
-            for s in p.attributes.keys() {
-                semantics.insert(s.to_string());
-            }
-            morph += p.targets.as_ref().map_or(0, Vec::len);
-        }
-    }
-    let split = semantics.iter().any(|s| s != "POSITION");
-    semantics.remove("POSITION");
-    let mut lost = Vec::new();
-    if !semantics.is_empty() {
-        let list: Vec<String> = semantics.into_iter().collect();
-        lost.push(format!("vertex attributes {}", list.join(", ")));
-    }
-    let mut add = |n: usize, what: &str| {
-        if n > 0 {
-            lost.push(format!("{n} {what}"));
-        }
-    };
-    add(root.scenes.len(), "scene(s)");
-    add(
-        root.nodes.len(),
-        "node(s) with their transforms (applied to the positions)",
-    );
-    add(root.materials.len(), "material(s)");
-    add(root.textures.len(), "texture(s)");
-    add(root.images.len(), "image(s)");
-    add(root.samplers.len(), "sampler(s)");
-    add(root.cameras.len(), "camera(s)");
-    add(root.skins.len(), "skin(s)");
-    add(root.animations.len(), "animation(s)");
-    add(morph, "morph target(s)");
-    add(root.extensions_used.len(), "extension(s) used");
-    Ok((mesh, split, lost))
 }

@@ -8,7 +8,9 @@
 
 mod atomic;
 pub mod document;
+mod fill_attributes;
 pub mod gltf;
+mod gltf_document;
 pub mod obj;
 pub mod obj_document;
 mod obj_fill;
@@ -124,7 +126,7 @@ pub struct ReadMesh {
 pub fn read_mesh(path: &Path) -> Result<ReadMesh> {
     let (document, report) = document::read_document(path, &document::ReadOptions::default())?;
     Ok(ReadMesh {
-        mesh: document.mesh,
+        mesh: document.scene_mesh(),
         report,
     })
 }

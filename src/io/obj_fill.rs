@@ -15,9 +15,8 @@
 //!   vertex's own `vt`/`vn`.
 
 use super::document::Update;
+use super::fill_attributes::{fill_patches, harmonic_extension, majority};
 use super::obj_document::ObjDocument;
-use crate::mesh::union_find::UnionFind;
-use crate::operators::cotan::half_cotangents;
 use std::collections::HashMap;
 use std::io::Write;
 
@@ -36,61 +35,33 @@ type Rows = Vec<Vec<f64>>;
 impl ObjDocument {
     /// Group the new faces into patches with their loops' corners and majority state.
     fn patches(&self, update: &Update) -> Vec<Patch> {
-        let result = update.result;
-        let old = update.file_faces.len();
-        let mut sets = UnionFind::new(result.num_vertices());
-        for f in &result.faces[old..] {
-            sets.union(f[0], f[1]);
-            sets.union(f[1], f[2]);
-        }
-        let mut index: HashMap<usize, usize> = HashMap::new();
-        let mut patches: Vec<Patch> = Vec::new();
-        let mut on_patch: HashMap<usize, usize> = HashMap::new();
-        for (i, f) in result.faces.iter().enumerate().skip(old) {
-            let root = sets.find(f[0]);
-            let p = *index.entry(root).or_insert_with(|| {
-                patches.push(Patch {
-                    faces: Vec::new(),
+        fill_patches(update.result, update.file_faces.len())
+            .into_iter()
+            .map(|shared| {
+                let mut patch = Patch {
+                    faces: shared.faces,
                     loop_vt: HashMap::new(),
                     loop_vn: HashMap::new(),
-                    state: None,
-                });
-                patches.len() - 1
-            });
-            patches[p].faces.push(i);
-            for &v in f {
-                on_patch.insert(v, p);
-            }
-        }
-        let mut votes: Vec<HashMap<u32, usize>> = vec![HashMap::new(); patches.len()];
-        for (t, f) in result.faces[..old].iter().enumerate() {
-            for (c, &v) in f.iter().enumerate() {
-                let Some(&p) = on_patch.get(&v) else { continue };
-                *votes[p].entry(self.triangle_state[t]).or_default() += 1;
-                let vt = patches[p].loop_vt.entry(v).or_default();
-                let corner = self.corner_vt[3 * t + c];
-                if corner != u32::MAX
-                    && !vt
-                        .iter()
-                        .any(|&k| self.uvs[k as usize] == self.uvs[corner as usize])
-                {
-                    vt.push(corner);
+                    state: majority(shared.corners.iter().map(|&(t, _)| self.triangle_state[t])),
+                };
+                for &(t, c) in &shared.corners {
+                    let v = update.result.faces[t][c];
+                    let vt = patch.loop_vt.entry(v).or_default();
+                    let corner = self.corner_vt[3 * t + c];
+                    if corner != u32::MAX
+                        && !vt
+                            .iter()
+                            .any(|&k| self.uvs[k as usize] == self.uvs[corner as usize])
+                    {
+                        vt.push(corner);
+                    }
+                    if self.corner_vn[3 * t + c] != u32::MAX {
+                        patch.loop_vn.entry(v).or_insert(self.corner_vn[3 * t + c]);
+                    }
                 }
-                if self.corner_vn[3 * t + c] != u32::MAX {
-                    patches[p]
-                        .loop_vn
-                        .entry(v)
-                        .or_insert(self.corner_vn[3 * t + c]);
-                }
-            }
-        }
-        for (patch, votes) in patches.iter_mut().zip(votes) {
-            patch.state = votes
-                .into_iter()
-                .max_by_key(|&(state, n)| (n, std::cmp::Reverse(state)))
-                .map(|(state, _)| state);
-        }
-        patches
+                patch
+            })
+            .collect()
     }
 
     /// The values interpolated for one vertex: u, v, then its colour when the file has them.
@@ -113,72 +84,10 @@ impl ObjDocument {
         for &w in patch.loop_vt.keys() {
             fixed.insert(w, self.loop_values(update, patch, w)?);
         }
-        let width = fixed.values().next().map_or(0, Vec::len);
-        if width == 0 {
+        if fixed.values().next().is_none_or(Vec::is_empty) {
             return Some(HashMap::new());
         }
-        // Weighted graph of the patch: clamped cotan weights per edge.
-        let mut weights: HashMap<(usize, usize), f64> = HashMap::new();
-        for &i in &patch.faces {
-            let f = result.faces[i];
-            let [a, b, c] = f.map(|v| result.positions[v]);
-            let cot = half_cotangents(&a, &b, &c);
-            for k in 0..3 {
-                let (p, q) = (f[(k + 1) % 3], f[(k + 2) % 3]);
-                let w = if cot[k].is_finite() {
-                    cot[k].max(0.0)
-                } else {
-                    0.0
-                };
-                *weights.entry((p.min(q), p.max(q))).or_default() += w + 1e-12;
-            }
-        }
-        let free: Vec<usize> = {
-            let mut v: Vec<usize> = patch
-                .faces
-                .iter()
-                .flat_map(|&i| result.faces[i])
-                .filter(|v| !fixed.contains_key(v))
-                .collect();
-            v.sort_unstable();
-            v.dedup();
-            v
-        };
-        let slot: HashMap<usize, usize> = free.iter().enumerate().map(|(k, &v)| (v, k)).collect();
-        let n = free.len();
-        let mut diag = vec![0.0; n];
-        let mut off: Vec<(usize, usize, f64)> = Vec::new();
-        let mut rhs = vec![vec![0.0; n]; width];
-        for (&(p, q), &w) in &weights {
-            for (a, b) in [(p, q), (q, p)] {
-                let Some(&i) = slot.get(&a) else { continue };
-                diag[i] += w;
-                match slot.get(&b) {
-                    Some(&j) => off.push((i, j, w)),
-                    None => {
-                        for (d, r) in rhs.iter_mut().enumerate() {
-                            r[i] += w * fixed[&b][d];
-                        }
-                    }
-                }
-            }
-        }
-        let apply = |x: &[f64], y: &mut [f64]| {
-            for i in 0..n {
-                y[i] = diag[i] * x[i];
-            }
-            for &(i, j, w) in &off {
-                y[i] -= w * x[j];
-            }
-        };
-        let columns: Vec<Vec<f64>> = rhs.iter().map(|b| conjugate_gradients(&apply, b)).collect();
-        let mut out: HashMap<usize, Vec<f64>> = free
-            .iter()
-            .enumerate()
-            .map(|(k, &v)| (v, columns.iter().map(|c| c[k]).collect()))
-            .collect();
-        out.extend(fixed);
-        Some(out)
+        Some(harmonic_extension(result, &patch.faces, fixed))
     }
 
     /// The `r g b` (or more) values after a `v` line's coordinates, if all are numbers.
@@ -344,33 +253,4 @@ fn file_vertex_or_new(update: &Update, w: usize) -> usize {
     } else {
         update.file.len() + w - welded
     }
-}
-
-/// Solve `A x = b` for the symmetric positive definite `A` given by `apply`.
-fn conjugate_gradients(apply: &dyn Fn(&[f64], &mut [f64]), b: &[f64]) -> Vec<f64> {
-    let n = b.len();
-    let mut x = vec![0.0; n];
-    let mut r = b.to_vec();
-    let mut p = r.clone();
-    let mut ap = vec![0.0; n];
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let mut rr = dot(&r, &r);
-    let stop = 1e-24 * rr.max(f64::MIN_POSITIVE);
-    for _ in 0..10 * n + 10 {
-        if rr <= stop {
-            break;
-        }
-        apply(&p, &mut ap);
-        let alpha = rr / dot(&p, &ap);
-        for i in 0..n {
-            x[i] += alpha * p[i];
-            r[i] -= alpha * ap[i];
-        }
-        let next = dot(&r, &r);
-        for i in 0..n {
-            p[i] = r[i] + next / rr * p[i];
-        }
-        rr = next;
-    }
-    x
 }

@@ -74,7 +74,7 @@ pub fn save(document: &Document, output: &Path, result: &TriMesh, quiet: bool) -
 /// was asked for.
 pub fn load(path: &Path, repair_mesh: bool, quiet: bool) -> Result<TriMesh> {
     let (document, report) = read_welded(path, quiet)?;
-    let mut mesh = document.mesh;
+    let mut mesh = document.scene_mesh();
     if repair_mesh {
         let removed = repair(&mut mesh, RepairOptions::all());
         if !quiet {
