@@ -917,3 +917,141 @@ fn spot_split_per_uv_fairs_like_the_original() {
         got.iter().filter(kept).collect::<Vec<_>>()
     );
 }
+
+/// The plain sphere with the faces around ring 6, segment 5 removed: the vertex left
+/// unreferenced is dropped, so the loop is the hexagon around it.
+fn holed_sphere() -> (Vec<[f64; 3]>, Vec<[usize; 3]>, Vec<usize>) {
+    let m = sphere(false);
+    let centre = 1 + 5 * SEGMENTS + 5;
+    let positions: Vec<[f64; 3]> = (0..m.positions.len())
+        .filter(|&v| v != centre)
+        .map(|v| m.positions[v])
+        .collect();
+    let renumber = |v: usize| if v > centre { v - 1 } else { v };
+    let faces: Vec<[usize; 3]> = m
+        .faces
+        .iter()
+        .filter(|f| !f.contains(&centre))
+        .map(|f| f.map(renumber))
+        .collect();
+    let mut ring: Vec<usize> = m
+        .faces
+        .iter()
+        .filter(|f| f.contains(&centre))
+        .flatten()
+        .filter(|&&v| v != centre)
+        .map(|&v| renumber(v))
+        .collect();
+    ring.sort_unstable();
+    ring.dedup();
+    (positions, faces, ring)
+}
+
+/// The values of vertex lines after the header (`skip` lines), as numbers.
+fn rows(lines: &[String], skip: usize, count: usize) -> Vec<Vec<f64>> {
+    lines[skip..skip + count]
+        .iter()
+        .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Hole filling in PLY and OFF: the new vertices' colours and float properties are the
+/// harmonic extension of the loop's (inside the loop's range, and not a copy of a loop
+/// vertex), integers stay integers, and the new faces take the loop's majority face
+/// properties (PLY flags, OFF face colours).
+#[test]
+fn ply_and_off_hole_fill_interpolates_from_the_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (positions, faces, ring) = holed_sphere();
+    assert_eq!(ring.len(), 6);
+    let red = |p: &[f64; 3]| (127.5 * (p[2] + 1.0)).round();
+    let quality = |p: &[f64; 3]| 10.0 * p[0] + p[1];
+    // Faces of the first half get flags 7 (the hole is there), the rest 9.
+    let flag = |k: usize| if k < faces.len() / 2 { 7 } else { 9 };
+    let mut ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+         property float z\nproperty uchar red\nproperty double quality\nelement face {}\n\
+         property list uchar int vertex_indices\nproperty uchar flags\nend_header\n",
+        positions.len(),
+        faces.len()
+    );
+    let mut off = format!("COFF\n{} {} 0\n", positions.len(), faces.len());
+    for p in &positions {
+        ply += &format!("{} {} {:?}\n", fmt3(*p), red(p), quality(p));
+        off += &format!("{} {} 0 0 255\n", fmt3(*p), red(p));
+    }
+    for (k, f) in faces.iter().enumerate() {
+        ply += &format!("3 {} {} {} {}\n", f[0], f[1], f[2], flag(k));
+        off += &format!("3 {} {} {} {} 0 0\n", f[0], f[1], f[2], 20 * flag(k));
+    }
+    std::fs::write(d.join("holed.ply"), ply).unwrap();
+    std::fs::write(d.join("holed.off"), off).unwrap();
+    let range = |values: Vec<f64>| {
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    };
+    let loop_red = range(ring.iter().map(|&v| red(&positions[v])).collect());
+    let loop_quality = range(ring.iter().map(|&v| quality(&positions[v])).collect());
+
+    fair(d, &["holed.ply", "-o", "filled.ply", "--fill-holes"]);
+    let got = lines(&d.join("filled.ply"));
+    let header = got.iter().position(|l| l == "end_header").unwrap() + 1;
+    let count = |name: &str| -> usize {
+        got.iter()
+            .find_map(|l| l.strip_prefix(&format!("element {name} ")))
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (nv, nf) = (count("vertex"), count("face"));
+    assert!(
+        nv > positions.len() && nf > faces.len(),
+        "nothing was added"
+    );
+    let vertices = rows(&got, header, nv);
+    let loop_values: Vec<f64> = ring.iter().map(|&v| vertices[v][4]).collect();
+    for row in &vertices[positions.len()..] {
+        assert_eq!(row[3], row[3].round(), "red is an integer");
+        assert!((loop_red.0..=loop_red.1).contains(&row[3]), "red {row:?}");
+        assert!(
+            (loop_quality.0 - 1e-9..=loop_quality.1 + 1e-9).contains(&row[4]),
+            "quality {row:?} outside {loop_quality:?}"
+        );
+        assert!(
+            loop_values.iter().all(|&q| (q - row[4]).abs() > 1e-6),
+            "quality {} copies a loop vertex",
+            row[4]
+        );
+    }
+    for face in rows(&got, header + nv, nf).iter().skip(faces.len()) {
+        assert_eq!(
+            face[4], 7.0,
+            "new face {face:?} did not take the loop's flags"
+        );
+    }
+
+    fair(d, &["holed.off", "-o", "filled.off", "--fill-holes"]);
+    let got = lines(&d.join("filled.off"));
+    let counts: Vec<usize> = got[1]
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect();
+    let vertices = rows(&got, 2, counts[0]);
+    for row in &vertices[positions.len()..] {
+        assert_eq!(row.len(), 7, "{row:?}");
+        assert!(
+            (loop_red.0..=loop_red.1).contains(&row[3]),
+            "colour {row:?}"
+        );
+        assert_eq!(row[3], row[3].round());
+        assert_eq!(row[4..], [0.0, 0.0, 255.0]);
+    }
+    for face in rows(&got, 2 + counts[0], counts[1])
+        .iter()
+        .skip(faces.len())
+    {
+        assert_eq!(face[4..], [140.0, 0.0, 0.0], "new face colour {face:?}");
+    }
+}

@@ -9,6 +9,7 @@
 //! principle holds: every interpolated value lies within the loop's range. The system is
 //! solved by conjugate gradients to a relative residual of 1e-12.
 
+use super::document::Update;
 use crate::mesh::union_find::UnionFind;
 use crate::operators::cotan::half_cotangents;
 use crate::TriMesh;
@@ -175,4 +176,101 @@ fn conjugate_gradients(apply: &dyn Fn(&[f64], &mut [f64]), b: &[f64]) -> Vec<f64
         rr = next;
     }
     x
+}
+
+/// The values of `patch`'s vertices extended from its loop, by result vertex, and whether
+/// the loop crosses a seam. `corner_value(t, c)` is the value at corner `c` of input triangle
+/// `t` (`None`: it has none). When every loop vertex has exactly one value (the loop lies in
+/// one chart) and `interpolate` is set, the values are the [`harmonic_extension`]; otherwise
+/// each patch vertex copies the value of the loop vertex it is reached from (breadth first
+/// over the patch's faces).
+pub(crate) fn extend_from_loop(
+    result: &TriMesh,
+    patch: &FillPatch,
+    corner_value: &dyn Fn(usize, usize) -> Option<Vec<f64>>,
+    interpolate: bool,
+) -> (HashMap<usize, Vec<f64>>, bool) {
+    let mut seen: HashMap<usize, Vec<Vec<f64>>> = HashMap::new();
+    for &(t, c) in &patch.corners {
+        let list = seen.entry(result.faces[t][c]).or_default();
+        if let Some(row) = corner_value(t, c) {
+            if !list.contains(&row) {
+                list.push(row);
+            }
+        }
+    }
+    let seam = seen.values().any(|l| l.len() != 1);
+    let width = seen.values().flatten().next().map_or(0, Vec::len);
+    let fixed: HashMap<usize, Vec<f64>> = seen
+        .into_iter()
+        .filter_map(|(w, mut l)| (!l.is_empty()).then(|| (w, l.swap_remove(0))))
+        .filter(|(_, row)| row.len() == width)
+        .collect();
+    let values = if !seam && interpolate {
+        harmonic_extension(result, &patch.faces, fixed)
+    } else {
+        reached_copies(result, &patch.faces, fixed)
+    };
+    (values, seam)
+}
+
+/// Each patch vertex without a value copies the value of the vertex it is reached from
+/// (breadth first over `faces`); unreached vertices get nothing.
+fn reached_copies(
+    result: &TriMesh,
+    faces: &[usize],
+    fixed: HashMap<usize, Vec<f64>>,
+) -> HashMap<usize, Vec<f64>> {
+    let mut out = fixed;
+    loop {
+        let mut grew = false;
+        for &i in faces {
+            let f = result.faces[i];
+            let Some(known) = f.iter().find_map(|v| out.get(v).cloned()) else {
+                continue;
+            };
+            for v in f {
+                if let std::collections::hash_map::Entry::Vacant(slot) = out.entry(v) {
+                    slot.insert(known.clone());
+                    grew = true;
+                }
+            }
+        }
+        if !grew {
+            return out;
+        }
+    }
+}
+
+/// Per vertex added by hole filling, its values extended from the loop of its patch
+/// (`corner_value(t, c)`: the value at an input corner); a warning naming `what` for each
+/// hole that crosses a seam (whose vertices then copy a loop vertex's values).
+pub(crate) fn loop_rows(
+    update: &Update,
+    corner_value: &dyn Fn(usize, usize) -> Option<Vec<f64>>,
+    what: &str,
+    warnings: &mut Vec<String>,
+) -> Vec<Option<Vec<f64>>> {
+    let welded = update.weld.num_welded();
+    let mut rows = vec![None; update.new_positions.len()];
+    for (k, patch) in fill_patches(update.result, update.file_faces.len())
+        .iter()
+        .enumerate()
+    {
+        let (values, seam) = extend_from_loop(update.result, patch, corner_value, true);
+        if seam {
+            warnings.push(format!(
+                "{}: filled hole {k} crosses a seam of the {what} (a loop vertex has several \
+                 values): its new vertices copy the values of the loop vertex they are \
+                 reached from",
+                update.output.display()
+            ));
+        }
+        for (w, row) in values {
+            if w >= welded {
+                rows[w - welded] = Some(row);
+            }
+        }
+    }
+    rows
 }

@@ -30,7 +30,7 @@
 //! (ids) are copied, never interpolated.
 
 use super::document::{recompute_normals, Update};
-use super::fill_attributes::{fill_patches, harmonic_extension, majority, FillPatch};
+use super::fill_attributes::{extend_from_loop, fill_patches, majority, FillPatch};
 use super::gltf::{
     glb_extent, load_buffers, mesh_instances, one_line, parse, percent_decode, primitive_triangles,
     read_accessor,
@@ -737,15 +737,18 @@ impl GltfDocument {
                     continue;
                 }
                 let dims = values[&attribute.accessor].dims;
-                let (fixed, one_chart) = self.loop_values(update, patch, s, dims, values);
-                let rows = if one_chart && self.interpolates(attribute.accessor) {
-                    harmonic_extension(update.result, &patch.faces, fixed)
-                } else {
-                    if !one_chart {
-                        seams.push(s.to_string());
-                    }
-                    reached_copies(update.result, &patch.faces, fixed)
+                let corner_value = |t: usize, c: usize| {
+                    let prim = &self.primitives[self.primitive_of(t)];
+                    let v = values.get(&prim.accessor(s)?).filter(|v| v.dims == dims)?;
+                    let e = update.file_faces[t][c] - self.pools[prim.pool].first;
+                    Some(v.data[e * dims..(e + 1) * dims].to_vec())
                 };
+                let interpolate = self.interpolates(attribute.accessor);
+                let (rows, seam) =
+                    extend_from_loop(update.result, patch, &corner_value, interpolate);
+                if seam {
+                    seams.push(s.to_string());
+                }
                 out.extend(rows.into_iter().map(|(w, r)| ((s.to_string(), w), r)));
             }
             if !seams.is_empty() {
@@ -759,42 +762,6 @@ impl GltfDocument {
             }
         }
         out
-    }
-
-    /// The loop's values of `semantic` (each loop vertex's first), and whether every loop
-    /// vertex has exactly one (the loop lies in one chart).
-    fn loop_values(
-        &self,
-        update: &Update,
-        patch: &FillPatch,
-        semantic: &str,
-        dims: usize,
-        values: &BTreeMap<usize, Values>,
-    ) -> (HashMap<usize, Vec<f64>>, bool) {
-        let mut seen: HashMap<usize, Vec<Vec<f64>>> = HashMap::new();
-        for &(t, c) in &patch.corners {
-            let w = update.result.faces[t][c];
-            let prim = &self.primitives[self.primitive_of(t)];
-            let list = seen.entry(w).or_default();
-            let Some(v) = prim
-                .accessor(semantic)
-                .and_then(|a| values.get(&a))
-                .filter(|v| v.dims == dims)
-            else {
-                continue;
-            };
-            let e = update.file_faces[t][c] - self.pools[prim.pool].first;
-            let row = v.data[e * dims..(e + 1) * dims].to_vec();
-            if !list.contains(&row) {
-                list.push(row);
-            }
-        }
-        let one_chart = seen.values().all(|l| l.len() == 1);
-        let fixed = seen
-            .into_iter()
-            .filter_map(|(w, mut l)| (!l.is_empty()).then(|| (w, l.swap_remove(0))))
-            .collect();
-        (fixed, one_chart)
     }
 
     /// `NORMAL` after the move: the document rule for the input's vertices, the
@@ -945,34 +912,6 @@ fn dirty_vertices(update: &Update) -> Vec<bool> {
         }
     }
     dirty
-}
-
-/// Across a seam: each patch vertex copies the value of the fixed vertex it is reached
-/// from (breadth first over the patch's faces); unreached vertices get nothing.
-fn reached_copies(
-    result: &TriMesh,
-    faces: &[usize],
-    fixed: HashMap<usize, Vec<f64>>,
-) -> HashMap<usize, Vec<f64>> {
-    let mut out = fixed;
-    loop {
-        let mut grew = false;
-        for &i in faces {
-            let f = result.faces[i];
-            let Some(known) = f.iter().find_map(|v| out.get(v).cloned()) else {
-                continue;
-            };
-            for v in f {
-                if let std::collections::hash_map::Entry::Vacant(slot) = out.entry(v) {
-                    slot.insert(known.clone());
-                    grew = true;
-                }
-            }
-        }
-        if !grew {
-            return out;
-        }
-    }
 }
 
 /// The JSON and binary chunk of the GLB being written.

@@ -1,10 +1,13 @@
 //! The OFF document: the file's text, written back byte for byte except the coordinates of
 //! moved vertices (the rest of a vertex line — colours, normals, texture coordinates — and
 //! every face line, face colours included, are kept) and, after hole filling, the counts in
-//! the header and the vertices and faces appended to their sections (a new vertex copies the
-//! extra values of the nearest input vertex).
+//! the header and the vertices and faces appended to their sections: a new vertex's extra
+//! values (colours) are extended harmonically from its hole's loop (copied from a loop
+//! vertex, with a warning, across a seam), and a new face takes the colour of the loop's
+//! majority face.
 
 use super::document::{hash_bits, polygon_corner, Update};
+use super::fill_attributes::{fill_patches, loop_rows, majority};
 use std::io::Write;
 
 /// Byte spans of what an OFF write changes.
@@ -78,17 +81,7 @@ impl OffDocument {
     fn face_edits(&self, update: &Update) -> Vec<(usize, usize, Vec<u8>)> {
         let mut by_line: std::collections::BTreeMap<usize, Vec<(usize, usize)>> =
             Default::default();
-        let mut first_triangle = Vec::with_capacity(self.faces.len());
-        let mut t = 0;
-        for &(start, end) in &self.faces {
-            first_triangle.push(t);
-            let n: usize = String::from_utf8_lossy(&self.text[start..end])
-                .split_ascii_whitespace()
-                .next()
-                .and_then(|n| n.parse().ok())
-                .unwrap_or(3);
-            t += n - 2;
-        }
+        let first_triangle = self.first_triangles();
         for &(t, c, v) in &update.corner_changes {
             let (line, corner) = polygon_corner(&first_triangle, t, c);
             by_line.entry(line).or_default().push((corner, v));
@@ -108,15 +101,108 @@ impl OffDocument {
             .collect()
     }
 
-    /// Write the text with `update` applied (`_warnings`: nothing is dropped).
+    /// The numbers after a vertex's coordinates (`None` if one is not a number).
+    fn extra_values(&self, v: usize) -> Option<Vec<f64>> {
+        String::from_utf8_lossy(self.extra(v))
+            .split_ascii_whitespace()
+            .map(|t| t.parse().ok())
+            .collect()
+    }
+
+    /// The extra text of each vertex added by hole filling: its values extended from the
+    /// loop (harmonic inside one chart, copied across a seam with a warning), written as
+    /// integers where its source vertex has integers (colours 0–255); the source vertex's
+    /// text when the values are not all numbers.
+    fn added_extras(&self, update: &Update, warnings: &mut Vec<String>) -> Vec<Vec<u8>> {
+        let corner_value = |t: usize, c: usize| self.extra_values(update.file_faces[t][c]);
+        let rows = if (0..self.coordinates.len()).any(|v| !self.extra(v).trim_ascii().is_empty()) {
+            loop_rows(update, &corner_value, "vertex colours", warnings)
+        } else {
+            vec![None; update.new_positions.len()]
+        };
+        rows.into_iter()
+            .enumerate()
+            .map(|(k, row)| {
+                let source = self.extra(update.sources[k]);
+                let text = String::from_utf8_lossy(source);
+                let template: Vec<&str> = text.split_ascii_whitespace().collect();
+                match row.filter(|r| r.len() == template.len() && !r.is_empty()) {
+                    Some(r) => {
+                        let tokens: Vec<String> = r
+                            .iter()
+                            .zip(&template)
+                            .map(|(x, t)| match t.parse::<i64>() {
+                                Ok(_) => format!("{}", x.round() as i64),
+                                Err(_) => format!("{x:?}"),
+                            })
+                            .collect();
+                        format!(" {}", tokens.join(" ")).into_bytes()
+                    }
+                    None => source.to_vec(),
+                }
+            })
+            .collect()
+    }
+
+    /// The text after the indices of each face added by hole filling (face colours): that
+    /// of the loop's majority face line (ties: the first in the file).
+    fn added_face_extras(&self, update: &Update) -> Vec<Vec<u8>> {
+        let old = update.file_faces.len();
+        let mut out = vec![Vec::new(); update.new_faces.len()];
+        let extra_of = |line: usize| -> String {
+            let (start, end) = self.faces[line];
+            let text = String::from_utf8_lossy(&self.text[start..end]);
+            let tokens: Vec<&str> = text.split_ascii_whitespace().collect();
+            let n: usize = tokens.first().and_then(|n| n.parse().ok()).unwrap_or(3);
+            tokens.get(n + 1..).map_or(String::new(), |t| t.join(" "))
+        };
+        if (0..self.faces.len()).all(|l| extra_of(l).is_empty()) {
+            return out;
+        }
+        let first_triangle = self.first_triangles();
+        let mut first_with: std::collections::HashMap<String, usize> = Default::default();
+        for patch in fill_patches(update.result, old) {
+            let chosen = majority(patch.corners.iter().map(|&(t, c)| {
+                let line = polygon_corner(&first_triangle, t, c).0;
+                *first_with.entry(extra_of(line)).or_insert(line)
+            }));
+            if let Some(line) = chosen {
+                let extra = extra_of(line);
+                for &i in &patch.faces {
+                    if !extra.is_empty() {
+                        out[i - old] = format!(" {extra}").into_bytes();
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The first triangle of each polygon line (fan triangulation).
+    fn first_triangles(&self) -> Vec<usize> {
+        let mut first_triangle = Vec::with_capacity(self.faces.len());
+        let mut t = 0;
+        for &(start, end) in &self.faces {
+            first_triangle.push(t);
+            let n: usize = String::from_utf8_lossy(&self.text[start..end])
+                .split_ascii_whitespace()
+                .next()
+                .and_then(|n| n.parse().ok())
+                .unwrap_or(3);
+            t += n - 2;
+        }
+        first_triangle
+    }
+
+    /// Write the text with `update` applied; `warnings` get the holes whose loop crosses a
+    /// colour seam.
     pub(crate) fn write(
         &self,
         w: &mut dyn Write,
         update: &Update,
-        _warnings: &mut Vec<String>,
+        warnings: &mut Vec<String>,
     ) -> std::io::Result<()> {
         let added = !update.new_positions.is_empty() || !update.new_faces.is_empty();
-        let nearest = &update.sources;
         // Edits in file order: (start, end, replacement).
         let mut edits: Vec<(usize, usize, Vec<u8>)> = self.face_edits(update);
         if added {
@@ -145,15 +231,18 @@ impl OffDocument {
         if added {
             let at = self.coordinates.last().map_or(0, |c| c.2);
             let mut text = Vec::new();
-            for (k, p) in update.new_positions.iter().enumerate() {
+            let extras = self.added_extras(update, warnings);
+            for (p, extra) in update.new_positions.iter().zip(&extras) {
                 text.push(b'\n');
                 text.extend_from_slice(self.coordinates_text(p).as_bytes());
-                text.extend_from_slice(self.extra(nearest[k]));
+                text.extend_from_slice(extra);
             }
             edits.push((at, at, text));
             let mut text = Vec::new();
-            for f in &update.new_faces {
+            let face_extras = self.added_face_extras(update);
+            for (f, extra) in update.new_faces.iter().zip(&face_extras) {
                 text.extend_from_slice(format!("\n3 {} {} {}", f[0], f[1], f[2]).as_bytes());
+                text.extend_from_slice(extra);
             }
             let at = self.faces.last().map_or(at, |f| f.1);
             edits.push((at, at, text));

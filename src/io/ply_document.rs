@@ -2,10 +2,14 @@
 //! with its type, in order) and every value of every element, written back in the input's
 //! encoding (ASCII, binary little or big endian). Only `x y z` of the vertices change, and
 //! `nx ny nz` around moved vertices (recomputed); vertices and faces added by hole filling
-//! are appended (their other properties copied from the nearest input vertex, 0 for faces;
-//! a `tristrips` element gets one more strip, `-1`-separated triangles).
+//! are appended: a new vertex's float and colour properties are extended harmonically from
+//! its hole's loop (copied from the loop vertex it is reached from, with a warning, across
+//! a seam), its other properties copied from a loop vertex; a new face takes the other
+//! properties of the loop's majority face; a `tristrips` element gets one more strip,
+//! `-1`-separated triangles.
 
 use super::document::{hash_bits, polygon_corner, recompute_normals, Update};
+use super::fill_attributes::{fill_patches, loop_rows, majority};
 use super::ply::{
     parse_header, Ascii, Binary, Element, Encoding, Kind, Scalar, ValueError, Values,
 };
@@ -257,7 +261,7 @@ impl PlyDocument {
                 writeln!(out, "{line}")?;
             }
         }
-        let rows = Rows::new(self, update, vertex, faces, strips);
+        let rows = Rows::new(self, update, vertex, faces, strips, warnings);
         for e in 0..self.elements.len() {
             for i in 0..self.elements[e].count as usize + added(e) {
                 for (j, p) in self.elements[e].properties.iter().enumerate() {
@@ -286,6 +290,112 @@ impl PlyDocument {
     }
 }
 
+impl PlyDocument {
+    /// The vertex properties new vertices take from their loop (scalars besides `x y z`
+    /// and `nx ny nz`: floats, and colours stored as integers) and, per added vertex, their
+    /// values: harmonic inside one chart, copied across a seam (with a warning), rounded for
+    /// integer types.
+    fn loop_rows(
+        &self,
+        update: &Update,
+        vertex: Option<usize>,
+        warnings: &mut Vec<String>,
+    ) -> (Vec<usize>, Vec<Option<Vec<f64>>>) {
+        let added = update.new_positions.len();
+        let Some(e) = vertex.filter(|_| added > 0) else {
+            return (Vec::new(), Vec::new());
+        };
+        let skip = ["x", "y", "z", "nx", "ny", "nz"];
+        let properties: Vec<usize> = (self.elements[e].properties.iter().enumerate())
+            .filter(|(_, p)| match p.kind {
+                Kind::Scalar(t) => {
+                    !skip.contains(&p.name.as_str())
+                        && (!is_integer(t) || COLOUR_NAMES.contains(&p.name.as_str()))
+                }
+                Kind::List { .. } => false,
+            })
+            .map(|(j, _)| j)
+            .collect();
+        if properties.is_empty() {
+            return (properties, Vec::new());
+        }
+        let corner_value = |t: usize, c: usize| {
+            let v = update.file_faces[t][c];
+            Some(
+                properties
+                    .iter()
+                    .map(|&j| self.columns[e][j].values(v)[0])
+                    .collect(),
+            )
+        };
+        let rows = loop_rows(update, &corner_value, "vertex properties", warnings);
+        let rows = rows
+            .into_iter()
+            .map(|row| {
+                row.map(|mut r| {
+                    for (x, &j) in r.iter_mut().zip(&properties) {
+                        if matches!(self.elements[e].properties[j].kind, Kind::Scalar(t) if is_integer(t))
+                        {
+                            *x = x.round();
+                        }
+                    }
+                    r
+                })
+            })
+            .collect();
+        (properties, rows)
+    }
+
+    /// Per new face, the entry of face element `e` whose other properties it takes: the
+    /// majority of the loop's faces (by their values; ties: the first in the file).
+    fn face_sources(&self, update: &Update, e: usize) -> Vec<Option<usize>> {
+        let element = &self.elements[e];
+        let others: Vec<usize> = (element.properties.iter().enumerate())
+            .filter(|(_, p)| !matches!(p.name.as_str(), "vertex_indices" | "vertex_index"))
+            .map(|(j, _)| j)
+            .collect();
+        let Some(indices) = (element.properties.iter())
+            .position(|p| matches!(p.name.as_str(), "vertex_indices" | "vertex_index"))
+        else {
+            return Vec::new();
+        };
+        if others.is_empty() || update.new_faces.is_empty() {
+            return Vec::new();
+        }
+        let Column::List { offsets, .. } = &self.columns[e][indices] else {
+            return Vec::new();
+        };
+        let mut first_triangle = Vec::with_capacity(offsets.len());
+        let mut t = 0;
+        for w in offsets.windows(2) {
+            first_triangle.push(t);
+            t += (w[1] - w[0]).saturating_sub(2);
+        }
+        let mut first_with: std::collections::HashMap<Vec<u64>, usize> = Default::default();
+        let mut representative = |entry: usize| {
+            let key: Vec<u64> = others
+                .iter()
+                .flat_map(|&j| self.columns[e][j].values(entry).iter().map(|x| x.to_bits()))
+                .collect();
+            *first_with.entry(key).or_insert(entry)
+        };
+        let old = update.file_faces.len();
+        let mut out = vec![None; update.new_faces.len()];
+        for patch in fill_patches(update.result, old) {
+            let chosen = majority(
+                patch
+                    .corners
+                    .iter()
+                    .map(|&(t, c)| representative(polygon_corner(&first_triangle, t, c).0)),
+            );
+            for &i in &patch.faces {
+                out[i - old] = chosen;
+            }
+        }
+        out
+    }
+}
+
 /// The values written for each entry: the document's, with positions, normals and added
 /// entries from the update.
 struct Rows<'a> {
@@ -302,6 +412,28 @@ struct Rows<'a> {
     strip: Vec<f64>,
     /// Polygon entries whose corners now use an added vertex: entry → (item, vertex).
     face_changes: std::collections::HashMap<usize, Vec<(usize, usize)>>,
+    /// Vertex properties whose values new vertices get from their loop, and those values
+    /// (per added vertex, in that order; `None`: copied from the source vertex).
+    loop_properties: Vec<usize>,
+    loop_rows: Vec<Option<Vec<f64>>>,
+    /// Per new face: the face entry whose other properties it takes (the loop's majority).
+    face_source: Vec<Option<usize>>,
+}
+
+/// Colour-like vertex properties: interpolated though stored as integers.
+const COLOUR_NAMES: [&str; 8] = [
+    "red",
+    "green",
+    "blue",
+    "alpha",
+    "diffuse_red",
+    "diffuse_green",
+    "diffuse_blue",
+    "diffuse_alpha",
+];
+
+fn is_integer(t: Scalar) -> bool {
+    !matches!(t, Scalar::F32 | Scalar::F64)
 }
 
 /// Where the corners of the document's triangles are in a polygon `face` column: entry →
@@ -335,6 +467,7 @@ impl<'a> Rows<'a> {
         vertex: Option<usize>,
         faces: Option<usize>,
         strips: bool,
+        warnings: &mut Vec<String>,
     ) -> Rows<'a> {
         let names =
             |list: [&str; 3]| vertex.map_or([None; 3], |e| list.map(|n| doc.property(e, n)));
@@ -378,7 +511,15 @@ impl<'a> Rows<'a> {
                 .unwrap_or_default(),
             _ => Default::default(),
         };
+        let (loop_properties, loop_rows) = doc.loop_rows(update, vertex, warnings);
+        let face_source = match (faces, strips) {
+            (Some(e), false) => doc.face_sources(update, e),
+            _ => Vec::new(),
+        };
         Rows {
+            loop_properties,
+            loop_rows,
+            face_source,
             face_changes,
             doc,
             update,
@@ -417,6 +558,12 @@ impl<'a> Rows<'a> {
                     return Cow::Owned(vec![n[k]]);
                 }
             }
+            if i >= file {
+                let k = self.loop_properties.iter().position(|&p| p == j);
+                if let (Some(k), Some(Some(row))) = (k, self.loop_rows.get(i - file)) {
+                    return Cow::Owned(vec![row[k]]);
+                }
+            }
             let source = if i < file {
                 i
             } else {
@@ -446,7 +593,10 @@ impl<'a> Rows<'a> {
                 Cow::Owned(self.update.new_faces[i - count].map(|v| v as f64).to_vec())
             }
             (false, _) => match self.doc.elements[e].properties[j].kind {
-                Kind::Scalar(_) => Cow::Owned(vec![0.0]),
+                Kind::Scalar(_) => match self.face_source.get(i - count) {
+                    Some(&Some(entry)) => Cow::Borrowed(self.doc.columns[e][j].values(entry)),
+                    _ => Cow::Owned(vec![0.0]),
+                },
                 Kind::List { .. } => Cow::Owned(Vec::new()),
             },
         }
