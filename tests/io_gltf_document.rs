@@ -188,12 +188,12 @@ fn png() -> Vec<u8> {
 const SEGMENTS: usize = 24;
 const RINGS: usize = 12;
 
-/// A noisy UV sphere with a split seam (column `SEGMENTS` is a copy of column 0 with
-/// u = 1): positions, UVs, triangles. `hole`: the six faces around ring 6, segment 5 are
-/// left out.
 type Sphere = (Vec<[f64; 3]>, Vec<[f64; 2]>, Vec<[usize; 3]>);
 
-fn sphere(hole: bool) -> Sphere {
+/// A noisy UV sphere with a split seam (column `SEGMENTS` is a copy of column 0 with
+/// u = 1): positions, UVs, triangles. `hole: Some(s)`: the six faces around ring 6,
+/// segment `s` are left out (for `s = 0` those of both seam copies).
+fn sphere(hole: Option<usize>) -> Sphere {
     let mut positions = Vec::new();
     let mut uvs = Vec::new();
     let id = |r: usize, s: usize| -> usize {
@@ -226,13 +226,17 @@ fn sphere(hole: bool) -> Sphere {
     }
     positions.push(point(RINGS, 0));
     uvs.push([0.5, 1.0]);
-    let centre = id(6, 5);
+    let centres = match hole {
+        Some(0) => vec![id(6, 0), id(6, SEGMENTS)],
+        Some(s) => vec![id(6, s)],
+        None => Vec::new(),
+    };
     let mut faces = Vec::new();
     for r in 0..RINGS {
         for s in 0..SEGMENTS {
             let (a, b, c, d) = (id(r, s), id(r + 1, s), id(r + 1, s + 1), id(r, s + 1));
             let mut add = |f: [usize; 3]| {
-                if !(hole && f.contains(&centre)) {
+                if !f.iter().any(|v| centres.contains(v)) {
                     faces.push(f);
                 }
             };
@@ -269,7 +273,7 @@ fn sphere_frames(positions: &[[f64; 3]]) -> (Vec<f64>, Vec<f64>) {
 /// material with an embedded PNG; its faces in two primitives with two materials) instanced
 /// by two nodes, a flat-shaded box with a child holding a morph-targeted quad, and a camera
 /// node; extras and an extension. `external`: buffer and image as files beside a `.gltf`.
-fn scene(hole: bool) -> Builder {
+fn scene(hole: Option<usize>) -> Builder {
     let mut b = Builder {
         json: json!({
             "asset": {"version": "2.0", "generator": "fair test"},
@@ -370,6 +374,38 @@ fn scene(hole: bool) -> Builder {
                   {"attributes": {"POSITION": qp}, "indices": qi,
                    "targets": [{"POSITION": qd}]}]}),
     );
+    // A skinned tetrahedron: one joint, every vertex fully bound to it.
+    let tet = [0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.3];
+    let tp = b.floats(&tet, 3, true);
+    let ti = b.indices(&[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]);
+    let joints_view = b.view(&[0u8; 16], Some(34962));
+    let tj = b.push(
+        "accessors",
+        json!({"bufferView": joints_view, "componentType": 5121, "count": 4, "type": "VEC4"}),
+    );
+    let tw = b.floats(&[1.0, 0.0, 0.0, 0.0].repeat(4), 4, false);
+    let identity = [
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+    ];
+    let inverse_bind_view = b.view(
+        &identity
+            .iter()
+            .flat_map(|&x: &f64| (x as f32).to_le_bytes())
+            .collect::<Vec<u8>>(),
+        None,
+    );
+    let ib = b.push(
+        "accessors",
+        json!({"bufferView": inverse_bind_view, "componentType": 5126, "count": 1,
+               "type": "MAT4"}),
+    );
+    b.push(
+        "meshes",
+        json!({"name": "arm", "primitives": [{"attributes": {"POSITION": tp, "JOINTS_0": tj,
+                                                              "WEIGHTS_0": tw},
+                                              "indices": ti}]}),
+    );
+    b.push("skins", json!({"joints": [6], "inverseBindMatrices": ib}));
     b.push(
         "cameras",
         json!({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.01,
@@ -382,10 +418,15 @@ fn scene(hole: bool) -> Builder {
         json!({"name": "box", "mesh": 1, "translation": [0.0, -3.0, 0.0], "children": [3]}),
         json!({"name": "wave", "mesh": 2, "translation": [0.0, 1.0, 0.0]}),
         json!({"name": "eye", "camera": 0, "translation": [0.0, 0.0, 10.0]}),
+        json!({"name": "arm", "mesh": 3, "skin": 0}),
+        json!({"name": "bone", "translation": [0.0, 0.0, 1.0]}),
     ] {
         b.push("nodes", node);
     }
-    b.push("scenes", json!({"name": "main", "nodes": [0, 1, 2, 4]}));
+    b.push(
+        "scenes",
+        json!({"name": "main", "nodes": [0, 1, 2, 4, 5, 6]}),
+    );
     b
 }
 
@@ -489,14 +530,16 @@ fn norm(v: &[f64]) -> f64 {
 fn glb_scene_survives_fairing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("scene.glb"), scene(false).glb()).unwrap();
+    std::fs::write(d.join("scene.glb"), scene(None).glb()).unwrap();
     assert_valid(&d.join("scene.glb"));
     let out = fair(d, &["scene.glb", "-o", "out.glb"]);
     let warnings = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        warnings.contains("mesh 2 'wave' is morph-targeted: kept as it is, not faired"),
-        "{warnings}"
-    );
+    for kept in [
+        "mesh 2 'wave' is morph-targeted: kept as it is, not faired",
+        "mesh 3 'arm' is skinned: kept as it is, not faired",
+    ] {
+        assert!(warnings.contains(kept), "{kept} missing in: {warnings}");
+    }
     assert!(!warnings.contains("not kept"), "{warnings}");
     assert_valid(&d.join("out.glb"));
     let (before, bin_before) = read_glb(&d.join("scene.glb"));
@@ -514,6 +557,7 @@ fn glb_scene_survives_fairing() {
         "images",
         "samplers",
         "cameras",
+        "skins",
     ] {
         assert_eq!(before[key], after[key], "{key} changed");
     }
@@ -571,9 +615,14 @@ fn glb_scene_survives_fairing() {
     // Faired once, in its own frame: the same meshes under one untransformed node each
     // fair to bitwise the same positions (the node transforms and the instancing play no
     // part).
-    let mut plain = scene(false);
-    plain.json["nodes"] = json!([{"mesh": 0}, {"mesh": 1}, {"mesh": 2}]);
-    plain.json["scenes"] = json!([{"nodes": [0, 1, 2]}]);
+    let mut plain = scene(None);
+    for node in plain.json["nodes"].as_array_mut().unwrap() {
+        let node = node.as_object_mut().unwrap();
+        for key in ["translation", "rotation", "scale", "children"] {
+            node.remove(key);
+        }
+    }
+    plain.json["scenes"] = json!([{"nodes": [0, 1, 2, 3, 4, 5, 6]}]);
     std::fs::write(d.join("plain.glb"), plain.glb()).unwrap();
     fair(d, &["plain.glb", "-o", "plain_out.glb"]);
     let (pj, pb) = read_glb(&d.join("plain_out.glb"));
@@ -627,10 +676,12 @@ fn glb_scene_survives_fairing() {
             assert!(dot < 0.9, "box corner copies {u} and {v} share a normal");
         }
     }
-    // The morph-targeted quad is untouched.
-    let q = attribute(&after, 2, 0, "POSITION");
-    assert_eq!(floats(&after, &bin, q), floats(&before, &bin_before, q));
-    assert_eq!(after["accessors"][q], before["accessors"][q]);
+    // The morph-targeted quad and the skinned tetrahedron are untouched.
+    for mesh in [2, 3] {
+        let q = attribute(&after, mesh, 0, "POSITION");
+        assert_eq!(floats(&after, &bin, q), floats(&before, &bin_before, q));
+        assert_eq!(after["accessors"][q], before["accessors"][q]);
+    }
 }
 
 /// `--fill-holes` on the sphere: the hole's new faces go into its primitive (the majority
@@ -640,7 +691,7 @@ fn glb_scene_survives_fairing() {
 fn glb_hole_filling_goes_into_the_loop_primitive() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("holed.glb"), scene(true).glb()).unwrap();
+    std::fs::write(d.join("holed.glb"), scene(Some(5)).glb()).unwrap();
     assert_valid(&d.join("holed.glb"));
     fair(d, &["holed.glb", "-o", "filled.glb", "--fill-holes"]);
     assert_valid(&d.join("filled.glb"));
@@ -702,7 +753,7 @@ fn glb_hole_filling_goes_into_the_loop_primitive() {
 fn gltf_with_external_files_is_written_embedded() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let mut b = scene(false);
+    let mut b = scene(None);
     std::fs::write(d.join("skin.png"), png()).unwrap();
     b.json["images"][0] = json!({"uri": "skin.png", "name": "skin"});
     let mut json = b.json.clone();
@@ -739,14 +790,16 @@ fn gltf_with_external_files_is_written_embedded() {
 fn gltf_to_obj_flattens_and_warns() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    std::fs::write(d.join("scene.glb"), scene(false).glb()).unwrap();
+    std::fs::write(d.join("scene.glb"), scene(None).glb()).unwrap();
     let out = fair(d, &["scene.glb", "-o", "flat.obj"]);
     let e = String::from_utf8_lossy(&out.stderr);
     for what in [
         "material(s)",
         "camera(s)",
         "node(s)",
-        "vertex attributes NORMAL",
+        "NORMAL",
+        "TEXCOORD_0",
+        "skin(s)",
     ] {
         assert!(e.contains(what), "{what} missing in: {e}");
     }
@@ -760,6 +813,25 @@ fn gltf_to_obj_flattens_and_warns() {
     // Sphere A: translated by 3 and scaled by 2 (radius about 1 after fairing).
     assert!(hi > 4.0 && hi < 5.2, "max x {hi}");
     let faces = text.lines().filter(|l| l.starts_with("f ")).count();
-    let (_, _, sphere_faces) = sphere(false);
-    assert_eq!(faces, 2 * sphere_faces.len() + 12);
+    let (_, _, sphere_faces) = sphere(None);
+    // Two sphere instances and the box; the morph-targeted and skinned meshes are kept
+    // unfaired at their own positions.
+    assert_eq!(faces, 2 * sphere_faces.len() + 12 + 2 + 4);
+}
+
+/// A hole whose loop crosses the UV seam: filled and closed, the validator still reports
+/// no error, and the command warns that the new vertices copy the loop's UVs.
+#[test]
+fn glb_hole_across_the_seam_warns() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("seam.glb"), scene(Some(0)).glb()).unwrap();
+    let out = fair(d, &["seam.glb", "-o", "filled.glb", "--fill-holes"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("crosses a seam of TEXCOORD_0"), "{e}");
+    assert!(!e.contains("seam of NORMAL"), "{e}");
+    assert_valid(&d.join("filled.glb"));
+    let info = fair(d, &["info", "filled.glb", "--json"]);
+    let info: Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["boundary_loops"], 0, "{info}");
 }

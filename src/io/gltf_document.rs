@@ -93,6 +93,9 @@ pub(crate) struct GltfDocument {
     pools: Vec<Pool>,
     primitives: Vec<Primitive>,
     instances: Vec<(usize, Matrix4<f64>)>,
+    /// The triangles of each mesh that is not faired, at its own positions (mesh index →
+    /// mesh), for conversions.
+    statics: BTreeMap<usize, TriMesh>,
     /// The scene flattened as before (node transforms applied), for readers of the scene.
     pub scene: TriMesh,
     /// Warnings for every write: what is kept but not faired.
@@ -245,6 +248,12 @@ pub(crate) fn read_document(
                 .extend(triangles.into_iter().map(|t| t.map(|v| v + first)));
         }
     }
+    let mut statics = BTreeMap::new();
+    for &m in frozen.keys() {
+        if let Some(mesh) = doc.meshes().nth(m) {
+            statics.insert(m, static_mesh(&mesh, &cows, source)?);
+        }
+    }
     if primitives.is_empty() {
         return Err(Error::BadInput(format!(
             "{source}: no mesh can be faired: every triangle mesh is skinned, morph-targeted \
@@ -271,6 +280,7 @@ pub(crate) fn read_document(
         pools,
         primitives,
         instances,
+        statics,
         scene,
         notes,
         lost,
@@ -278,6 +288,37 @@ pub(crate) fn read_document(
         groups,
     };
     Ok((mesh, document))
+}
+
+/// The triangle primitives of a mesh that is not faired, at their own positions
+/// (primitives sharing a `POSITION` accessor share vertices; Draco-compressed ones, whose
+/// accessors hold no data, are left out).
+fn static_mesh(mesh: &gltf::Mesh, buffers: &[Cow<[u8]>], source: &str) -> Result<TriMesh> {
+    let mut out = TriMesh::default();
+    let mut first_of: HashMap<usize, (usize, usize)> = HashMap::new();
+    for p in mesh.primitives().filter(|p| is_triangles(p.mode())) {
+        let Some(accessor) = p.get(&gltf::Semantic::Positions) else {
+            continue;
+        };
+        if accessor.view().is_none() {
+            continue;
+        }
+        let (first, count) = match first_of.get(&accessor.index()) {
+            Some(&known) => known,
+            None => {
+                let values = read_accessor(&accessor, buffers, source, 3)?;
+                let known = (out.positions.len(), values.len() / 3);
+                out.positions
+                    .extend(values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+                first_of.insert(accessor.index(), known);
+                known
+            }
+        };
+        let triangles = primitive_triangles(&p, mesh.index(), buffers, source, count)?;
+        out.faces
+            .extend(triangles.into_iter().map(|t| t.map(|v| v + first)));
+    }
+    Ok(out)
 }
 
 /// The weld group of each file vertex: pools used by primitives of one mesh form a group.
@@ -1177,8 +1218,8 @@ fn push(json: &mut Value, key: &str, value: Value) -> usize {
 
 impl GltfDocument {
     /// The scene of `result` (this document's mesh after fairing or filling) flattened:
-    /// every instance of every faired mesh with its node transform, as the flattened reader
-    /// reads the file. Meshes not faired are not in it.
+    /// every instance of every mesh with its node transform, as the flattened reader reads
+    /// the file; meshes not faired at their own positions.
     pub(crate) fn flatten(&self, result: &TriMesh, old_faces: usize) -> TriMesh {
         let patches = fill_patches(result, old_faces);
         let patch_primitive = self.patch_primitives(&patches);
@@ -1197,17 +1238,31 @@ impl GltfDocument {
         }
         let mut out = TriMesh::default();
         for (mesh, matrix) in &self.instances {
+            let flip = matrix.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
+            let transform = |p: &Vec3| {
+                let q = matrix.transform_point(&nalgebra::Point3::new(p.x, p.y, p.z));
+                Vec3::new(q.x, q.y, q.z)
+            };
+            if let Some(part) = self.statics.get(mesh) {
+                let first = out.positions.len();
+                out.positions.extend(part.positions.iter().map(transform));
+                out.faces.extend(part.faces.iter().map(|f| {
+                    let f = f.map(|v| v + first);
+                    if flip {
+                        [f[0], f[2], f[1]]
+                    } else {
+                        f
+                    }
+                }));
+            }
             let Some(faces) = faces_of_mesh.get(mesh) else {
                 continue;
             };
-            let flip = matrix.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
             let mut index: HashMap<usize, usize> = HashMap::new();
             for &i in faces {
                 let f = result.faces[i].map(|w| {
                     *index.entry(w).or_insert_with(|| {
-                        let p = result.positions[w];
-                        let q = matrix.transform_point(&nalgebra::Point3::new(p.x, p.y, p.z));
-                        out.positions.push(Vec3::new(q.x, q.y, q.z));
+                        out.positions.push(transform(&result.positions[w]));
                         out.positions.len() - 1
                     })
                 });
