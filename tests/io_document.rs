@@ -6,19 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn fair(dir: &Path, args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_fair"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run fair");
-    assert!(
-        out.status.success(),
-        "fair {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+#[path = "support/run_in.rs"]
+mod run_in;
+use run_in::fair;
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()

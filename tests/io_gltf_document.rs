@@ -8,21 +8,11 @@
 
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn fair(dir: &Path, args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_fair"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run fair");
-    assert!(
-        out.status.success(),
-        "fair {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+#[path = "support/run_in.rs"]
+mod run_in;
+use run_in::fair;
 
 /// The folder holding the `gltf-validator` package, if installed.
 fn validator_package() -> Option<PathBuf> {
