@@ -825,3 +825,64 @@ fn glb_hole_across_the_seam_warns() {
     let info: Value = serde_json::from_slice(&info.stdout).unwrap();
     assert_eq!(info["boundary_loops"], 0, "{info}");
 }
+
+/// A box whose six sides are six primitives, each with its own `POSITION` accessor and no
+/// other attribute: their exact copies weld (the primitive seams are no boundary), into a
+/// closed mesh of 8 vertices; the written GLB is valid.
+#[test]
+fn primitives_of_one_mesh_weld_across_accessors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut b = Builder {
+        json: json!({"asset": {"version": "2.0"}, "scene": 0,
+                     "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}]}),
+        bin: Vec::new(),
+    };
+    let mut primitives = Vec::new();
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut side = Vec::new();
+            for (a, c) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                let mut p = [0.0; 3];
+                p[axis] = sign * 0.5;
+                p[u] = a * 0.5;
+                p[v] = c * 0.5;
+                side.extend(p);
+            }
+            let pos = b.floats(&side, 3, true);
+            let quad = if sign > 0.0 {
+                [[0, 1, 2], [0, 2, 3]]
+            } else {
+                [[0, 2, 1], [0, 3, 2]]
+            };
+            let indices = b.indices(&quad);
+            primitives.push(json!({"attributes": {"POSITION": pos}, "indices": indices}));
+        }
+    }
+    b.json["meshes"] = json!([{"primitives": primitives}]);
+    std::fs::write(d.join("sides.glb"), b.glb()).unwrap();
+    let info = fair(d, &["info", "sides.glb", "--json"]);
+    let info: Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["vertices"], 8, "{info}");
+    assert_eq!(info["closed"], true, "{info}");
+    fair(d, &["sides.glb", "-o", "out.glb", "--method", "implicit"]);
+    assert_valid(&d.join("out.glb"));
+    let (after, bin) = read_glb(&d.join("out.glb"));
+    // Every copy of a cube corner was written with the same new position.
+    let mut corners: Vec<Vec<f64>> = Vec::new();
+    for p in 0..6 {
+        corners.extend(
+            floats(&after, &bin, attribute(&after, 0, p, "POSITION"))
+                .chunks(3)
+                .map(<[f64]>::to_vec),
+        );
+    }
+    corners.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    corners.dedup();
+    assert_eq!(corners.len(), 8, "{corners:?}");
+    assert!(
+        corners.iter().all(|c| c.iter().all(|x| x.abs() != 0.5)),
+        "{corners:?}"
+    );
+}

@@ -410,10 +410,12 @@ impl Document {
     /// The mesh as a scene: for glTF, every instance of every faired mesh with its node
     /// transform applied (`result` is this document's mesh after fairing or filling); for
     /// the other formats `result` itself.
-    pub fn scene(&self, result: &TriMesh) -> TriMesh {
+    pub fn scene<'a>(&self, result: &'a TriMesh) -> std::borrow::Cow<'a, TriMesh> {
         match &self.data {
-            FormatData::Gltf(d) => d.flatten(result, self.mesh.num_faces()),
-            _ => result.clone(),
+            FormatData::Gltf(d) => {
+                std::borrow::Cow::Owned(d.flatten(result, self.mesh.num_faces()))
+            }
+            _ => std::borrow::Cow::Borrowed(result),
         }
     }
 
@@ -477,8 +479,8 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
             FormatData::Obj(d) => d.vertex_keys(&mesh),
             FormatData::Ply(d) => d.vertex_keys(),
             FormatData::Off(d) => d.vertex_keys(n),
-            FormatData::Gltf(d) if d.split => (0..n as u64).collect(),
-            FormatData::Stl(_) | FormatData::Gltf(_) => vec![0; n],
+            FormatData::Gltf(d) => d.vertex_keys(n),
+            FormatData::Stl(_) => vec![0; n],
         };
         match &data {
             FormatData::Gltf(d) => {

@@ -321,6 +321,24 @@ fn static_mesh(mesh: &gltf::Mesh, buffers: &[Cow<[u8]>], source: &str) -> Result
     Ok(out)
 }
 
+impl GltfDocument {
+    /// One weld key per file vertex. With attributes besides `POSITION` every vertex has its
+    /// own (glTF splits a vertex only for its attributes, so exact copies weld); without,
+    /// its `POSITION` accessor's, so that the exact copies in two primitives of one mesh
+    /// weld (the primitives' seam is not a boundary) while a soup within one accessor stays
+    /// apart.
+    pub(crate) fn vertex_keys(&self, n: usize) -> Vec<u64> {
+        if self.split {
+            return (0..n as u64).collect();
+        }
+        let mut keys = vec![0; n];
+        for (k, pool) in self.pools.iter().enumerate() {
+            keys[pool.first..pool.first + pool.count].fill(k as u64);
+        }
+        keys
+    }
+}
+
 /// The weld group of each file vertex: pools used by primitives of one mesh form a group.
 fn vertex_groups(pools: &[Pool], primitives: &[Primitive], n: usize) -> Vec<usize> {
     let mut sets = UnionFind::new(pools.len());
