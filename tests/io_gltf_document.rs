@@ -886,3 +886,29 @@ fn primitives_of_one_mesh_weld_across_accessors() {
         "{corners:?}"
     );
 }
+
+/// An attribute with fewer elements than `POSITION` is a clear error (exit code 2), not a
+/// panic while writing.
+#[test]
+fn attribute_count_mismatch_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut b = scene(None);
+    let normal = b.json["meshes"][0]["primitives"][0]["attributes"]["NORMAL"]
+        .as_u64()
+        .unwrap() as usize;
+    b.json["accessors"][normal]["count"] = json!(10);
+    std::fs::write(d.join("bad.glb"), b.glb()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fair"))
+        .current_dir(d)
+        .args(["bad.glb", "-o", "out.glb"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("mesh 0 primitive 0: attribute NORMAL has 10 elements"),
+        "{e}"
+    );
+    assert!(!d.join("out.glb").exists());
+}

@@ -224,6 +224,18 @@ pub(crate) fn read_document(
                 }
             };
             let Pool { first, count, .. } = pools[pool];
+            for (semantic, a) in p.attributes() {
+                if a.count() != count {
+                    return Err(Error::BadInput(format!(
+                        "{source}: mesh {} primitive {}: attribute {} has {} elements, but \
+                         POSITION has {count}",
+                        m.index(),
+                        p.index(),
+                        semantic.to_string(),
+                        a.count()
+                    )));
+                }
+            }
             let triangles = primitive_triangles(&p, m.index(), &cows, source, count)?;
             primitives.push(Primitive {
                 mesh: m.index(),
@@ -909,16 +921,16 @@ impl GltfDocument {
                 .collect();
             let first = &self.primitives[users[0]];
             let uv_semantic = format!("TEXCOORD_{}", first.tangent_uv);
+            let n = positions[*pool].len();
             let Some(uvs) = first
                 .accessor(&uv_semantic)
                 .and_then(|u| values.get(&u))
-                .filter(|u| u.dims == 2)
+                .filter(|u| u.dims == 2 && u.data.len() == 2 * n)
             else {
                 continue;
             };
-            let n = positions[*pool].len();
             let normals: Vec<Vec3> = match first.accessor("NORMAL").and_then(|x| values.get(&x)) {
-                Some(v) if v.dims == 3 => v
+                Some(v) if v.dims == 3 && v.data.len() == 3 * n => v
                     .data
                     .chunks_exact(3)
                     .map(|c| Vec3::new(c[0], c[1], c[2]))
