@@ -13,9 +13,10 @@
 //! Primitives of one mesh instance that share a `POSITION` accessor share vertices.
 //! Missing indices mean sequential ones.
 //!
-//! Writing produces a GLB with one mesh: f32 positions (with accessor min/max), u32
-//! indices, and optionally `NORMAL` and `COLOR_0` (linear RGB floats converted from the
-//! sRGB bytes).
+//! Writing ([`write_glb`]) produces a GLB with one mesh: f32 positions (with accessor
+//! min/max), u32 indices, and optionally `NORMAL` and `COLOR_0` (linear RGB floats converted
+//! from the sRGB bytes). That is for meshes from other formats: a glTF/GLB input is written
+//! back as its whole document (`gltf_document.rs`).
 
 use super::VertexAttributes;
 use crate::{Error, Result, TriMesh, Vec3};
