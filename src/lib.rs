@@ -11,7 +11,9 @@
 //!   Hildebrandt & Polthier (2011), the Willmore energies and their gradients, the implicit
 //!   Willmore flow, and the hole-filling pipeline;
 //! * [`denoise`]: the default fairing of a scan: a noise gauge from the two Laplacians,
-//!   bilateral normal filtering and a vertex update.
+//!   bilateral normal filtering and a vertex update;
+//! * [`pipeline`]: the command line's operations on a mesh in memory (its options, its
+//!   runs, its `--json` reports), shared by the command, `fair batch` and the Python package.
 //!
 //! ## Example
 //!
@@ -54,6 +56,7 @@ pub mod holes;
 pub mod io;
 pub mod mesh;
 pub mod operators;
+pub mod pipeline;
 pub mod render;
 pub mod scenes;
 pub mod util;

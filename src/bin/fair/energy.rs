@@ -6,15 +6,14 @@ use super::common::{check_output, load, print_json, warn_sliver_radius};
 use super::radius_args::RadiusArgs;
 use clap::{Args, ValueEnum};
 use fair::energy::mean_curvature::{diverging_colors, DEFAULT_CLIP_PERCENTILE};
-use fair::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
+use fair::energy::willmore::{MassKind, WillmoreEnergy};
 use fair::io::{write_atomically, write_mesh_with, Format, VertexAttributes};
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
-use fair::operators::belkin::HeatTime;
-use fair::operators::laplacian::{LaplacianKind, LaplacianOptions};
-use fair::operators::radius::ReferenceLength;
+use fair::operators::laplacian::LaplacianKind;
+use fair::pipeline::reports::curvature_stats;
+use fair::pipeline::{energy_json, EnergyOutputs, EnergySettings};
 use fair::{Error, Result};
-use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -110,56 +109,39 @@ pub struct EnergyArgs {
 }
 
 impl EnergyArgs {
-    fn options(&self) -> Result<WillmoreOptions> {
-        let radius = self.radius.rule()?;
-        let heat = match self.heat_t {
-            Some(t) => HeatTime::Absolute(t),
-            None if self.heat_match_hat => HeatTime::MatchHat,
-            None => HeatTime::Scaled {
-                exponent: self.heat_exponent,
-                scale: self.heat_scale,
-                reference_length: match self.radius.reference_length {
-                    Some(l) => ReferenceLength::Fixed(l),
-                    None => ReferenceLength::SphereEquivalent,
-                },
+    /// The library settings of these arguments.
+    fn settings(&self) -> Result<EnergySettings> {
+        Ok(EnergySettings {
+            laplacian: self.laplacian.into(),
+            radius: self.radius.rule()?,
+            mass: match self.mass {
+                MassArg::Lumped => MassKind::Lumped,
+                MassArg::Consistent => MassKind::Consistent,
             },
-        };
-        if let HeatTime::Absolute(t) = heat {
-            if !(t > 0.0 && t.is_finite()) {
-                return Err(Error::BadInput(format!(
-                    "--heat-t must be positive and finite, got {t}"
-                )));
-            }
-        }
-        if !(self.heat_scale > 0.0 && self.heat_scale.is_finite() && self.heat_exponent.is_finite())
-        {
-            return Err(Error::BadInput(
-                "--heat-scale must be positive and --heat-exponent finite".into(),
-            ));
-        }
+            heat_exponent: self.heat_exponent,
+            heat_scale: self.heat_scale,
+            heat_t: self.heat_t,
+            heat_match_hat: self.heat_match_hat,
+        })
+    }
+
+    /// The settings, checked (as the library checks them, and the clip percentile).
+    fn checked_settings(&self) -> Result<EnergySettings> {
+        let settings = self.settings()?;
+        settings.options()?;
         if !(0.0..=100.0).contains(&self.clip_percentile) {
             return Err(Error::BadInput(format!(
                 "--clip-percentile must be in 0..100, got {}",
                 self.clip_percentile
             )));
         }
-        Ok(WillmoreOptions {
-            laplacian: LaplacianOptions {
-                kind: self.laplacian.into(),
-                radius,
-                heat,
-            },
-            mass: match self.mass {
-                MassArg::Lumped => MassKind::Lumped,
-                MassArg::Consistent => MassKind::Consistent,
-            },
-        })
+        Ok(settings)
     }
 }
 
 /// Run `fair energy`.
 pub fn run(args: &EnergyArgs) -> Result<()> {
-    let options = args.options()?;
+    let settings = args.checked_settings()?;
     if let Some(out) = &args.output {
         check_output(&args.mesh, out, false)?;
         match Format::from_path(out)? {
@@ -182,14 +164,8 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
     if !args.quiet {
         warn_topology(&args.mesh, &topology);
     }
-    let result = willmore_energy(&mesh, &options)?;
+    let result = fair::pipeline::energy(&mesh, &settings)?;
     let c = &result.curvature;
-    if !result.energy.is_finite() {
-        return Err(Error::Compute(format!(
-            "the Willmore energy is not finite ({})",
-            result.energy
-        )));
-    }
     if !args.quiet {
         warn_energy(args, &mesh, &topology, &result);
     }
@@ -212,32 +188,12 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
 
     let stats = curvature_stats(&result);
     if args.json {
-        print_json(&json!({
-            "file": args.mesh.display().to_string(),
-            "laplacian": c.laplacian.name(),
-            "mass": result.mass_kind.name(),
-            "willmore_energy": result.energy,
-            "willmore_energy_over_4pi": result.energy / (4.0 * std::f64::consts::PI),
-            "mesh_size_h": c.mesh_size_h,
-            "radius": c.radius,
-            "radius_rule": args.radius.describe(),
-            "support_radius": c.support_radius,
-            "heat_t": c.heat_t,
-            "mean_neighbours": c.mean_neighbours,
-            "vertices": mesh.num_vertices(),
-            "referenced_vertices": c.referenced_vertices,
-            "vertices_used": c.vertices_used,
-            "vertices_left_out": left_out,
-            "faces": mesh.num_faces(),
-            "degenerate_faces": c.degenerate_faces,
-            "mean_curvature": {
-                "min": stats.0,
-                "max": stats.1,
-                "mean": stats.2,
-            },
-            "curvature_out": args.curvature_out.as_ref().map(|p| p.display().to_string()),
-            "output": args.output.as_ref().map(|p| p.display().to_string()),
-        }));
+        let outputs = EnergyOutputs {
+            file: Some(args.mesh.display().to_string()),
+            curvature_out: args.curvature_out.as_ref().map(|p| p.display().to_string()),
+            output: args.output.as_ref().map(|p| p.display().to_string()),
+        };
+        print_json(&energy_json(&mesh, &result, &settings.radius, &outputs));
         return Ok(());
     }
     outln!("file                  {}", args.mesh.display());
@@ -333,24 +289,6 @@ fn warn_topology(path: &std::path::Path, t: &Topology) {
             t.inconsistent_edges.len()
         );
     }
-}
-
-/// Min, max and mean of the signed mean curvature over the used vertices (zeros if none).
-fn curvature_stats(result: &WillmoreEnergy) -> (f64, f64, f64) {
-    let c = &result.curvature;
-    let used: Vec<f64> = c
-        .signed
-        .iter()
-        .zip(&c.used)
-        .filter(|(_, &u)| u)
-        .map(|(h, _)| *h)
-        .collect();
-    if used.is_empty() {
-        return (0.0, 0.0, 0.0);
-    }
-    let min = used.iter().copied().fold(f64::INFINITY, f64::min);
-    let max = used.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (min, max, used.iter().sum::<f64>() / used.len() as f64)
 }
 
 fn write_csv(w: &mut dyn Write, result: &WillmoreEnergy) -> std::io::Result<()> {

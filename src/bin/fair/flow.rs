@@ -9,22 +9,18 @@ use super::fill::{run_fill, FillArgs, FillRun};
 use super::radius_args::RadiusArgs;
 use super::signals;
 use clap::{Args, ValueEnum};
-use fair::denoise::{denoise, DenoiseOptions, DenoisePlan};
-use fair::energy::cotan_willmore::CotanWillmore;
-use fair::energy::willmore::WillmoreOptions;
-use fair::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
+use fair::denoise::DenoisePlan;
+use fair::energy::willmore::MeanCurvature;
+use fair::flow::consistent_energy::FlowEnergyKind;
 use fair::flow::{
-    fair as run_fairing, plan_fairing, read_vertex_list, ConsistentMonitor, Constraints, Extent,
-    FairingOptions, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, MonitorEnergy,
-    StepRecord, StopReason, CSV_HEADER,
+    read_vertex_list, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, StepRecord,
+    StopReason, CSV_HEADER,
 };
 use fair::io::write_atomically;
-use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind as OperatorKind;
-use fair::operators::radius::RadiusRule;
+use fair::pipeline::{summary_json, FairJob, FairSettings, MonitorInfo};
 use fair::{Error, Result, TriMesh, Vec3};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde_json::json;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
@@ -183,21 +179,65 @@ pub struct FairArgs {
 }
 
 impl FairArgs {
-    /// The flow energy (cotan unless --energy is given).
-    fn energy_kind(&self) -> FlowEnergyKind {
-        FlowEnergyKind::from(self.energy.unwrap_or(EnergyKind::Cotan))
+    /// The library settings of these arguments, checked with the command's messages; the
+    /// `--fix` and `--region` lists are read by [`FairArgs::read_vertex_lists`] once the
+    /// mesh is known.
+    pub fn settings(&self) -> Result<FairSettings> {
+        let settings = FairSettings {
+            steps: self.steps,
+            tau: self.tau,
+            tol: self.tol,
+            time_limit: None,
+            energy: self.energy.map(FlowEnergyKind::from),
+            laplacian: self.laplacian.into(),
+            radius: self.radius.rule()?,
+            smoothing_length: self.smoothing_length,
+            converge: self.converge,
+            no_linear_step: self.no_linear_step,
+            method: self.method.map(|m| match m {
+                MethodArg::Implicit => Method::Implicit,
+                MethodArg::Lbfgs => Method::Lbfgs,
+            }),
+            fix: None,
+            region: None,
+            fixed_rings: self.fixed_rings,
+        };
+        settings.validate()?;
+        Ok(settings)
     }
 
-    /// True when an option of the Willmore flow is given: the flow runs instead of the
-    /// denoiser.
-    pub fn runs_flow(&self) -> bool {
-        self.smoothing_length.is_some()
-            || self.converge
-            || self.fix.is_some()
-            || self.region.is_some()
-            || self.energy.is_some()
-            || self.method.is_some()
-            || self.no_linear_step
+    /// With `--fill-holes`: the hole-filling pipeline fairs its patches itself; the
+    /// whole-mesh fairing options would be silently ignored, so they are refused.
+    pub fn refuse_fairing_only(&self) -> Result<()> {
+        let fairing_only = [
+            (self.log.is_some(), "--log"),
+            (self.plot.is_some(), "--plot"),
+            (self.fix.is_some(), "--fix"),
+            (self.region.is_some(), "--region"),
+            (self.converge, "--converge"),
+            (self.smoothing_length.is_some(), "--smoothing-length"),
+        ];
+        match fairing_only.iter().find(|(given, _)| *given) {
+            Some((_, flag)) => Err(Error::BadInput(format!(
+                "{flag} applies to fairing the whole mesh, not to --fill-holes"
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    /// Read the `--fix` and `--region` files for a mesh of `n` vertices into `settings`.
+    pub fn read_vertex_lists(&self, settings: &mut FairSettings, n: usize) -> Result<()> {
+        settings.fix = self
+            .fix
+            .as_deref()
+            .map(|p| read_vertex_list(p, n))
+            .transpose()?;
+        settings.region = self
+            .region
+            .as_deref()
+            .map(|p| read_vertex_list(p, n))
+            .transpose()?;
+        Ok(())
     }
 }
 
@@ -236,132 +276,6 @@ impl FlowObserver for CliObserver {
     fn accepted_positions(&mut self, positions: &[Vec3]) {
         self.progress().positions.copy_from_slice(positions);
     }
-}
-
-/// What the flow thread needs besides the mesh, its topology and constraints.
-struct FlowSetup {
-    energy: FlowEnergyKind,
-    laplacian: OperatorKind,
-    radius_rule: RadiusRule,
-    /// No radius flag was given (`mixed` then takes its own hat exponent).
-    default_radius: bool,
-    /// No `--radius` was given: the monitor's radius comes from the rule.
-    radius_from_rule: bool,
-    input: PathBuf,
-    mean_edge: f64,
-    quiet: bool,
-    /// Denoise ([`fair::denoise`]) instead of running the flow.
-    denoise: bool,
-}
-
-/// A flow that ran to its end (whatever stopped it).
-struct FlowDone {
-    mesh: TriMesh,
-    report: FlowReport,
-    details: FlowDetails,
-}
-
-/// What only a finished flow knows about its energies.
-struct FlowDetails {
-    /// Vertices whose terms enter the minimised energy.
-    vertices_used: usize,
-    monitor: MonitorInfo,
-    /// The denoiser's plan, when it ran instead of the flow.
-    denoise: Option<DenoisePlan>,
-}
-
-/// Build the energies and run the fairing (on the flow thread). The wall-clock limit of the
-/// flow is what is left of `deadline` when it starts.
-fn run_flow(
-    mut mesh: TriMesh,
-    topology: Topology,
-    constraints: Constraints,
-    setup: FlowSetup,
-    mut options: FairingOptions,
-    deadline: Option<Instant>,
-    mut observer: CliObserver,
-) -> Result<FlowDone> {
-    // mixed takes W_h at α = ½ (measured best, and cheapest) unless radius flags are given.
-    let hat_options = if setup.energy == FlowEnergyKind::Mixed && setup.default_radius {
-        mixed_hat_options(setup.laplacian)
-    } else {
-        WillmoreOptions::new(setup.laplacian).with_radius(setup.radius_rule)
-    };
-    let mut energy = flow_energy(&mesh, &topology, setup.energy, &hat_options)?;
-    // Vertices whose terms enter the minimised energy: W_cot's (interior, referenced) for
-    // cotan and mixed, the hats' (support clear of the boundary) for hp.
-    let vertices_used = match setup.energy {
-        FlowEnergyKind::Hp => {
-            fair::energy::willmore::willmore_energy(&mesh, &hat_options)?
-                .curvature
-                .vertices_used
-        }
-        _ => CotanWillmore::new(&mesh, &topology)?.vertices_used(),
-    };
-    // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
-    let mut monitor = ConsistentMonitor::new(
-        &mesh,
-        WillmoreOptions::new(setup.laplacian).with_radius(setup.radius_rule),
-    )?;
-    let monitor_info = MonitorInfo {
-        radius: monitor.initial().curvature.radius,
-        vertices_used: monitor.initial().curvature.vertices_used,
-        vertices_left_out: monitor.initial().vertices_left_out(),
-    };
-    if !setup.quiet && setup.radius_from_rule {
-        let curvature = &monitor.initial().curvature;
-        observer
-            .bar
-            .suspend(|| warn_sliver_radius(&setup.input, curvature, setup.mean_edge));
-    }
-    if !setup.quiet && monitor_info.vertices_left_out > 0 {
-        observer.bar.suspend(|| {
-            eprintln!(
-                "fair: note: {} vertices near the boundary are left out of the monitored W_h (their hats reach the boundary)",
-                monitor_info.vertices_left_out
-            )
-        });
-    }
-    options.time_limit = deadline.map(|d| d.saturating_duration_since(Instant::now()));
-    let monitor = Some(&mut monitor as &mut dyn MonitorEnergy);
-    let (report, denoise_plan) = if setup.denoise {
-        let denoise_options = DenoiseOptions {
-            time_limit: options.time_limit,
-            interrupt: options.interrupt.clone(),
-            ..DenoiseOptions::default()
-        };
-        let plan = fair::denoise::plan(&mesh, &topology, &denoise_options)?;
-        let report = denoise(
-            &mut mesh,
-            &topology,
-            constraints.held(),
-            energy.as_mut(),
-            &plan,
-            monitor,
-            &mut observer,
-        )?;
-        (report, Some(plan))
-    } else {
-        let (report, _) = run_fairing(
-            &mut mesh,
-            &topology,
-            &constraints,
-            energy.as_mut(),
-            &options,
-            monitor,
-            &mut observer,
-        )?;
-        (report, None)
-    };
-    Ok(FlowDone {
-        mesh,
-        report,
-        details: FlowDetails {
-            vertices_used,
-            monitor: monitor_info,
-            denoise: denoise_plan,
-        },
-    })
 }
 
 /// How long a flow asked to stop (deadline or interrupt) may take to return before its
@@ -450,21 +364,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         return Err(Error::BadInput("usage: fair IN -o OUT".into()));
     };
     if args.fill.fill_holes {
-        // The hole-filling pipeline fairs its patches itself; the whole-mesh fairing options
-        // would be silently ignored, so they are refused.
-        let fairing_only = [
-            (args.log.is_some(), "--log"),
-            (args.plot.is_some(), "--plot"),
-            (args.fix.is_some(), "--fix"),
-            (args.region.is_some(), "--region"),
-            (args.converge, "--converge"),
-            (args.smoothing_length.is_some(), "--smoothing-length"),
-        ];
-        if let Some((_, flag)) = fairing_only.iter().find(|(given, _)| *given) {
-            return Err(Error::BadInput(format!(
-                "{flag} applies to fairing the whole mesh, not to --fill-holes"
-            )));
-        }
+        args.refuse_fairing_only()?;
         return run_fill(
             input,
             output,
@@ -498,139 +398,44 @@ pub fn run(args: &FairArgs) -> Result<()> {
         }
     }
     let deadline = deadline(args.time_limit)?;
-    if !(args.tau.is_finite() && args.tau > 0.0) {
-        return Err(Error::BadInput(format!(
-            "--tau must be positive (got {})",
-            args.tau
-        )));
-    }
-    if !(args.tol.is_finite() && args.tol >= 0.0) {
-        return Err(Error::BadInput(format!(
-            "--tol must be non-negative (got {})",
-            args.tol
-        )));
-    }
-    if let Some(l) = args.smoothing_length {
-        if !(l.is_finite() && l > 0.0) {
-            return Err(Error::BadInput(format!(
-                "--smoothing-length must be positive (got {l})"
-            )));
-        }
-    }
-    let radius_rule = args.radius.rule()?;
-    let flow_energy_kind = args.energy_kind();
-    if flow_energy_kind != FlowEnergyKind::Cotan
-        && !matches!(args.laplacian, LaplacianKind::Hp | LaplacianKind::HpSym)
-    {
-        return Err(Error::BadInput(format!(
-            "--energy {} minimises the consistent W_h, which needs --laplacian hp or hp-sym",
-            flow_energy_kind.name()
-        )));
-    }
-
+    let mut settings = args.settings()?;
     let document = load_document(input, args.quiet)?;
     let mesh = document.mesh.clone();
-    let topology = Topology::build(&mesh);
-    topology.require_manifold("fairing")?;
-    let mut constraints = Constraints::new(&mesh, &topology);
     let n = mesh.num_vertices();
-    if let Some(path) = &args.fix {
-        let list = read_vertex_list(path, n)?;
-        constraints.hold(&list)?;
-    }
-    if let Some(path) = &args.region {
-        let list = read_vertex_list(path, n)?;
-        constraints.restrict_to_region(&list)?;
-    }
-    if args.fixed_rings > 0 {
-        constraints.hold_rings_near_boundary(&topology, args.fixed_rings);
-        if topology.is_closed() && !args.quiet {
-            eprintln!("fair: note: the mesh has no boundary; --fixed-rings has no effect");
-        }
-    }
-
+    args.read_vertex_lists(&mut settings, n)?;
     let interrupt = signals::interrupt();
-    let options = FairingOptions {
-        extent: if args.converge {
-            Extent::Converge
-        } else if args.smoothing_length.is_some() {
-            Extent::Bounded
-        } else {
-            Extent::Auto
-        },
-        smoothing_length: args
-            .smoothing_length
-            .unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH),
-        linear_step: !args.no_linear_step,
-        max_steps: args.steps,
-        tau0: args.tau,
-        rel_tol: args.tol,
-        // Set from the deadline when the flow starts (setup counts against the limit).
-        time_limit: None,
-        interrupt: Some(interrupt.clone()),
-        normal_only: false,
-        method: match args.method {
-            Some(MethodArg::Lbfgs) => Method::Lbfgs,
-            _ => Method::Implicit,
-        },
-        parallel_factorization: false,
-    };
-    // Planned here as well as in the flow: bad options fail before any work, and an
-    // abandoned run still reports its plan.
-    let plan = plan_fairing(&mesh, &topology, &constraints, &options)?;
-
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar =
-            ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::stderr());
-        // A bounded run ends on its flow time long before the step limit, so no bar to fill:
-        // step count, energy and τ.
-        bar.set_style(
-            ProgressStyle::with_template(
-                "fair: {spinner} step {pos} (at most {len})  {msg}  [{elapsed}]",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_spinner()),
-        );
-        bar.enable_steady_tick(Duration::from_millis(200));
-        bar
-    };
-    if !args.quiet && constraints.num_free() == 0 {
+    // Planned before the flow starts: bad options fail before any work, and an abandoned
+    // run still reports its plan.
+    let job = FairJob::prepare(mesh, &settings, Some(interrupt.clone()))?;
+    if args.fixed_rings > 0 && job.topology().is_closed() && !args.quiet {
+        eprintln!("fair: note: the mesh has no boundary; --fixed-rings has no effect");
+    }
+    let plan = job.plan().clone();
+    let bar = progress_bar(args);
+    let free = job.constraints().num_free();
+    if !args.quiet && free == 0 {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
     }
     let progress = Arc::new(Mutex::new(Progress {
-        positions: mesh.positions.clone(),
+        positions: job.mesh().positions.clone(),
         records: Vec::new(),
     }));
-    let observer = CliObserver {
+    let mut observer = CliObserver {
         bar: bar.clone(),
         progress: Arc::clone(&progress),
     };
-    let faces = mesh.faces.clone();
-    let held = n - constraints.num_free();
-    let boundary_vertices = constraints.boundary;
-    let setup = FlowSetup {
-        energy: args.energy_kind(),
-        laplacian: args.laplacian.into(),
-        radius_rule,
-        default_radius: args.radius == RadiusArgs::default(),
+    let faces = job.mesh().faces.clone();
+    let boundary_vertices = job.constraints().boundary;
+    let notes = MonitorNotes {
+        quiet: args.quiet,
         radius_from_rule: args.radius.radius.is_none(),
         input: input.to_path_buf(),
         mean_edge: plan.mean_edge_length,
-        quiet: args.quiet,
-        denoise: !args.runs_flow(),
+        bar: bar.clone(),
     };
     let graceful = args.save_on_interrupt.then(signals::graceful);
     let outcome = supervise(deadline, &interrupt, move || {
-        run_flow(
-            mesh,
-            topology,
-            constraints,
-            setup,
-            options,
-            deadline,
-            observer,
-        )
+        job.run(deadline, &mut observer, &mut |c, m| notes.print(c, m))
     })?;
     // From here a signal ends the process once the write in progress is complete.
     drop(graceful);
@@ -649,7 +454,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
                 positions: p.positions.clone(),
                 faces,
             };
-            let report = report_from_records(&p.records, reason, n - held, held);
+            let report = report_from_records(&p.records, reason, free, n - free);
             (mesh, report, None)
         }
     };
@@ -676,7 +481,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
 
     if args.json {
         print_json(&summary_json(
-            args,
+            &settings,
             &report,
             &plan,
             boundary_vertices,
@@ -700,6 +505,54 @@ pub fn run(args: &FairArgs) -> Result<()> {
     Ok(())
 }
 
+/// The notes the command prints once the monitored W_h of the input is known: a hat radius
+/// set by a sliver, vertices left out near the boundary.
+struct MonitorNotes {
+    quiet: bool,
+    /// No `--radius` was given: the monitor's radius comes from the rule.
+    radius_from_rule: bool,
+    input: PathBuf,
+    mean_edge: f64,
+    bar: ProgressBar,
+}
+
+impl MonitorNotes {
+    fn print(&self, curvature: &MeanCurvature, monitor: &MonitorInfo) {
+        if self.quiet {
+            return;
+        }
+        if self.radius_from_rule {
+            self.bar
+                .suspend(|| warn_sliver_radius(&self.input, curvature, self.mean_edge));
+        }
+        if monitor.vertices_left_out > 0 {
+            self.bar.suspend(|| {
+                eprintln!(
+                    "fair: note: {} vertices near the boundary are left out of the monitored W_h (their hats reach the boundary)",
+                    monitor.vertices_left_out
+                )
+            });
+        }
+    }
+}
+
+/// The progress bar on stderr (hidden with `--quiet`): step count, energy and τ (a bounded
+/// run ends on its flow time long before the step limit, so no bar to fill).
+fn progress_bar(args: &FairArgs) -> ProgressBar {
+    if args.quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "fair: {spinner} step {pos} (at most {len})  {msg}  [{elapsed}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    bar
+}
+
 /// The instant `--time-limit` seconds after the start of the command (`None`: no limit, or
 /// a limit beyond what an `Instant` holds).
 fn deadline(time_limit: Option<f64>) -> Result<Option<Instant>> {
@@ -712,66 +565,6 @@ fn deadline(time_limit: Option<f64>) -> Result<Option<Instant>> {
             "--time-limit must be a positive number of seconds (got {t})"
         ))),
     }
-}
-
-/// What the JSON says about the monitored energy.
-struct MonitorInfo {
-    radius: Option<f64>,
-    vertices_used: usize,
-    vertices_left_out: usize,
-}
-
-/// The run's summary; `details` is `None` for an abandoned run (what only the finished flow
-/// knows is then `null`).
-fn summary_json(
-    args: &FairArgs,
-    report: &FlowReport,
-    plan: &FairingPlan,
-    boundary_vertices: usize,
-    details: Option<&FlowDetails>,
-) -> serde_json::Value {
-    let laplacian: OperatorKind = args.laplacian.into();
-    let finite = |x: f64| x.is_finite().then_some(x);
-    let monitor = details.map(|d| &d.monitor);
-    let denoised = !args.runs_flow();
-    let bounded_flow = plan.bounded && !denoised;
-    let method = match (denoised, plan.method) {
-        (true, _) => "denoise",
-        (false, Method::Implicit) => "implicit",
-        (false, Method::Lbfgs) => "lbfgs",
-    };
-    json!({
-        "initial_energy": finite(report.initial_energy),
-        "final_energy": finite(report.final_energy),
-        "initial_willmore_energy": report.initial_willmore_energy,
-        "final_willmore_energy": report.final_willmore_energy,
-        "steps": report.steps,
-        "accepted_steps": report.accepted_steps,
-        "rejected_steps": report.rejected_steps,
-        "seconds": report.seconds,
-        "stop_reason": report.stop_reason.as_str(),
-        "energy": args.energy_kind().name(),
-        "laplacian": laplacian.name(),
-        "radius": if laplacian.uses_hats() { monitor.and_then(|m| m.radius) } else { None },
-        "radius_rule": args.radius.describe(),
-        "willmore_vertices_used": monitor.map(|m| m.vertices_used),
-        "willmore_vertices_left_out": monitor.map(|m| m.vertices_left_out),
-        "method": method,
-        "bounded": plan.bounded || denoised,
-        "flow_time": report.flow_time,
-        "max_flow_time": if bounded_flow && plan.flow.max_flow_time.is_finite() { Some(plan.flow.max_flow_time) } else { None },
-        "smoothing_length": if bounded_flow { Some(args.smoothing_length.unwrap_or(fair::flow::fairing::DEFAULT_SMOOTHING_LENGTH)) } else { None },
-        "denoise": details.and_then(|d| d.denoise.as_ref()),
-        "mean_edge_length": plan.mean_edge_length,
-        "free_vertices": report.free_vertices,
-        "held_vertices": report.held_vertices,
-        "boundary_vertices": boundary_vertices,
-        "vertices_used": details.map(|d| d.vertices_used),
-        "symbolic_factorizations": details.map(|_| report.symbolic_factorizations),
-        "numeric_factorizations": details.map(|_| report.numeric_factorizations),
-        "timings": details.map(|_| report.timings),
-        "abandoned_mid_step": details.is_none(),
-    })
 }
 
 fn print_summary(

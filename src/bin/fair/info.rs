@@ -4,8 +4,8 @@ use super::common::print_json;
 use super::common::read_welded;
 use clap::Args;
 use fair::mesh::{MeshMeasures, Topology};
+use fair::pipeline::{info_json, Source};
 use fair::Result;
-use serde_json::json;
 use std::path::PathBuf;
 
 /// Arguments of `fair info`.
@@ -31,41 +31,12 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let measures = MeshMeasures::compute(&mesh, &topology);
     let genus = topology.genus(&mesh);
     let loops = &topology.boundary_component_lengths;
-    let value = json!({
-        "file": args.mesh.display().to_string(),
-        "vertices": mesh.num_vertices(),
-        "referenced_vertices": topology.num_referenced_vertices,
-        "unreferenced_vertices": report.unreferenced_vertices,
-        "file_vertices": file_vertices,
-        "welded_vertices": welded_vertices,
-        "faces": mesh.num_faces(),
-        "edges": topology.edges.len(),
-        "boundary_edges": topology.num_boundary_edges(),
-        "boundary_loops": loops.len(),
-        "boundary_loop_lengths": loops,
-        "components": topology.num_components,
-        "euler_characteristic": topology.euler_characteristic(),
-        "genus": genus,
-        "component_genera": topology.component_genera(&mesh),
-        "closed": topology.is_closed(),
-        "manifold": topology.is_manifold(),
-        "non_manifold_edges": topology.non_manifold_edges.len(),
-        "pinched_vertices": topology.pinched_vertices.len(),
-        "consistently_oriented": topology.is_consistently_oriented(),
-        "inconsistent_edges": topology.inconsistent_edges.len(),
-        "zero_area_faces": report.zero_area_faces,
-        "duplicate_faces": report.duplicate_faces,
-        "duplicate_vertices": report.duplicate_vertices,
-        "mesh_size_h": measures.mesh_size_h,
-        "mean_edge_length": measures.mean_edge_length,
-        "min_angle_deg": measures.min_angle_deg,
-        "area": measures.area,
-        "volume": if topology.is_closed() { Some(measures.signed_volume) } else { None },
-        "bbox": {
-            "min": [measures.bbox_min.x, measures.bbox_min.y, measures.bbox_min.z],
-            "max": [measures.bbox_max.x, measures.bbox_max.y, measures.bbox_max.z],
-        },
-    });
+    let source = Source {
+        file: Some(args.mesh.display().to_string()),
+        file_vertices,
+        welded_vertices,
+    };
+    let value = info_json(&mesh, &topology, &report, &source);
     if args.json {
         print_json(&value);
         return Ok(());

@@ -57,21 +57,4 @@ impl RadiusArgs {
         rule.validate()?;
         Ok(rule)
     }
-
-    /// The rule as a JSON object (`{"exponent", "scale", "reference_length"}` or
-    /// `{"absolute"}`), for reports.
-    #[allow(dead_code)]
-    pub fn describe(&self) -> serde_json::Value {
-        match self.radius {
-            Some(r) => serde_json::json!({ "absolute": r }),
-            None => serde_json::json!({
-                "exponent": self.radius_exponent,
-                "scale": self.radius_scale,
-                "reference_length": match self.reference_length {
-                    Some(l) => serde_json::json!(l),
-                    None => serde_json::json!("sqrt(area/4pi)"),
-                },
-            }),
-        }
-    }
 }
