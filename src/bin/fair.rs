@@ -12,6 +12,8 @@ macro_rules! outln {
     };
 }
 
+#[path = "fair/batch.rs"]
+mod batch;
 #[path = "fair/common.rs"]
 mod common;
 #[path = "fair/convert.rs"]
@@ -75,6 +77,7 @@ Examples:
   fair energy torus.obj --laplacian hp
   fair render faired.obj -o view.png --compare scenes/noisy-sphere-4.obj --view front
   fair convert mesh.stl -o mesh.obj --repair
+  fair batch scans/ -o faired/ --jobs 2 --report report.jsonl -- --fill-holes
   fair scene torus --nu 128 --nv 64 -o torus.obj
   fair completions bash > /etc/bash_completion.d/fair
   fair man --out-dir /usr/local/share/man/man1
@@ -94,6 +97,9 @@ enum Command {
     Scene(scene::SceneArgs),
     /// Render a mesh to a PNG picture (headless, deterministic).
     Render(render::RenderArgs),
+    /// Fair or fill many meshes (files, folders, globs, a manifest) into a folder: one
+    /// JSON line per mesh, --jobs, --resume, --shard I/N for job arrays.
+    Batch(batch::BatchArgs),
     /// Print a shell completion script for SHELL on stdout.
     Completions(docs::CompletionsArgs),
     /// Print the man page fair(1) on stdout, or write every page into a folder.
@@ -110,6 +116,7 @@ fn main() -> ExitCode {
         Some(Command::Energy(args)) => energy::run(args),
         Some(Command::Scene(args)) => scene::run(args),
         Some(Command::Render(args)) => render::run(args),
+        Some(Command::Batch(args)) => batch::run(args),
         Some(Command::Completions(args)) => docs::completions(args),
         Some(Command::Man(args)) => docs::man(args),
         None => flow::run(&cli.fair),
