@@ -38,10 +38,13 @@ pub fn mesh_from(
     Ok((mesh, report))
 }
 
-/// `numpy.asarray(x, dtype)` (no copy when `x` already is such an array), C-contiguous.
+/// `x` as a C-contiguous, aligned array of `dtype`: `x` itself when it already is one,
+/// otherwise a converted copy (`numpy.require`). Arrays unpickled from a byte stream (Dask
+/// moves them so) may sit at a misaligned address, which a slice cannot view.
 fn contiguous<'py>(x: &Bound<'py, PyAny>, dtype: &str) -> PyResult<Bound<'py, PyAny>> {
     let np = x.py().import("numpy")?;
-    np.call_method1("ascontiguousarray", (x, np.getattr(dtype)?))
+    let requirements = vec!["C", "A"];
+    np.call_method1("require", (x, np.getattr(dtype)?, requirements))
 }
 
 /// The shape of `numpy.asarray(x)`.

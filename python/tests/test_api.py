@@ -115,6 +115,13 @@ def test_inputs_are_not_modified_and_other_layouts_give_the_same_result(scene):
     assert np.array_equal(bits(v), bits(before))
     fortran, _ = meshfair.fair(np.asfortranarray(v), f.astype(np.uint32))
     as_lists, _ = meshfair.fair(v.tolist(), f.tolist())
+    # Misaligned (as arrays unpickled from a byte stream can be): taken through a copy.
+    raw = np.zeros(v.nbytes + 1, dtype=np.uint8)
+    misaligned = raw[1:].view(np.float64).reshape(v.shape)
+    misaligned[:] = v
+    assert not misaligned.flags["ALIGNED"]
+    shifted, _ = meshfair.fair(misaligned, f)
+    assert np.array_equal(bits(shifted), bits(expected))
     assert np.array_equal(bits(fortran), bits(expected))
     assert np.array_equal(bits(as_lists), bits(expected))
 
