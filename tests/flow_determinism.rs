@@ -1,4 +1,5 @@
-//! The same input gives the same output bits on any number of threads: the flows (default
+//! The same input gives the same output bits on any number of threads: the denoiser (the
+//! command's default), the flows (default
 //! W_cot with the W_h monitor, and `mixed`) and the hole filling use only reductions with a
 //! fixed order (`fair::util::par_sum`, per-row sums) and faer's sequential factorisation.
 
@@ -85,4 +86,37 @@ fn hole_filling_is_bitwise_the_same_on_one_and_four_threads() {
             .collect()
     };
     assert!(bits(&one) == bits(&four));
+}
+
+/// The command's default (the denoiser) and a bounded flow (iterative step solves), through
+/// the pipeline the command and the Python package share.
+#[test]
+fn default_command_and_bounded_flow_are_bitwise_the_same_on_one_two_and_four_threads() {
+    use fair::pipeline::{fair_mesh, FairSettings};
+    let mut mesh = icosphere(4);
+    add_noise(&mut mesh, 0.01, NoiseKind::Radial, 6);
+    let bounded = FairSettings {
+        smoothing_length: Some(1.5),
+        ..FairSettings::default()
+    };
+    for settings in [FairSettings::default(), bounded] {
+        let run = |threads| {
+            on_threads(threads, || {
+                let (done, _) = fair_mesh(mesh.clone(), &settings, None, None).unwrap();
+                assert!(done.report.accepted_steps >= 1);
+                let w = done.report.final_willmore_energy.unwrap().to_bits();
+                let bits: Vec<u64> = done
+                    .mesh
+                    .positions
+                    .iter()
+                    .flat_map(|p| p.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                    .collect();
+                (bits, w, done.report.linear_solver)
+            })
+        };
+        let one = run(1);
+        for threads in [2, 4] {
+            assert!(one == run(threads), "{settings:?} on {threads} threads");
+        }
+    }
 }

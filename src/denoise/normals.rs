@@ -107,19 +107,25 @@ impl FaceGeometry {
 
 /// The spatial scale σ_s: the mean distance between the centroids of faces in one ring.
 pub fn mean_ring_distance(rings: &FaceRings, centroids: &[Vec3]) -> f64 {
-    let (sum, count) = (0..rings.len())
+    let others = |f: usize| {
+        rings
+            .of(f)
+            .iter()
+            .map(|&g| g as usize)
+            .filter(move |&g| g != f)
+    };
+    // Fixed blocks added in order (`par_sum`): the same bits on any number of threads (a
+    // rayon `reduce` of floats is not, which made the default command's output depend on
+    // the thread count).
+    let sum = crate::util::par_sum(rings.len(), |f| {
+        others(f)
+            .map(|g| (centroids[f] - centroids[g]).norm())
+            .sum()
+    });
+    let count: usize = (0..rings.len())
         .into_par_iter()
-        .map(|f| {
-            rings.of(f).iter().fold((0.0, 0usize), |(s, c), &g| {
-                let g = g as usize;
-                if g == f {
-                    (s, c)
-                } else {
-                    (s + (centroids[f] - centroids[g]).norm(), c + 1)
-                }
-            })
-        })
-        .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        .map(|f| others(f).count())
+        .sum();
     if count == 0 {
         0.0
     } else {
