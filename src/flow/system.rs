@@ -218,29 +218,12 @@ impl BendingSystem {
     /// gradient of the frozen-operator bending energy, the right-hand side of the linear
     /// bi-Laplacian step.
     pub fn bending_gradient(&mut self, x: &[Vec3], out: &mut [Vec3]) {
-        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
-        let (mass, enters) = (&self.mass, &self.enters);
-        self.scratch.par_iter_mut().enumerate().for_each(|(i, z)| {
-            if !enters[i] || mass[i] <= 0.0 {
-                *z = Vec3::zeros();
-                return;
-            }
-            let r = s_offsets[i]..s_offsets[i + 1];
-            let y = s_cols[r.clone()]
-                .iter()
-                .zip(&s_vals[r])
-                .fold(Vec3::zeros(), |s, (&j, &v)| s + x[j] * v);
-            *z = y / mass[i];
-        });
-        let z = &self.scratch;
-        out.par_iter_mut().enumerate().for_each(|(i, o)| {
-            let r = s_offsets[i]..s_offsets[i + 1];
-            *o = s_cols[r.clone()]
-                .iter()
-                .zip(&s_vals[r])
-                .fold(Vec3::zeros(), |s, (&j, &v)| s + z[j] * v)
-                * 0.5;
-        });
+        let mut z = std::mem::take(&mut self.scratch);
+        self.weighted_inverse_mass_s(x, &mut z);
+        out.par_iter_mut()
+            .enumerate()
+            .for_each(|(i, o)| *o = self.s_row_times(i, &z) * 0.5);
+        self.scratch = z;
     }
 }
 
@@ -260,9 +243,7 @@ impl BendingSystem {
         z: &mut [Vec3],
         out: &mut [f64],
     ) {
-        let (s_offsets, s_cols, s_vals) = (&self.s_offsets, &self.s_cols, &self.s_vals);
-        let (mass, enters, free, free_index) =
-            (&self.mass, &self.enters, &self.free, &self.free_index);
+        let (mass, free, free_index) = (&self.mass, &self.free, &self.free_index);
         let nf = free.len();
         full.par_iter_mut().enumerate().for_each(|(v, f)| {
             let a = free_index[v];
@@ -272,19 +253,7 @@ impl BendingSystem {
                 Vec3::new(x[a], x[nf + a], x[2 * nf + a])
             };
         });
-        let full = &*full;
-        z.par_iter_mut().enumerate().for_each(|(i, zi)| {
-            if !enters[i] || mass[i] <= 0.0 {
-                *zi = Vec3::zeros();
-                return;
-            }
-            let r = s_offsets[i]..s_offsets[i + 1];
-            let y = s_cols[r.clone()]
-                .iter()
-                .zip(&s_vals[r])
-                .fold(Vec3::zeros(), |s, (&j, &v)| s + full[j] * v);
-            *zi = y / mass[i];
-        });
+        self.weighted_inverse_mass_s(full, z);
         let z = &*z;
         let (ox, rest) = out.split_at_mut(nf);
         let (oy, oz) = rest.split_at_mut(nf);
@@ -293,17 +262,35 @@ impl BendingSystem {
             .enumerate()
             .for_each(|(a, (ox, oy, oz))| {
                 let va = free[a];
-                let r = s_offsets[va]..s_offsets[va + 1];
-                let sz = s_cols[r.clone()]
-                    .iter()
-                    .zip(&s_vals[r])
-                    .fold(Vec3::zeros(), |s, (&i, &v)| s + z[i] * v)
-                    * (0.5 * tau);
+                let sz = self.s_row_times(va, z) * (0.5 * tau);
                 let m = time_scale.map_or(mass[va], |sigma| mass[va] / sigma[va]);
                 *ox = x[a] * m + sz.x;
                 *oy = x[nf + a] * m + sz.y;
                 *oz = x[2 * nf + a] * m + sz.z;
             });
+    }
+
+    /// `(S u)_i`, row i of the one-ring matrix S times per-vertex vectors `u`.
+    #[inline]
+    fn s_row_times(&self, i: usize, u: &[Vec3]) -> Vec3 {
+        let r = self.s_offsets[i]..self.s_offsets[i + 1];
+        self.s_cols[r.clone()]
+            .iter()
+            .zip(&self.s_vals[r])
+            .fold(Vec3::zeros(), |s, (&j, &v)| s + u[j] * v)
+    }
+
+    /// `z = W M⁻¹ S x` over all vertices: zero where a vertex does not enter the energy or
+    /// has no mass (the inner product of `B = ½ S W M⁻¹ S`).
+    fn weighted_inverse_mass_s(&self, x: &[Vec3], z: &mut [Vec3]) {
+        let (mass, enters) = (&self.mass, &self.enters);
+        z.par_iter_mut().enumerate().for_each(|(i, zi)| {
+            *zi = if enters[i] && mass[i] > 0.0 {
+                self.s_row_times(i, x) / mass[i]
+            } else {
+                Vec3::zeros()
+            };
+        });
     }
 
     /// The diagonal of `diag(1/σ) M + τB` on the free vertices (after
