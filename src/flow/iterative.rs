@@ -5,7 +5,7 @@
 //! At the τ of a bounded fairing run the step matrix is well conditioned: Jacobi-PCG
 //! reaches a relative residual of 1e-10 in about 150 iterations per coordinate at 164k
 //! vertices and 300 at 655k, each iteration two products with the one-ring cotan matrix,
-//! so no factorisation is needed ([`crate::flow::implicit::LinearSolver`]). With a large τ
+//! so no factorisation is needed ([`crate::flow::step_solver::LinearSolver`]). With a large τ
 //! (`--converge`) the last Cholesky factor, reused as the preconditioner, takes a handful
 //! of iterations while τ changes by a small factor, so the matrix is refactored only when
 //! that count grows.
