@@ -21,7 +21,7 @@
 //! step is the same descent direction to that accuracy and the flow's Armijo test, energy
 //! decrease and stop rules are unchanged.
 
-use super::iterative::{pcg, CgWorkspace};
+use super::iterative::{pcg, CgOutcome, CgWorkspace};
 use super::report::PhaseTimings;
 use super::solver::SparseCholesky;
 use super::system::BendingSystem;
@@ -94,11 +94,8 @@ pub struct StepSolver {
     factored: bool,
     /// Jacobi-PCG failed once in this flow: the direct method from then on.
     jacobi_failed: bool,
-    cg: CgWorkspace,
+    cg: CgBuffers,
     diagonal: Vec<f64>,
-    full: Vec<Vec3>,
-    z: Vec<Vec3>,
-    guess: Vec<f64>,
     previous: Vec<f64>,
     previous_tau: Option<f64>,
     counts: SolveCounts,
@@ -124,11 +121,13 @@ impl StepSolver {
             cholesky: None,
             factored: false,
             jacobi_failed: false,
-            cg: CgWorkspace::new(nf),
+            cg: CgBuffers {
+                workspace: CgWorkspace::new(nf),
+                full: vec![Vec3::zeros(); n],
+                z: vec![Vec3::zeros(); n],
+                guess: vec![0.0; 3 * nf],
+            },
             diagonal: vec![0.0; nf],
-            full: vec![Vec3::zeros(); n],
-            z: vec![Vec3::zeros(); n],
-            guess: vec![0.0; 3 * nf],
             previous: vec![0.0; 3 * nf],
             previous_tau: None,
             counts: SolveCounts::default(),
@@ -145,13 +144,8 @@ impl StepSolver {
         self.counts
     }
 
-    /// Make the symbolic analysis now (a run with [`LinearSolver::Direct`] does it before
-    /// its first step, as before iterative solves existed).
-    pub(crate) fn analyse(
-        &mut self,
-        system: &BendingSystem,
-        timings: &mut PhaseTimings,
-    ) -> Result<()> {
+    /// The symbolic analysis, the first time a step needs a factor.
+    fn analyse(&mut self, system: &BendingSystem, timings: &mut PhaseTimings) -> Result<()> {
         if self.cholesky.is_none() && self.nf > 0 {
             let t = Instant::now();
             self.cholesky = Some(SparseCholesky::new(
@@ -203,12 +197,13 @@ impl StepSolver {
         match self.previous_tau {
             Some(t) if t > 0.0 => {
                 let s = tau / t;
-                self.guess
+                self.cg
+                    .guess
                     .iter_mut()
                     .zip(&self.previous)
                     .for_each(|(g, p)| *g = s * p);
             }
-            _ => self.guess.iter_mut().for_each(|g| *g = 0.0),
+            _ => self.cg.guess.iter_mut().for_each(|g| *g = 0.0),
         }
     }
 
@@ -224,26 +219,19 @@ impl StepSolver {
         let t = Instant::now();
         system.diagonal(tau, time_scale, &mut self.diagonal);
         let (nf, diagonal) = (self.nf, &self.diagonal);
-        let (full, z) = (&mut self.full, &mut self.z);
-        let outcome = pcg(
-            |x, y| system.apply(tau, time_scale, x, full, z, y),
-            |r, out| {
-                for (k, (o, &r)) in out.iter_mut().zip(r).enumerate() {
-                    *o = r / diagonal[k % nf];
-                }
-                Ok(())
-            },
-            rhs,
-            &mut self.guess,
-            TOLERANCE,
-            JACOBI_MAX_ITERATIONS,
-            &mut self.cg,
-        );
+        let jacobi = |r: &[f64], out: &mut [f64]| {
+            for (k, (o, &r)) in out.iter_mut().zip(r).enumerate() {
+                *o = r / diagonal[k % nf];
+            }
+            Ok(())
+        };
+        let outcome = self
+            .cg
+            .solve(system, tau, time_scale, jacobi, JACOBI_MAX_ITERATIONS, rhs)
+            .unwrap_or_default();
         timings.solve += t.elapsed().as_secs_f64();
-        let outcome = outcome.unwrap_or_default();
         self.counts.cg_iterations += outcome.iterations;
         if outcome.converged {
-            rhs.copy_from_slice(&self.guess);
             self.counts.jacobi_solves += 1;
         } else {
             self.jacobi_failed = true;
@@ -265,23 +253,16 @@ impl StepSolver {
             return Ok(false);
         };
         let t = Instant::now();
-        let (full, z) = (&mut self.full, &mut self.z);
-        let outcome = pcg(
-            |x, y| system.apply(tau, time_scale, x, full, z, y),
-            |r, out| {
-                out.copy_from_slice(r);
-                cholesky.solve_in_place(out, 3)
-            },
-            rhs,
-            &mut self.guess,
-            TOLERANCE,
-            REUSE_MAX_ITERATIONS,
-            &mut self.cg,
-        )?;
+        let factor = |r: &[f64], out: &mut [f64]| {
+            out.copy_from_slice(r);
+            cholesky.solve_in_place(out, 3)
+        };
+        let outcome = self
+            .cg
+            .solve(system, tau, time_scale, factor, REUSE_MAX_ITERATIONS, rhs)?;
         timings.solve += t.elapsed().as_secs_f64();
         self.counts.cg_iterations += outcome.iterations;
         if outcome.converged {
-            rhs.copy_from_slice(&self.guess);
             self.counts.reused_factor_solves += 1;
         }
         Ok(outcome.converged)
@@ -315,5 +296,43 @@ impl StepSolver {
         timings.solve += t.elapsed().as_secs_f64();
         self.counts.direct_solves += 1;
         r
+    }
+}
+
+/// The buffers of the iterative solves: the CG workspace, the operator's two per-vertex
+/// scratch arrays and the initial guess (which receives the solution).
+struct CgBuffers {
+    workspace: CgWorkspace,
+    full: Vec<Vec3>,
+    z: Vec<Vec3>,
+    guess: Vec<f64>,
+}
+
+impl CgBuffers {
+    /// PCG on the matrix-free step operator from the guess, with `precondition`; on
+    /// convergence the solution is copied into `rhs`.
+    fn solve(
+        &mut self,
+        system: &BendingSystem,
+        tau: f64,
+        time_scale: Option<&[f64]>,
+        precondition: impl FnMut(&[f64], &mut [f64]) -> Result<()>,
+        max_iterations: usize,
+        rhs: &mut [f64],
+    ) -> Result<CgOutcome> {
+        let (full, z) = (&mut self.full, &mut self.z);
+        let outcome = pcg(
+            |x, y| system.apply(tau, time_scale, x, full, z, y),
+            precondition,
+            rhs,
+            &mut self.guess,
+            TOLERANCE,
+            max_iterations,
+            &mut self.workspace,
+        )?;
+        if outcome.converged {
+            rhs.copy_from_slice(&self.guess);
+        }
+        Ok(outcome)
     }
 }
