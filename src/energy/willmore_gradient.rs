@@ -306,6 +306,11 @@ impl ConsistentWillmore {
         self.radius0
     }
 
+    /// The triangles (the connectivity the energy was built for).
+    pub fn faces(&self) -> &[[usize; 3]] {
+        &self.faces
+    }
+
     /// Number of vertices the energy is defined for.
     pub fn num_vertices(&self) -> usize {
         self.mass.len()

@@ -31,17 +31,52 @@ use crate::{Result, TriMesh, Vec3};
 /// `W_h` at any positions of one connectivity, with the radius fixed at the start.
 #[derive(Clone, Debug)]
 pub struct ConsistentMonitor {
-    scratch: TriMesh,
-    /// The input's positions, whose energy is `initial`.
+    /// How a step's value is computed.
+    evaluator: Evaluator,
+    /// The input's positions: asked for them, the monitor returns `initial`.
     positions0: Vec<Vec3>,
     options: WillmoreOptions,
+    scaling: Scaling,
+    initial: WillmoreEnergy,
+}
+
+/// How the input's radius and heat parameter follow the area.
+#[derive(Clone, Copy, Debug)]
+struct Scaling {
     area0: f64,
     radius0: Option<f64>,
     heat0: Option<f64>,
     tie_to_area: bool,
-    initial: WillmoreEnergy,
-    /// `hp`/`hp-sym` with the lumped mass: the value with reused buffers.
-    hats: Option<ConsistentWillmore>,
+}
+
+impl Scaling {
+    /// `options` with the radius `r₀·√(area/area₀)` and the heat parameter
+    /// `t₀·area/area₀` (the ratio is 1 unless tied to the area).
+    fn options_at(&self, options: &WillmoreOptions, area: f64) -> WillmoreOptions {
+        let ratio = if self.tie_to_area && self.area0 > 0.0 && area > 0.0 {
+            area / self.area0
+        } else {
+            1.0
+        };
+        let mut options = *options;
+        if let Some(r) = self.radius0 {
+            options.laplacian.radius = RadiusRule::Absolute(r * ratio.sqrt());
+        }
+        if let Some(t) = self.heat0 {
+            options.laplacian.heat = HeatTime::Absolute(t * ratio);
+        }
+        options
+    }
+}
+
+/// The value at a step: the reused hat evaluator (the default: hats and the lumped mass),
+/// or the operator built afresh on a copy of the mesh (the other operators, the consistent
+/// mass). The hat evaluator keeps the connectivity itself, so the monitor holds no second
+/// copy of the mesh (72 bytes a vertex).
+#[derive(Clone, Debug)]
+enum Evaluator {
+    Hats(Box<ConsistentWillmore>),
+    Rebuild(TriMesh),
 }
 
 impl ConsistentMonitor {
@@ -49,8 +84,8 @@ impl ConsistentMonitor {
     /// Errors as [`willmore_energy`] (bad radius parameters, no faces, non-finite input).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
         let mut initial = willmore_energy(mesh, &options)?;
-        // Only the figures are kept: the per-vertex arrays (65 bytes a vertex) are not
-        // needed for the rest of a run.
+        // Only the input's figures are kept: its per-vertex arrays (several times the
+        // positions' size) are not needed after the flow's first record.
         let c = &mut initial.curvature;
         (c.vectors, c.signed, c.normals, c.used, c.mass) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -61,81 +96,73 @@ impl ConsistentMonitor {
                 ..
             }
         );
+        let area0 = mesh.area();
         let radius0 = initial.curvature.radius;
-        let hats = match radius0 {
+        let evaluator = match radius0 {
             Some(r) if options.laplacian.kind.uses_hats() && options.mass == MassKind::Lumped => {
-                Some(ConsistentWillmore::new(
-                    mesh,
-                    options.laplacian.kind,
-                    r,
-                    RadiusMode::Fixed,
-                )?)
+                // r(X) = r₀·√(area(X)/area₀), computed by the evaluator from its own areas.
+                let mode = if tie_to_area && area0 > 0.0 {
+                    RadiusMode::TiedToArea
+                } else {
+                    RadiusMode::Fixed
+                };
+                let hats = ConsistentWillmore::new(mesh, options.laplacian.kind, r, mode)?;
+                Evaluator::Hats(Box::new(hats))
             }
-            _ => None,
+            _ => Evaluator::Rebuild(mesh.clone()),
         };
         Ok(ConsistentMonitor {
-            scratch: mesh.clone(),
+            evaluator,
             positions0: mesh.positions.clone(),
             options,
-            area0: mesh.area(),
-            radius0,
-            heat0: initial.curvature.heat_t,
-            tie_to_area,
+            scaling: Scaling {
+                area0,
+                radius0,
+                heat0: initial.curvature.heat_t,
+                tie_to_area,
+            },
             initial,
-            hats,
         })
     }
 
-    /// The energy of the input, with its radius, used vertices and mesh size (its
-    /// per-vertex arrays — vectors, signed curvature, normals, used flags, masses — are
-    /// empty: call [`willmore_energy`] for them).
+    /// The input's `W_h` with everything [`willmore_energy`] reports (its per-vertex arrays
+    /// — 𝐇, normals, masses — are emptied; the figures, radius, h and counts are kept).
     pub fn initial(&self) -> &WillmoreEnergy {
         &self.initial
     }
 
-    /// The options in force for a surface of the given area.
-    fn options_for(&self, area: f64) -> WillmoreOptions {
-        let mut options = self.options;
-        let ratio = if self.tie_to_area && self.area0 > 0.0 && area > 0.0 {
-            area / self.area0
-        } else {
-            1.0
-        };
-        if let Some(r) = self.radius0 {
-            options.laplacian.radius = RadiusRule::Absolute(r * ratio.sqrt());
-        }
-        if let Some(t) = self.heat0 {
-            options.laplacian.heat = HeatTime::Absolute(t * ratio);
-        }
-        options
-    }
-
-    /// `W_h` at positions `x` with its details (mean curvature vectors, normals, used
-    /// vertices: this builds the operator afresh); errors as [`willmore_energy`].
+    /// `W_h` at positions `x` (same connectivity), with everything [`willmore_energy`]
+    /// reports, the operator built afresh.
     pub fn evaluate(&mut self, x: &[Vec3]) -> Result<WillmoreEnergy> {
-        self.scratch.positions.copy_from_slice(x);
-        let options = self.options_for(self.scratch.area());
-        willmore_energy(&self.scratch, &options)
+        let (scaling, options) = (self.scaling, self.options);
+        let owned;
+        let mesh = match &mut self.evaluator {
+            Evaluator::Rebuild(scratch) => {
+                scratch.positions.copy_from_slice(x);
+                &*scratch
+            }
+            Evaluator::Hats(hats) => {
+                owned = TriMesh::new(x.to_vec(), hats.faces().to_vec());
+                &owned
+            }
+        };
+        let options = scaling.options_at(&options, mesh.area());
+        willmore_energy(mesh, &options)
     }
 
-    /// `W_h` at positions `x` (the number only); NaN where it cannot be evaluated. With the
-    /// hats and the lumped mass this reuses one evaluator's buffers and allocates nothing
-    /// after the first call; otherwise it is [`ConsistentMonitor::evaluate`]'s energy.
+    /// `W_h` at positions `x`: the input's value for the input's positions, otherwise the
+    /// reused hat evaluator (or, for the other operators, [`ConsistentMonitor::evaluate`]);
+    /// NaN where it cannot be evaluated or `x` has the wrong length.
     pub fn energy(&mut self, x: &[Vec3]) -> f64 {
-        if x.len() != self.scratch.num_vertices() {
+        if x.len() != self.positions0.len() {
             return f64::NAN;
         }
         if x == self.positions0.as_slice() {
             return self.initial.energy;
         }
-        if self.hats.is_none() {
-            return self.evaluate(x).map_or(f64::NAN, |w| w.energy);
-        }
-        self.scratch.positions.copy_from_slice(x);
-        let options = self.options_for(self.scratch.area());
-        match (self.hats.as_mut(), options.laplacian.radius) {
-            (Some(hats), RadiusRule::Absolute(r)) => hats.value_at_radius(x, r),
-            _ => f64::NAN,
+        match &mut self.evaluator {
+            Evaluator::Hats(hats) => hats.value(x),
+            Evaluator::Rebuild(_) => self.evaluate(x).map_or(f64::NAN, |w| w.energy),
         }
     }
 }

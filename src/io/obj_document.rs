@@ -10,31 +10,32 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
 
-/// What a line of the file is.
+/// What a line of the file is. The `k`-th `v` line is file vertex k, the `k`-th `vn` line
+/// normal k.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 enum LineKind {
-    /// `v`: the file vertex and the byte where the text after `x y z` starts.
-    Vertex { index: usize, rest: usize },
-    /// `vn`: the normal's index.
-    Normal(usize),
+    /// `v`.
+    Vertex,
+    /// `vn`.
+    Normal,
     /// `mtllib`.
     Mtllib,
     /// Anything else, written back verbatim.
     Other,
 }
 
-#[derive(Clone, Debug)]
-struct Line {
-    start: usize,
-    end: usize,
-    kind: LineKind,
-}
-
 /// Every line of an OBJ file with the corner attributes of its triangles.
 #[derive(Clone, Debug, Default)]
 pub struct ObjDocument {
     pub(super) text: Vec<u8>,
-    lines: Vec<Line>,
+    /// Per line: the byte where it starts (lines are the text's `\n`-separated pieces, so
+    /// line l ends one byte before line l + 1 starts) and what it is. Nine bytes a line: a
+    /// multi-million-line file keeps its lines in a fraction of its text's size.
+    line_starts: Vec<u64>,
+    line_kinds: Vec<LineKind>,
+    /// Where the last line ends.
+    last_end: usize,
     /// `vt` values (u, v).
     pub(super) uvs: Vec<[f64; 2]>,
     /// `vn` values.
@@ -42,8 +43,10 @@ pub struct ObjDocument {
     /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none).
     pub(super) corner_vt: Vec<u32>,
     pub(super) corner_vn: Vec<u32>,
-    /// Per file vertex: its `v` line and the `vt` of its first corner.
+    /// Per file vertex: its `v` line, the byte (from the line's start) where the text after
+    /// `x y z` starts, and the `vt` of its first corner.
     vertex_line: Vec<u32>,
+    vertex_rest: Vec<u32>,
     first_vt: Vec<u32>,
     /// The `usemtl`, `o`, `g` and `s` lines in force, and the distinct combinations met.
     current: [Option<u32>; 4],
@@ -113,16 +116,17 @@ impl ObjDocument {
                 if tokens.nth(2).is_some() {
                     self.colored_vertices += 1;
                 }
-                self.vertex_line.push(self.lines.len() as u32);
-                LineKind::Vertex {
-                    index: vertices,
-                    rest,
-                }
+                debug_assert_eq!(vertices, self.vertex_line.len());
+                let rest = u32::try_from(rest)
+                    .map_err(|_| "a vertex line longer than 4 GiB".to_string())?;
+                self.vertex_line.push(self.line_count() as u32);
+                self.vertex_rest.push(rest);
+                LineKind::Vertex
             }
             "vn" => {
                 let [x, y, z] = floats::<3>(&mut tokens);
                 self.normals.push(Vec3::new(x, y, z));
-                LineKind::Normal(self.normals.len() - 1)
+                LineKind::Normal
             }
             "vt" => {
                 self.uvs.push(floats::<2>(&mut tokens));
@@ -131,7 +135,7 @@ impl ObjDocument {
             "mtllib" => LineKind::Mtllib,
             _ => {
                 if let Some(k) = ["usemtl", "o", "g", "s"].iter().position(|&k| k == keyword) {
-                    self.current[k] = Some(self.lines.len() as u32);
+                    self.current[k] = Some(self.line_count() as u32);
                 }
                 LineKind::Other
             }
@@ -149,11 +153,9 @@ impl ObjDocument {
                 }
             }
         }
-        self.lines.push(Line {
-            start,
-            end: start + line.len(),
-            kind,
-        });
+        self.line_starts.push(start as u64);
+        self.line_kinds.push(kind);
+        self.last_end = start + line.len();
         Ok(())
     }
 
@@ -183,7 +185,7 @@ impl ObjDocument {
         }
         for k in 1..corners.len().saturating_sub(1) {
             self.triangle_state.push(state);
-            self.triangle_line.push(self.lines.len() as u32 - 1);
+            self.triangle_line.push(self.line_count() as u32 - 1);
             self.triangle_fan.push(k as u32);
             for c in [corners[0], corners[k], corners[k + 1]] {
                 self.corner_vt.push(c.0);
@@ -192,18 +194,35 @@ impl ObjDocument {
         }
     }
 
+    /// Number of lines recorded.
+    fn line_count(&self) -> usize {
+        self.line_starts.len()
+    }
+
+    /// The byte range of line `l` (without its `\n`).
+    fn line_span(&self, l: usize) -> std::ops::Range<usize> {
+        let start = self.line_starts[l] as usize;
+        let end = match self.line_starts.get(l + 1) {
+            Some(&next) => next as usize - 1,
+            None => self.last_end,
+        };
+        start..end
+    }
+
     /// The text of line `l`.
     pub(super) fn line_text(&self, l: usize) -> &[u8] {
-        &self.text[self.lines[l].start..self.lines[l].end]
+        &self.text[self.line_span(l)]
+    }
+
+    /// The text of file vertex `v`'s `v` line after its coordinates.
+    fn vertex_rest_text(&self, v: usize) -> Option<&[u8]> {
+        let span = self.line_span(*self.vertex_line.get(v)? as usize);
+        Some(&self.text[span.start + self.vertex_rest[v] as usize..span.end])
     }
 
     /// The text after a `v` line's coordinates.
     pub(super) fn vertex_extra(&self, v: usize) -> Option<String> {
-        let line = &self.lines[*self.vertex_line.get(v)? as usize];
-        let LineKind::Vertex { rest, .. } = line.kind else {
-            return None;
-        };
-        Some(String::from_utf8_lossy(&self.text[line.start + rest..line.end]).into_owned())
+        Some(String::from_utf8_lossy(self.vertex_rest_text(v)?).into_owned())
     }
 
     /// The `vt` of file vertex `v`'s first corner.
@@ -230,9 +249,8 @@ impl ObjDocument {
             hi[v] = hi[v].max(h);
         }
         let mut keys: Vec<u64> = (0..n).map(|v| hash_bits([lo[v], hi[v]])).collect();
-        for line in &self.lines {
-            if let LineKind::Vertex { index, rest } = line.kind {
-                let extra = &self.text[line.start + rest..line.end];
+        for index in 0..self.vertex_line.len().min(n) {
+            if let Some(extra) = self.vertex_rest_text(index) {
                 let extra = String::from_utf8_lossy(extra);
                 let words = extra.split_ascii_whitespace().map(|w| {
                     w.parse::<f64>()
@@ -299,20 +317,27 @@ impl ObjDocument {
                 .push((j, v));
         }
         let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
-        for (l, line) in self.lines.iter().enumerate() {
-            let raw = &self.text[line.start..line.end];
+        let (mut vertex, mut normal) = (0usize, 0usize);
+        for (l, &kind) in self.line_kinds.iter().enumerate() {
+            let raw = self.line_text(l);
+            let (index, k) = (vertex, normal);
+            match kind {
+                LineKind::Vertex => vertex += 1,
+                LineKind::Normal => normal += 1,
+                _ => {}
+            }
             if let Some(corners) = changed.get(&l) {
                 write_face(&mut out, raw, corners)?;
                 out.write_all(b"\n")?;
                 continue;
             }
-            match line.kind {
-                LineKind::Vertex { index, rest } if update.file_moved(index) => {
+            match kind {
+                LineKind::Vertex if update.file_moved(index) => {
                     let p = update.positions[index];
                     write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
-                    out.write_all(&raw[rest..])?;
+                    out.write_all(&raw[self.vertex_rest[index] as usize..])?;
                 }
-                LineKind::Normal(k) if normals.contains_key(&k) => {
+                LineKind::Normal if normals.contains_key(&k) => {
                     let n = normals[&k];
                     write!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
                 }

@@ -466,7 +466,6 @@ pub fn run(args: &FairArgs) -> Result<()> {
         bar: bar.clone(),
         progress: Arc::clone(&progress),
     };
-    let faces = job.mesh().faces.clone();
     let boundary_vertices = job.constraints().boundary;
     let notes = MonitorNotes {
         quiet: args.quiet,
@@ -495,7 +494,8 @@ pub fn run(args: &FairArgs) -> Result<()> {
             let p = progress.lock().unwrap_or_else(|e| e.into_inner());
             let mesh = TriMesh {
                 positions: p.positions.clone(),
-                faces,
+                // Fairing keeps the connectivity: the input's faces.
+                faces: document.mesh.faces.clone(),
             };
             let report = report_from_records(&p.records, reason, free, n - free);
             (mesh, report, None)
