@@ -249,14 +249,14 @@ impl ObjDocument {
             hi[v] = hi[v].max(h);
         }
         let mut keys: Vec<u64> = (0..n).map(|v| hash_bits([lo[v], hi[v]])).collect();
-        for index in 0..self.vertex_line.len().min(n) {
+        for (index, key) in keys.iter_mut().enumerate() {
             if let Some(extra) = self.vertex_rest_text(index) {
                 let extra = String::from_utf8_lossy(extra);
                 let words = extra.split_ascii_whitespace().map(|w| {
                     w.parse::<f64>()
                         .map_or(hash_bits(w.bytes().map(u64::from)), f64::to_bits)
                 });
-                keys[index] = hash_bits(std::iter::once(keys[index]).chain(words));
+                *key = hash_bits(std::iter::once(*key).chain(words));
             }
         }
         keys
