@@ -52,6 +52,10 @@ pub struct ObjDocument {
     current: [Option<u32>; 4],
     pub(super) states: Vec<[Option<u32>; 4]>,
     state_ids: HashMap<[Option<u32>; 4], u32>,
+    /// The last combination looked up and its id (consecutive faces nearly always share it).
+    last_state: Option<([Option<u32>; 4], u32)>,
+    /// The `vt`/`vn` indices of the current face's corners (reused from face to face).
+    corner_scratch: Vec<(u32, u32)>,
     /// Per triangle: its combination (index into `states`).
     pub(super) triangle_state: Vec<u32>,
     /// Per triangle: its `f` line (index into `lines`) and its place k in the fan
@@ -140,7 +144,8 @@ impl ObjDocument {
                 LineKind::Other
             }
         };
-        if !keyword.is_empty() {
+        // `v` and `f` are the bulk of a file and never named in the conversion warnings.
+        if !matches!(keyword, "" | "v" | "f") {
             let key = if keyword.starts_with('#') {
                 "#"
             } else {
@@ -161,28 +166,22 @@ impl ObjDocument {
 
     /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line.
     pub(super) fn fan_corners(&mut self, line: &str, vertices: usize) {
-        let corners: Vec<(u32, u32)> = line
-            .split_ascii_whitespace()
-            .skip(1)
-            .map(|t| {
-                let mut parts = t.split('/');
-                let v = resolve(parts.next(), vertices) as usize;
-                let vt = resolve(parts.next(), self.uvs.len());
-                let vn = resolve(parts.next(), self.normals.len());
-                if self.first_vt.len() < vertices {
-                    self.first_vt.resize(vertices, u32::MAX);
-                }
-                if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
-                    *slot = vt;
-                }
-                (vt, vn)
-            })
-            .collect();
-        let next = self.states.len() as u32;
-        let state = *self.state_ids.entry(self.current).or_insert(next);
-        if state == next {
-            self.states.push(self.current);
+        let mut corners = std::mem::take(&mut self.corner_scratch);
+        corners.clear();
+        if self.first_vt.len() < vertices {
+            self.first_vt.resize(vertices, u32::MAX);
         }
+        for t in line.split_ascii_whitespace().skip(1) {
+            let mut parts = t.split('/');
+            let v = resolve(parts.next(), vertices) as usize;
+            let vt = resolve(parts.next(), self.uvs.len());
+            let vn = resolve(parts.next(), self.normals.len());
+            if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
+                *slot = vt;
+            }
+            corners.push((vt, vn));
+        }
+        let state = self.state_id();
         for k in 1..corners.len().saturating_sub(1) {
             self.triangle_state.push(state);
             self.triangle_line.push(self.line_count() as u32 - 1);
@@ -192,6 +191,23 @@ impl ObjDocument {
                 self.corner_vn.push(c.1);
             }
         }
+        self.corner_scratch = corners;
+    }
+
+    /// The id of the `usemtl`/`o`/`g`/`s` combination in force, registered when new.
+    fn state_id(&mut self) -> u32 {
+        if let Some((state, id)) = self.last_state {
+            if state == self.current {
+                return id;
+            }
+        }
+        let next = self.states.len() as u32;
+        let id = *self.state_ids.entry(self.current).or_insert(next);
+        if id == next {
+            self.states.push(self.current);
+        }
+        self.last_state = Some((self.current, id));
+        id
     }
 
     /// Number of lines recorded.
