@@ -760,23 +760,23 @@ mod avx2 {
                     _mm256_loadu_pd(zs.as_ptr().add(s)),
                 );
                 self.count_positive(w);
-                for n in 0..N {
-                    let c = _mm256_loadu_pd(cols[n].as_ptr().add(s));
-                    self.acc[n] = _mm256_fmadd_pd(w, c, self.acc[n]);
+                for (acc, col) in self.acc.iter_mut().zip(cols) {
+                    *acc = _mm256_fmadd_pd(w, _mm256_loadu_pd(col.as_ptr().add(s)), *acc);
                 }
                 s += 4;
             }
             if s < b {
                 // Lanes s..b are read; the others read as 0 and get weight 0.
                 let left = (b - s) as i64;
-                let mask = _mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_set_epi64x(3, 2, 1, 0));
+                let mask =
+                    _mm256_cmpgt_epi64(_mm256_set1_epi64x(left), _mm256_set_epi64x(3, 2, 1, 0));
                 let load = |v: &[f64]| _mm256_maskload_pd(v.as_ptr().add(s), mask);
                 let w = _mm256_and_pd(
                     self.weights(load(xs), load(ys), load(zs)),
                     _mm256_castsi256_pd(mask),
                 );
-                for n in 0..N {
-                    self.acc[n] = _mm256_fmadd_pd(w, load(cols[n]), self.acc[n]);
+                for (acc, col) in self.acc.iter_mut().zip(cols) {
+                    *acc = _mm256_fmadd_pd(w, load(col), *acc);
                 }
                 self.count_positive(w);
             }
@@ -791,13 +791,13 @@ mod avx2 {
             let dz = _mm256_sub_pd(z, self.p[2]);
             let d2 = _mm256_fmadd_pd(dx, dx, _mm256_fmadd_pd(dy, dy, _mm256_mul_pd(dz, dz)));
             let one = _mm256_set1_pd(1.0);
-            let w = _mm256_max_pd(
+            _mm256_max_pd(
                 _mm256_fnmadd_pd(_mm256_sqrt_pd(d2), self.inv_r, one),
                 _mm256_setzero_pd(),
-            );
-            w
+            )
         }
 
+        /// Count the lanes with positive weight.
         #[target_feature(enable = "avx2,fma")]
         #[inline]
         unsafe fn count_positive(&mut self, w: __m256d) {
@@ -813,9 +813,9 @@ mod avx2 {
         pub unsafe fn finish(self) -> ([f64; N], u32) {
             let mut lanes = [0.0f64; 4];
             let mut out = [0.0; N];
-            for n in 0..N {
-                _mm256_storeu_pd(lanes.as_mut_ptr(), self.acc[n]);
-                out[n] = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+            for (o, acc) in out.iter_mut().zip(self.acc) {
+                _mm256_storeu_pd(lanes.as_mut_ptr(), acc);
+                *o = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
             }
             _mm256_storeu_pd(lanes.as_mut_ptr(), self.count);
             (out, (lanes[0] + lanes[1] + lanes[2] + lanes[3]) as u32)
