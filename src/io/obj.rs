@@ -21,6 +21,7 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
 pub fn read_document(bytes: Vec<u8>, source: &str) -> Result<(TriMesh, ObjDocument)> {
     let mut doc = ObjDocument::default();
     let mesh = parse(&bytes, source, Some(&mut doc))?;
+    doc.drop_absent_corner_attributes();
     doc.text = bytes;
     Ok((mesh, doc))
 }

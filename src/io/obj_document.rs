@@ -40,9 +40,11 @@ pub struct ObjDocument {
     pub(super) uvs: Vec<[f64; 2]>,
     /// `vn` values.
     pub(super) normals: Vec<Vec3>,
-    /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none).
-    pub(super) corner_vt: Vec<u32>,
-    pub(super) corner_vn: Vec<u32>,
+    /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none). Emptied after
+    /// reading when no corner has one (most large scans): read through
+    /// [`ObjDocument::corner_vt_of`] and [`ObjDocument::corner_vn_of`].
+    corner_vt: Vec<u32>,
+    corner_vn: Vec<u32>,
     /// Per file vertex: its `v` line, the byte (from the line's start) where the text after
     /// `x y z` starts, and the `vt` of its first corner.
     vertex_line: Vec<u32>,
@@ -225,6 +227,25 @@ impl ObjDocument {
         start..end
     }
 
+    /// Free the per-corner `vt`/`vn` lists that hold no index (8 bytes a corner).
+    pub(super) fn drop_absent_corner_attributes(&mut self) {
+        for list in [&mut self.corner_vt, &mut self.corner_vn] {
+            if list.iter().all(|&k| k == u32::MAX) {
+                *list = Vec::new();
+            }
+        }
+    }
+
+    /// The `vt` index of triangle corner `c` (`3t + k`), `u32::MAX` for none.
+    pub(super) fn corner_vt_of(&self, c: usize) -> u32 {
+        self.corner_vt.get(c).copied().unwrap_or(u32::MAX)
+    }
+
+    /// The `vn` index of triangle corner `c`, `u32::MAX` for none.
+    pub(super) fn corner_vn_of(&self, c: usize) -> u32 {
+        self.corner_vn.get(c).copied().unwrap_or(u32::MAX)
+    }
+
     /// The text of line `l`.
     pub(super) fn line_text(&self, l: usize) -> &[u8] {
         &self.text[self.line_span(l)]
@@ -252,7 +273,8 @@ impl ObjDocument {
         let n = mesh.num_vertices();
         let mut lo = vec![u64::MAX; n];
         let mut hi = vec![0u64; n];
-        for (c, (&vt, &vn)) in self.corner_vt.iter().zip(&self.corner_vn).enumerate() {
+        for c in 0..3 * self.triangle_line.len() {
+            let (vt, vn) = (self.corner_vt_of(c), self.corner_vn_of(c));
             let uv = self.uvs.get(vt as usize).copied().unwrap_or([f64::NAN; 2]);
             let nv = self
                 .normals

@@ -47,7 +47,7 @@ impl ObjDocument {
                 for &(t, c) in &shared.corners {
                     let v = update.result.faces[t][c];
                     let vt = patch.loop_vt.entry(v).or_default();
-                    let corner = self.corner_vt[3 * t + c];
+                    let corner = self.corner_vt_of(3 * t + c);
                     if corner != u32::MAX
                         && !vt
                             .iter()
@@ -55,8 +55,9 @@ impl ObjDocument {
                     {
                         vt.push(corner);
                     }
-                    if self.corner_vn[3 * t + c] != u32::MAX {
-                        patch.loop_vn.entry(v).or_insert(self.corner_vn[3 * t + c]);
+                    let normal = self.corner_vn_of(3 * t + c);
+                    if normal != u32::MAX {
+                        patch.loop_vn.entry(v).or_insert(normal);
                     }
                 }
                 patch
