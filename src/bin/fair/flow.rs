@@ -276,6 +276,8 @@ impl FairArgs {
 /// What the flow has done so far, shared with the main thread: every record (for the log
 /// and plot) and the positions of the last accepted step (saved if the run is abandoned).
 struct Progress {
+    /// The last accepted positions; empty until a step is accepted (then the input's
+    /// positions are the last accepted state, and no copy of them is kept).
     positions: Vec<Vec3>,
     records: Vec<StepRecord>,
 }
@@ -306,7 +308,9 @@ impl FlowObserver for CliObserver {
     }
 
     fn accepted_positions(&mut self, positions: &[Vec3]) {
-        self.progress().positions.copy_from_slice(positions);
+        let mut progress = self.progress();
+        progress.positions.clear();
+        progress.positions.extend_from_slice(positions);
     }
 }
 
@@ -459,7 +463,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
     }
     let progress = Arc::new(Mutex::new(Progress {
-        positions: job.mesh().positions.clone(),
+        positions: Vec::new(),
         records: Vec::new(),
     }));
     let mut observer = CliObserver {
@@ -493,7 +497,11 @@ pub fn run(args: &FairArgs) -> Result<()> {
             // its last accepted state; the thread ends with the process.
             let p = progress.lock().unwrap_or_else(|e| e.into_inner());
             let mesh = TriMesh {
-                positions: p.positions.clone(),
+                positions: if p.positions.is_empty() {
+                    document.mesh.positions.clone()
+                } else {
+                    p.positions.clone()
+                },
                 // Fairing keeps the connectivity: the input's faces.
                 faces: document.mesh.faces.clone(),
             };
