@@ -138,7 +138,7 @@ impl Document {
     fn source(&self) -> Source {
         Source {
             file: Some(self.inner.path.display().to_string()),
-            file_vertices: self.inner.file_positions.len(),
+            file_vertices: self.inner.file_positions().len(),
             welded_vertices: self.inner.weld.num_merged(),
         }
     }

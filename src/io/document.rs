@@ -167,6 +167,12 @@ impl Weld {
         self.first_copy.len()
     }
 
+    /// True when every file vertex is its own welded vertex, in the same order (O(n)).
+    pub fn is_identity(&self) -> bool {
+        self.first_copy.len() == self.to_welded.len()
+            && self.to_welded.iter().enumerate().all(|(f, &w)| f == w)
+    }
+
     /// File vertices merged into an earlier one.
     pub fn num_merged(&self) -> usize {
         self.to_welded.len() - self.first_copy.len()
@@ -224,10 +230,15 @@ pub struct Document {
     pub format: Format,
     /// Where it was read from.
     pub path: PathBuf,
-    /// The file's vertex positions (before welding).
-    pub file_positions: Vec<Vec3>,
-    /// The file's triangles in file vertex indices (polygons fan-triangulated).
-    pub file_faces: Vec<[usize; 3]>,
+    /// The file's vertex positions (before welding): empty when the weld is the identity
+    /// (they are the mesh's then, and a second copy would cost 72 bytes a vertex); read
+    /// through [`Document::file_positions`].
+    file_positions: Vec<Vec3>,
+    /// The file's triangles in file vertex indices (polygons fan-triangulated), empty like
+    /// `file_positions`; [`Document::file_faces`].
+    file_faces: Vec<[usize; 3]>,
+    /// The weld is the identity (`file_positions`, `file_faces` empty).
+    identity_weld: bool,
     /// File vertex → welded vertex.
     pub weld: Weld,
     /// The welded mesh: what fairing, hole filling and measures work on.
@@ -279,11 +290,29 @@ impl Update<'_> {
 }
 
 impl Document {
+    /// The file's vertex positions (before welding).
+    pub fn file_positions(&self) -> &[Vec3] {
+        if self.identity_weld {
+            &self.mesh.positions
+        } else {
+            &self.file_positions
+        }
+    }
+
+    /// The file's triangles in file vertex indices (polygons fan-triangulated).
+    pub fn file_faces(&self) -> &[[usize; 3]] {
+        if self.identity_weld {
+            &self.mesh.faces
+        } else {
+            &self.file_faces
+        }
+    }
+
     /// The welded mesh's validation counts for `source`.
     fn validate(&self) -> Result<ValidationReport> {
         let source = self.path.display().to_string();
         for (f, face) in self.mesh.faces.iter().enumerate() {
-            let file = self.file_faces[f];
+            let file = self.file_faces()[f];
             let distinct = face[0] != face[1] && face[1] != face[2] && face[2] != face[0];
             let file_distinct = file[0] != file[1] && file[1] != file[2] && file[2] != file[0];
             if !distinct && file_distinct {
@@ -347,11 +376,11 @@ impl Document {
     fn update<'a>(&'a self, output: &'a Path, result: &'a TriMesh) -> Update<'a> {
         let welded = self.weld.num_welded();
         let positions = self.weld.write_back(
-            &self.file_positions,
+            self.file_positions(),
             &self.mesh.positions,
             &result.positions[..welded],
         );
-        let n_file = self.file_positions.len();
+        let n_file = self.file_positions().len();
         let to_file = |w: usize| {
             if w < welded {
                 self.weld.first_copy[w]
@@ -373,8 +402,8 @@ impl Document {
         }
         let mut update = Update {
             positions,
-            file: &self.file_positions,
-            file_faces: &self.file_faces,
+            file: self.file_positions(),
+            file_faces: self.file_faces(),
             new_positions: &result.positions[welded..],
             new_faces,
             result,
@@ -489,14 +518,28 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
             _ => Weld::build(&mesh, &keys, options.weld_tolerance),
         }
     };
-    let document = Document {
-        format,
-        path: path.to_path_buf(),
-        mesh: weld.apply(&mesh.positions, &mesh.faces),
-        file_positions: mesh.positions,
-        file_faces: mesh.faces,
-        weld,
-        data,
+    let document = if weld.is_identity() {
+        Document {
+            format,
+            path: path.to_path_buf(),
+            mesh,
+            file_positions: Vec::new(),
+            file_faces: Vec::new(),
+            identity_weld: true,
+            weld,
+            data,
+        }
+    } else {
+        Document {
+            format,
+            path: path.to_path_buf(),
+            mesh: weld.apply(&mesh.positions, &mesh.faces),
+            file_positions: mesh.positions,
+            file_faces: mesh.faces,
+            identity_weld: false,
+            weld,
+            data,
+        }
     };
     let report = document.validate()?;
     Ok((document, report))

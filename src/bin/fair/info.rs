@@ -25,7 +25,7 @@ pub struct InfoArgs {
 pub fn run(args: &InfoArgs) -> Result<()> {
     let (document, report) = read_welded(&args.mesh, args.json)?;
     let (file_vertices, welded_vertices) =
-        (document.file_positions.len(), document.weld.num_merged());
+        (document.file_positions().len(), document.weld.num_merged());
     let mesh = document.mesh;
     let topology = Topology::build(&mesh);
     let measures = MeshMeasures::compute(&mesh, &topology);
