@@ -3,6 +3,8 @@
 //!
 //! ```text
 //! cargo run --release --example denoise_real [-- --meshes spot,fandisk] [--cases clean,n0.3]
+//!     [--workdir DIR]   # keep the noisy meshes (caseI.f64/u32), the clean ones (cleanI.*)
+//!                       # and MeshLab's results (caseI.SMOOTHER.f64) in DIR
 //! ```
 //!
 //! Cases: the clean mesh, uniform noise of ±0.3, ±0.5 and ±1.0 mean edge lengths ē along
@@ -50,6 +52,8 @@ struct Args {
     meshes: Vec<String>,
     cases: Vec<String>,
     folder: PathBuf,
+    /// Keep the noisy meshes and MeshLab's results here instead of a temporary folder.
+    workdir: Option<PathBuf>,
 }
 
 fn parse_args() -> Args {
@@ -59,6 +63,7 @@ fn parse_args() -> Args {
         folder: std::env::var_os("FAIR_TEST_MESHES")
             .map(PathBuf::from)
             .unwrap_or_else(|| PathBuf::from("../shared/meshes")),
+        workdir: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -72,6 +77,7 @@ fn parse_args() -> Args {
             "--meshes" => args.meshes = list(it.next()),
             "--cases" => args.cases = list(it.next()),
             "--folder" => args.folder = PathBuf::from(it.next().unwrap_or_default()),
+            "--workdir" => args.workdir = it.next().map(PathBuf::from),
             other => panic!("unknown argument {other}"),
         }
     }
@@ -123,7 +129,7 @@ fn measure(
 }
 
 /// `FAIR_DENOISE=key=value,…` overrides the schedule (keys: iterations, guide, normal,
-/// sigma_r, vertex) to compare settings.
+/// sigma_r, vertex, filter = bilateral | guided) to compare settings.
 fn options_from_env() -> DenoiseOptions {
     let mut o = DenoiseOptions::default();
     for kv in std::env::var("FAIR_DENOISE").unwrap_or_default().split(',') {
@@ -136,6 +142,7 @@ fn options_from_env() -> DenoiseOptions {
             "normal" => o.normal_passes = v.parse().ok(),
             "sigma_r" => o.sigma_r = v.parse().ok(),
             "vertex" => o.vertex_passes = v.parse().ok(),
+            "filter" => o.normal_filter = v.parse().ok(),
             _ => panic!("unknown FAIR_DENOISE key {k}"),
         }
     }
@@ -148,11 +155,13 @@ fn run_fair(noisy: &TriMesh) -> (Vec<Vec3>, f64, String) {
     let (report, plan) = denoise_mesh(&mut m, &options_from_env()).expect("denoise");
     let s = t.elapsed().as_secs_f64();
     let note = format!(
-        "gauge {:.3}, {} it, guide {}, {} × σr {:.2}, {} vertex passes, {} accepted",
+        "gauge {:.3}, flatness {:.3}, {} it, guide {}, {} {:?} × σr {:.2}, {} vertex passes, {} accepted",
         plan.noise_gauge,
+        plan.guide_flatness,
         plan.iterations,
         plan.guide_passes,
         plan.normal_passes,
+        plan.normal_filter,
         plan.sigma_r,
         plan.vertex_passes,
         report.accepted_steps
@@ -257,7 +266,9 @@ fn run_meshlab(dir: &Path, jobs: &[Job]) -> Option<Vec<Vec<PeerResult>>> {
 
 fn main() {
     let args = parse_args();
-    let dir = tempfile::tempdir().expect("temporary folder");
+    let temporary = tempfile::tempdir().expect("temporary folder");
+    let dir = args.workdir.as_deref().unwrap_or(temporary.path());
+    std::fs::create_dir_all(dir).expect("work folder");
     let mut cases: Vec<(String, String, TriMesh, TriMesh, f64)> = Vec::new();
     for name in &args.meshes {
         let path = args.folder.join(format!("{name}.obj"));
@@ -276,13 +287,14 @@ fn main() {
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let prefix = dir.path().join(format!("case{i}"));
+            let prefix = dir.join(format!("case{i}"));
             write_raw(&prefix, &c.3);
+            write_raw(&dir.join(format!("clean{i}")), &c.2);
             Job { prefix }
         })
         .collect();
-    let meshlab = run_meshlab(dir.path(), &jobs);
-    println!("| mesh | case | noisy RMS | fair RMS / max / time | best MeshLab RMS / max / time | classical RMS / max / time | fair ÷ best RMS | fair vol | fair setup |");
+    let meshlab = run_meshlab(dir, &jobs);
+    println!("| mesh | case | noisy RMS | fair RMS / max / time | best MeshLab RMS / max / time | classical RMS / max / time | fair ÷ best RMS | volume noisy / fair / MeshLab | fair setup |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for (i, (name, case, clean, noisy, edge)) in cases.iter().enumerate() {
         let surface = PointToMesh::new(&clean.positions, &clean.faces);
@@ -305,11 +317,16 @@ fn main() {
             .as_ref()
             .map(|b| format!("{:.2}", fair_o.rms / b.rms))
             .unwrap_or_else(|| "–".into());
+        let best_volume = best
+            .as_ref()
+            .map(|b| format!("{:+.2}%", 100.0 * b.volume_change))
+            .unwrap_or_else(|| "–".into());
         println!(
-            "| {name} | {case} | {:.3} | {} | {best_cell} | {} | {ratio} | {:+.2}% | {note} |",
+            "| {name} | {case} | {:.3} | {} | {best_cell} | {} | {ratio} | {:+.2}% / {:+.2}% / {best_volume} | {note} |",
             noisy_o.rms,
             cell(&fair_o),
             cell(&classical),
+            100.0 * noisy_o.volume_change,
             100.0 * fair_o.volume_change,
         );
     }

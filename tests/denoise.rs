@@ -3,10 +3,16 @@
 
 mod flow_common;
 
-use fair::denoise::normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings};
+use fair::denoise::guided::{guided_filter, GuidedScratch, PatchEdges};
+use fair::denoise::normals::{
+    bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, FilterWidths,
+};
 use fair::denoise::taubin::taubin_smooth;
 use fair::denoise::vertex_update::update_vertices;
-use fair::denoise::{denoise, denoise_mesh, noise::noise_gauge, plan, DenoiseOptions, CLEAN_GAUGE};
+use fair::denoise::{
+    denoise, denoise_mesh, guide_flatness, noise::noise_gauge, plan, DenoiseOptions, NormalFilter,
+    CLEAN_GAUGE, FLAT_GUIDE,
+};
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, Recorder, StepKind};
 use fair::mesh::measures::mean_edge_length;
@@ -110,6 +116,95 @@ fn bilateral_filter_smooths_noisy_normals_and_keeps_the_crease() {
         "bilateral: worst {}°",
         worst(&bilateral)
     );
+}
+
+/// Mean and worst angle (degrees) between `normals` and `truth`.
+fn angle_errors(normals: &[Vec3], truth: &[Vec3]) -> (f64, f64) {
+    let angles: Vec<f64> = normals
+        .iter()
+        .zip(truth)
+        .map(|(a, b)| angle_deg(a, b))
+        .collect();
+    let mean = angles.iter().sum::<f64>() / angles.len() as f64;
+    (mean, angles.iter().copied().fold(0.0, f64::max))
+}
+
+#[test]
+fn guided_filter_keeps_the_crease_sharper_than_the_bilateral_filter() {
+    let mesh = folded_sheet(16);
+    let topology = Topology::build(&mesh);
+    let rings = FaceRings::new(&mesh.faces, &topology.vertex_faces);
+    let edges = PatchEdges::new(&rings, &topology.twin);
+    let mut geometry = FaceGeometry::default();
+    geometry.update(&mesh.positions, &mesh.faces);
+    let truth = geometry.normals.clone();
+    let mut rng = SplitMix64::new(11);
+    let noisy: Vec<Vec3> = truth
+        .iter()
+        .map(|n| (n + Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.3).normalize())
+        .collect();
+    let sigma_s = mean_ring_distance(&rings, &geometry.centroids);
+    let (mut bilateral, mut scratch) = (noisy.clone(), Vec::new());
+    bilateral_filter(
+        &rings,
+        &geometry,
+        sigma_s,
+        0.4,
+        5,
+        &mut bilateral,
+        &mut scratch,
+    );
+    let mut guided = noisy.clone();
+    guided_filter(
+        &rings,
+        &edges,
+        &geometry,
+        FilterWidths::new(sigma_s, 0.4),
+        5,
+        &mut guided,
+        &mut GuidedScratch::default(),
+    );
+    let (noisy_mean, _) = angle_errors(&noisy, &truth);
+    let (b_mean, b_worst) = angle_errors(&bilateral, &truth);
+    let (g_mean, g_worst) = angle_errors(&guided, &truth);
+    assert!(
+        g_mean < 0.3 * noisy_mean,
+        "guided: {noisy_mean}° → {g_mean}°"
+    );
+    assert!(
+        g_mean < b_mean && g_worst < b_worst,
+        "guided mean / worst {g_mean:.2}° / {g_worst:.2}°, bilateral {b_mean:.2}° / {b_worst:.2}°"
+    );
+}
+
+#[test]
+fn guide_flatness_picks_the_guided_filter_on_flat_shapes_only() {
+    // A folded sheet is flat but for one crease; a coarse sphere turns by about 0.2 rad
+    // per edge, where patch averages would flatten it.
+    let sheet = folded_sheet(16);
+    let flat = guide_flatness(&sheet, &Topology::build(&sheet), 10);
+    assert!(flat < 0.5 * FLAT_GUIDE, "folded sheet: {flat}");
+    let mut sphere = icosphere(2);
+    let curved = guide_flatness(&sphere, &Topology::build(&sphere), 10);
+    assert!(curved > 1.5 * FLAT_GUIDE, "coarse sphere: {curved}");
+    add_noise(&mut sphere, 0.5, NoiseKind::Normal, 3);
+    let planned = plan(
+        &sphere,
+        &Topology::build(&sphere),
+        &DenoiseOptions::default(),
+    )
+    .unwrap();
+    assert!(planned.iterations > 0, "gauge {}", planned.noise_gauge);
+    assert_eq!(planned.normal_filter, NormalFilter::Bilateral);
+    let mut noisy_sheet = folded_sheet(16);
+    add_noise(&mut noisy_sheet, 0.5, NoiseKind::Normal, 3);
+    let options = DenoiseOptions {
+        iterations: Some(1),
+        ..DenoiseOptions::default()
+    };
+    let topology = Topology::build(&noisy_sheet);
+    let planned = plan(&noisy_sheet, &topology, &options).unwrap();
+    assert_eq!(planned.normal_filter, NormalFilter::Guided);
 }
 
 #[test]

@@ -19,6 +19,7 @@
 //! default), so the energy reported at every step decreases, as in the flow; held
 //! vertices (the boundary, unreferenced vertices) never move.
 
+pub mod guided;
 pub mod noise;
 pub mod normals;
 pub mod taubin;
@@ -31,7 +32,8 @@ use crate::flow::report::{FlowReport, PhaseTimings, StopReason};
 use crate::mesh::measures::mean_edge_length;
 use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh, Vec3};
-use normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings};
+use guided::{guided_filter, GuidedScratch, PatchEdges};
+use normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, FilterWidths};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 use taubin::taubin_smooth;
@@ -52,10 +54,35 @@ pub struct DenoiseOptions {
     pub normal_passes: Option<usize>,
     /// Vertex-update passes per iteration, instead of the schedule's.
     pub vertex_passes: Option<usize>,
+    /// The normal filter, instead of the one chosen from the guide's flatness.
+    pub normal_filter: Option<NormalFilter>,
     /// Wall-clock limit, checked between iterations.
     pub time_limit: Option<Duration>,
     /// A stop request from another thread.
     pub interrupt: Option<Interrupt>,
+}
+
+/// Which filter smooths the guide's face normals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NormalFilter {
+    /// Bilateral filtering, range weights from the normals themselves ([`normals`]).
+    Bilateral,
+    /// Guided filtering, range weights from patch-consistent guidance normals ([`guided`]).
+    Guided,
+}
+
+impl std::str::FromStr for NormalFilter {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "bilateral" => Ok(NormalFilter::Bilateral),
+            "guided" => Ok(NormalFilter::Guided),
+            other => Err(Error::BadInput(format!(
+                "unknown normal filter {other:?} (bilateral or guided)"
+            ))),
+        }
+    }
 }
 
 /// The parameters of one denoising run.
@@ -73,6 +100,11 @@ pub struct DenoisePlan {
     pub sigma_r: f64,
     /// Vertex-update passes per iteration.
     pub vertex_passes: usize,
+    /// Median distance between the normals of edge-adjacent faces of the guide
+    /// ([`guide_flatness`]).
+    pub guide_flatness: f64,
+    /// The normal filter: guided below [`FLAT_GUIDE`], bilateral above.
+    pub normal_filter: NormalFilter,
     /// Mean edge length ē of the input.
     pub mean_edge_length: f64,
     /// Wall-clock limit, checked between iterations.
@@ -92,6 +124,15 @@ pub const LIGHT_GAUGE: f64 = 0.11;
 /// The gauge of heavy noise (±1 ē along the normals).
 pub const HEAVY_GAUGE: f64 = 0.17;
 
+/// Below this [`guide_flatness`] the guided filter is used: the guide's faces are nearly
+/// coplanar with their neighbours, so a patch average is a good guidance. Measured on the
+/// benchmark's guides: 0.05–0.07 on the CAD part (fandisk), 0.076–0.087 on the finely
+/// tessellated smooth bob, 0.097–0.125 on the coarse or detailed meshes (spot, fertility,
+/// rocker-arm, armadillo), where the guided filter's patch averages flatten curvature.
+pub const FLAT_GUIDE: f64 = 0.09;
+/// Guided-filter passes per iteration (the bilateral schedule's count otherwise).
+pub const GUIDED_PASSES: usize = 5;
+
 /// The schedule: from the noise gauge `g` (in ē) to the filter settings, piecewise linear
 /// between the settings measured best on the benchmark (`docs/fairing.md`):
 ///
@@ -101,7 +142,15 @@ pub const HEAVY_GAUGE: f64 = 0.17;
 /// | [`CLEAN_GAUGE`] | 3 | 1 | 0.3 | 3 |
 /// | [`LIGHT_GAUGE`] | 10 | 1 | 0.3 | 10 |
 /// | ≥ [`HEAVY_GAUGE`] | 30 | 2 | 0.5 | 30 |
-pub fn plan_denoising(noise_gauge: f64, mean_edge: f64, options: &DenoiseOptions) -> DenoisePlan {
+///
+/// The normal filter is the guided one when `flatness` (the guide's [`guide_flatness`]) is
+/// below [`FLAT_GUIDE`], with [`GUIDED_PASSES`] passes.
+pub fn plan_denoising(
+    noise_gauge: f64,
+    flatness: f64,
+    mean_edge: f64,
+    options: &DenoiseOptions,
+) -> DenoisePlan {
     let g = noise_gauge.max(0.0);
     let ramp = |lo: f64, hi: f64| ((g - lo) / (hi - lo)).clamp(0.0, 1.0);
     let (light, heavy) = (
@@ -110,15 +159,24 @@ pub fn plan_denoising(noise_gauge: f64, mean_edge: f64, options: &DenoiseOptions
     );
     // Passes: 3 → 10 up to light noise, 10 → 30 up to heavy noise.
     let passes = (3.0 + 7.0 * light + 20.0 * heavy).round() as usize;
+    let normal_filter = options.normal_filter.unwrap_or(if flatness < FLAT_GUIDE {
+        NormalFilter::Guided
+    } else {
+        NormalFilter::Bilateral
+    });
+    let normal_passes = match normal_filter {
+        NormalFilter::Guided => GUIDED_PASSES,
+        NormalFilter::Bilateral => (1.0 + heavy).round() as usize,
+    };
     DenoisePlan {
         noise_gauge: g,
         iterations: options.iterations.unwrap_or(usize::from(g >= CLEAN_GAUGE)),
         guide_passes: options.guide_passes.unwrap_or(passes),
-        normal_passes: options
-            .normal_passes
-            .unwrap_or((1.0 + heavy).round() as usize),
+        normal_passes: options.normal_passes.unwrap_or(normal_passes),
         sigma_r: options.sigma_r.unwrap_or(0.3 + 0.2 * heavy),
         vertex_passes: options.vertex_passes.unwrap_or(passes),
+        guide_flatness: flatness,
+        normal_filter,
         mean_edge_length: mean_edge,
         time_limit: options.time_limit,
         interrupt: options.interrupt.clone(),
@@ -138,7 +196,37 @@ pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Re
         Some(g) => g,
         None => noise::noise_gauge(mesh, edge)?,
     };
-    Ok(plan_denoising(gauge, edge, options))
+    // The guide's flatness needs the guide's passes, which follow from the gauge alone.
+    let passes = plan_denoising(gauge, 1.0, edge, options).guide_passes;
+    let flatness = guide_flatness(mesh, topology, passes);
+    Ok(plan_denoising(gauge, flatness, edge, options))
+}
+
+/// The median distance between the unit normals of edge-adjacent faces of the Taubin guide
+/// of `mesh` after `passes` λ|μ pairs (boundary vertices held): about the turning angle per
+/// edge of the low-passed surface, small on flat or finely tessellated shapes.
+pub fn guide_flatness(mesh: &TriMesh, topology: &Topology, passes: usize) -> f64 {
+    let mut guide = mesh.positions.clone();
+    taubin_smooth(
+        &mut guide,
+        &topology.vertex_neighbours,
+        &topology.is_boundary_vertex,
+        passes,
+        &mut Vec::new(),
+    );
+    let mut geometry = FaceGeometry::default();
+    geometry.update(&guide, &mesh.faces);
+    let n = &geometry.normals;
+    let mut jumps: Vec<f64> = (0..topology.twin.len())
+        .filter(|&h| topology.twin[h] != crate::mesh::topology::NONE && topology.twin[h] > h)
+        .map(|h| (n[h / 3] - n[topology.twin[h] / 3]).norm())
+        .collect();
+    if jumps.is_empty() {
+        return 0.0;
+    }
+    let mid = jumps.len() / 2;
+    let (_, median, _) = jumps.select_nth_unstable_by(mid, f64::total_cmp);
+    *median
 }
 
 fn check_options(options: &DenoiseOptions) -> Result<()> {
@@ -170,6 +258,9 @@ struct Iteration<'a> {
     guide: Vec<Vec3>,
     normals: Vec<Vec3>,
     scratch: Vec<Vec3>,
+    guided: GuidedScratch,
+    /// Built on the first guided pass only.
+    patch_edges: Option<PatchEdges>,
     next: Vec<Vec3>,
 }
 
@@ -190,6 +281,8 @@ impl<'a> Iteration<'a> {
             guide: Vec::new(),
             normals: Vec::new(),
             scratch: Vec::new(),
+            guided: GuidedScratch::default(),
+            patch_edges: None,
             next: Vec::new(),
         }
     }
@@ -221,13 +314,16 @@ impl<'a> Iteration<'a> {
         );
     }
 
-    /// The guide's face normals, bilaterally filtered, into `self.normals`.
+    /// The guide's face normals, filtered (bilateral or guided), into `self.normals`.
     fn filtered_normals_of_guide(&mut self) {
         self.geometry.update(&self.guide, self.faces);
         self.normals.clone_from(&self.geometry.normals);
         let sigma_s = mean_ring_distance(&self.rings, &self.geometry.centroids);
-        if sigma_s > 0.0 {
-            bilateral_filter(
+        if sigma_s.is_nan() || sigma_s <= 0.0 {
+            return;
+        }
+        match self.plan.normal_filter {
+            NormalFilter::Bilateral => bilateral_filter(
                 &self.rings,
                 &self.geometry,
                 sigma_s,
@@ -235,7 +331,17 @@ impl<'a> Iteration<'a> {
                 self.plan.normal_passes,
                 &mut self.normals,
                 &mut self.scratch,
-            );
+            ),
+            NormalFilter::Guided => guided_filter(
+                &self.rings,
+                self.patch_edges
+                    .get_or_insert_with(|| PatchEdges::new(&self.rings, &self.topology.twin)),
+                &self.geometry,
+                FilterWidths::new(sigma_s, self.plan.sigma_r),
+                self.plan.normal_passes,
+                &mut self.normals,
+                &mut self.guided,
+            ),
         }
     }
 }

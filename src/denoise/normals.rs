@@ -144,23 +144,54 @@ pub fn bilateral_filter(
     normals: &mut Vec<Vec3>,
     scratch: &mut Vec<Vec3>,
 ) {
-    let inv_s = 1.0 / (2.0 * sigma_s * sigma_s);
-    let inv_r = 1.0 / (2.0 * sigma_r * sigma_r);
+    let widths = FilterWidths::new(sigma_s, sigma_r);
     for _ in 0..iterations {
         scratch.resize(normals.len(), Vec3::zeros());
-        let current: &[Vec3] = normals;
-        scratch.par_iter_mut().enumerate().for_each(|(f, out)| {
-            let (cf, nf) = (geometry.centroids[f], current[f]);
-            let mut sum = Vec3::zeros();
-            for &g in rings.of(f) {
-                let g = g as usize;
-                let ds = (cf - geometry.centroids[g]).norm_squared();
-                let dr = (nf - current[g]).norm_squared();
-                sum += current[g] * (geometry.areas[g] * (-ds * inv_s - dr * inv_r).exp());
-            }
-            let len = sum.norm();
-            *out = if len > 0.0 { sum / len } else { nf };
-        });
+        joint_bilateral_pass(rings, geometry, widths, normals, normals, scratch);
         std::mem::swap(normals, scratch);
     }
+}
+
+/// The two widths of the filter, stored as the factors `1/2σ²` of the exponents.
+#[derive(Clone, Copy, Debug)]
+pub struct FilterWidths {
+    inv_s: f64,
+    inv_r: f64,
+}
+
+impl FilterWidths {
+    /// From the spatial width σ_s and the range width σ_r.
+    pub fn new(sigma_s: f64, sigma_r: f64) -> Self {
+        FilterWidths {
+            inv_s: 1.0 / (2.0 * sigma_s * sigma_s),
+            inv_r: 1.0 / (2.0 * sigma_r * sigma_r),
+        }
+    }
+}
+
+/// One pass of the joint bilateral filter: `out[f]` is the normalised weighted mean of the
+/// `current` normals over the ring of `f`, with range weights from the distances between
+/// the `range` normals (`range = current`: the plain bilateral filter; guidance normals:
+/// the guided filter of [`super::guided`]).
+pub fn joint_bilateral_pass(
+    rings: &FaceRings,
+    geometry: &FaceGeometry,
+    widths: FilterWidths,
+    range: &[Vec3],
+    current: &[Vec3],
+    out: &mut [Vec3],
+) {
+    out.par_iter_mut().enumerate().for_each(|(f, out)| {
+        let (cf, rf) = (geometry.centroids[f], range[f]);
+        let mut sum = Vec3::zeros();
+        for &g in rings.of(f) {
+            let g = g as usize;
+            let ds = (cf - geometry.centroids[g]).norm_squared();
+            let dr = (rf - range[g]).norm_squared();
+            sum +=
+                current[g] * (geometry.areas[g] * (-ds * widths.inv_s - dr * widths.inv_r).exp());
+        }
+        let len = sum.norm();
+        *out = if len > 0.0 { sum / len } else { current[f] };
+    });
 }
