@@ -10,7 +10,8 @@
 //! 2. [`plan_denoising`]: iterations and filter widths from the gauge (none on a clean
 //!    mesh).
 //! 3. Each iteration smooths a guide mesh ([`taubin`], Taubin 1995), filters the guide's
-//!    face normals bilaterally ([`normals`], Zheng et al. 2011) and moves the vertices of
+//!    face normals, bilaterally ([`normals`], Zheng et al. 2011) or, on a nearly flat guide,
+//!    with patch guidance ([`guided`], Zhang et al. 2015), and moves the vertices of
 //!    the *input* to fit them ([`vertex_update`], Sun et al. 2007): the guide's low-pass
 //!    normals, sharpened at creases by the range weights, with the positions of the data
 //!    (the guide's own positions shrink and are not kept).
@@ -130,8 +131,10 @@ pub const HEAVY_GAUGE: f64 = 0.17;
 /// tessellated smooth bob, 0.097–0.125 on the coarse or detailed meshes (spot, fertility,
 /// rocker-arm, armadillo), where the guided filter's patch averages flatten curvature.
 pub const FLAT_GUIDE: f64 = 0.09;
-/// Guided-filter passes per iteration (the bilateral schedule's count otherwise).
-pub const GUIDED_PASSES: usize = 5;
+/// Guided-filter passes per iteration (the bilateral schedule's count otherwise). Measured
+/// on fandisk and bob (`docs/fairing.md`): 5 passes lower the RMS by a further 0.00–0.01 ē
+/// but put the maximum distance above MeshLab's in 5 of the 8 noisy cases, 3 passes in 2.
+pub const GUIDED_PASSES: usize = 3;
 
 /// The schedule: from the noise gauge `g` (in ē) to the filter settings, piecewise linear
 /// between the settings measured best on the benchmark (`docs/fairing.md`):
