@@ -52,22 +52,33 @@ fn rms_z(mesh: &TriMesh) -> f64 {
     (mesh.positions.iter().map(|p| p.z * p.z).sum::<f64>() / n).sqrt()
 }
 
-#[test]
-fn bilateral_filter_smooths_noisy_normals_and_keeps_the_crease() {
+/// The folded sheet's topology, face rings and face geometry (its normals are the truth).
+fn sheet_faces() -> (Topology, FaceRings, FaceGeometry) {
     let mesh = folded_sheet(16);
     let topology = Topology::build(&mesh);
     let rings = FaceRings::new(&mesh.faces, &topology.vertex_faces);
     let mut geometry = FaceGeometry::default();
     geometry.update(&mesh.positions, &mesh.faces);
-    let truth = geometry.normals.clone();
-    let mut rng = SplitMix64::new(7);
-    let noisy: Vec<Vec3> = truth
+    (topology, rings, geometry)
+}
+
+/// `truth` with each normal tilted by Gaussian noise of `amount` per component.
+fn tilted(truth: &[Vec3], amount: f64, seed: u64) -> Vec<Vec3> {
+    let mut rng = SplitMix64::new(seed);
+    truth
         .iter()
         .map(|n| {
-            let tilt = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.15;
+            let tilt = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * amount;
             (n + tilt).normalize()
         })
-        .collect();
+        .collect()
+}
+
+#[test]
+fn bilateral_filter_smooths_noisy_normals_and_keeps_the_crease() {
+    let (_, rings, geometry) = sheet_faces();
+    let truth = geometry.normals.clone();
+    let noisy = tilted(&truth, 0.15, 7);
     let worst = |normals: &[Vec3]| {
         normals
             .iter()
@@ -131,18 +142,10 @@ fn angle_errors(normals: &[Vec3], truth: &[Vec3]) -> (f64, f64) {
 
 #[test]
 fn guided_filter_keeps_the_crease_sharper_than_the_bilateral_filter() {
-    let mesh = folded_sheet(16);
-    let topology = Topology::build(&mesh);
-    let rings = FaceRings::new(&mesh.faces, &topology.vertex_faces);
+    let (topology, rings, geometry) = sheet_faces();
     let edges = PatchEdges::new(&rings, &topology.twin);
-    let mut geometry = FaceGeometry::default();
-    geometry.update(&mesh.positions, &mesh.faces);
     let truth = geometry.normals.clone();
-    let mut rng = SplitMix64::new(11);
-    let noisy: Vec<Vec3> = truth
-        .iter()
-        .map(|n| (n + Vec3::new(rng.normal(), rng.normal(), rng.normal()) * 0.3).normalize())
-        .collect();
+    let noisy = tilted(&truth, 0.3, 11);
     let sigma_s = mean_ring_distance(&rings, &geometry.centroids);
     let (mut bilateral, mut scratch) = (noisy.clone(), Vec::new());
     bilateral_filter(

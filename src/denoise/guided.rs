@@ -17,7 +17,9 @@
 //! average is not the face's normal), which is why the denoiser uses it only on nearly
 //! flat guides ([`super::plan`]).
 
-use super::normals::{joint_bilateral_pass, FaceGeometry, FaceRings, FilterWidths};
+use super::normals::{
+    compressed_rows, joint_bilateral_pass, FaceGeometry, FaceRings, FilterWidths,
+};
 use crate::mesh::topology::NONE;
 use crate::Vec3;
 use rayon::prelude::*;
@@ -62,15 +64,11 @@ impl PatchEdges {
                 row
             })
             .collect();
-        let mut offsets = Vec::with_capacity(rows.len() + 1);
-        offsets.push(0);
-        for r in &rows {
-            offsets.push(offsets.last().copied().unwrap_or(0) + r.len());
-        }
+        let (offsets, inside) = compressed_rows(rows);
         PatchEdges {
             adjacent,
             offsets,
-            inside: rows.concat(),
+            inside,
         }
     }
 

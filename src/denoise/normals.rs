@@ -40,12 +40,7 @@ impl FaceRings {
                 ring
             })
             .collect();
-        let mut offsets = Vec::with_capacity(rows.len() + 1);
-        offsets.push(0);
-        for r in &rows {
-            offsets.push(offsets.last().copied().unwrap_or(0) + r.len());
-        }
-        let faces = rows.concat();
+        let (offsets, faces) = compressed_rows(rows);
         FaceRings { offsets, faces }
     }
 
@@ -64,6 +59,17 @@ impl FaceRings {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// Rows of indices as compressed rows: the offsets (one more than the rows) and the
+/// concatenated entries.
+pub(crate) fn compressed_rows(rows: Vec<Vec<u32>>) -> (Vec<usize>, Vec<u32>) {
+    let mut offsets = Vec::with_capacity(rows.len() + 1);
+    offsets.push(0);
+    for r in &rows {
+        offsets.push(offsets.last().copied().unwrap_or(0) + r.len());
+    }
+    (offsets, rows.concat())
 }
 
 /// Centroids, unit normals and areas of the faces at the current positions (a zero-area
