@@ -394,8 +394,9 @@ pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result
     polyharmonic_fair(mesh, free, 2)
 }
 
-/// The row `row · M⁻¹ S` (sparse, columns ascending), with `acc` and `mark` all-zero
-/// scratch of the mesh's size (left zeroed).
+/// The row `row · M⁻¹ S` (sparse, columns in order of first appearance: the caller's
+/// [`CsrMatrix::from_triplets`] sorts), with `acc` and `mark` all-zero scratch of the
+/// mesh's size (left zeroed).
 fn times_inverse_mass_stiffness(
     row: &[(usize, f64)],
     s: &CsrMatrix,
@@ -417,7 +418,6 @@ fn times_inverse_mass_stiffness(
             acc[j] += v * s_kj / m[k];
         }
     }
-    touched.sort_unstable();
     touched
         .into_iter()
         .map(|j| {

@@ -84,9 +84,14 @@ impl HoleLinks {
     /// `(a, b)` with `b > a` whose faces are not one each way are recorded as problems.
     fn classify_edges(&mut self) {
         let mut problems: Vec<(usize, usize, usize)> = Vec::new();
+        let (mut after, mut before) = (Vec::with_capacity(16), Vec::with_capacity(16));
         for a in 0..self.offsets.len() - 1 {
             let range = self.offsets[a] as usize..self.offsets[a + 1] as usize;
             let ring = &self.rings[range.clone()];
+            if closed_simple_fan(ring, &mut after, &mut before) {
+                // Every edge (a, b) has one face each way: nothing to record.
+                continue;
+            }
             let count = |b: u32, side: usize| ring.iter().filter(|r| r[side] == b).count();
             for (slot, r) in range.clone().zip(ring) {
                 let b = r[0];
@@ -265,4 +270,18 @@ impl HoleLinks {
         }
         (0..mesh.num_vertices()).map(|v| sets.find(v)).collect()
     }
+}
+
+/// The fast path of [`HoleLinks::classify_edges`]: true when the vertices after `v` in its
+/// faces (`ring[_][0]`) are distinct and are exactly the vertices before it
+/// (`ring[_][1]`), so that every edge at `v` has one face each way (an interior vertex of
+/// a consistently oriented, edge-manifold mesh). `after` and `before` are scratch.
+fn closed_simple_fan(ring: &[[u32; 2]], after: &mut Vec<u32>, before: &mut Vec<u32>) -> bool {
+    after.clear();
+    before.clear();
+    after.extend(ring.iter().map(|r| r[0]));
+    before.extend(ring.iter().map(|r| r[1]));
+    after.sort_unstable();
+    before.sort_unstable();
+    after == before && after.windows(2).all(|w| w[0] < w[1])
 }

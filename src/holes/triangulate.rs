@@ -73,12 +73,17 @@ pub struct TriangulationOptions {
     /// Largest loop (in vertices) handed to the O(k³) dynamic program whole; longer loops
     /// are split recursively first.
     pub dp_max_vertices: usize,
+    /// A loop longer than `dp_max_vertices` is split until its pieces have at most this
+    /// many vertices (the pieces of a long loop are cheap, far from the quality-critical
+    /// size of mid-size holes; docs/holes.md).
+    pub long_loop_piece_vertices: usize,
 }
 
 impl Default for TriangulationOptions {
     fn default() -> Self {
         TriangulationOptions {
             dp_max_vertices: 300,
+            long_loop_piece_vertices: 50,
         }
     }
 }
@@ -116,7 +121,13 @@ pub fn triangulate_loop(
     let hole_side = hole_side_directions(geometry);
     let mut faces = Vec::with_capacity(k.saturating_sub(2));
     let mut stack = vec![(polygon, neighbours)];
-    let dp_max = options.dp_max_vertices.max(3);
+    let dp_max = if k > options.dp_max_vertices.max(3) {
+        options
+            .long_loop_piece_vertices
+            .clamp(3, options.dp_max_vertices.max(3))
+    } else {
+        options.dp_max_vertices.max(3)
+    };
     while let Some((poly, neigh)) = stack.pop() {
         if poly.len() <= dp_max {
             faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
