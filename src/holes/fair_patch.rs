@@ -272,6 +272,21 @@ pub fn fair_free_vertices(
     flow: &PatchFlowOptions,
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
+    let mut outcome = fair_free_vertices_unmeasured(mesh, free, energy_vertices, method, flow)?;
+    outcome.energy_before = energy_before;
+    outcome.energy_after = cotan_willmore_energy(mesh, energy_vertices);
+    Ok(outcome)
+}
+
+/// [`fair_free_vertices`] without evaluating the energy before and after (both NaN in the
+/// outcome): the hole filler reports the energies of its patch on a one-ring submesh.
+pub(crate) fn fair_free_vertices_unmeasured(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    energy_vertices: &[usize],
+    method: HoleFairing,
+    flow: &PatchFlowOptions,
+) -> std::result::Result<FairingOutcome, String> {
     let mut steps = 0;
     let mut used = method;
     let mut note = None;
@@ -303,8 +318,8 @@ pub fn fair_free_vertices(
         }
     }
     Ok(FairingOutcome {
-        energy_before,
-        energy_after: cotan_willmore_energy(mesh, energy_vertices),
+        energy_before: f64::NAN,
+        energy_after: f64::NAN,
         steps,
         used,
         note,

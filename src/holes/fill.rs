@@ -1,8 +1,8 @@
 //! The hole-filling pipeline: [`fill_holes`].
 
 use super::fair_patch::{
-    cotan_willmore_energy, fair_free_vertices, polyharmonic_fair, HoleFairing, LocalSubmesh,
-    PatchFlowOptions,
+    cotan_willmore_energy, fair_free_vertices_unmeasured, polyharmonic_fair, HoleFairing,
+    LocalSubmesh, PatchFlowOptions,
 };
 use super::links::HoleLinks;
 use super::loops::{
@@ -565,7 +565,7 @@ fn fill_one(
     let free = sub.free_mask();
     let energy_vertices = sub.energy_vertices();
     let backup = sub.mesh.positions.clone();
-    match fair_free_vertices(
+    match fair_free_vertices_unmeasured(
         &mut sub.mesh,
         &free,
         &energy_vertices,
@@ -573,7 +573,6 @@ fn fill_one(
         &options.flow,
     ) {
         Ok(outcome) => {
-            report.energy_after = Some(outcome.energy_after);
             report.fairing_steps = outcome.steps;
             report.fairing = outcome.used;
             report.stopped = outcome.stopped;
@@ -589,8 +588,8 @@ fn fill_one(
             patch.new_positions = sub.new_positions().to_vec();
             if options.post_flips {
                 patch = flip_faired_patch(&mut pm, &patch);
-                report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
             }
+            report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
         }
         Err(e) => {
             sub.mesh.positions = backup;

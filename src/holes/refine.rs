@@ -321,7 +321,7 @@ impl PatchMesh {
     /// vertices (the new edge) when it flipped.
     fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> Option<(u32, u32)> {
         let (f1, f2, c, d) = self.edge_diamond(a, b)?;
-        if c == d || self.edge_taken(c, d) {
+        if c == d {
             return None;
         }
         // Free vertices keep at least three faces.
@@ -339,7 +339,8 @@ impl PatchMesh {
         let after = self
             .face_min_angle_cos(&new[0])
             .max(self.face_min_angle_cos(&new[1]));
-        if after >= before - margin {
+        // The angle test first: it rejects most edges without a hash lookup.
+        if after >= before - margin || self.edge_taken(c, d) {
             return None;
         }
         // No fold: the new normals agree with the old pair's.
@@ -577,49 +578,47 @@ impl PatchMesh {
         0.5 * (self.sizing[a as usize] + self.sizing[b as usize])
     }
 
-    fn vertex_normal(&self, v: u32) -> Vec3 {
-        let mut n = Vec3::zeros();
-        for &f in &self.vertex_faces[v as usize] {
-            n += self.face_cross(&self.faces[f as usize]);
-        }
-        let len = n.norm();
-        if len > 0.0 {
-            n / len
-        } else {
-            n
-        }
-    }
-
     /// Move free vertices towards the area-weighted centroid of their triangles, within
     /// their tangent planes (Jacobi sweeps with step `lambda`).
     pub fn tangential_smooth(&mut self, sweeps: usize, lambda: f64) {
+        // Per sweep, each face's doubled-area normal and centroid, computed once.
+        let mut cross = vec![Vec3::zeros(); self.faces.len()];
+        let mut centroid = vec![Vec3::zeros(); self.faces.len()];
+        let mut updates: Vec<(usize, Vec3)> = Vec::with_capacity(self.new_alive);
         for _ in 0..sweeps {
-            let updates: Vec<(usize, Vec3)> = (self.num_fixed..self.positions.len())
-                .filter(|&v| self.vertex_alive[v] && !self.vertex_faces[v].is_empty())
-                .map(|v| {
-                    // Area-weighted centroid of the incident triangles' centroids.
-                    let (mut mean, mut weight) = (Vec3::zeros(), 0.0);
-                    for &f in &self.vertex_faces[v] {
-                        let face = self.faces[f as usize];
-                        let area = 0.5 * self.face_cross(&face).norm();
-                        let centroid = (self.positions[face[0] as usize]
-                            + self.positions[face[1] as usize]
-                            + self.positions[face[2] as usize])
-                            / 3.0;
-                        mean += centroid * area;
-                        weight += area;
-                    }
-                    let mean = if weight > 0.0 {
-                        mean / weight
-                    } else {
-                        self.positions[v]
-                    };
-                    let n = self.vertex_normal(v as u32);
-                    let d = mean - self.positions[v];
-                    (v, self.positions[v] + lambda * (d - n * n.dot(&d)))
-                })
-                .collect();
-            for (v, p) in updates {
+            for (f, face) in self.faces.iter().enumerate() {
+                if self.alive[f] {
+                    cross[f] = self.face_cross(face);
+                    centroid[f] = (self.positions[face[0] as usize]
+                        + self.positions[face[1] as usize]
+                        + self.positions[face[2] as usize])
+                        / 3.0;
+                }
+            }
+            updates.clear();
+            for v in self.num_fixed..self.positions.len() {
+                if !self.vertex_alive[v] || self.vertex_faces[v].is_empty() {
+                    continue;
+                }
+                // Area-weighted centroid of the incident triangles' centroids.
+                let (mut mean, mut weight, mut normal) = (Vec3::zeros(), 0.0, Vec3::zeros());
+                for &f in &self.vertex_faces[v] {
+                    let area = 0.5 * cross[f as usize].norm();
+                    mean += centroid[f as usize] * area;
+                    weight += area;
+                    normal += cross[f as usize];
+                }
+                let mean = if weight > 0.0 {
+                    mean / weight
+                } else {
+                    self.positions[v]
+                };
+                let len = normal.norm();
+                let n = if len > 0.0 { normal / len } else { normal };
+                let d = mean - self.positions[v];
+                updates.push((v, self.positions[v] + lambda * (d - n * n.dot(&d))));
+            }
+            for &(v, p) in &updates {
                 self.positions[v] = p;
             }
         }
