@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--dp-max K] [--gradation G] [--grade-above N] [--no-flips]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--dp-max K] [--gradation G] [--grade-above N] [--size F] [--no-flips]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -235,6 +235,13 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
         .and_then(|n| n.parse().ok())
     {
         options.refine_options.grade_above_vertices = n;
+    }
+    if let Some(f) = std::env::args()
+        .position(|a| a == "--size")
+        .and_then(|i| std::env::args().nth(i + 1))
+        .and_then(|n| n.parse().ok())
+    {
+        options.refine_options.size_factor = f;
     }
     if let Some(d) = s.dp_max {
         options.triangulation.dp_max_vertices = d;

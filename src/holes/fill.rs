@@ -376,7 +376,7 @@ struct LoopContext {
     constraints: LoopConstraints,
 }
 
-fn loop_context(mesh: &TriMesh, links: &HoleLinks, lp: &[usize]) -> LoopContext {
+fn loop_context(mesh: &TriMesh, links: &HoleLinks, lp: &[usize], size_factor: f64) -> LoopContext {
     let k = lp.len();
     let local: FastMap<usize, usize> = lp.iter().enumerate().map(|(i, &v)| (v, i)).collect();
     let mut constraints = LoopConstraints::none();
@@ -415,7 +415,7 @@ fn loop_context(mesh: &TriMesh, links: &HoleLinks, lp: &[usize]) -> LoopContext 
         );
         // Graded from the loop: a short loop edge gets small triangles next to it instead
         // of a sliver (docs/holes.md: the minimum of the two was too abrupt).
-        sizing.push(mean.min(0.5 * (lp_len + ln_len)));
+        sizing.push((size_factor * mean).min(0.5 * (lp_len + ln_len)));
     }
     let edge_face_normals = (0..k)
         .map(|i| {
@@ -514,7 +514,7 @@ fn fill_one(
     options: &FillOptions,
     report: &mut HoleReport,
 ) -> Option<Patch> {
-    let ctx = loop_context(mesh, links, lp);
+    let ctx = loop_context(mesh, links, lp, options.refine_options.size_factor);
     let geometry = LoopGeometry {
         points: &ctx.points,
         edge_face_normals: &ctx.edge_face_normals,

@@ -38,6 +38,9 @@ pub struct PatchMesh {
     pub num_fixed: usize,
     faces: Vec<[u32; 3]>,
     alive: Vec<bool>,
+    /// [`min_angle_cos`] of each face at the current positions (the flip test reads it for
+    /// the two faces it would replace).
+    face_cos: Vec<f64>,
     vertex_alive: Vec<bool>,
     edge_faces: EdgeMap,
     vertex_faces: Vec<Vec<u32>>,
@@ -64,6 +67,9 @@ pub struct RefineOptions {
     /// Grade only holes whose uniform refinement would add more than this many vertices
     /// (smaller holes keep the surrounding density everywhere).
     pub grade_above_vertices: usize,
+    /// Target edge length of the patch relative to the mean length of the mesh edges at
+    /// each loop vertex (still at most the mean of its two loop edges).
+    pub size_factor: f64,
 }
 
 impl Default for RefineOptions {
@@ -74,6 +80,7 @@ impl Default for RefineOptions {
             max_new_vertices: 2_000_000,
             gradation: 0.2,
             grade_above_vertices: 5000,
+            size_factor: 1.0,
         }
     }
 }
@@ -153,6 +160,7 @@ impl PatchMesh {
             num_fixed: points.len(),
             faces: Vec::with_capacity(faces.len() * 4),
             alive: Vec::with_capacity(faces.len() * 4),
+            face_cos: Vec::with_capacity(faces.len() * 4),
             vertex_alive: vec![true; points.len()],
             edge_faces: EdgeMap::with_capacity_and_hasher(faces.len() * 4, Default::default()),
             vertex_faces: vec![Vec::new(); points.len()],
@@ -194,6 +202,7 @@ impl PatchMesh {
         let id = self.faces.len() as u32;
         self.faces.push(f);
         self.alive.push(true);
+        self.face_cos.push(self.face_min_angle_cos(&f));
         for k in 0..3 {
             let e = self
                 .edge_faces
@@ -333,9 +342,7 @@ impl PatchMesh {
         let old = [self.faces[f1 as usize], self.faces[f2 as usize]];
         let new = [[a, d, c], [d, b, c]];
         // Worst (largest) cosine of the minimum angles, before and after.
-        let before = self
-            .face_min_angle_cos(&old[0])
-            .max(self.face_min_angle_cos(&old[1]));
+        let before = self.face_cos[f1 as usize].max(self.face_cos[f2 as usize]);
         let after = self
             .face_min_angle_cos(&new[0])
             .max(self.face_min_angle_cos(&new[1]));
@@ -567,6 +574,7 @@ impl PatchMesh {
         }
         if !self.is_fixed(keep) {
             self.positions[keep as usize] = target;
+            self.refresh_face_cos(keep);
             self.sizing[keep as usize] = s;
         }
         self.vertex_alive[gone as usize] = false;
@@ -620,6 +628,24 @@ impl PatchMesh {
             }
             for &(v, p) in &updates {
                 self.positions[v] = p;
+            }
+        }
+        self.refresh_all_face_cos();
+    }
+
+    /// Recompute the cached minimum-angle cosines of the faces around `v` (after it moved).
+    fn refresh_face_cos(&mut self, v: u32) {
+        for i in 0..self.vertex_faces[v as usize].len() {
+            let f = self.vertex_faces[v as usize][i] as usize;
+            self.face_cos[f] = self.face_min_angle_cos(&self.faces[f]);
+        }
+    }
+
+    /// Recompute every alive face's cached minimum-angle cosine (after vertices moved).
+    fn refresh_all_face_cos(&mut self) {
+        for f in 0..self.faces.len() {
+            if self.alive[f] {
+                self.face_cos[f] = self.face_min_angle_cos(&self.faces[f]);
             }
         }
     }
@@ -701,6 +727,7 @@ impl PatchMesh {
         for (slot, p) in self.positions[k..].iter_mut().zip(new_positions) {
             *slot = *p;
         }
+        self.refresh_all_face_cos();
     }
 
     fn extract(&self) -> (Patch, Vec<f64>) {

@@ -15,15 +15,20 @@
 //! make it non-manifold), never repeat an existing face, and are oriented against the loop:
 //! the loop runs with the mesh on its left, so the patch holds each loop edge reversed.
 
+use super::refine::PairHasher;
 use crate::Vec3;
 use std::collections::HashSet;
+
+/// A set of small integer tuples hashed by [`PairHasher`] (SipHash showed in the profile of
+/// the dynamic program, which asks for every chord).
+type FastSet<K> = HashSet<K, std::hash::BuildHasherDefault<PairHasher>>;
 
 /// Edges and faces the mesh already has among a loop's vertices, in loop-local indices
 /// (position in the loop). The patch must not create them again.
 #[derive(Clone, Debug, Default)]
 pub struct LoopConstraints {
-    edges: HashSet<(u32, u32)>,
-    faces: HashSet<[u32; 3]>,
+    edges: FastSet<(u32, u32)>,
+    faces: FastSet<[u32; 3]>,
 }
 
 impl LoopConstraints {
@@ -338,6 +343,10 @@ fn liepa_dp(
     }
     let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let idx = |i: usize, j: usize| i * n + j;
+    // Squared distances between polygon vertices, read by the degeneracy test.
+    let d2: Vec<f64> = (0..n * n)
+        .map(|c| (p[c / n] - p[c % n]).norm_squared())
+        .collect();
     // `cells[idx(i, j)]` for the sub-polygon i..=j, and its transpose `by_end[idx(j, i)]`,
     // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
     let mut cells = vec![INFEASIBLE; n * n];
@@ -368,6 +377,7 @@ fn liepa_dp(
                 continue;
             }
             let mut best = INFEASIBLE;
+            let chord = d2[idx(i, j)];
             for m in i + 1..j {
                 let (left, right) = (cells[idx(i, m)], by_end[idx(j, m)]);
                 if !left.badness.is_finite() || !right.badness.is_finite() {
@@ -381,10 +391,7 @@ fn liepa_dp(
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
                 let area = 0.5 * c.norm();
                 let total_area = left.area + right.area + area;
-                let longest = (p[m] - p[j])
-                    .norm_squared()
-                    .max((p[i] - p[j]).norm_squared())
-                    .max((p[i] - p[m]).norm_squared());
+                let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
                 let (normal, mut bad) = match unit(c) {
                     Some(t) if c.norm() > 1e-10 * longest => (t, 0.0),
                     _ => (Vec3::zeros(), DEGENERATE),
