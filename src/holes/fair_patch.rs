@@ -272,6 +272,21 @@ pub fn fair_free_vertices(
     flow: &PatchFlowOptions,
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
+    let mut outcome = fair_free_vertices_unmeasured(mesh, free, energy_vertices, method, flow)?;
+    outcome.energy_before = energy_before;
+    outcome.energy_after = cotan_willmore_energy(mesh, energy_vertices);
+    Ok(outcome)
+}
+
+/// [`fair_free_vertices`] without evaluating the energy before and after (both NaN in the
+/// outcome): the hole filler reports the energies of its patch on a one-ring submesh.
+pub(crate) fn fair_free_vertices_unmeasured(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    energy_vertices: &[usize],
+    method: HoleFairing,
+    flow: &PatchFlowOptions,
+) -> std::result::Result<FairingOutcome, String> {
     let mut steps = 0;
     let mut used = method;
     let mut note = None;
@@ -303,8 +318,8 @@ pub fn fair_free_vertices(
         }
     }
     Ok(FairingOutcome {
-        energy_before,
-        energy_after: cotan_willmore_energy(mesh, energy_vertices),
+        energy_before: f64::NAN,
+        energy_after: f64::NAN,
         steps,
         used,
         note,
@@ -394,8 +409,9 @@ pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result
     polyharmonic_fair(mesh, free, 2)
 }
 
-/// The row `row · M⁻¹ S` (sparse, columns ascending), with `acc` and `mark` all-zero
-/// scratch of the mesh's size (left zeroed).
+/// The row `row · M⁻¹ S` (sparse, columns in order of first appearance: the caller's
+/// [`CsrMatrix::from_triplets`] sorts), with `acc` and `mark` all-zero scratch of the
+/// mesh's size (left zeroed).
 fn times_inverse_mass_stiffness(
     row: &[(usize, f64)],
     s: &CsrMatrix,
@@ -417,7 +433,6 @@ fn times_inverse_mass_stiffness(
             acc[j] += v * s_kj / m[k];
         }
     }
-    touched.sort_unstable();
     touched
         .into_iter()
         .map(|j| {

@@ -38,6 +38,9 @@ pub struct PatchMesh {
     pub num_fixed: usize,
     faces: Vec<[u32; 3]>,
     alive: Vec<bool>,
+    /// [`min_angle_cos`] of each face at the current positions (the flip test reads it for
+    /// the two faces it would replace).
+    face_cos: Vec<f64>,
     vertex_alive: Vec<bool>,
     edge_faces: EdgeMap,
     vertex_faces: Vec<Vec<u32>>,
@@ -64,6 +67,9 @@ pub struct RefineOptions {
     /// Grade only holes whose uniform refinement would add more than this many vertices
     /// (smaller holes keep the surrounding density everywhere).
     pub grade_above_vertices: usize,
+    /// Target edge length of the patch relative to the mean length of the mesh edges at
+    /// each loop vertex (still at most the mean of its two loop edges).
+    pub size_factor: f64,
 }
 
 impl Default for RefineOptions {
@@ -74,6 +80,7 @@ impl Default for RefineOptions {
             max_new_vertices: 2_000_000,
             gradation: 0.2,
             grade_above_vertices: 5000,
+            size_factor: 1.0,
         }
     }
 }
@@ -153,6 +160,7 @@ impl PatchMesh {
             num_fixed: points.len(),
             faces: Vec::with_capacity(faces.len() * 4),
             alive: Vec::with_capacity(faces.len() * 4),
+            face_cos: Vec::with_capacity(faces.len() * 4),
             vertex_alive: vec![true; points.len()],
             edge_faces: EdgeMap::with_capacity_and_hasher(faces.len() * 4, Default::default()),
             vertex_faces: vec![Vec::new(); points.len()],
@@ -194,6 +202,7 @@ impl PatchMesh {
         let id = self.faces.len() as u32;
         self.faces.push(f);
         self.alive.push(true);
+        self.face_cos.push(self.face_min_angle_cos(&f));
         for k in 0..3 {
             let e = self
                 .edge_faces
@@ -321,7 +330,7 @@ impl PatchMesh {
     /// vertices (the new edge) when it flipped.
     fn flip_if_better(&mut self, a: u32, b: u32, margin: f64) -> Option<(u32, u32)> {
         let (f1, f2, c, d) = self.edge_diamond(a, b)?;
-        if c == d || self.edge_taken(c, d) {
+        if c == d {
             return None;
         }
         // Free vertices keep at least three faces.
@@ -333,13 +342,12 @@ impl PatchMesh {
         let old = [self.faces[f1 as usize], self.faces[f2 as usize]];
         let new = [[a, d, c], [d, b, c]];
         // Worst (largest) cosine of the minimum angles, before and after.
-        let before = self
-            .face_min_angle_cos(&old[0])
-            .max(self.face_min_angle_cos(&old[1]));
+        let before = self.face_cos[f1 as usize].max(self.face_cos[f2 as usize]);
         let after = self
             .face_min_angle_cos(&new[0])
             .max(self.face_min_angle_cos(&new[1]));
-        if after >= before - margin {
+        // The angle test first: it rejects most edges without a hash lookup.
+        if after >= before - margin || self.edge_taken(c, d) {
             return None;
         }
         // No fold: the new normals agree with the old pair's.
@@ -566,6 +574,7 @@ impl PatchMesh {
         }
         if !self.is_fixed(keep) {
             self.positions[keep as usize] = target;
+            self.refresh_face_cos(keep);
             self.sizing[keep as usize] = s;
         }
         self.vertex_alive[gone as usize] = false;
@@ -577,50 +586,66 @@ impl PatchMesh {
         0.5 * (self.sizing[a as usize] + self.sizing[b as usize])
     }
 
-    fn vertex_normal(&self, v: u32) -> Vec3 {
-        let mut n = Vec3::zeros();
-        for &f in &self.vertex_faces[v as usize] {
-            n += self.face_cross(&self.faces[f as usize]);
-        }
-        let len = n.norm();
-        if len > 0.0 {
-            n / len
-        } else {
-            n
-        }
-    }
-
     /// Move free vertices towards the area-weighted centroid of their triangles, within
     /// their tangent planes (Jacobi sweeps with step `lambda`).
     pub fn tangential_smooth(&mut self, sweeps: usize, lambda: f64) {
+        // Per sweep, each face's doubled-area normal and centroid, computed once.
+        let mut cross = vec![Vec3::zeros(); self.faces.len()];
+        let mut centroid = vec![Vec3::zeros(); self.faces.len()];
+        let mut updates: Vec<(usize, Vec3)> = Vec::with_capacity(self.new_alive);
         for _ in 0..sweeps {
-            let updates: Vec<(usize, Vec3)> = (self.num_fixed..self.positions.len())
-                .filter(|&v| self.vertex_alive[v] && !self.vertex_faces[v].is_empty())
-                .map(|v| {
-                    // Area-weighted centroid of the incident triangles' centroids.
-                    let (mut mean, mut weight) = (Vec3::zeros(), 0.0);
-                    for &f in &self.vertex_faces[v] {
-                        let face = self.faces[f as usize];
-                        let area = 0.5 * self.face_cross(&face).norm();
-                        let centroid = (self.positions[face[0] as usize]
-                            + self.positions[face[1] as usize]
-                            + self.positions[face[2] as usize])
-                            / 3.0;
-                        mean += centroid * area;
-                        weight += area;
-                    }
-                    let mean = if weight > 0.0 {
-                        mean / weight
-                    } else {
-                        self.positions[v]
-                    };
-                    let n = self.vertex_normal(v as u32);
-                    let d = mean - self.positions[v];
-                    (v, self.positions[v] + lambda * (d - n * n.dot(&d)))
-                })
-                .collect();
-            for (v, p) in updates {
+            for (f, face) in self.faces.iter().enumerate() {
+                if self.alive[f] {
+                    cross[f] = self.face_cross(face);
+                    centroid[f] = (self.positions[face[0] as usize]
+                        + self.positions[face[1] as usize]
+                        + self.positions[face[2] as usize])
+                        / 3.0;
+                }
+            }
+            updates.clear();
+            for v in self.num_fixed..self.positions.len() {
+                if !self.vertex_alive[v] || self.vertex_faces[v].is_empty() {
+                    continue;
+                }
+                // Area-weighted centroid of the incident triangles' centroids.
+                let (mut mean, mut weight, mut normal) = (Vec3::zeros(), 0.0, Vec3::zeros());
+                for &f in &self.vertex_faces[v] {
+                    let area = 0.5 * cross[f as usize].norm();
+                    mean += centroid[f as usize] * area;
+                    weight += area;
+                    normal += cross[f as usize];
+                }
+                let mean = if weight > 0.0 {
+                    mean / weight
+                } else {
+                    self.positions[v]
+                };
+                let len = normal.norm();
+                let n = if len > 0.0 { normal / len } else { normal };
+                let d = mean - self.positions[v];
+                updates.push((v, self.positions[v] + lambda * (d - n * n.dot(&d))));
+            }
+            for &(v, p) in &updates {
                 self.positions[v] = p;
+            }
+        }
+        self.refresh_all_face_cos();
+    }
+
+    /// Recompute the cached minimum-angle cosines of the faces around `v` (after it moved).
+    fn refresh_face_cos(&mut self, v: u32) {
+        for i in 0..self.vertex_faces[v as usize].len() {
+            let f = self.vertex_faces[v as usize][i] as usize;
+            self.face_cos[f] = self.face_min_angle_cos(&self.faces[f]);
+        }
+    }
+
+    /// Recompute every alive face's cached minimum-angle cosine (after vertices moved).
+    fn refresh_all_face_cos(&mut self) {
+        for f in 0..self.faces.len() {
+            if self.alive[f] {
+                self.face_cos[f] = self.face_min_angle_cos(&self.faces[f]);
             }
         }
     }
@@ -702,6 +727,7 @@ impl PatchMesh {
         for (slot, p) in self.positions[k..].iter_mut().zip(new_positions) {
             *slot = *p;
         }
+        self.refresh_all_face_cos();
     }
 
     fn extract(&self) -> (Patch, Vec<f64>) {

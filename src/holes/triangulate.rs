@@ -7,23 +7,30 @@
 //!
 //! Longer loops are split recursively along a chord (a pair of loop vertices) that is short
 //! compared with the loop length between its ends, runs into the hole at both ends and
-//! leaves at least a quarter of the vertices on each side; the pieces are then triangulated
-//! by the dynamic program. Choosing a chord costs O(k²) distance checks (strided above 2,000
+//! leaves at least a quarter of the vertices on each side, until the pieces have at most
+//! [`TriangulationOptions::long_loop_piece_vertices`] vertices (50: on a 1,406-edge border
+//! this took the triangulation from 273 ms to 27 ms); the pieces are then triangulated by
+//! the dynamic program. Choosing a chord costs O(k²) distance checks (strided above 2,000
 //! vertices), so a 5,000-vertex loop triangulates in a fraction of a second.
 //!
 //! Triangles never use an edge the mesh already has between two loop vertices (that would
 //! make it non-manifold), never repeat an existing face, and are oriented against the loop:
 //! the loop runs with the mesh on its left, so the patch holds each loop edge reversed.
 
+use super::refine::PairHasher;
 use crate::Vec3;
 use std::collections::HashSet;
+
+/// A set of small integer tuples hashed by [`PairHasher`] (SipHash showed in the profile of
+/// the dynamic program, which asks for every chord).
+type FastSet<K> = HashSet<K, std::hash::BuildHasherDefault<PairHasher>>;
 
 /// Edges and faces the mesh already has among a loop's vertices, in loop-local indices
 /// (position in the loop). The patch must not create them again.
 #[derive(Clone, Debug, Default)]
 pub struct LoopConstraints {
-    edges: HashSet<(u32, u32)>,
-    faces: HashSet<[u32; 3]>,
+    edges: FastSet<(u32, u32)>,
+    faces: FastSet<[u32; 3]>,
 }
 
 impl LoopConstraints {
@@ -73,12 +80,17 @@ pub struct TriangulationOptions {
     /// Largest loop (in vertices) handed to the O(k³) dynamic program whole; longer loops
     /// are split recursively first.
     pub dp_max_vertices: usize,
+    /// A loop longer than `dp_max_vertices` is split until its pieces have at most this
+    /// many vertices (the pieces of a long loop are cheap, far from the quality-critical
+    /// size of mid-size holes; docs/holes.md).
+    pub long_loop_piece_vertices: usize,
 }
 
 impl Default for TriangulationOptions {
     fn default() -> Self {
         TriangulationOptions {
             dp_max_vertices: 300,
+            long_loop_piece_vertices: 50,
         }
     }
 }
@@ -116,7 +128,13 @@ pub fn triangulate_loop(
     let hole_side = hole_side_directions(geometry);
     let mut faces = Vec::with_capacity(k.saturating_sub(2));
     let mut stack = vec![(polygon, neighbours)];
-    let dp_max = options.dp_max_vertices.max(3);
+    let dp_max = if k > options.dp_max_vertices.max(3) {
+        options
+            .long_loop_piece_vertices
+            .clamp(3, options.dp_max_vertices.max(3))
+    } else {
+        options.dp_max_vertices.max(3)
+    };
     while let Some((poly, neigh)) = stack.pop() {
         if poly.len() <= dp_max {
             faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
@@ -327,6 +345,10 @@ fn liepa_dp(
     }
     let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let idx = |i: usize, j: usize| i * n + j;
+    // Squared distances between polygon vertices, read by the degeneracy test.
+    let d2: Vec<f64> = (0..n * n)
+        .map(|c| (p[c / n] - p[c % n]).norm_squared())
+        .collect();
     // `cells[idx(i, j)]` for the sub-polygon i..=j, and its transpose `by_end[idx(j, i)]`,
     // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
     let mut cells = vec![INFEASIBLE; n * n];
@@ -357,6 +379,7 @@ fn liepa_dp(
                 continue;
             }
             let mut best = INFEASIBLE;
+            let chord = d2[idx(i, j)];
             for m in i + 1..j {
                 let (left, right) = (cells[idx(i, m)], by_end[idx(j, m)]);
                 if !left.badness.is_finite() || !right.badness.is_finite() {
@@ -370,10 +393,7 @@ fn liepa_dp(
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
                 let area = 0.5 * c.norm();
                 let total_area = left.area + right.area + area;
-                let longest = (p[m] - p[j])
-                    .norm_squared()
-                    .max((p[i] - p[j]).norm_squared())
-                    .max((p[i] - p[m]).norm_squared());
+                let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
                 let (normal, mut bad) = match unit(c) {
                     Some(t) if c.norm() > 1e-10 * longest => (t, 0.0),
                     _ => (Vec3::zeros(), DEGENERATE),
