@@ -3,6 +3,7 @@
 //! about 10k, 40k and 160k vertices.
 //!
 //!     cargo run --release --example flow_bench [-- --quick] [-- --parallel]
+//!         [-- --levels 8 --steps 2]
 //!
 //! A flow step = W_cot and its gradient (one evaluation per line-search trial), recomputing
 //! S and M and filling `M + τB`, a numeric Cholesky factorisation, and a solve for three
@@ -10,7 +11,9 @@
 //! matrix, a numeric factorisation, and a solve. The symbolic analysis is shared and done
 //! once. Each phase is timed per step and the minimum over 4–6 steps is printed (robust
 //! against other load on the machine). `--quick` stops at 40k vertices; `--parallel` lets
-//! faer use rayon.
+//! faer use rayon; `--levels 8` (655k vertices) and `--steps N` choose the icosphere levels
+//! and the number of steps (the "classical: numeric" column is then the refactorisation to
+//! set beside CHOLMOD's, `scale_bench`'s "CHOLMOD refactor").
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, FlowOptions, ImplicitFlow, NoObserver, PhaseTimings};
@@ -24,7 +27,21 @@ fn main() -> fair::Result<()> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
     let parallel = args.iter().any(|a| a == "--parallel");
-    let levels: &[u32] = if quick { &[5, 6] } else { &[5, 6, 7] };
+    let value = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let levels: Vec<u32> = match value("--levels") {
+        Some(list) => list
+            .split(',')
+            .map(|l| l.parse().expect("--levels 7,8"))
+            .collect(),
+        None if quick => vec![5, 6],
+        None => vec![5, 6, 7],
+    };
+    let steps_override: Option<usize> = value("--steps").map(|s| s.parse().expect("--steps N"));
     println!(
         "faer {} factorisation, {} rayon threads for the rest",
         if parallel { "parallel" } else { "sequential" },
@@ -33,7 +50,7 @@ fn main() -> fair::Result<()> {
     println!();
     println!("| vertices | nnz(A) upper | nnz(L) | symbolic (once) | flow: E+∇E | flow: assembly | flow: numeric | flow: solve | flow step | classical: assembly | classical: numeric | classical: solve | classical step | flow / classical |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for &level in levels {
+    for &level in &levels {
         let mut mesh = icosphere(level);
         add_noise(&mut mesh, 0.01, NoiseKind::Radial, 1);
         let n = mesh.num_vertices();
@@ -45,7 +62,7 @@ fn main() -> fair::Result<()> {
         let setup = t.elapsed().as_secs_f64();
         let symbolic = flow.timings().symbolic_factorization;
         let mut energy = CotanWillmore::new(&mesh, &topology)?;
-        let steps = if level >= 7 { 4 } else { 6 };
+        let steps = steps_override.unwrap_or(if level >= 7 { 4 } else { 6 });
 
         // Flow steps at a fixed, moderate τ (growth 1, no linear step), one step per run so
         // each phase can be timed per step; the minimum over the steps is reported (robust

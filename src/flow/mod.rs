@@ -3,6 +3,7 @@
 //! * [`energy`]: the [`FlowEnergy`] trait (value; value and gradient into a caller's
 //!   buffer) that any minimised energy implements, [`WeightedSum`] for mixed energies, and
 //!   the [`MonitorEnergy`] hook for the monitored figure;
+//! * [`ordering`]: nested dissection, the fill-reducing order of the sparse Cholesky factor;
 //! * [`consistent`]: [`ConsistentMonitor`], the consistent `W_h` as that monitored figure;
 //! * [`implicit`]: [`ImplicitFlow`], the flow `(M + τB) Δ = −τ g` with `B = ½ S W M⁻¹ S`,
 //!   and the linear bi-Laplacian step;
@@ -29,6 +30,7 @@ pub mod interrupt;
 pub mod iterative;
 pub mod lbfgs;
 pub mod monitor;
+pub mod ordering;
 pub mod report;
 pub mod solver;
 pub mod step_control;

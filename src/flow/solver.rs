@@ -1,5 +1,5 @@
 //! Sparse Cholesky of the step matrix with faer's low-level API: the symbolic analysis
-//! (AMD ordering, elimination tree, supernodal structure) once per pattern, then a numeric
+//! (fill-reducing ordering, elimination tree, supernodal structure) once per pattern, then a numeric
 //! LLᵀ factorisation per step into a reused value buffer with reused scratch memory, and
 //! in-place solves for the three coordinates at once. Nothing is allocated per step.
 //!
@@ -12,6 +12,7 @@
 use crate::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymmetricOrdering,
@@ -23,6 +24,37 @@ use std::cell::Cell;
 
 thread_local! {
     static SYMBOLIC_ON_THREAD: Cell<usize> = const { Cell::new(0) };
+}
+
+/// The fill-reducing ordering of the factor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ordering {
+    /// faer's approximate minimum degree.
+    Amd,
+    /// [`super::ordering::nested_dissection`].
+    NestedDissection,
+}
+
+impl Ordering {
+    /// Systems at least this large are ordered by nested dissection.
+    pub const NESTED_DISSECTION_FROM: usize = 100_000;
+
+    /// The ordering for an `n × n` system: nested dissection from
+    /// [`Ordering::NESTED_DISSECTION_FROM`] on, AMD below; `FAIR_ORDERING=amd|nd` overrides
+    /// it (for benchmarks of the orderings themselves).
+    pub fn for_dimension(n: usize) -> Ordering {
+        match std::env::var("FAIR_ORDERING").ok().as_deref() {
+            Some("amd") => Ordering::Amd,
+            Some("nd") => Ordering::NestedDissection,
+            _ if n >= Self::NESTED_DISSECTION_FROM => Ordering::NestedDissection,
+            _ => Ordering::Amd,
+        }
+    }
+
+    /// True for [`Ordering::NestedDissection`].
+    pub fn is_nested_dissection(self) -> bool {
+        self == Ordering::NestedDissection
+    }
 }
 
 /// Number of symbolic Cholesky analyses run so far on the calling thread.
@@ -63,18 +95,38 @@ impl SparseCholesky {
     /// present). `parallel` lets the numeric factorisation and solves use rayon (on two
     /// cores the sequential code was faster).
     pub fn new(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>, parallel: bool) -> Result<Self> {
+        Self::with_ordering(n, col_ptr, row_idx, parallel, Ordering::for_dimension(n))
+    }
+
+    /// [`SparseCholesky::new`] with a chosen fill-reducing ordering.
+    pub fn with_ordering(
+        n: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+        parallel: bool,
+        ordering: Ordering,
+    ) -> Result<Self> {
         if col_ptr.len() != n + 1 || col_ptr[n] != row_idx.len() {
             return Err(Error::Compute(
                 "sparse Cholesky: inconsistent pattern".into(),
             ));
         }
         let par = if parallel { Par::rayon(0) } else { Par::Seq };
+        let dissection = ordering
+            .is_nested_dissection()
+            .then(|| super::ordering::nested_dissection(n, &col_ptr, &row_idx));
         let symbolic = {
             let pattern = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+            let ordering = match &dissection {
+                Some((forward, inverse)) => {
+                    SymmetricOrdering::Custom(PermRef::new_checked(forward, inverse, n))
+                }
+                None => SymmetricOrdering::Amd,
+            };
             factorize_symbolic_cholesky(
                 pattern,
                 Side::Upper,
-                SymmetricOrdering::Amd,
+                ordering,
                 CholeskySymbolicParams {
                     supernodal_flop_ratio_threshold: SupernodalThreshold::AUTO,
                     ..Default::default()
