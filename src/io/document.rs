@@ -237,8 +237,6 @@ pub struct Document {
     /// The file's triangles in file vertex indices (polygons fan-triangulated), empty like
     /// `file_positions`; [`Document::file_faces`].
     file_faces: Vec<[usize; 3]>,
-    /// The weld is the identity (`file_positions`, `file_faces` empty).
-    identity_weld: bool,
     /// File vertex → welded vertex.
     pub weld: Weld,
     /// The welded mesh: what fairing, hole filling and measures work on.
@@ -292,7 +290,8 @@ impl Update<'_> {
 impl Document {
     /// The file's vertex positions (before welding).
     pub fn file_positions(&self) -> &[Vec3] {
-        if self.identity_weld {
+        // A read mesh has vertices, so empty file arrays mean an identity weld.
+        if self.file_positions.is_empty() {
             &self.mesh.positions
         } else {
             &self.file_positions
@@ -301,7 +300,7 @@ impl Document {
 
     /// The file's triangles in file vertex indices (polygons fan-triangulated).
     pub fn file_faces(&self) -> &[[usize; 3]] {
-        if self.identity_weld {
+        if self.file_positions.is_empty() {
             &self.mesh.faces
         } else {
             &self.file_faces
@@ -518,28 +517,21 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
             _ => Weld::build(&mesh, &keys, options.weld_tolerance),
         }
     };
-    let document = if weld.is_identity() {
-        Document {
-            format,
-            path: path.to_path_buf(),
-            mesh,
-            file_positions: Vec::new(),
-            file_faces: Vec::new(),
-            identity_weld: true,
-            weld,
-            data,
-        }
+    // An identity weld keeps the file's arrays as the mesh's, without a second copy.
+    let (welded, file_positions, file_faces) = if weld.is_identity() {
+        (mesh, Vec::new(), Vec::new())
     } else {
-        Document {
-            format,
-            path: path.to_path_buf(),
-            mesh: weld.apply(&mesh.positions, &mesh.faces),
-            file_positions: mesh.positions,
-            file_faces: mesh.faces,
-            identity_weld: false,
-            weld,
-            data,
-        }
+        let welded = weld.apply(&mesh.positions, &mesh.faces);
+        (welded, mesh.positions, mesh.faces)
+    };
+    let document = Document {
+        format,
+        path: path.to_path_buf(),
+        mesh: welded,
+        file_positions,
+        file_faces,
+        weld,
+        data,
     };
     let report = document.validate()?;
     Ok((document, report))
