@@ -621,6 +621,10 @@ pub(crate) fn recompute_normals(
     corner_slot: &[u32],
     slots: &[Vec3],
 ) -> HashMap<usize, Vec3> {
+    if slots.is_empty() {
+        // No normal values, so no corner refers to one: nothing to recompute.
+        return HashMap::new();
+    }
     let result = update.result;
     let n = result.num_vertices();
     let old_faces = corner_slot.len() / 3;

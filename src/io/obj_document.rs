@@ -60,7 +60,7 @@ pub struct ObjDocument {
     corner_scratch: Vec<(u32, u32)>,
     /// Per triangle: its combination (index into `states`).
     pub(super) triangle_state: Vec<u32>,
-    /// Per triangle: its `f` line (index into `lines`) and its place k in the fan
+    /// Per triangle: its `f` line (a line index) and its place k in the fan
     /// (corners 0, k, k + 1 of the polygon).
     triangle_line: Vec<u32>,
     triangle_fan: Vec<u32>,
