@@ -12,10 +12,20 @@ fn consistent_monitor_matches_w_h_and_is_scale_invariant() {
     add_noise(&mut mesh, 0.01, NoiseKind::Radial, 2);
     let options = WillmoreOptions::new(LaplacianKind::Hp);
     let mut monitor = ConsistentMonitor::new(&mesh, options).unwrap();
-    let direct = willmore_energy(&mesh, &options).unwrap().energy;
+    let reference = willmore_energy(&mesh, &options).unwrap();
+    let direct = reference.energy;
     let w = monitor.value(&mesh.positions);
     assert!((w - direct).abs() <= 1e-12 * direct, "{w} vs {direct}");
-    assert_eq!(monitor.initial().energy, direct);
+    // The input's value and figures come from the monitor's own hat evaluator: the same
+    // sums as `willmore_energy` in another order, the same radius, h and counts.
+    let (initial, c) = (monitor.initial(), &reference.curvature);
+    assert_eq!(initial.energy, w);
+    assert_eq!(initial.curvature.radius, c.radius);
+    assert_eq!(initial.curvature.mesh_size_h, c.mesh_size_h);
+    assert_eq!(initial.curvature.vertices_used, c.vertices_used);
+    assert_eq!(initial.curvature.referenced_vertices, c.referenced_vertices);
+    assert_eq!(initial.curvature.degenerate_faces, c.degenerate_faces);
+    assert_eq!(initial.curvature.mean_neighbours, c.mean_neighbours);
     // Scaled by 3: the radius follows √area, the energy stays.
     let scaled: Vec<_> = mesh.positions.iter().map(|p| p * 3.0).collect();
     let ws = monitor.value(&scaled);

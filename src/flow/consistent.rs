@@ -22,9 +22,13 @@
 //! seconds).
 
 use super::energy::MonitorEnergy;
-use crate::energy::willmore::{willmore_energy, MassKind, WillmoreEnergy, WillmoreOptions};
+use crate::energy::willmore::{
+    willmore_energy, MassKind, MeanCurvature, WillmoreEnergy, WillmoreOptions,
+};
 use crate::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
+use crate::mesh::validate::is_zero_area;
 use crate::operators::belkin::HeatTime;
+use crate::operators::lumped_mass;
 use crate::operators::radius::{RadiusRule, ReferenceLength};
 use crate::{Result, TriMesh, Vec3};
 
@@ -82,13 +86,11 @@ enum Evaluator {
 impl ConsistentMonitor {
     /// Prepare the monitor for `mesh` (its positions fix the radius) with `options`.
     /// Errors as [`willmore_energy`] (bad radius parameters, no faces, non-finite input).
+    ///
+    /// With the hats and the lumped mass the input's value comes from the hat evaluator the
+    /// steps reuse ([`hat_initial`]): one pass over the hats instead of two, and no cotan
+    /// matrix, normals or second grid (at 655k vertices, about a second).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
-        let mut initial = willmore_energy(mesh, &options)?;
-        // Only the input's figures are kept: its per-vertex arrays (several times the
-        // positions' size) are not needed after the flow's first record.
-        let c = &mut initial.curvature;
-        (c.vectors, c.signed, c.normals, c.used, c.mass) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let tie_to_area = matches!(
             options.laplacian.radius,
             RadiusRule::Scaled {
@@ -97,19 +99,19 @@ impl ConsistentMonitor {
             }
         );
         let area0 = mesh.area();
-        let radius0 = initial.curvature.radius;
-        let evaluator = match radius0 {
-            Some(r) if options.laplacian.kind.uses_hats() && options.mass == MassKind::Lumped => {
-                // r(X) = r₀·√(area(X)/area₀), computed by the evaluator from its own areas.
-                let mode = if tie_to_area && area0 > 0.0 {
-                    RadiusMode::TiedToArea
-                } else {
-                    RadiusMode::Fixed
-                };
-                let hats = ConsistentWillmore::new(mesh, options.laplacian.kind, r, mode)?;
-                Evaluator::Hats(Box::new(hats))
+        let hats_apply = options.laplacian.kind.uses_hats() && options.mass == MassKind::Lumped;
+        let (evaluator, initial) = if hats_apply {
+            let mode = if tie_to_area && area0 > 0.0 {
+                RadiusMode::TiedToArea
+            } else {
+                RadiusMode::Fixed
+            };
+            match hat_initial(mesh, &options, mode) {
+                Some((hats, initial)) => (Evaluator::Hats(Box::new(hats)), initial),
+                None => rebuilt_initial(mesh, &options)?,
             }
-            _ => Evaluator::Rebuild(mesh.clone()),
+        } else {
+            rebuilt_initial(mesh, &options)?
         };
         Ok(ConsistentMonitor {
             evaluator,
@@ -117,7 +119,7 @@ impl ConsistentMonitor {
             options,
             scaling: Scaling {
                 area0,
-                radius0,
+                radius0: initial.curvature.radius,
                 heat0: initial.curvature.heat_t,
                 tie_to_area,
             },
@@ -172,4 +174,65 @@ impl MonitorEnergy for ConsistentMonitor {
     fn value(&mut self, x: &[Vec3]) -> f64 {
         self.energy(x)
     }
+}
+
+/// The operator built afresh at each step, and the input's `W_h` by [`willmore_energy`]
+/// (its per-vertex arrays emptied: only the figures are needed after the first record).
+fn rebuilt_initial(
+    mesh: &TriMesh,
+    options: &WillmoreOptions,
+) -> Result<(Evaluator, WillmoreEnergy)> {
+    let mut initial = willmore_energy(mesh, options)?;
+    let c = &mut initial.curvature;
+    (c.vectors, c.signed, c.normals, c.used, c.mass) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    Ok((Evaluator::Rebuild(mesh.clone()), initial))
+}
+
+/// The hat evaluator for `mesh` with `options` (hats, lumped mass; radius from the rule on
+/// `mesh`, following `mode`) and the input's `W_h` from it, with the figures
+/// [`willmore_energy`] reports (its per-vertex arrays left empty). The value equals
+/// [`willmore_energy`]'s to rounding: the same sums in another order. `None` where the
+/// evaluator cannot be built or gives no finite value: the caller then takes
+/// [`willmore_energy`]'s path, with its errors.
+fn hat_initial(
+    mesh: &TriMesh,
+    options: &WillmoreOptions,
+    mode: RadiusMode,
+) -> Option<(ConsistentWillmore, WillmoreEnergy)> {
+    let rule = options.laplacian.radius;
+    let h = rule.mesh_size(mesh);
+    // The area as `Laplacian::new` sums it, so that the radius is the same to the bit.
+    let area: f64 = lumped_mass(mesh).iter().sum();
+    let radius = rule.radius_for(h, area).ok()?;
+    let mut hats = ConsistentWillmore::new(mesh, options.laplacian.kind, radius, mode).ok()?;
+    let energy = hats.value(&mesh.positions);
+    if !energy.is_finite() {
+        return None;
+    }
+    let last = *hats.last_evaluation();
+    let curvature = MeanCurvature {
+        laplacian: options.laplacian.kind,
+        vectors: Vec::new(),
+        signed: Vec::new(),
+        normals: Vec::new(),
+        used: Vec::new(),
+        vertices_used: last.vertices_used,
+        referenced_vertices: last.vertices_used + last.vertices_left_out,
+        mass: Vec::new(),
+        radius: Some(radius),
+        heat_t: None,
+        support_radius: radius,
+        mesh_size_h: h,
+        degenerate_faces: (0..mesh.num_faces())
+            .filter(|&f| is_zero_area(mesh, f))
+            .count(),
+        mean_neighbours: last.mean_neighbours,
+    };
+    let initial = WillmoreEnergy {
+        energy,
+        mass_kind: MassKind::Lumped,
+        curvature,
+    };
+    Some((hats, initial))
 }
