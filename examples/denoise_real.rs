@@ -155,9 +155,10 @@ fn run_fair(noisy: &TriMesh) -> (Vec<Vec3>, f64, String) {
     let (report, plan) = denoise_mesh(&mut m, &options_from_env()).expect("denoise");
     let s = t.elapsed().as_secs_f64();
     let note = format!(
-        "gauge {:.3}, flatness {:.3}, {} it, guide {}, {} {:?} × σr {:.2}, {} vertex passes, {} accepted",
+        "gauge {:.3}, flatness {:.3}, creases {:.3}, {} it, guide {}, {} {:?} × σr {:.2}, {} vertex passes, {} accepted",
         plan.noise_gauge,
         plan.guide_flatness,
+        plan.guide_crease_fraction,
         plan.iterations,
         plan.guide_passes,
         plan.normal_passes,

@@ -10,8 +10,8 @@ use fair::denoise::normals::{
 use fair::denoise::taubin::taubin_smooth;
 use fair::denoise::vertex_update::update_vertices;
 use fair::denoise::{
-    denoise, denoise_mesh, guide_flatness, noise::noise_gauge, plan, DenoiseOptions, NormalFilter,
-    CLEAN_GAUGE, FLAT_GUIDE,
+    denoise, denoise_mesh, guide_flatness, guide_shape, noise::noise_gauge, plan, DenoiseOptions,
+    NormalFilter, CLEAN_GAUGE, CREASED_GUIDE, FLAT_BILATERAL_PASSES, FLAT_GUIDE,
 };
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, Recorder, StepKind};
@@ -208,6 +208,38 @@ fn guide_flatness_picks_the_guided_filter_on_flat_shapes_only() {
     let topology = Topology::build(&noisy_sheet);
     let planned = plan(&noisy_sheet, &topology, &options).unwrap();
     assert_eq!(planned.normal_filter, NormalFilter::Guided);
+}
+
+#[test]
+fn a_flat_guide_without_creases_gets_more_bilateral_passes_not_the_guided_filter() {
+    // A finely tessellated sphere is flat at its resolution (small turning per edge) but has
+    // no creases: the guided filter's patches would not help, more bilateral passes do. The
+    // folded sheet's crease is a large jump on a few edges.
+    let sheet = folded_sheet(16);
+    let creased = guide_shape(&sheet, &Topology::build(&sheet), 10);
+    assert!(creased.crease_fraction > CREASED_GUIDE, "{creased:?}");
+    let mut sphere = icosphere(5);
+    add_noise(&mut sphere, 0.3, NoiseKind::Normal, 5);
+    let topology = Topology::build(&sphere);
+    let planned = plan(&sphere, &topology, &DenoiseOptions::default()).unwrap();
+    assert!(planned.iterations > 0, "gauge {}", planned.noise_gauge);
+    assert!(
+        planned.guide_flatness < FLAT_GUIDE && planned.guide_crease_fraction < CREASED_GUIDE,
+        "{planned:?}"
+    );
+    assert_eq!(planned.normal_filter, NormalFilter::Bilateral);
+    assert_eq!(planned.normal_passes, FLAT_BILATERAL_PASSES);
+    let coarse = plan(
+        &{
+            let mut s = icosphere(2);
+            add_noise(&mut s, 0.3, NoiseKind::Normal, 5);
+            s
+        },
+        &Topology::build(&icosphere(2)),
+        &DenoiseOptions::default(),
+    )
+    .unwrap();
+    assert!(coarse.normal_passes < FLAT_BILATERAL_PASSES, "{coarse:?}");
 }
 
 #[test]

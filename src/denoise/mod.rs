@@ -10,8 +10,8 @@
 //! 2. [`plan_denoising`]: iterations and filter widths from the gauge (none on a clean
 //!    mesh).
 //! 3. Each iteration smooths a guide mesh ([`taubin`], Taubin 1995), filters the guide's
-//!    face normals, bilaterally ([`normals`], Zheng et al. 2011) or, on a nearly flat guide,
-//!    with patch guidance ([`guided`], Zhang et al. 2015), and moves the vertices of
+//!    face normals, bilaterally ([`normals`], Zheng et al. 2011) or, on a nearly flat guide
+//!    with creases, with patch guidance ([`guided`], Zhang et al. 2015), and moves the vertices of
 //!    the *input* to fit them ([`vertex_update`], Sun et al. 2007): the guide's low-pass
 //!    normals, sharpened at creases by the range weights, with the positions of the data
 //!    (the guide's own positions shrink and are not kept).
@@ -104,7 +104,10 @@ pub struct DenoisePlan {
     /// Median distance between the normals of edge-adjacent faces of the guide
     /// ([`guide_flatness`]).
     pub guide_flatness: f64,
-    /// The normal filter: guided below [`FLAT_GUIDE`], bilateral above.
+    /// Fraction of the guide's edges that are creases ([`GuideShape::crease_fraction`]).
+    pub guide_crease_fraction: f64,
+    /// The normal filter: guided on a flat creased guide, bilateral otherwise
+    /// ([`plan_denoising`]).
     pub normal_filter: NormalFilter,
     /// Mean edge length ē of the input.
     pub mean_edge_length: f64,
@@ -125,16 +128,30 @@ pub const LIGHT_GAUGE: f64 = 0.11;
 /// The gauge of heavy noise (±1 ē along the normals).
 pub const HEAVY_GAUGE: f64 = 0.17;
 
-/// Below this [`guide_flatness`] the guided filter is used: the guide's faces are nearly
-/// coplanar with their neighbours, so a patch average is a good guidance. Measured on the
-/// benchmark's guides: 0.05–0.07 on the CAD part (fandisk), 0.076–0.087 on the finely
-/// tessellated smooth bob, 0.097–0.125 on the coarse or detailed meshes (spot, fertility,
-/// rocker-arm, armadillo), where the guided filter's patch averages flatten curvature.
+/// Below this [`guide_flatness`] the guide counts as flat at the mesh's resolution: its
+/// faces are nearly coplanar with their neighbours, so averaging normals over a ring costs
+/// little bias and the normal filter may run more passes ([`FLAT_BILATERAL_PASSES`]) or,
+/// on a creased shape, use patch guidance. Measured on the benchmark's guides: 0.05–0.07 on
+/// the CAD part (fandisk), 0.076–0.087 on the finely tessellated smooth bob, 0.094–0.126 on
+/// the coarse or detailed meshes (spot, fertility, rocker-arm, armadillo), where a second or
+/// third pass (and patch averages) flatten curvature.
 pub const FLAT_GUIDE: f64 = 0.09;
+/// An edge of the guide is a crease when its normal jump exceeds this multiple of the
+/// median jump ([`GuideShape::crease_fraction`]).
+pub const CREASE_JUMP: f64 = 6.0;
+/// Above this [`GuideShape::crease_fraction`] a flat guide is creased (a CAD-like part) and
+/// gets the guided filter. Measured on the benchmark's guides: 0.056–0.097 on fandisk,
+/// at most 0.013 on the five smooth meshes (0.001–0.002 on bob).
+pub const CREASED_GUIDE: f64 = 0.03;
 /// Guided-filter passes per iteration (the bilateral schedule's count otherwise). Measured
 /// on fandisk and bob (`docs/fairing.md`): 5 passes lower the RMS by a further 0.00–0.01 ē
 /// but put the maximum distance above MeshLab's in 5 of the 8 noisy cases, 3 passes in 2.
 pub const GUIDED_PASSES: usize = 3;
+/// Bilateral passes per iteration on a flat guide without creases (bob): measured 0.75–0.79×
+/// the best MeshLab smoother with 3 passes against 0.84–0.90× with the schedule's 1–2
+/// (`docs/fairing.md`, third round); 4–6 passes lower the RMS by ≤ 0.02× more but raise
+/// the maximum distance above MeshLab's.
+pub const FLAT_BILATERAL_PASSES: usize = 3;
 
 /// The schedule: from the noise gauge `g` (in ē) to the filter settings, piecewise linear
 /// between the settings measured best on the benchmark (`docs/fairing.md`):
@@ -146,11 +163,12 @@ pub const GUIDED_PASSES: usize = 3;
 /// | [`LIGHT_GAUGE`] | 10 | 1 | 0.3 | 10 |
 /// | ≥ [`HEAVY_GAUGE`] | 30 | 2 | 0.5 | 30 |
 ///
-/// The normal filter is the guided one when `flatness` (the guide's [`guide_flatness`]) is
-/// below [`FLAT_GUIDE`], with [`GUIDED_PASSES`] passes.
+/// On a flat guide (`shape.flatness` below [`FLAT_GUIDE`]) the normal filter is the guided
+/// one with [`GUIDED_PASSES`] passes when the guide is creased (`shape.crease_fraction`
+/// above [`CREASED_GUIDE`]), else the bilateral one with [`FLAT_BILATERAL_PASSES`] passes.
 pub fn plan_denoising(
     noise_gauge: f64,
-    flatness: f64,
+    shape: GuideShape,
     mean_edge: f64,
     options: &DenoiseOptions,
 ) -> DenoisePlan {
@@ -162,13 +180,18 @@ pub fn plan_denoising(
     );
     // Passes: 3 → 10 up to light noise, 10 → 30 up to heavy noise.
     let passes = (3.0 + 7.0 * light + 20.0 * heavy).round() as usize;
-    let normal_filter = options.normal_filter.unwrap_or(if flatness < FLAT_GUIDE {
-        NormalFilter::Guided
-    } else {
-        NormalFilter::Bilateral
-    });
+    let flat = shape.flatness < FLAT_GUIDE;
+    let normal_filter =
+        options
+            .normal_filter
+            .unwrap_or(if flat && shape.crease_fraction > CREASED_GUIDE {
+                NormalFilter::Guided
+            } else {
+                NormalFilter::Bilateral
+            });
     let normal_passes = match normal_filter {
         NormalFilter::Guided => GUIDED_PASSES,
+        NormalFilter::Bilateral if flat => FLAT_BILATERAL_PASSES,
         NormalFilter::Bilateral => (1.0 + heavy).round() as usize,
     };
     DenoisePlan {
@@ -178,7 +201,8 @@ pub fn plan_denoising(
         normal_passes: options.normal_passes.unwrap_or(normal_passes),
         sigma_r: options.sigma_r.unwrap_or(0.3 + 0.2 * heavy),
         vertex_passes: options.vertex_passes.unwrap_or(passes),
-        guide_flatness: flatness,
+        guide_flatness: shape.flatness,
+        guide_crease_fraction: shape.crease_fraction,
         normal_filter,
         mean_edge_length: mean_edge,
         time_limit: options.time_limit,
@@ -200,15 +224,49 @@ pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Re
         None => noise::noise_gauge(mesh, edge)?,
     };
     // The guide's flatness needs the guide's passes, which follow from the gauge alone.
-    let passes = plan_denoising(gauge, 1.0, edge, options).guide_passes;
-    let flatness = guide_flatness(mesh, topology, passes);
-    Ok(plan_denoising(gauge, flatness, edge, options))
+    let passes = plan_denoising(gauge, GuideShape::default(), edge, options).guide_passes;
+    let shape = guide_shape(mesh, topology, passes);
+    Ok(plan_denoising(gauge, shape, edge, options))
+}
+
+/// Two statistics of the normal jumps `|n_f − n_g|` across the interior edges of the Taubin
+/// guide ([`guide_shape`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuideShape {
+    /// The median jump ([`guide_flatness`]): about the turning angle per edge of the
+    /// low-passed surface, small on flat or finely tessellated shapes.
+    pub flatness: f64,
+    /// The fraction of edges whose jump exceeds [`CREASE_JUMP`] times the median: large on
+    /// piecewise flat shapes with creases, small on smooth ones whatever their
+    /// tessellation (a ratio of jumps, so independent of the resolution).
+    pub crease_fraction: f64,
+}
+
+/// The [`GuideShape`] of the Taubin guide of `mesh` after `passes` λ|μ pairs (boundary
+/// vertices held). A mesh without interior edges gives zeros.
+pub fn guide_shape(mesh: &TriMesh, topology: &Topology, passes: usize) -> GuideShape {
+    let mut jumps = guide_jumps(mesh, topology, passes);
+    if jumps.is_empty() {
+        return GuideShape::default();
+    }
+    let mid = jumps.len() / 2;
+    let (_, median, _) = jumps.select_nth_unstable_by(mid, f64::total_cmp);
+    let median = *median;
+    let creases = jumps.iter().filter(|&&j| j > CREASE_JUMP * median).count();
+    GuideShape {
+        flatness: median,
+        crease_fraction: creases as f64 / jumps.len() as f64,
+    }
 }
 
 /// The median distance between the unit normals of edge-adjacent faces of the Taubin guide
-/// of `mesh` after `passes` λ|μ pairs (boundary vertices held): about the turning angle per
-/// edge of the low-passed surface, small on flat or finely tessellated shapes.
+/// of `mesh` after `passes` λ|μ pairs: [`GuideShape::flatness`].
 pub fn guide_flatness(mesh: &TriMesh, topology: &Topology, passes: usize) -> f64 {
+    guide_shape(mesh, topology, passes).flatness
+}
+
+/// `|n_f − n_g|` across every interior edge of the guide.
+fn guide_jumps(mesh: &TriMesh, topology: &Topology, passes: usize) -> Vec<f64> {
     let mut guide = mesh.positions.clone();
     taubin_smooth(
         &mut guide,
@@ -220,16 +278,10 @@ pub fn guide_flatness(mesh: &TriMesh, topology: &Topology, passes: usize) -> f64
     let mut geometry = FaceGeometry::default();
     geometry.update(&guide, &mesh.faces);
     let n = &geometry.normals;
-    let mut jumps: Vec<f64> = (0..topology.twin.len())
+    (0..topology.twin.len())
         .filter(|&h| topology.twin[h] != crate::mesh::topology::NONE && topology.twin[h] > h)
         .map(|h| (n[h / 3] - n[topology.twin[h] / 3]).norm())
-        .collect();
-    if jumps.is_empty() {
-        return 0.0;
-    }
-    let mid = jumps.len() / 2;
-    let (_, median, _) = jumps.select_nth_unstable_by(mid, f64::total_cmp);
-    *median
+        .collect()
 }
 
 fn check_options(options: &DenoiseOptions) -> Result<()> {
