@@ -59,9 +59,10 @@ fn default_fairing_beats_taubin_on_real_meshes_and_leaves_clean_ones_alone() {
     let Some(dir) = flow_common::test_meshes_dir("denoise_real") else {
         return;
     };
-    // (mesh, noise in ē, required ratio to the best Taubin): measured 0.74 and 0.78
-    // against MeshLab's in the benchmark (both with the guided normal filter); the margin
-    // is for this implementation of Taubin against MeshLab's.
+    // (mesh, noise in ē, required ratio to the best Taubin): measured 0.79 and 0.76
+    // against MeshLab's in the benchmark (fandisk with the guided normal filter, bob with
+    // 3 bilateral passes); the margin is for this implementation of Taubin against
+    // MeshLab's.
     for (name, amplitude, ratio) in [("fandisk", 1.0, 0.85), ("bob_tri", 0.5, 0.9)] {
         let clean = fair::io::read_mesh(&dir.join(format!("{name}.obj")))
             .unwrap()
