@@ -11,8 +11,19 @@
 //! default (`docs/scale.md`).
 
 /// Subgraphs at most this large are ordered by their breadth-first order (a
-/// Cuthill–McKee-like band), not dissected further.
-const LEAF: usize = 64;
+/// Cuthill–McKee-like band), not dissected further. Measured on the two-ring pattern of the
+/// 164k icosphere (`nnz(L)`): 64 → 37.8M, 16 → 36.2M, 4 → 36.0M entries.
+const LEAF: usize = 16;
+
+/// A separator level must leave at least this share of the subgraph on either side; among
+/// those levels the smallest is taken (the median level alone: 2 % more fill at 164k).
+const BALANCE: f64 = 0.35;
+
+/// Breadth-first searches tried per subgraph, each from the far end of the previous one;
+/// the smallest separator wins. Two searches instead of one: 8 % less fill at 655k
+/// (175.7M → 161.9M entries with the two settings above), for one more search per
+/// subgraph.
+const SEARCHES: usize = 2;
 
 /// The symmetric adjacency (no self loops) of an `n × n` pattern given as its upper
 /// triangle in CSC form, as CSR arrays.
@@ -141,7 +152,16 @@ impl Dissection {
             // A pseudo-peripheral start: the last vertex reached from any vertex.
             let far = *queue.last().expect("a non-empty subgraph");
             self.bfs(far, label, &mut queue);
-            let (before, separator, after) = self.split_by_level(&queue);
+            let mut best = self.split_by_level(&queue);
+            for _ in 1..SEARCHES {
+                let next = *queue.last().expect("a non-empty subgraph");
+                self.bfs(next, label, &mut queue);
+                let split = self.split_by_level(&queue);
+                if split.1.len() < best.1.len() {
+                    best = split;
+                }
+            }
+            let (before, separator, after) = best;
             self.place_last(&separator);
             for part in [before, after] {
                 if !part.is_empty() {
@@ -151,10 +171,33 @@ impl Dissection {
         }
     }
 
-    /// Split a connected subgraph, given in breadth-first order, at the level that halves
-    /// it: (the vertices before that level, the level, the vertices after it).
+    /// The smallest level among those that leave at least [`BALANCE`] of the vertices on
+    /// either side (the median level when none does).
+    fn separator_level(&self, bfs: &[u32]) -> u32 {
+        let n = bfs.len();
+        let last = self.level[bfs[n - 1] as usize] as usize;
+        let mut sizes = vec![0usize; last + 1];
+        for &v in bfs {
+            sizes[self.level[v as usize] as usize] += 1;
+        }
+        let least = ((BALANCE * n as f64) as usize).min(n / 2);
+        let mut before = 0usize;
+        let mut best: Option<(usize, u32)> = None;
+        for (l, &size) in sizes.iter().enumerate() {
+            let after = n - before - size;
+            if before.min(after) >= least && best.is_none_or(|(s, _)| size < s) {
+                best = Some((size, l as u32));
+            }
+            before += size;
+        }
+        best.map_or(self.level[bfs[n / 2] as usize], |(_, l)| l)
+    }
+
+    /// Split a connected subgraph, given in breadth-first order, at its separator level
+    /// ([`Dissection::separator_level`]): (the vertices before that level, the level, the
+    /// vertices after it).
     fn split_by_level(&self, bfs: &[u32]) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
-        let middle = self.level[bfs[bfs.len() / 2] as usize];
+        let middle = self.separator_level(bfs);
         let mut parts = (Vec::new(), Vec::new(), Vec::new());
         for &v in bfs {
             match self.level[v as usize].cmp(&middle) {
