@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--dp-max K] [--gradation G] [--grade-above N] [--size F] [--no-flips]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--dp-max K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -53,6 +53,7 @@ struct Settings {
     held_rings: Option<usize>,
     start_order: Option<usize>,
     remesh: Option<usize>,
+    graded_remesh: Option<usize>,
     dp_max: Option<usize>,
     gradation: Option<f64>,
 }
@@ -97,6 +98,7 @@ fn settings() -> Settings {
         held_rings: value("--rings").and_then(|r| r.parse().ok()),
         start_order: value("--start").and_then(|r| r.parse().ok()),
         remesh: value("--remesh").and_then(|r| r.parse().ok()),
+        graded_remesh: value("--graded-remesh").and_then(|r| r.parse().ok()),
         dp_max: value("--dp-max").and_then(|r| r.parse().ok()),
         gradation: value("--gradation").and_then(|r| r.parse().ok()),
     }
@@ -223,8 +225,21 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     if std::env::args().any(|a| a == "--no-flips") {
         options.post_flips = false;
     }
+    if std::env::args().any(|a| a == "--no-sliver-smoothing") {
+        options.smooth_slivers = false;
+    }
     if let Some(r) = s.remesh {
         options.refine_options.remesh_iterations = r;
+    }
+    if let Some(f) = std::env::args()
+        .position(|a| a == "--settle")
+        .and_then(|i| std::env::args().nth(i + 1))
+        .and_then(|n| n.parse().ok())
+    {
+        options.refine_options.remesh_settle = f;
+    }
+    if let Some(r) = s.graded_remesh {
+        options.refine_options.graded_remesh_iterations = r;
     }
     if let Some(g) = s.gradation {
         options.refine_options.gradation = g;

@@ -46,6 +46,10 @@ pub struct FillOptions {
     pub held_rings: usize,
     /// Angle-improving edge flips on the faired patch (vertices stay put).
     pub post_flips: bool,
+    /// After the flips, tangential smoothing of the new vertices of triangles below 20°
+    /// at a corner the loop does not force, kept when it raises the smallest angle
+    /// ([`PatchMesh::smooth_slivers`]).
+    pub smooth_slivers: bool,
     /// Fill holes in parallel (rayon).
     pub parallel: bool,
     /// Wall-clock limit from the start of [`fill_holes`]: holes not started by then are
@@ -69,6 +73,7 @@ impl Default for FillOptions {
             flow: PatchFlowOptions::default(),
             held_rings: 2,
             post_flips: true,
+            smooth_slivers: true,
             parallel: true,
             time_limit: None,
             interrupt: None,
@@ -434,11 +439,66 @@ fn loop_context(mesh: &TriMesh, links: &HoleLinks, lp: &[usize], size_factor: f6
     }
 }
 
-/// `W_cot` over the loop and new vertices of `patch`: their terms need only their
-/// one-rings, so one ring of mesh faces suffices.
+/// `W_cot = ¼ Σ |(S X)_i|² / m_i` over the loop and new vertices of `patch`, the same sum
+/// as [`cotan_willmore_energy`] on a one-ring submesh, accumulated face by face: each loop
+/// vertex takes the terms of its mesh faces, every patch face gives to its three corners
+/// (no submesh, no matrix assembly).
 fn patch_energy(mesh: &TriMesh, links: &HoleLinks, lp: &[usize], patch: &Patch) -> f64 {
-    let sub = LocalSubmesh::build(mesh, links, lp, patch, 1);
-    cotan_willmore_energy(&sub.mesh, &sub.energy_vertices())
+    let k = patch.num_loop_vertices;
+    let mut laplace = vec![Vec3::zeros(); k + patch.new_positions.len()];
+    let mut mass = vec![0.0; laplace.len()];
+    for (i, &a) in lp.iter().enumerate() {
+        for f in links.faces_of(a) {
+            let face = mesh.faces[f];
+            let c = face.iter().position(|&v| v == a).unwrap_or(0);
+            let corners = [face[c], face[(c + 1) % 3], face[(c + 2) % 3]];
+            let [p, q, r] = corners.map(|v| mesh.positions[v]);
+            add_corner_terms(&p, &q, &r, &mut laplace[i], &mut mass[i]);
+        }
+    }
+    let pos = |v: usize| patch_point_of(mesh, lp, patch, v);
+    for f in &patch.faces {
+        for c in 0..3 {
+            let corners = [f[c], f[(c + 1) % 3], f[(c + 2) % 3]];
+            let [p, q, r] = corners.map(pos);
+            add_corner_terms(&p, &q, &r, &mut laplace[f[c]], &mut mass[f[c]]);
+        }
+    }
+    laplace
+        .iter()
+        .zip(&mass)
+        .filter(|(_, &m)| m > 0.0)
+        .map(|(y, &m)| 0.25 * y.norm_squared() / m)
+        .sum()
+}
+
+/// Add the terms of triangle (p, q, r) at its corner p: `w_pq (p − q) + w_pr (p − r)` to
+/// `laplace` (the half cotangents of the opposite angles, nothing for a zero-area
+/// triangle, as [`crate::operators::cotan_stiffness`]) and a third of its area to `mass`.
+fn add_corner_terms(p: &Vec3, q: &Vec3, r: &Vec3, laplace: &mut Vec3, mass: &mut f64) {
+    let cross = (q - p).cross(&(r - p)).norm();
+    *mass += 0.5 * cross / 3.0;
+    let longest = (q - p)
+        .norm_squared()
+        .max((r - q).norm_squared())
+        .max((p - r).norm_squared());
+    if cross <= crate::mesh::validate::ZERO_AREA_RELATIVE * longest {
+        return;
+    }
+    let w = crate::operators::cotan::half_cotangents(p, q, r);
+    // w[2] (angle at r) belongs to edge (p, q), w[1] (angle at q) to edge (p, r).
+    *laplace += (p - q) * w[2] + (p - r) * w[1];
+}
+
+/// Position of patch vertex `v` of the loop `lp`: a loop vertex (read from the mesh) or a
+/// new one.
+fn patch_point_of(mesh: &TriMesh, lp: &[usize], patch: &Patch, v: usize) -> Vec3 {
+    let k = patch.num_loop_vertices;
+    if v < k {
+        mesh.positions[lp[v]]
+    } else {
+        patch.new_positions[v - k]
+    }
 }
 
 /// Position of patch vertex `p`: a loop vertex (`points`) or a new one.
@@ -475,12 +535,19 @@ fn patch_zero_area_faces(points: &[Vec3], patch: &Patch) -> usize {
         .count()
 }
 
-/// Angle-improving flips on the faired patch. The vertices stay where the fairing put
-/// them, so the fill's accuracy is unchanged and its smallest angle can only grow (a
-/// refit of the flipped connectivity was tried and brought slivers back).
-fn flip_faired_patch(pm: &mut PatchMesh, patch: &Patch) -> Patch {
+/// Sweeps of [`PatchMesh::smooth_slivers`] after the post-fairing flips.
+const SLIVER_SWEEPS: usize = 8;
+
+/// Angle-improving flips on the faired patch, then (if `smooth_slivers`) tangential
+/// smoothing of the vertices of triangles still below 20°, kept only when it raises the
+/// smallest angle. The flips leave the vertices where the fairing put them; the smoothing
+/// moves a few of them within their tangent planes (a refit of the flipped connectivity
+/// was tried and brought slivers back).
+fn flip_faired_patch(pm: &mut PatchMesh, patch: &Patch, smooth_slivers: bool) -> Patch {
     pm.set_new_positions(&patch.new_positions);
-    if pm.relax() == 0 {
+    let flipped = pm.relax() > 0;
+    let smoothed = smooth_slivers && pm.smooth_slivers(SLIVER_SWEEPS);
+    if !flipped && !smoothed {
         return patch.clone();
     }
     pm.to_patch()
@@ -536,9 +603,13 @@ fn fill_one(
         let budget = 8.0 * expected + 4.0 * lp.len() as f64 + 100.0;
         (budget.min(ro.max_new_vertices as f64)) as usize
     };
-    if expected > ro.grade_above_vertices as f64 {
+    let graded = expected > ro.grade_above_vertices as f64;
+    let remesh_iterations = if graded {
         pm.set_gradation(ro.gradation);
-    }
+        ro.graded_remesh_iterations
+    } else {
+        ro.remesh_iterations
+    };
     if options.refine {
         pm.liepa_refine(ro.density, max_new);
     }
@@ -548,7 +619,7 @@ fn fill_one(
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = pm.to_patch();
     report.energy_before = Some(patch_energy(mesh, links, lp, &patch));
-    if options.refine && ro.remesh_iterations > 0 {
+    if options.refine && remesh_iterations > 0 {
         if options.fairing != HoleFairing::None {
             // A first linear fairing, so that remeshing works on the smooth surface.
             let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
@@ -558,7 +629,7 @@ fn fill_one(
                 pm.set_new_positions(sub.new_positions());
             }
         }
-        pm.remesh(ro.remesh_iterations, max_new);
+        pm.remesh(remesh_iterations, max_new, ro.remesh_settle);
         patch = pm.to_patch();
     }
     let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
@@ -587,7 +658,7 @@ fn fill_one(
             };
             patch.new_positions = sub.new_positions().to_vec();
             if options.post_flips {
-                patch = flip_faired_patch(&mut pm, &patch);
+                patch = flip_faired_patch(&mut pm, &patch, options.smooth_slivers);
             }
             report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
         }
@@ -609,4 +680,37 @@ fn fill_one(
         });
     }
     Some(patch)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The face-by-face energy of the report equals the matrix one on the one-ring
+    /// submesh (a jittered sphere with a cap removed, closed by a fan around a new vertex
+    /// off the sphere).
+    #[test]
+    fn patch_energy_matches_the_one_ring_submesh() {
+        let mut mesh = crate::scenes::holes::sphere_without_cap(3, 0.6);
+        for (i, p) in mesh.positions.iter_mut().enumerate() {
+            *p *= 1.0 + 0.01 * ((i * 7919) % 13) as f64 / 13.0;
+        }
+        let links = HoleLinks::build(&mesh);
+        let lp = links.boundary_loops(&mesh).remove(0);
+        let k = lp.len();
+        let centre = lp.iter().map(|&v| mesh.positions[v]).sum::<Vec3>() / k as f64;
+        let patch = Patch {
+            num_loop_vertices: k,
+            new_positions: vec![centre * 1.1],
+            faces: (0..k).map(|i| [(i + 1) % k, i, k]).collect(),
+        };
+        let sub = LocalSubmesh::build(&mesh, &links, &lp, &patch, 1);
+        let expected = cotan_willmore_energy(&sub.mesh, &sub.energy_vertices());
+        let got = patch_energy(&mesh, &links, &lp, &patch);
+        assert!(expected > 0.0);
+        assert!(
+            (got - expected).abs() <= 1e-12 * expected,
+            "{got} vs {expected}"
+        );
+    }
 }

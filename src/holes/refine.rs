@@ -26,6 +26,10 @@ use std::collections::HashMap;
 
 const NO_FACE: u32 = u32::MAX;
 
+/// Triangles of a faired patch with a smaller angle (degrees) at a corner the loop does
+/// not force get their new vertices smoothed ([`PatchMesh::smooth_slivers`]).
+pub const SLIVER_DEG: f64 = 20.0;
+
 /// A hole's patch under refinement: vertices `0..num_fixed` are the loop's (held, in loop
 /// order), the rest are new. Faces are oriented like the mesh.
 #[derive(Clone, Debug)]
@@ -60,13 +64,21 @@ pub struct RefineOptions {
     pub max_new_vertices: usize,
     /// Growth of the target size away from the loop ([`PatchMesh::set_gradation`]): a new
     /// vertex at distance d from loop vertex i gets at least σ_i + g·d. 0 keeps Liepa's
-    /// uniform sizes; the default 0.2 fills a hole of perimeter P with O(P log P)
-    /// vertices instead of O(P²) (docs/holes.md: 4× faster on large holes, the same
-    /// area-weighted accuracy).
+    /// uniform sizes; 0.2 fills a hole of perimeter P with O(P log P) vertices instead of
+    /// O(P²) (docs/holes.md: 4× faster on large holes, the same area-weighted accuracy);
+    /// the default 1.0, with no remeshing of graded holes, fills bunny-scan-bun000's
+    /// 1,406-edge border with 232 new vertices instead of 3,755 (docs/holes.md, fourth
+    /// round).
     pub gradation: f64,
     /// Grade only holes whose uniform refinement would add more than this many vertices
     /// (smaller holes keep the surrounding density everywhere).
     pub grade_above_vertices: usize,
+    /// Iterations of isotropic remeshing on a graded hole (0: none, and no first fairing
+    /// before it; the graded Liepa refinement is faired once, as CGAL does).
+    pub graded_remesh_iterations: usize,
+    /// Stop remeshing after a round whose splits and collapses are at most this fraction
+    /// of the new vertices ([`PatchMesh::remesh`]; 0 runs every round).
+    pub remesh_settle: f64,
     /// Target edge length of the patch relative to the mean length of the mesh edges at
     /// each loop vertex (still at most the mean of its two loop edges).
     pub size_factor: f64,
@@ -78,8 +90,10 @@ impl Default for RefineOptions {
             density: std::f64::consts::SQRT_2,
             remesh_iterations: 6,
             max_new_vertices: 2_000_000,
-            gradation: 0.2,
+            gradation: 1.0,
             grade_above_vertices: 5000,
+            graded_remesh_iterations: 0,
+            remesh_settle: 0.1,
             size_factor: 1.0,
         }
     }
@@ -650,47 +664,169 @@ impl PatchMesh {
         }
     }
 
-    /// Isotropic remeshing restricted to the patch (see the module documentation).
-    pub fn remesh(&mut self, iterations: usize, max_new_vertices: usize) {
-        for _ in 0..iterations {
-            // Split long edges.
-            for _ in 0..4 {
-                let mut split = 0;
-                for (a, b) in self.interior_edges() {
-                    if self.num_new_vertices() >= max_new_vertices {
-                        break;
-                    }
-                    let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
-                    if len > 4.0 / 3.0 * self.target_length(a, b) && self.split_edge(a, b).is_some()
-                    {
-                        split += 1;
-                    }
-                }
-                if split == 0 {
-                    break;
-                }
-            }
-            // Collapse short edges.
-            for (a, b) in self.interior_edges() {
-                if !self.edge_faces.contains_key(&(a, b))
-                    || !self.vertex_alive[a as usize]
-                    || !self.vertex_alive[b as usize]
-                {
-                    continue;
-                }
-                let target = self.target_length(a, b);
-                let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
-                if len < 0.8 * target {
-                    let max_len = 4.0 / 3.0 * target;
-                    if !self.collapse(a, b, max_len) {
-                        self.collapse(b, a, max_len);
-                    }
-                }
-            }
+    /// Isotropic remeshing restricted to the patch (see the module documentation), at most
+    /// `iterations` rounds; stops after a round whose splits and collapses are at most
+    /// `settle` times the new vertices (0: run every round). Returns the rounds run.
+    pub fn remesh(&mut self, iterations: usize, max_new_vertices: usize, settle: f64) -> usize {
+        for round in 0..iterations {
+            let changed = self.split_long_edges(max_new_vertices) + self.collapse_short_edges();
             self.relax();
             self.tangential_smooth(3, 0.5);
             self.relax();
+            if (changed as f64) <= settle * self.new_alive as f64 {
+                return round + 1;
+            }
         }
+        iterations
+    }
+
+    /// Tangential smoothing of the new vertices of the triangles whose smallest angle is
+    /// below [`SLIVER_DEG`] at a corner the loop does not force (the corner is not between
+    /// two loop edges), `sweeps` Jacobi sweeps of step ½ in their tangent planes, then
+    /// angle-improving flips; kept only when the patch's smallest angle grows (the moves
+    /// are tangential, so the surface barely changes). Returns whether it was kept.
+    pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
+        let before = self.worst_cos();
+        let saved = (
+            self.positions.clone(),
+            self.faces.clone(),
+            self.alive.clone(),
+        );
+        let saved_links = (self.edge_faces.clone(), self.vertex_faces.clone());
+        let mut moved = false;
+        for _ in 0..sweeps {
+            let targets = self.sliver_vertices();
+            if targets.is_empty() {
+                break;
+            }
+            moved = true;
+            let updates: Vec<(usize, Vec3)> = targets
+                .iter()
+                .map(|&v| (v, self.tangential_target(v, 0.5)))
+                .collect();
+            for (v, p) in updates {
+                self.positions[v] = p;
+                self.refresh_face_cos(v as u32);
+            }
+            self.relax();
+        }
+        if moved && self.worst_cos() < before {
+            return true;
+        }
+        if moved {
+            (self.positions, self.faces, self.alive) = saved;
+            (self.edge_faces, self.vertex_faces) = saved_links;
+            self.refresh_all_face_cos();
+        }
+        false
+    }
+
+    /// The largest cached minimum-angle cosine over the alive faces (the worst triangle).
+    fn worst_cos(&self) -> f64 {
+        self.face_cos
+            .iter()
+            .zip(&self.alive)
+            .filter(|(_, &a)| a)
+            .map(|(&c, _)| c)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// New vertices of the triangles below [`SLIVER_DEG`] at a corner the loop does not
+    /// force (sorted, without repeats).
+    fn sliver_vertices(&self) -> Vec<usize> {
+        let limit = SLIVER_DEG.to_radians().cos();
+        let mut out = Vec::new();
+        for (f, face) in self.faces.iter().enumerate() {
+            if !self.alive[f] || self.face_cos[f] <= limit {
+                continue;
+            }
+            let p = face.map(|v| self.positions[v as usize]);
+            let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
+            let corner = (0..3)
+                .min_by(|&x, &y| angles[x].total_cmp(&angles[y]))
+                .unwrap_or(0);
+            let (prev, at, next) = (face[(corner + 2) % 3], face[corner], face[(corner + 1) % 3]);
+            let on_loop = |a: u32, b: u32| self.interior_faces(a, b).is_none();
+            if on_loop(prev, at) && on_loop(at, next) {
+                continue;
+            }
+            out.extend(
+                face.iter()
+                    .filter(|&&v| !self.is_fixed(v))
+                    .map(|&v| v as usize),
+            );
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// Where tangential smoothing with step `lambda` moves free vertex `v`: towards the
+    /// mean of its neighbours (uniform weights: the area-weighted centroid would pull a
+    /// sliver's vertex away from its small triangle), within its tangent plane.
+    fn tangential_target(&self, v: usize, lambda: f64) -> Vec3 {
+        let neighbours = self.neighbours(v as u32);
+        if neighbours.is_empty() {
+            return self.positions[v];
+        }
+        let mean = neighbours
+            .iter()
+            .map(|&w| self.positions[w as usize])
+            .sum::<Vec3>()
+            / neighbours.len() as f64;
+        let normal: Vec3 = self.vertex_faces[v]
+            .iter()
+            .map(|&f| self.face_cross(&self.faces[f as usize]))
+            .sum();
+        let len = normal.norm();
+        let n = if len > 0.0 { normal / len } else { normal };
+        let d = mean - self.positions[v];
+        self.positions[v] + lambda * (d - n * n.dot(&d))
+    }
+
+    /// Split the interior edges longer than 4/3 of their target (up to four passes).
+    /// Returns the splits.
+    fn split_long_edges(&mut self, max_new_vertices: usize) -> usize {
+        let mut total = 0;
+        for _ in 0..4 {
+            let mut split = 0;
+            for (a, b) in self.interior_edges() {
+                if self.num_new_vertices() >= max_new_vertices {
+                    break;
+                }
+                let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
+                if len > 4.0 / 3.0 * self.target_length(a, b) && self.split_edge(a, b).is_some() {
+                    split += 1;
+                }
+            }
+            total += split;
+            if split == 0 {
+                break;
+            }
+        }
+        total
+    }
+
+    /// Collapse the interior edges shorter than 4/5 of their target. Returns the collapses.
+    fn collapse_short_edges(&mut self) -> usize {
+        let mut collapsed = 0;
+        for (a, b) in self.interior_edges() {
+            if !self.edge_faces.contains_key(&(a, b))
+                || !self.vertex_alive[a as usize]
+                || !self.vertex_alive[b as usize]
+            {
+                continue;
+            }
+            let target = self.target_length(a, b);
+            let len = (self.positions[a as usize] - self.positions[b as usize]).norm();
+            if len < 0.8 * target {
+                let max_len = 4.0 / 3.0 * target;
+                if self.collapse(a, b, max_len) || self.collapse(b, a, max_len) {
+                    collapsed += 1;
+                }
+            }
+        }
+        collapsed
     }
 
     /// Drop removed vertices and faces, so that vertices `0..num_fixed` are the loop's and
