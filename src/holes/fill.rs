@@ -691,7 +691,7 @@ mod tests {
     /// off the sphere).
     #[test]
     fn patch_energy_matches_the_one_ring_submesh() {
-        let mut mesh = crate::scenes::holes::sphere_without_cap(3, 0.6);
+        let mut mesh = crate::scenes::sphere_without_cap(3, 0.6);
         for (i, p) in mesh.positions.iter_mut().enumerate() {
             *p *= 1.0 + 0.01 * ((i * 7919) % 13) as f64 / 13.0;
         }

@@ -30,6 +30,9 @@ const NO_FACE: u32 = u32::MAX;
 /// not force get their new vertices smoothed ([`PatchMesh::smooth_slivers`]).
 pub const SLIVER_DEG: f64 = 20.0;
 
+/// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
+const SLIVER_STEP: f64 = 1.0;
+
 /// A hole's patch under refinement: vertices `0..num_fixed` are the loop's (held, in loop
 /// order), the rest are new. Faces are oriented like the mesh.
 #[derive(Clone, Debug)]
@@ -682,7 +685,7 @@ impl PatchMesh {
 
     /// Tangential smoothing of the new vertices of the triangles whose smallest angle is
     /// below [`SLIVER_DEG`] at a corner the loop does not force (the corner is not between
-    /// two loop edges), `sweeps` Jacobi sweeps of step ½ in their tangent planes, then
+    /// two loop edges), `sweeps` Jacobi sweeps of step [`SLIVER_STEP`] in their tangent planes, then
     /// angle-improving flips; kept only when the patch's smallest angle grows (the moves
     /// are tangential, so the surface barely changes). Returns whether it was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
@@ -702,7 +705,7 @@ impl PatchMesh {
             moved = true;
             let updates: Vec<(usize, Vec3)> = targets
                 .iter()
-                .map(|&v| (v, self.tangential_target(v, 0.5)))
+                .map(|&v| (v, self.tangential_target(v, SLIVER_STEP)))
                 .collect();
             for (v, p) in updates {
                 self.positions[v] = p;
