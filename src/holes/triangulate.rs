@@ -325,9 +325,9 @@ const INFEASIBLE: Cell = Cell {
     normal: Vec3::new(0.0, 0.0, 0.0),
 };
 
+/// `v / len` (`len` its length), or `None` for a zero or non-finite length.
 #[inline]
-fn unit(v: Vec3) -> Option<Vec3> {
-    let len = v.norm();
+fn unit_of(v: Vec3, len: f64) -> Option<Vec3> {
     (len > 1e-300 && len.is_finite()).then(|| v / len)
 }
 
@@ -386,16 +386,21 @@ fn liepa_dp(
                     continue;
                 }
                 let prior = left.badness.max(right.badness);
-                if prior > best.badness {
+                // The candidate's badness is at least `prior` and its area more than the
+                // two sides': it cannot beat `best` when both already lose or tie.
+                if prior > best.badness
+                    || (prior == best.badness && left.area + right.area >= best.area)
+                {
                     continue;
                 }
                 // Patch face [j, m, i] (reversed loop order).
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
-                let area = 0.5 * c.norm();
+                let len = c.norm();
+                let area = 0.5 * len;
                 let total_area = left.area + right.area + area;
                 let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
-                let (normal, mut bad) = match unit(c) {
-                    Some(t) if c.norm() > 1e-10 * longest => (t, 0.0),
+                let (normal, mut bad) = match unit_of(c, len) {
+                    Some(t) if len > 1e-10 * longest => (t, 0.0),
                     _ => (Vec3::zeros(), DEGENERATE),
                 };
                 if bad == 0.0 {
