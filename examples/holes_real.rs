@@ -213,6 +213,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// The value after the command-line flag `name`, parsed.
+fn flag_value<T: std::str::FromStr>(name: &str) -> Option<T> {
+    let args: Vec<String> = std::env::args().collect();
+    let i = args.iter().position(|a| a == name)?;
+    args.get(i + 1)?.parse().ok()
+}
+
 /// Fill with `fair` `runs` times; the last result and the median time.
 fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     let mut options = FillOptions {
@@ -231,11 +238,7 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     if let Some(r) = s.remesh {
         options.refine_options.remesh_iterations = r;
     }
-    if let Some(f) = std::env::args()
-        .position(|a| a == "--settle")
-        .and_then(|i| std::env::args().nth(i + 1))
-        .and_then(|n| n.parse().ok())
-    {
+    if let Some(f) = flag_value("--settle") {
         options.refine_options.remesh_settle = f;
     }
     if let Some(r) = s.graded_remesh {
@@ -244,18 +247,10 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     if let Some(g) = s.gradation {
         options.refine_options.gradation = g;
     }
-    if let Some(n) = std::env::args()
-        .position(|a| a == "--grade-above")
-        .and_then(|i| std::env::args().nth(i + 1))
-        .and_then(|n| n.parse().ok())
-    {
+    if let Some(n) = flag_value("--grade-above") {
         options.refine_options.grade_above_vertices = n;
     }
-    if let Some(f) = std::env::args()
-        .position(|a| a == "--size")
-        .and_then(|i| std::env::args().nth(i + 1))
-        .and_then(|n| n.parse().ok())
-    {
+    if let Some(f) = flag_value("--size") {
         options.refine_options.size_factor = f;
     }
     if let Some(d) = s.dp_max {

@@ -28,7 +28,9 @@
 //!    the cotan Willmore flow ([`crate::flow::fair`], from the linear solution, falling back
 //!    to normal-only motion where free tangential motion degenerates triangles) is the most
 //!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
-//!    patch then gets angle-improving flips (its vertices stay put).
+//!    patch then gets angle-improving flips, and the new vertices of triangles still below
+//!    20° are smoothed within their tangent planes. Holes whose uniform refinement would
+//!    add thousands of vertices are graded, not remeshed, and faired once.
 //! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's connectivity is built
 //!    once (again only after splitting pinched vertices); holes are independent and
 //!    filled in parallel (rayon), each touching only its own neighbourhood.
