@@ -353,7 +353,13 @@ fn liepa_dp(
     // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
     let mut cells = vec![INFEASIBLE; n * n];
     let mut by_end = vec![INFEASIBLE; n * n];
+    // Their (badness, area) alone, 16 bytes a cell: the pruning test of the inner loop
+    // reads only these, the normals only for the candidates that pass it.
+    let mut score = vec![[f64::INFINITY; 2]; n * n];
+    let mut score_t = vec![[f64::INFINITY; 2]; n * n];
     for i in 0..n - 1 {
+        score[idx(i, i + 1)] = [0.0; 2];
+        score_t[idx(i + 1, i)] = [0.0; 2];
         let edge = Cell {
             badness: 0.0,
             area: 0.0,
@@ -381,18 +387,20 @@ fn liepa_dp(
             let mut best = INFEASIBLE;
             let chord = d2[idx(i, j)];
             for m in i + 1..j {
-                let (left, right) = (cells[idx(i, m)], by_end[idx(j, m)]);
-                if !left.badness.is_finite() || !right.badness.is_finite() {
+                let ([left_bad, left_area], [right_bad, right_area]) =
+                    (score[idx(i, m)], score_t[idx(j, m)]);
+                if !left_bad.is_finite() || !right_bad.is_finite() {
                     continue;
                 }
-                let prior = left.badness.max(right.badness);
+                let prior = left_bad.max(right_bad);
                 // The candidate's badness is at least `prior` and its area more than the
                 // two sides': it cannot beat `best` when both already lose or tie.
                 if prior > best.badness
-                    || (prior == best.badness && left.area + right.area >= best.area)
+                    || (prior == best.badness && left_area + right_area >= best.area)
                 {
                     continue;
                 }
+                let (left, right) = (&cells[idx(i, m)], &by_end[idx(j, m)]);
                 // Patch face [j, m, i] (reversed loop order).
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
                 let len = c.norm();
@@ -434,6 +442,8 @@ fn liepa_dp(
             }
             cells[idx(i, j)] = best;
             by_end[idx(j, i)] = best;
+            score[idx(i, j)] = [best.badness, best.area];
+            score_t[idx(j, i)] = [best.badness, best.area];
         }
     }
     if !cells[idx(0, n - 1)].badness.is_finite() {
