@@ -325,9 +325,9 @@ const INFEASIBLE: Cell = Cell {
     normal: Vec3::new(0.0, 0.0, 0.0),
 };
 
+/// `v / len` (`len` its length), or `None` for a zero or non-finite length.
 #[inline]
-fn unit(v: Vec3) -> Option<Vec3> {
-    let len = v.norm();
+fn unit_of(v: Vec3, len: f64) -> Option<Vec3> {
     (len > 1e-300 && len.is_finite()).then(|| v / len)
 }
 
@@ -353,7 +353,13 @@ fn liepa_dp(
     // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
     let mut cells = vec![INFEASIBLE; n * n];
     let mut by_end = vec![INFEASIBLE; n * n];
+    // Their (badness, area) alone, 16 bytes a cell: the pruning test of the inner loop
+    // reads only these, the normals only for the candidates that pass it.
+    let mut score = vec![[f64::INFINITY; 2]; n * n];
+    let mut score_t = vec![[f64::INFINITY; 2]; n * n];
     for i in 0..n - 1 {
+        score[idx(i, i + 1)] = [0.0; 2];
+        score_t[idx(i + 1, i)] = [0.0; 2];
         let edge = Cell {
             badness: 0.0,
             area: 0.0,
@@ -381,21 +387,28 @@ fn liepa_dp(
             let mut best = INFEASIBLE;
             let chord = d2[idx(i, j)];
             for m in i + 1..j {
-                let (left, right) = (cells[idx(i, m)], by_end[idx(j, m)]);
-                if !left.badness.is_finite() || !right.badness.is_finite() {
+                let ([left_bad, left_area], [right_bad, right_area]) =
+                    (score[idx(i, m)], score_t[idx(j, m)]);
+                if !left_bad.is_finite() || !right_bad.is_finite() {
                     continue;
                 }
-                let prior = left.badness.max(right.badness);
-                if prior > best.badness {
+                let prior = left_bad.max(right_bad);
+                // The candidate's badness is at least `prior` and its area more than the
+                // two sides': it cannot beat `best` when both already lose or tie.
+                if prior > best.badness
+                    || (prior == best.badness && left_area + right_area >= best.area)
+                {
                     continue;
                 }
+                let (left, right) = (&cells[idx(i, m)], &by_end[idx(j, m)]);
                 // Patch face [j, m, i] (reversed loop order).
                 let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
-                let area = 0.5 * c.norm();
+                let len = c.norm();
+                let area = 0.5 * len;
                 let total_area = left.area + right.area + area;
                 let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
-                let (normal, mut bad) = match unit(c) {
-                    Some(t) if c.norm() > 1e-10 * longest => (t, 0.0),
+                let (normal, mut bad) = match unit_of(c, len) {
+                    Some(t) if len > 1e-10 * longest => (t, 0.0),
                     _ => (Vec3::zeros(), DEGENERATE),
                 };
                 if bad == 0.0 {
@@ -429,6 +442,8 @@ fn liepa_dp(
             }
             cells[idx(i, j)] = best;
             by_end[idx(j, i)] = best;
+            score[idx(i, j)] = [best.badness, best.area];
+            score_t[idx(j, i)] = [best.badness, best.area];
         }
     }
     if !cells[idx(0, n - 1)].badness.is_finite() {
