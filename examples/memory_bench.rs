@@ -5,8 +5,8 @@
 //!
 //! Scenes (`--quick` or `FAIR_MEMORY_QUICK=1`: level 6, 40,962 vertices, instead of 7):
 //!
-//! * **default**: the CLI's default fairing (`fair::flow::fair`: W_cot flow energy, the
-//!   consistent `W_h` (hp, α = 1/3) monitored at every accepted step, bounded fairing) on an
+//! * **default**: the library's default fairing (`fair::flow::fair`: W_cot flow energy, the
+//!   consistent `W_h` (hp, α = 1/2) monitored at every accepted step, bounded fairing) on an
 //!   icosphere of level 7 (163,842 vertices) with ±1% radial noise;
 //! * **mixed**: the `mixed` energy `W_cot + W_h` (W_h at α = ½, as the CLI's `--energy
 //!   mixed`) with the same monitor, at most 4 steps;
@@ -31,6 +31,7 @@ use fair::flow::{
 use fair::holes::{fill_holes, FillOptions};
 use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind;
+use fair::operators::RadiusRule;
 use fair::scenes::{add_noise, icosphere, remove_caps, NoiseKind};
 use fair::TriMesh;
 use std::ops::ControlFlow;
@@ -238,7 +239,7 @@ fn main() -> fair::Result<()> {
     let topology = Topology::build(&noisy);
     let constraints = Constraints::new(&noisy, &topology);
     let mut flow = ImplicitFlow::new(&noisy, &topology, &constraints, false)?;
-    let (a_nnz, l_nnz) = (flow.matrix_nnz(), flow.factor_nnz());
+    let a_nnz = flow.matrix_nnz();
     // The first supernodal factorisation on a thread makes faer's gemm (private-gemm-x86)
     // allocate a thread-local packing buffer of twice the L3 size the CPU reports, kept for
     // the thread's life. Take it here, outside the measured windows, and report it.
@@ -246,15 +247,21 @@ fn main() -> fair::Result<()> {
     let live = CURRENT.load(Relaxed);
     flow.linear_step(&noisy.positions, 1e-12, &mut out)?;
     let gemm_buffer = CURRENT.load(Relaxed).saturating_sub(live);
+    // The factor exists once a step has needed it.
+    let l_nnz = flow.factor_nnz();
     drop((flow, out));
     let s_nnz = fair::operators::cotan::cotan_stiffness(&noisy).matrix.nnz();
     let mut hat_neighbours = Vec::new();
     for (label, options) in [
         (
-            "hp α=1/3 (monitor)",
-            WillmoreOptions::new(LaplacianKind::Hp),
+            "hp α=1/2 (the monitor's and the mixed energy's default)",
+            mixed_hat_options(LaplacianKind::Hp),
         ),
-        ("hp α=1/2 (mixed)", mixed_hat_options(LaplacianKind::Hp)),
+        (
+            "hp α=1/3 (`--radius-exponent 0.333`)",
+            WillmoreOptions::new(LaplacianKind::Hp)
+                .with_radius(RadiusRule::with_exponent(1.0 / 3.0)),
+        ),
     ] {
         let mut e =
             fair::energy::willmore_gradient::ConsistentWillmore::from_options(&noisy, &options)?;
@@ -342,12 +349,15 @@ fn main() -> fair::Result<()> {
             Some((b, l)) => (format!("{} ({:.2}×)", mib(b), ratio(b)), l.to_string()),
             None => ("–".into(), "–".into()),
         };
+        // A run on another thread than the one holding the gemm buffer can peak below it.
+        let without_gemm = match peak.checked_sub(gemm_buffer) {
+            Some(b) => format!("{} ({:.1}×)", mib(b), ratio(b)),
+            None => "–".into(),
+        };
         println!(
-            "| {name} | {n} | {} | {} | {} ({:.1}×) | {} ({:.1}×) | {bytes} | {large} |",
+            "| {name} | {n} | {} | {} | {without_gemm} | {} ({:.1}×) | {bytes} | {large} |",
             mib(mesh_b),
             mib(peak),
-            mib(peak - gemm_buffer),
-            ratio(peak - gemm_buffer),
             mib(peak - before),
             ratio(peak - before),
         );
