@@ -246,10 +246,11 @@ fn main() -> fair::Result<()> {
     let mut out = noisy.positions.clone();
     let live = CURRENT.load(Relaxed);
     flow.linear_step(&noisy.positions, 1e-12, &mut out)?;
-    let gemm_buffer = CURRENT.load(Relaxed).saturating_sub(live);
-    // The factor exists once a step has needed it.
+    // The factor exists once a step has needed it; what stays live after the solver and
+    // its factor are dropped is the gemm buffer.
     let l_nnz = flow.factor_nnz();
     drop((flow, out));
+    let gemm_buffer = CURRENT.load(Relaxed).saturating_sub(live);
     let s_nnz = fair::operators::cotan::cotan_stiffness(&noisy).matrix.nnz();
     let mut hat_neighbours = Vec::new();
     for (label, options) in [
