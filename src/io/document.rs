@@ -25,7 +25,9 @@
 
 use super::{obj, obj_document, off, ply_document, stl, write_atomically, write_mesh, Format};
 use crate::mesh::union_find::UnionFind;
-use crate::mesh::validate::{validate, ValidationReport};
+use crate::mesh::validate::{
+    first_at_same_position, validate, validate_with_first, ValidationReport,
+};
 use crate::{Error, Result, TriMesh, Vec3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -204,13 +206,10 @@ impl Weld {
     }
 }
 
-/// True when two referenced vertices of `mesh` have exactly the same position.
-fn shares_positions(mesh: &TriMesh) -> bool {
-    use crate::mesh::validate::first_at_same_position;
-    first_at_same_position(mesh)
-        .iter()
-        .enumerate()
-        .any(|(v, &first)| first != v)
+/// True when two referenced vertices share a position, given each vertex's first
+/// referenced vertex at its position ([`first_at_same_position`]).
+fn shares_positions(first: &[usize]) -> bool {
+    first.iter().enumerate().any(|(v, &f)| f != v)
 }
 
 /// The format-specific part of a document.
@@ -307,8 +306,9 @@ impl Document {
         }
     }
 
-    /// The welded mesh's validation counts for `source`.
-    fn validate(&self) -> Result<ValidationReport> {
+    /// The welded mesh's validation counts for `source`; `first` is the welded mesh's
+    /// [`first_at_same_position`] when already known.
+    fn validate(&self, first: Option<&[usize]>) -> Result<ValidationReport> {
         let source = self.path.display().to_string();
         for (f, face) in self.mesh.faces.iter().enumerate() {
             let file = self.file_faces()[f];
@@ -322,7 +322,10 @@ impl Document {
                 )));
             }
         }
-        validate(&self.mesh, &source)
+        match first {
+            Some(first) => validate_with_first(&self.mesh, &source, first),
+            None => validate(&self.mesh, &source),
+        }
     }
 
     /// Write `result` (this document's welded mesh after fairing or hole filling: the same
@@ -500,7 +503,11 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
     };
     let n = mesh.num_vertices();
     // Attribute keys only matter (and are only computed) when positions repeat.
-    let weld = if options.weld_tolerance.is_none() && !shares_positions(&mesh) {
+    let first = options
+        .weld_tolerance
+        .is_none()
+        .then(|| first_at_same_position(&mesh));
+    let weld = if first.as_deref().is_some_and(|f| !shares_positions(f)) {
         Weld::identity(n)
     } else {
         let keys = match &data {
@@ -533,7 +540,9 @@ pub fn read_document(path: &Path, options: &ReadOptions) -> Result<(Document, Va
         weld,
         data,
     };
-    let report = document.validate()?;
+    // The sort behind `first` is reused when the welded mesh is the file's own.
+    let same_mesh = document.weld.is_identity();
+    let report = document.validate(first.as_deref().filter(|_| same_mesh))?;
     Ok((document, report))
 }
 

@@ -109,7 +109,7 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut ObjDocument>) -> Resul
                     faces.push([polygon[0], polygon[k], polygon[k + 1]]);
                 }
                 if let Some(doc) = doc.as_deref_mut() {
-                    doc.fan_corners(line, positions.len());
+                    doc.fan_corners(line, &polygon, positions.len());
                 }
             }
             _ => {}

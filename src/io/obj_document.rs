@@ -6,9 +6,31 @@
 
 use super::document::{fan_corner, hash_bits, recompute_normals, relative_path, Update};
 use crate::{TriMesh, Vec3};
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
 use std::path::Path;
+
+/// Lines formatted per chunk of [`ObjDocument::write`] (large enough that a chunk's work
+/// dwarfs the pool's overhead, small enough to spread a file over the cores).
+const WRITE_CHUNK_LINES: usize = 1 << 15;
+
+/// Chunks formatted at once (their text is held until written).
+const WRITE_BATCH_CHUNKS: usize = 8;
+
+/// Where a chunk of lines starts (see [`ObjDocument::write`]).
+struct ChunkStart {
+    line: usize,
+    vertex: usize,
+    normal: usize,
+}
+
+/// What a written line may need: the update, the recomputed normals, the changed faces.
+struct LineUpdates<'a> {
+    update: &'a Update<'a>,
+    normals: HashMap<usize, Vec3>,
+    changed: HashMap<usize, Vec<(usize, usize)>>,
+}
 
 /// What a line of the file is. The `k`-th `v` line is file vertex k, the `k`-th `vn` line
 /// normal k.
@@ -166,22 +188,28 @@ impl ObjDocument {
         Ok(())
     }
 
-    /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line.
-    pub(super) fn fan_corners(&mut self, line: &str, vertices: usize) {
+    /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line whose corners
+    /// are the file vertices `polygon` (as the reader resolved them).
+    pub(super) fn fan_corners(&mut self, line: &str, polygon: &[usize], vertices: usize) {
         let mut corners = std::mem::take(&mut self.corner_scratch);
         corners.clear();
         if self.first_vt.len() < vertices {
             self.first_vt.resize(vertices, u32::MAX);
         }
-        for t in line.split_ascii_whitespace().skip(1) {
-            let mut parts = t.split('/');
-            let v = resolve(parts.next(), vertices) as usize;
-            let vt = resolve(parts.next(), self.uvs.len());
-            let vn = resolve(parts.next(), self.normals.len());
-            if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
-                *slot = vt;
+        if line.contains('/') {
+            for (t, &v) in line.split_ascii_whitespace().skip(1).zip(polygon) {
+                let mut parts = t.split('/').skip(1);
+                let vt = resolve(parts.next(), self.uvs.len());
+                let vn = resolve(parts.next(), self.normals.len());
+                // A forward reference (v ≥ vertices so far) has no slot yet.
+                if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
+                    *slot = vt;
+                }
+                corners.push((vt, vn));
             }
-            corners.push((vt, vn));
+        } else {
+            // `f a b c`: no corner has a `vt` or `vn` (most large scans).
+            corners.resize(polygon.len(), (u32::MAX, u32::MAX));
         }
         let state = self.state_id();
         for k in 1..corners.len().saturating_sub(1) {
@@ -337,14 +365,40 @@ impl ObjDocument {
 
     /// Write the document with `update`'s positions, normals and added elements; a
     /// material library that cannot be found is kept as written, with a warning.
+    ///
+    /// The lines are formatted in chunks of [`WRITE_CHUNK_LINES`] on the rayon pool (a
+    /// batch of chunks at a time, so the memory held is a few MiB) and written in order:
+    /// the text is the same as line by line, warnings included.
     pub(crate) fn write(
         &self,
         w: &mut dyn Write,
         update: &Update,
         warnings: &mut Vec<String>,
     ) -> std::io::Result<()> {
-        let normals = recompute_normals(update, &self.corner_vn, &self.normals);
-        // Face lines whose corners now use an added vertex: line → (polygon corner, vertex).
+        let lines = LineUpdates {
+            update,
+            normals: recompute_normals(update, &self.corner_vn, &self.normals),
+            changed: self.changed_face_lines(update),
+        };
+        let starts = self.chunk_starts();
+        let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
+        for batch in starts.chunks(WRITE_BATCH_CHUNKS) {
+            let texts: Vec<std::io::Result<(Vec<u8>, Vec<String>)>> = batch
+                .par_iter()
+                .map(|start| self.format_chunk(start, &lines))
+                .collect();
+            for text in texts {
+                let (bytes, chunk_warnings) = text?;
+                out.write_all(&bytes)?;
+                warnings.extend(chunk_warnings);
+            }
+        }
+        self.write_added(&mut out, update, warnings)?;
+        out.flush()
+    }
+
+    /// Face lines whose corners now use an added vertex: line → (polygon corner, vertex).
+    fn changed_face_lines(&self, update: &Update) -> HashMap<usize, Vec<(usize, usize)>> {
         let mut changed: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
         for &(t, c, v) in &update.corner_changes {
             let k = self.triangle_fan[t] as usize;
@@ -354,38 +408,94 @@ impl ObjDocument {
                 .or_default()
                 .push((j, v));
         }
-        let mut out = std::io::BufWriter::with_capacity(1 << 16, w);
+        changed
+    }
+
+    /// Where each chunk of [`WRITE_CHUNK_LINES`] lines starts: its first line and the file
+    /// vertex and normal its first `v` and `vn` lines are.
+    fn chunk_starts(&self) -> Vec<ChunkStart> {
+        let mut starts = Vec::with_capacity(self.line_count() / WRITE_CHUNK_LINES + 1);
         let (mut vertex, mut normal) = (0usize, 0usize);
         for (l, &kind) in self.line_kinds.iter().enumerate() {
-            let raw = self.line_text(l);
+            if l % WRITE_CHUNK_LINES == 0 {
+                starts.push(ChunkStart {
+                    line: l,
+                    vertex,
+                    normal,
+                });
+            }
+            match kind {
+                LineKind::Vertex => vertex += 1,
+                LineKind::Normal => normal += 1,
+                _ => {}
+            }
+        }
+        starts
+    }
+
+    /// The text of the chunk of lines from `start`, and its warnings.
+    fn format_chunk(
+        &self,
+        start: &ChunkStart,
+        lines: &LineUpdates,
+    ) -> std::io::Result<(Vec<u8>, Vec<String>)> {
+        let end = (start.line + WRITE_CHUNK_LINES).min(self.line_count());
+        let mut out = Vec::with_capacity(self.line_span_bytes(start.line, end) + 1024);
+        let mut warnings = Vec::new();
+        let (mut vertex, mut normal) = (start.vertex, start.normal);
+        for l in start.line..end {
+            let kind = self.line_kinds[l];
             let (index, k) = (vertex, normal);
             match kind {
                 LineKind::Vertex => vertex += 1,
                 LineKind::Normal => normal += 1,
                 _ => {}
             }
-            if let Some(corners) = changed.get(&l) {
-                write_face(&mut out, raw, corners)?;
-                out.write_all(b"\n")?;
-                continue;
-            }
+            self.write_line(&mut out, l, kind, (index, k), lines, &mut warnings)?;
+        }
+        Ok((out, warnings))
+    }
+
+    /// Bytes of the text from line `a` up to (not including) line `b`.
+    fn line_span_bytes(&self, a: usize, b: usize) -> usize {
+        if a >= b {
+            return 0;
+        }
+        self.line_span(b - 1).end - self.line_span(a).start + 1
+    }
+
+    /// Line `l` (of `kind`; `(vertex, normal)`: the file vertex and normal it is when it is
+    /// a `v` or `vn` line) with its `\n`.
+    fn write_line(
+        &self,
+        out: &mut Vec<u8>,
+        l: usize,
+        kind: LineKind,
+        (vertex, normal): (usize, usize),
+        lines: &LineUpdates,
+        warnings: &mut Vec<String>,
+    ) -> std::io::Result<()> {
+        let raw = self.line_text(l);
+        let update = lines.update;
+        if let Some(corners) = lines.changed.get(&l) {
+            write_face(out, raw, corners)?;
+        } else {
             match kind {
-                LineKind::Vertex if update.file_moved(index) => {
-                    let p = update.positions[index];
+                LineKind::Vertex if update.file_moved(vertex) => {
+                    let p = update.positions[vertex];
                     write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
-                    out.write_all(&raw[self.vertex_rest[index] as usize..])?;
+                    out.extend_from_slice(&raw[self.vertex_rest[vertex] as usize..]);
                 }
-                LineKind::Normal if normals.contains_key(&k) => {
-                    let n = normals[&k];
+                LineKind::Normal if lines.normals.contains_key(&normal) => {
+                    let n = lines.normals[&normal];
                     write!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
                 }
-                LineKind::Mtllib => self.write_mtllib(&mut out, raw, update, warnings)?,
-                _ => out.write_all(raw)?,
+                LineKind::Mtllib => self.write_mtllib(out, raw, update, warnings)?,
+                _ => out.extend_from_slice(raw),
             }
-            out.write_all(b"\n")?;
         }
-        self.write_added(&mut out, update, warnings)?;
-        out.flush()
+        out.push(b'\n');
+        Ok(())
     }
 
     /// An `mtllib` line, its path rewritten relative to the output's folder when that is not

@@ -94,6 +94,17 @@ pub fn validate(mesh: &TriMesh, source: &str) -> Result<ValidationReport> {
     Ok(count_warnings(mesh))
 }
 
+/// As [`validate`], with `first` the mesh's [`first_at_same_position`] already computed
+/// (a reader that needed it to decide on welding saves the second sort).
+pub fn validate_with_first(
+    mesh: &TriMesh,
+    source: &str,
+    first: &[usize],
+) -> Result<ValidationReport> {
+    check(mesh, source)?;
+    Ok(count_warnings_with_first(mesh, first))
+}
+
 /// The errors of [`validate`] without counting its warnings (O(V + F), no sorting): for
 /// callers such as hole filling that only need a usable mesh.
 pub fn check(mesh: &TriMesh, source: &str) -> Result<()> {
@@ -140,8 +151,13 @@ fn sorted(face: &[usize; 3]) -> [usize; 3] {
     s
 }
 
-/// Count zero-area faces, duplicate faces and unreferenced vertices.
+/// Count zero-area faces, duplicate faces, unreferenced and duplicate vertices.
 pub fn count_warnings(mesh: &TriMesh) -> ValidationReport {
+    count_warnings_with_first(mesh, &first_at_same_position(mesh))
+}
+
+/// As [`count_warnings`], with `first` the mesh's [`first_at_same_position`].
+fn count_warnings_with_first(mesh: &TriMesh, first: &[usize]) -> ValidationReport {
     let zero_area_faces = (0..mesh.num_faces())
         .into_par_iter()
         .filter(|&f| is_zero_area(mesh, f))
@@ -151,7 +167,7 @@ pub fn count_warnings(mesh: &TriMesh) -> ValidationReport {
     keys.par_sort_unstable();
     let duplicate_faces = keys.windows(2).filter(|w| w[0] == w[1]).count();
     let unreferenced_vertices = mesh.referenced_vertices().iter().filter(|&&u| !u).count();
-    let duplicate_vertices = first_at_same_position(mesh)
+    let duplicate_vertices = first
         .iter()
         .enumerate()
         .filter(|&(v, &first)| first != v)
