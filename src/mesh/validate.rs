@@ -162,10 +162,7 @@ fn count_warnings_with_first(mesh: &TriMesh, first: &[usize]) -> ValidationRepor
         .into_par_iter()
         .filter(|&f| is_zero_area(mesh, f))
         .count();
-    // Sorting beats hashing here: duplicates are equal neighbours in sorted order.
-    let mut keys: Vec<[usize; 3]> = mesh.faces.par_iter().map(sorted).collect();
-    keys.par_sort_unstable();
-    let duplicate_faces = keys.windows(2).filter(|w| w[0] == w[1]).count();
+    let duplicate_faces = count_duplicate_faces(mesh);
     let unreferenced_vertices = mesh.referenced_vertices().iter().filter(|&&u| !u).count();
     let duplicate_vertices = first
         .iter()
@@ -192,15 +189,39 @@ pub fn first_at_same_position(mesh: &TriMesh) -> Vec<usize> {
             (p.z + 0.0).to_bits(),
         ]
     };
-    let mut order: Vec<usize> = (0..mesh.num_vertices()).filter(|&v| used[v]).collect();
-    order.par_sort_unstable_by_key(|&v| (key(v), v));
+    // The keys sorted by value (not looked up per comparison): a cache-friendly sort.
+    let mut order: Vec<([u64; 3], usize)> = (0..mesh.num_vertices())
+        .filter(|&v| used[v])
+        .map(|v| (key(v), v))
+        .collect();
+    order.par_sort_unstable();
     let mut first: Vec<usize> = (0..mesh.num_vertices()).collect();
     for w in order.windows(2) {
-        if key(w[0]) == key(w[1]) {
-            first[w[1]] = first[w[0]];
+        if w[0].0 == w[1].0 {
+            first[w[1].1] = first[w[0].1];
         }
     }
     first
+}
+
+/// Faces using the same three vertices as an earlier face (either orientation). Sorting
+/// beats hashing here: duplicates are equal neighbours in sorted order; the sorted vertex
+/// triples are packed into one `u128` each when the indices fit in 42 bits (a
+/// single-word comparison sorts faster).
+fn count_duplicate_faces(mesh: &TriMesh) -> usize {
+    if mesh.num_vertices() < 1 << 42 {
+        let pack = |f: &[usize; 3]| {
+            let [a, b, c] = sorted(f).map(|v| v as u128);
+            (a << 84) | (b << 42) | c
+        };
+        let mut keys: Vec<u128> = mesh.faces.par_iter().map(pack).collect();
+        keys.par_sort_unstable();
+        keys.windows(2).filter(|w| w[0] == w[1]).count()
+    } else {
+        let mut keys: Vec<[usize; 3]> = mesh.faces.par_iter().map(sorted).collect();
+        keys.par_sort_unstable();
+        keys.windows(2).filter(|w| w[0] == w[1]).count()
+    }
 }
 
 /// Remove what `options` asks for; returns what was removed.
