@@ -321,6 +321,17 @@ impl ConsistentWillmore {
         &self.last
     }
 
+    /// Free what only an evaluation in progress needs: the spatial grid and the kernel
+    /// sums (about 90 bytes a vertex), rebuilt by the next evaluation. For a caller that
+    /// evaluates once and then keeps the energy while other large work runs (the monitor
+    /// between the input's value and the first step); [`ConsistentWillmore::last_evaluation`]
+    /// is kept, [`ConsistentWillmore::last_mean_curvature`] then reads zeros.
+    pub fn release_pass_buffers(&mut self) {
+        self.grid = None;
+        self.slots.sums4 = Vec::new();
+        self.slots.sums3 = Vec::new();
+    }
+
     /// Mean curvature vectors 𝐇 of the last evaluation, in vertex order (zero for
     /// unreferenced vertices), and which vertices entered the energy.
     pub fn last_mean_curvature(&self) -> (Vec<Vec3>, Vec<bool>) {

@@ -211,6 +211,9 @@ fn hat_initial(
         return None;
     }
     let last = *hats.last_evaluation();
+    // Until the first step the denoiser or the flow runs with its own buffers: the grid and
+    // kernel sums of this evaluation would only raise the peak (2.6M vertices: +270 MiB).
+    hats.release_pass_buffers();
     let curvature = MeanCurvature {
         laplacian: options.laplacian.kind,
         vectors: Vec::new(),
