@@ -88,7 +88,7 @@ impl ConsistentMonitor {
     /// Errors as [`willmore_energy`] (bad radius parameters, no faces, non-finite input).
     ///
     /// With the hats and the lumped mass the input's value comes from the hat evaluator the
-    /// steps reuse ([`hat_initial`]): one pass over the hats instead of two, and no cotan
+    /// steps reuse: one pass over the hats instead of two, and no cotan
     /// matrix, normals or second grid (at 655k vertices, about a second).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
         let tie_to_area = matches!(

@@ -685,8 +685,8 @@ impl PatchMesh {
 
     /// Tangential smoothing of the new vertices of the triangles whose smallest angle is
     /// below [`SLIVER_DEG`] at a corner the loop does not force (the corner is not between
-    /// two loop edges), `sweeps` Jacobi sweeps of step [`SLIVER_STEP`] in their tangent planes, then
-    /// angle-improving flips; kept only when the patch's smallest angle grows (the moves
+    /// two loop edges), `sweeps` Jacobi sweeps in their tangent planes, each moving a vertex
+    /// all the way to its neighbours' mean (step 1), then angle-improving flips; kept only when the patch's smallest angle grows (the moves
     /// are tangential, so the surface barely changes). Returns whether it was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
         let before = self.worst_cos();
