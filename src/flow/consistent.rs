@@ -29,7 +29,7 @@ use crate::energy::willmore_gradient::{ConsistentWillmore, RadiusMode};
 use crate::mesh::validate::is_zero_area;
 use crate::operators::belkin::HeatTime;
 use crate::operators::lumped_mass;
-use crate::operators::radius::{RadiusRule, ReferenceLength};
+use crate::operators::radius::RadiusRule;
 use crate::{Result, TriMesh, Vec3};
 
 /// `W_h` at any positions of one connectivity, with the radius fixed at the start.
@@ -91,21 +91,13 @@ impl ConsistentMonitor {
     /// steps reuse: one pass over the hats instead of two, and no cotan
     /// matrix, normals or second grid (at 655k vertices, about a second).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
-        let tie_to_area = matches!(
-            options.laplacian.radius,
-            RadiusRule::Scaled {
-                reference_length: ReferenceLength::SphereEquivalent,
-                ..
-            }
-        );
+        let mode = RadiusMode::for_rule(&options.laplacian.radius);
+        let tie_to_area = mode == RadiusMode::TiedToArea;
         let area0 = mesh.area();
         let hats_apply = options.laplacian.kind.uses_hats() && options.mass == MassKind::Lumped;
         let (evaluator, initial) = if hats_apply {
-            let mode = if tie_to_area && area0 > 0.0 {
-                RadiusMode::TiedToArea
-            } else {
-                RadiusMode::Fixed
-            };
+            // A tied radius on a mesh without area fails here and takes the rebuild path,
+            // whose errors are willmore_energy's.
             match hat_initial(mesh, &options, mode) {
                 Some((hats, initial)) => (Evaluator::Hats(Box::new(hats)), initial),
                 None => rebuilt_initial(mesh, &options)?,

@@ -47,6 +47,17 @@ enum LineKind {
     Other,
 }
 
+impl LineKind {
+    /// Advance the running file vertex and normal numbers past a line of this kind.
+    fn count(self, vertex: &mut usize, normal: &mut usize) {
+        match self {
+            LineKind::Vertex => *vertex += 1,
+            LineKind::Normal => *normal += 1,
+            _ => {}
+        }
+    }
+}
+
 /// Every line of an OBJ file with the corner attributes of its triangles.
 #[derive(Clone, Debug, Default)]
 pub struct ObjDocument {
@@ -424,11 +435,7 @@ impl ObjDocument {
                     normal,
                 });
             }
-            match kind {
-                LineKind::Vertex => vertex += 1,
-                LineKind::Normal => normal += 1,
-                _ => {}
-            }
+            kind.count(&mut vertex, &mut normal);
         }
         starts
     }
@@ -446,11 +453,7 @@ impl ObjDocument {
         for l in start.line..end {
             let kind = self.line_kinds[l];
             let (index, k) = (vertex, normal);
-            match kind {
-                LineKind::Vertex => vertex += 1,
-                LineKind::Normal => normal += 1,
-                _ => {}
-            }
+            kind.count(&mut vertex, &mut normal);
             self.write_line(&mut out, l, kind, (index, k), lines, &mut warnings)?;
         }
         Ok((out, warnings))
