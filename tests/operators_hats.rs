@@ -221,6 +221,78 @@ fn vector_loop_matches_portable_loop() {
     }
 }
 
+/// Sums and counts of `b` equal `a`'s (sums to 1e-12).
+fn assert_same_sums(a: &[([f64; 4], u32)], b: &[([f64; 4], u32)], what: &str) {
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        assert_eq!(x.1, y.1, "{what}: neighbour counts");
+        for k in 0..4 {
+            assert!(
+                (x.0[k] - y.0[k]).abs() <= 1e-12 * (1.0 + x.0[k].abs()),
+                "{what}: {} vs {}",
+                x.0[k],
+                y.0[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn blocked_hat_pass_matches_the_per_centre_and_portable_loops_and_brute_force() {
+    // 41k vertices, grid radius 0.3: cells of 0.1 hold more than one block of centres,
+    // and many runs are long enough to be trimmed to each centre's chord.
+    let mesh = icosphere(6);
+    let grid = PointGrid::build(&mesh.positions, None, 0.3).expect("grid");
+    let mut rng = SplitMix64::new(5);
+    let cols: Vec<Vec<f64>> = (0..4)
+        .map(|_| (0..grid.len()).map(|_| rng.symmetric()).collect())
+        .collect();
+    let c: [&[f64]; 4] = std::array::from_fn(|k| &cols[k][..]);
+    // The grid's own radius, a narrower hat, and a wider one (more rows than a block holds).
+    for radius in [0.3, 0.17, 0.5] {
+        let kernel = HatKernel::new(radius);
+        let blocked = grid.kernel_sums_all(&kernel, &c);
+        let per_centre = grid.kernel_sums_all_per_centre(&kernel, &c);
+        let portable = grid.kernel_sums_all_at(SimdLevel::Portable, &kernel, &c);
+        assert_same_sums(&per_centre, &blocked, "per-centre vs blocked");
+        assert_same_sums(&portable, &blocked, "portable vs blocked");
+        for s in (0..grid.len()).step_by(997) {
+            let p = grid.position(s);
+            let mut sum = [0.0; 4];
+            let mut count = 0;
+            for t in 0..grid.len() {
+                let q = grid.position(t);
+                let d2 = (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+                let w = (1.0 - d2.sqrt() / radius).max(0.0);
+                count += (w > 0.0) as u32;
+                for (acc, col) in sum.iter_mut().zip(&c) {
+                    *acc += w * col[t];
+                }
+            }
+            assert_same_sums(
+                &[(sum, count)],
+                &blocked[s..s + 1],
+                "brute force vs blocked",
+            );
+        }
+    }
+}
+
+#[test]
+fn grid_rebuild_keeps_every_point_once_in_slot_order() {
+    let mesh = jittered_torus(24, 0.4);
+    let grid = PointGrid::build(&mesh.positions, None, 0.37).expect("grid");
+    let mut seen = vec![false; mesh.num_vertices()];
+    for (s, &v) in grid.order().iter().enumerate() {
+        assert!(!seen[v], "vertex {v} twice");
+        seen[v] = true;
+        assert_eq!(grid.slot_of()[v], s);
+        let p = mesh.positions[v];
+        assert_eq!(grid.position(s), [p.x, p.y, p.z]);
+    }
+    assert!(seen.iter().all(|&b| b));
+}
+
 #[test]
 fn parallel_cotan_assembly_matches_triplets_and_topology() {
     // Open mesh with a zero-area face and an unreferenced vertex.

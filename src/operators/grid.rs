@@ -207,6 +207,40 @@ pub struct PointGrid {
 /// overall (more cells mean more, shorter runs).
 pub const CELLS_PER_RADIUS: f64 = 3.0;
 
+/// Centres per block of the blocked hat pass ([`PointGrid::kernel_sums_all`]): their
+/// accumulators (9 KiB for four columns) and one chunk stay in L1 together.
+pub const BLOCK: usize = 32;
+
+/// Slots per chunk of a run in the blocked hat pass: 192 slots of x, y, z and four columns
+/// are 10.5 KiB.
+pub const CHUNK: usize = 192;
+
+/// Runs at least this long are trimmed to each centre's chord in the blocked pass; shorter
+/// ones are summed whole (the search would cost more than the slots it saves).
+const TRIM_MIN: usize = 64;
+
+/// Room for a block's runs: `(2·reach + 1)²` rows with reach 4, the most a hat of the
+/// grid's own radius needs (cells are at least a third of it wide).
+const MAX_RUNS: usize = 81;
+
+/// Which AVX2 pass the hat sums take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum HatPass {
+    /// Each centre over its own runs.
+    PerCentre,
+    /// The centres of a cell together over the union of their runs.
+    Blocked,
+}
+
+/// One run of a block: slots `start..end`, the row of cells `(cy, cz)` they lie in.
+#[derive(Clone, Copy, Debug, Default)]
+struct BlockRun {
+    start: usize,
+    end: usize,
+    cy: usize,
+    cz: usize,
+}
+
 impl PointGrid {
     /// Bucket the vertices `positions[v]` with `include[v]` (all when `include` is `None`)
     /// for queries of radius up to `radius`. Cells are `radius / CELLS_PER_RADIUS` wide,
@@ -334,6 +368,10 @@ impl PointGrid {
             cell_start[c + 1] = cell_start[c];
         }
         cell_start[0] = 0;
+        sort_cells_by_x(cell_start, &mut self.order, positions);
+        for (s, &v) in self.order.iter().enumerate() {
+            self.slot_of[v] = s;
+        }
         for (col, axis) in [(&mut self.xs, 0), (&mut self.ys, 1), (&mut self.zs, 2)] {
             col.clear();
             col.extend(self.order.iter().map(|&v| positions[v][axis]));
@@ -459,15 +497,43 @@ impl PointGrid {
     /// [`PointGrid::kernel_sum`] for every grid point as the centre, in parallel; results in
     /// slot order. Uses the widest vector loop the processor has ([`SimdLevel::detect`]).
     ///
-    /// Measured alternative, not kept: a pass over unordered pairs (w_sj = w_js, each pair
-    /// once, scattering into per-thread buffers) halves the distance and square-root work
-    /// but was 1.4× slower with four columns: the loop is bound by loads, not by `sqrt`.
+    /// The AVX2 hat pass is blocked: the centres of one cell (up to [`BLOCK`] of them) take
+    /// the union of their runs, cut into chunks of [`CHUNK`] slots that stay in L1 while
+    /// every centre of the block sums over them, and each centre trims a long run to its
+    /// own chord (the run is sorted by x). A point outside a centre's ball weighs exactly
+    /// 0, so the sums are the same sums, in another order (`examples/hat_pass_bench.rs`
+    /// compares it with the per-centre loop, [`PointGrid::kernel_sums_all_per_centre`]).
+    ///
+    /// Measured alternatives, not kept: a pass over unordered pairs (w_sj = w_js, each
+    /// pair once, scattering into per-thread buffers) was 1.4× slower with four columns; a
+    /// Newton-refined `vrsqrtps` instead of `vsqrtpd` was 1.2–1.3× slower; two or more
+    /// centres per register tile (each loaded candidate used twice) were 1.2–1.4× slower
+    /// than one (the accumulators no longer fit the 16 registers).
     pub fn kernel_sums_all<K: RadialKernel, const N: usize>(
         &self,
         kernel: &K,
         cols: &[&[f64]; N],
     ) -> Vec<([f64; N], u32)> {
         self.kernel_sums_all_at(SimdLevel::detect(), kernel, cols)
+    }
+
+    /// [`PointGrid::kernel_sums_all`] by the per-centre AVX2 loop (each centre over its own
+    /// runs, one after the other), the pass before the blocked one: for benchmarks and
+    /// tests. The portable loop where the processor lacks AVX2 or the kernel is no hat.
+    pub fn kernel_sums_all_per_centre<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        cols: &[&[f64]; N],
+    ) -> Vec<([f64; N], u32)> {
+        let mut out = Vec::new();
+        self.sums_into(
+            SimdLevel::detect(),
+            HatPass::PerCentre,
+            kernel,
+            cols,
+            &mut out,
+        );
+        out
     }
 
     /// [`PointGrid::kernel_sums_all`] with a chosen vector loop (falling back to a narrower
@@ -501,6 +567,17 @@ impl PointGrid {
         cols: &[&[f64]; N],
         out: &mut Vec<([f64; N], u32)>,
     ) {
+        self.sums_into(level, HatPass::Blocked, kernel, cols, out)
+    }
+
+    fn sums_into<K: RadialKernel, const N: usize>(
+        &self,
+        level: SimdLevel,
+        pass: HatPass,
+        kernel: &K,
+        cols: &[&[f64]; N],
+        out: &mut Vec<([f64; N], u32)>,
+    ) {
         for c in cols {
             assert_eq!(c.len(), self.len(), "one value per grid point");
         }
@@ -511,10 +588,16 @@ impl PointGrid {
         let chunks = out.par_chunks_mut(ROWS).enumerate();
         match level {
             #[cfg(target_arch = "x86_64")]
-            SimdLevel::Avx2 => chunks.for_each(|(c, chunk)| {
-                // SAFETY: the CPU supports AVX2 and FMA (`detect_hardware`).
-                unsafe { self.rows_avx2(kernel, cols, ROWS * c, chunk) }
-            }),
+            SimdLevel::Avx2 => match (pass, kernel.hat_inverse_radius()) {
+                (HatPass::Blocked, Some(inv_r)) => chunks.for_each(|(c, chunk)| {
+                    // SAFETY: the CPU supports AVX2 and FMA (`detect_hardware`).
+                    unsafe { self.rows_blocked(kernel, inv_r, cols, ROWS * c, chunk) }
+                }),
+                _ => chunks.for_each(|(c, chunk)| {
+                    // SAFETY: the CPU supports AVX2 and FMA (`detect_hardware`).
+                    unsafe { self.rows_avx2(kernel, cols, ROWS * c, chunk) }
+                }),
+            },
             _ => chunks.for_each(|(c, chunk)| self.rows_portable(kernel, cols, ROWS * c, chunk)),
         }
     }
@@ -567,6 +650,156 @@ impl PointGrid {
             // SAFETY: as above.
             *o = unsafe { acc.finish() };
         }
+    }
+
+    /// The blocked hat pass over the centres `first..first + out.len()`: consecutive
+    /// centres of one cell, up to [`BLOCK`] at a time, share their runs. Its buffers live
+    /// on the stack (a flow's passes allocate nothing). A hat wider than the grid's radius
+    /// can need more runs than they hold; it takes the per-centre loop.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rows_blocked<K: RadialKernel, const N: usize>(
+        &self,
+        kernel: &K,
+        inv_r: f64,
+        cols: &[&[f64]; N],
+        first: usize,
+        out: &mut [([f64; N], u32)],
+    ) {
+        let radius = kernel.cutoff();
+        let reach = self.block_reach(radius);
+        if (2 * reach + 1).pow(2) > MAX_RUNS {
+            // SAFETY: AVX2 and FMA are enabled for this function.
+            return unsafe { self.rows_avx2(kernel, cols, first, out) };
+        }
+        let mut runs = [BlockRun::default(); MAX_RUNS];
+        // SAFETY: as above.
+        let mut sums = [unsafe { avx2::HatSum::<N>::new(inv_r, [0.0; 3]) }; BLOCK];
+        let end = first + out.len();
+        let mut s = first;
+        while s < end {
+            // The cell holding slot s: the last cell starting at or before it.
+            let cell = self.cell_start.partition_point(|&c| c <= s) - 1;
+            let block_end = end.min(self.cell_start[cell + 1]).min(s + BLOCK);
+            let coords = [
+                cell % self.dims[0],
+                (cell / self.dims[0]) % self.dims[1],
+                cell / (self.dims[0] * self.dims[1]),
+            ];
+            let nruns = self.block_runs(coords, radius, reach, &mut runs);
+            let sums = &mut sums[..block_end - s];
+            for (k, sum) in sums.iter_mut().enumerate() {
+                // SAFETY: as above.
+                *sum = unsafe { avx2::HatSum::new(inv_r, self.position(s + k)) };
+            }
+            // SAFETY: as above.
+            unsafe { self.block_sums(cols, s, radius, &runs[..nruns], sums) };
+            for (o, sum) in out[s - first..block_end - first]
+                .iter_mut()
+                .zip(sums.iter())
+            {
+                // SAFETY: as above.
+                *o = unsafe { sum.finish() };
+            }
+            s = block_end;
+        }
+    }
+
+    /// How many cells a block's runs reach beyond its own cell along y and z.
+    fn block_reach(&self, radius: f64) -> usize {
+        (radius * (1.0 + 1e-9) * self.inv_cell).floor() as usize + 1
+    }
+
+    /// The runs that may hold points within `radius` of some point of cell `c`: for each
+    /// row of cells whose (y, z) rectangle comes closer than `radius` to the cell's, the
+    /// cells along x within the remaining chord of the cell's x slab, as `(start, end, cy,
+    /// cz)`. A superset of every centre's own runs ([`PointGrid::for_each_run`]).
+    /// Returns how many runs it wrote to `runs`, at most `(2·reach + 1)²`.
+    fn block_runs(&self, c: [usize; 3], radius: f64, reach: usize, runs: &mut [BlockRun]) -> usize {
+        let mut count = 0;
+        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let cells = |a: usize| c[a].saturating_sub(reach)..=(c[a] + reach).min(self.dims[a] - 1);
+        let gap = |a: usize, b: usize| (a.abs_diff(b).saturating_sub(1)) as f64 * self.cell;
+        let [dx, dy, _] = self.dims;
+        for cz in cells(2) {
+            let gz = gap(cz, c[2]);
+            for cy in cells(1) {
+                let gy = gap(cy, c[1]);
+                let left = r2 - gz * gz - gy * gy;
+                if left < 0.0 {
+                    continue;
+                }
+                let m = (left.sqrt() * self.inv_cell).floor() as usize + 1;
+                let (lo, hi) = (c[0].saturating_sub(m), (c[0] + m).min(dx - 1));
+                let row = (cz * dy + cy) * dx;
+                let (start, end) = (self.cell_start[row + lo], self.cell_start[row + hi + 1]);
+                if end > start {
+                    runs[count] = BlockRun { start, end, cy, cz };
+                    count += 1;
+                }
+            }
+        }
+        count
+    }
+
+    /// Add `runs` to the sums of the centres `first..first + sums.len()` (one cell's): each
+    /// run chunk by chunk, every centre over its part of the chunk.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn block_sums<const N: usize>(
+        &self,
+        cols: &[&[f64]; N],
+        first: usize,
+        radius: f64,
+        runs: &[BlockRun],
+        sums: &mut [avx2::HatSum<N>],
+    ) {
+        let mut spans = [(0usize, 0usize); BLOCK];
+        let spans = &mut spans[..sums.len()];
+        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let (xs, ys, zs) = (&self.xs[..], &self.ys[..], &self.zs[..]);
+        for run in runs {
+            for (k, span) in spans.iter_mut().enumerate() {
+                *span = self.centre_span(first + k, run, r2);
+            }
+            let mut a = run.start;
+            while a < run.end {
+                let b = (a + CHUNK).min(run.end);
+                for (sum, &(lo, hi)) in sums.iter_mut().zip(spans.iter()) {
+                    let (lo, hi) = (lo.max(a), hi.min(b));
+                    if lo < hi {
+                        // SAFETY: AVX2 and FMA are enabled; lo..hi lies within every column.
+                        unsafe { sum.add_run(xs, ys, zs, cols, lo, hi) };
+                    }
+                }
+                a = b;
+            }
+        }
+    }
+
+    /// The part of `run` that centre `s` needs: the slots within its chord of the run's row,
+    /// widened to whole groups of four counted from the run's start (the extra slots lie
+    /// outside the ball and weigh 0), so that only the run's own end takes a masked load.
+    /// Short runs are taken whole. Empty when the row is out of reach.
+    #[inline]
+    fn centre_span(&self, s: usize, run: &BlockRun, r2: f64) -> (usize, usize) {
+        let o = &self.origin;
+        let gy = axis_gap(self.ys[s], o.y, run.cy, self.cell);
+        let gz = axis_gap(self.zs[s], o.z, run.cz, self.cell);
+        let left = r2 - gy * gy - gz * gz;
+        if left < 0.0 {
+            return (0, 0);
+        }
+        if run.end - run.start < TRIM_MIN {
+            return (run.start, run.end);
+        }
+        let rx = left.sqrt();
+        let xs = &self.xs[run.start..run.end];
+        let lo = xs.partition_point(|&x| x < self.xs[s] - rx);
+        let hi = xs.partition_point(|&x| x <= self.xs[s] + rx);
+        let lo = run.start + lo / 4 * 4;
+        let hi = (run.start + hi.div_ceil(4) * 4).min(run.end);
+        (lo, hi)
     }
 
     /// The boundary rule's two per-slot flags for a kernel centred at each point: whether
@@ -634,6 +867,42 @@ impl PointGrid {
             }
         });
     }
+}
+
+/// Sort the slots of every cell by x (ties by vertex index). Cells along x are numbered in
+/// the order of x and the cell of a point is monotone in its x, so every run of
+/// consecutive cells along one row is then sorted by x, and a query can trim a run to the
+/// slots within its chord ([`PointGrid::kernel_sums_all`]'s blocked pass).
+fn sort_cells_by_x(cell_start: &[usize], order: &mut [usize], positions: &[Vec3]) {
+    sort_cell_range(cell_start, 0, cell_start.len() - 1, order, positions);
+}
+
+/// [`sort_cells_by_x`] for cells `lo..hi`, whose slots are `order` (split in halves and
+/// sorted in parallel; no allocation, which a flow's per-step rebuild must not do).
+fn sort_cell_range(
+    cell_start: &[usize],
+    lo: usize,
+    hi: usize,
+    order: &mut [usize],
+    positions: &[Vec3],
+) {
+    const SERIAL_SLOTS: usize = 4096;
+    if order.len() <= SERIAL_SLOTS || hi - lo < 2 {
+        let base = cell_start[lo];
+        for c in lo..hi {
+            let cell = &mut order[cell_start[c] - base..cell_start[c + 1] - base];
+            cell.sort_unstable_by(|&a, &b| {
+                positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b))
+            });
+        }
+        return;
+    }
+    let mid = lo + (hi - lo) / 2;
+    let (left, right) = order.split_at_mut(cell_start[mid] - cell_start[lo]);
+    rayon::join(
+        || sort_cell_range(cell_start, lo, mid, left, positions),
+        || sort_cell_range(cell_start, mid, hi, right, positions),
+    );
 }
 
 /// Distance along one axis from coordinate `x` to cell `c`'s slab (0 inside it).
@@ -713,6 +982,7 @@ mod avx2 {
     /// are reduced once per centre, not once per run, and a run's last one to three slots
     /// are read with a masked load instead of a scalar loop: a centre visits tens of short
     /// runs, whose fixed costs were 40 % of the pass.
+    #[derive(Clone, Copy)]
     pub struct HatSum<const N: usize> {
         p: [__m256d; 3],
         inv_r: __m256d,
@@ -810,7 +1080,7 @@ mod avx2 {
         /// # Safety
         /// The CPU must support AVX2 and FMA.
         #[target_feature(enable = "avx2,fma")]
-        pub unsafe fn finish(self) -> ([f64; N], u32) {
+        pub unsafe fn finish(&self) -> ([f64; N], u32) {
             let mut lanes = [0.0f64; 4];
             let mut out = [0.0; N];
             for (o, acc) in out.iter_mut().zip(self.acc) {
