@@ -11,12 +11,19 @@
 //! ([`PointGrid::kernel_sums_all_per_centre`], the pass before this change) and the blocked
 //! one ([`PointGrid::kernel_sums_all`]) run alternately on the same grid, all threads; the
 //! table gives the median and best of the runs, the ratio of the medians, and checks that
-//! both give the same neighbour counts and the same sums to 1e-12.
+//! both give the same neighbour counts and the same sums to 1e-12. The last column times
+//! the monitor itself (`ConsistentMonitor::new`, i.e. the evaluator and the input's W_h,
+//! then one evaluation at moved positions) with this process's pass: run the example once
+//! more with `FAIR_HAT_PASS=per-centre` for the old figures.
 
+use fair::energy::willmore::WillmoreOptions;
+use fair::flow::{ConsistentMonitor, MonitorEnergy};
 use fair::operators::grid::{HatKernel, PointGrid};
 use fair::operators::laplacian::stiffness_times;
+use fair::operators::laplacian::LaplacianKind;
 use fair::operators::{cotan_stiffness, lumped_mass, RadiusRule};
 use fair::scenes::{add_noise, icosphere, NoiseKind};
+use fair::{TriMesh, Vec3};
 use std::time::Instant;
 
 fn arg(args: &[String], name: &str) -> Option<String> {
@@ -43,6 +50,21 @@ fn compare(a: &[([f64; 4], u32)], b: &[([f64; 4], u32)]) -> (f64, bool) {
         }
     }
     (worst, counts)
+}
+
+/// Seconds of the monitor's first evaluation (`ConsistentMonitor::new`: the evaluator and
+/// W_h of the input) and of a second one on moved positions, with the pass `FAIR_HAT_PASS`
+/// selects (this process's: the blocked one unless the variable says otherwise).
+fn monitor_seconds(mesh: &TriMesh) -> (f64, f64) {
+    let t = Instant::now();
+    let mut monitor =
+        ConsistentMonitor::new(mesh, WillmoreOptions::new(LaplacianKind::Hp)).expect("monitor");
+    let first = t.elapsed().as_secs_f64();
+    let moved: Vec<Vec3> = mesh.positions.iter().map(|p| p * 0.999).collect();
+    let t = Instant::now();
+    let w = monitor.value(&moved);
+    assert!(w.is_finite());
+    (first, t.elapsed().as_secs_f64())
 }
 
 fn level_row(level: u32, reps: usize) {
@@ -78,9 +100,10 @@ fn level_row(level: u32, reps: usize) {
     for s in 0..grid.len() {
         grid.for_each_run(grid.position(s), r, |a, b| candidates += b - a);
     }
+    let (first, second) = monitor_seconds(&mesh);
     let ((old_med, old_min), (new_med, new_min)) = (median_min(&mut old), median_min(&mut new));
     println!(
-        "| {n} | {neighbours:.0} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2}× | {worst:.0e} |",
+        "| {n} | {neighbours:.0} | {:.0} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2}× | {worst:.0e} | {:.0} / {:.0} |",
         candidates as f64 / n as f64,
         t_grid * 1e3,
         old_med * 1e3,
@@ -88,6 +111,8 @@ fn level_row(level: u32, reps: usize) {
         new_med * 1e3,
         new_min * 1e3,
         old_med / new_med,
+        first * 1e3,
+        second * 1e3,
     );
 }
 
@@ -105,8 +130,8 @@ fn main() {
         rayon::current_num_threads()
     );
     println!();
-    println!("| vertices | neighbours/hat | candidates/hat (per centre) | grid build ms | per-centre ms (median / best) | blocked ms (median / best) | speed-up | max rel. diff |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| vertices | neighbours/hat | candidates/hat (per centre) | grid build ms | per-centre ms (median / best) | blocked ms (median / best) | speed-up | max rel. diff | monitor: first / second W_h ms |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for level in levels {
         level_row(level, reps);
     }

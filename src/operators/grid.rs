@@ -232,6 +232,18 @@ enum HatPass {
     Blocked,
 }
 
+impl HatPass {
+    /// The blocked pass, or the per-centre one when the environment variable
+    /// `FAIR_HAT_PASS=per-centre` is set (to time a whole command with the old pass).
+    fn detect() -> HatPass {
+        static PASS: std::sync::OnceLock<HatPass> = std::sync::OnceLock::new();
+        *PASS.get_or_init(|| match std::env::var("FAIR_HAT_PASS").ok().as_deref() {
+            Some("per-centre") => HatPass::PerCentre,
+            _ => HatPass::Blocked,
+        })
+    }
+}
+
 /// One run of a block: slots `start..end`, the row of cells `(cy, cz)` they lie in.
 #[derive(Clone, Copy, Debug, Default)]
 struct BlockRun {
@@ -502,7 +514,8 @@ impl PointGrid {
     /// every centre of the block sums over them, and each centre trims a long run to its
     /// own chord (the run is sorted by x). A point outside a centre's ball weighs exactly
     /// 0, so the sums are the same sums, in another order (`examples/hat_pass_bench.rs`
-    /// compares it with the per-centre loop, [`PointGrid::kernel_sums_all_per_centre`]).
+    /// compares it with the per-centre loop, [`PointGrid::kernel_sums_all_per_centre`],
+    /// which `FAIR_HAT_PASS=per-centre` selects for a whole run).
     ///
     /// Measured alternatives, not kept: a pass over unordered pairs (w_sj = w_js, each
     /// pair once, scattering into per-thread buffers) was 1.4× slower with four columns; a
@@ -567,7 +580,7 @@ impl PointGrid {
         cols: &[&[f64]; N],
         out: &mut Vec<([f64; N], u32)>,
     ) {
-        self.sums_into(level, HatPass::Blocked, kernel, cols, out)
+        self.sums_into(level, HatPass::detect(), kernel, cols, out)
     }
 
     fn sums_into<K: RadialKernel, const N: usize>(
