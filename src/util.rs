@@ -1,4 +1,5 @@
-//! Small shared helpers: a seeded random number generator and a reproducible parallel sum.
+//! Small shared helpers: a seeded random number generator, a reproducible parallel sum and a
+//! parallel pass over the segments of a compressed layout.
 
 /// SplitMix64: a tiny, seedable, reproducible generator for noise and jitter in scenes and
 /// tests (not for cryptography).
@@ -52,6 +53,35 @@ pub fn par_sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
         .map(|b| (b * SUM_BLOCK..((b + 1) * SUM_BLOCK).min(n)).map(&f).sum())
         .collect();
     blocks.iter().sum()
+}
+
+/// Run `f(k, segment_k)` for the segments `lo..hi` of `values`, segment k being
+/// `offsets[k]..offsets[k + 1]` (shifted by `offsets[lo]`, where `values` starts), in
+/// parallel: the slice is split in halves at segment boundaries, without allocation (a
+/// flow's per-step buffers must not be reallocated).
+pub(crate) fn par_segments<T: Send, F>(
+    offsets: &[usize],
+    lo: usize,
+    hi: usize,
+    values: &mut [T],
+    f: &F,
+) where
+    F: Fn(usize, &mut [T]) + Sync,
+{
+    const SEQUENTIAL_VALUES: usize = 4096;
+    if values.len() <= SEQUENTIAL_VALUES || hi - lo < 2 {
+        let base = offsets[lo];
+        for k in lo..hi {
+            f(k, &mut values[offsets[k] - base..offsets[k + 1] - base]);
+        }
+        return;
+    }
+    let mid = lo + (hi - lo) / 2;
+    let (left, right) = values.split_at_mut(offsets[mid] - offsets[lo]);
+    rayon::join(
+        || par_segments(offsets, lo, mid, left, f),
+        || par_segments(offsets, mid, hi, right, f),
+    );
 }
 
 #[cfg(test)]

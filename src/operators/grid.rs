@@ -887,35 +887,9 @@ impl PointGrid {
 /// consecutive cells along one row is then sorted by x, and a query can trim a run to the
 /// slots within its chord ([`PointGrid::kernel_sums_all`]'s blocked pass).
 fn sort_cells_by_x(cell_start: &[usize], order: &mut [usize], positions: &[Vec3]) {
-    sort_cell_range(cell_start, 0, cell_start.len() - 1, order, positions);
-}
-
-/// [`sort_cells_by_x`] for cells `lo..hi`, whose slots are `order` (split in halves and
-/// sorted in parallel; no allocation, which a flow's per-step rebuild must not do).
-fn sort_cell_range(
-    cell_start: &[usize],
-    lo: usize,
-    hi: usize,
-    order: &mut [usize],
-    positions: &[Vec3],
-) {
-    const SERIAL_SLOTS: usize = 4096;
-    if order.len() <= SERIAL_SLOTS || hi - lo < 2 {
-        let base = cell_start[lo];
-        for c in lo..hi {
-            let cell = &mut order[cell_start[c] - base..cell_start[c + 1] - base];
-            cell.sort_unstable_by(|&a, &b| {
-                positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b))
-            });
-        }
-        return;
-    }
-    let mid = lo + (hi - lo) / 2;
-    let (left, right) = order.split_at_mut(cell_start[mid] - cell_start[lo]);
-    rayon::join(
-        || sort_cell_range(cell_start, lo, mid, left, positions),
-        || sort_cell_range(cell_start, mid, hi, right, positions),
-    );
+    crate::util::par_segments(cell_start, 0, cell_start.len() - 1, order, &|_, cell| {
+        cell.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)))
+    });
 }
 
 /// Distance along one axis from coordinate `x` to cell `c`'s slab (0 inside it).
