@@ -141,7 +141,7 @@ impl BendingSystem {
         let (offsets, star, s_cols) = (&self.star_offsets, &self.star, &self.s_cols);
         let s_offsets = &self.s_offsets;
         let n = self.mass.len();
-        par_rows(s_offsets, 0, n, &mut self.s_vals, &|i, vals| {
+        crate::util::par_segments(s_offsets, 0, n, &mut self.s_vals, &|i, vals| {
             let cols = &s_cols[s_offsets[i]..s_offsets[i + 1]];
             vals.iter_mut().for_each(|v| *v = 0.0);
             for &c in &star[offsets[i]..offsets[i + 1]] {
@@ -177,7 +177,7 @@ impl BendingSystem {
         let (mass, enters, free, free_index) =
             (&self.mass, &self.enters, &self.free, &self.free_index);
         let (col_ptr, row_idx) = (&self.col_ptr, &self.row_idx);
-        par_rows(col_ptr, 0, free.len(), &mut self.values, &|a, vals| {
+        crate::util::par_segments(col_ptr, 0, free.len(), &mut self.values, &|a, vals| {
             let rows = &row_idx[col_ptr[a]..col_ptr[a + 1]];
             vals.iter_mut().for_each(|v| *v = 0.0);
             let va = free[a];
@@ -312,28 +312,6 @@ impl BendingSystem {
             *d = m + 0.5 * tau * bending;
         });
     }
-}
-
-/// Run `f(row, values_of_row)` for rows `lo..hi` of a compressed layout in parallel, splitting
-/// the value slice at row boundaries (no allocation).
-fn par_rows<F>(offsets: &[usize], lo: usize, hi: usize, values: &mut [f64], f: &F)
-where
-    F: Fn(usize, &mut [f64]) + Sync,
-{
-    const SEQUENTIAL_ROWS: usize = 2048;
-    if hi - lo <= SEQUENTIAL_ROWS {
-        let base = offsets[lo];
-        for r in lo..hi {
-            f(r, &mut values[offsets[r] - base..offsets[r + 1] - base]);
-        }
-        return;
-    }
-    let mid = lo + (hi - lo) / 2;
-    let (left, right) = values.split_at_mut(offsets[mid] - offsets[lo]);
-    rayon::join(
-        || par_rows(offsets, lo, mid, left, f),
-        || par_rows(offsets, mid, hi, right, f),
-    );
 }
 
 /// Lumped masses `m_i = Σ area/3` over the faces of vertex i at positions `x`, zero-area
