@@ -8,6 +8,7 @@
 
 use super::union_find::UnionFind;
 use crate::{Error, Result, TriMesh};
+use rayon::prelude::*;
 
 /// Marks a missing half-edge, edge or component.
 pub const NONE: usize = usize::MAX;
@@ -34,24 +35,6 @@ impl Adjacency {
     /// True when there are no lists.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
-    }
-
-    /// Build from `(list, item)` pairs given as a count pass and a fill pass.
-    fn from_pairs(n: usize, pairs: impl Iterator<Item = (usize, usize)> + Clone) -> Self {
-        let mut offsets = vec![0usize; n + 1];
-        for (v, _) in pairs.clone() {
-            offsets[v + 1] += 1;
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut fill = offsets.clone();
-        let mut items = vec![0usize; offsets[n]];
-        for (v, x) in pairs {
-            items[fill[v]] = x;
-            fill[v] += 1;
-        }
-        Adjacency { offsets, items }
     }
 }
 
@@ -139,145 +122,42 @@ pub struct Topology {
 impl Topology {
     /// Build the connectivity of `mesh`. Face indices must be in range (the readers and
     /// [`crate::mesh::validate::validate`] guarantee it).
+    ///
+    /// Each vertex's star (its corners) is scanned on its own, blocks of vertices on the
+    /// rayon pool: the half-edges at a vertex grouped by their other end give its one-ring,
+    /// the edges it is the smaller end of, and its fans; the edges come out in `(a, b)`
+    /// order as a whole-mesh sort would give them.
     pub fn build(mesh: &TriMesh) -> Topology {
         let n = mesh.num_vertices();
         let faces = &mesh.faces;
         let nf = faces.len();
-        let nh = 3 * nf;
-
-        // Bucket half-edges by their smaller vertex, then group each bucket by the larger.
-        let lo_hi = |h: usize| {
-            let (a, b) = halfedge_vertices(faces, h);
-            if a < b {
-                (a, b)
-            } else {
-                (b, a)
-            }
+        let (corner_offsets, corners) = vertex_corners(n, faces);
+        let blocks: Vec<StarBlock> = (0..n.div_ceil(STAR_BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let vertices = b * STAR_BLOCK..((b + 1) * STAR_BLOCK).min(n);
+                StarBlock::scan(faces, &corner_offsets, &corners, vertices)
+            })
+            .collect();
+        let stars = StarBlock::join(blocks, n);
+        let (halfedge_edge, twin) = halfedge_edges_and_twins(faces, &stars);
+        let vertex_faces = Adjacency {
+            items: corners.par_iter().map(|&c| c / 3).collect(),
+            offsets: corner_offsets,
         };
-        let buckets = Adjacency::from_pairs(n, (0..nh).map(|h| (lo_hi(h).0, h)));
-
-        let mut edges = Vec::with_capacity(nh / 2 + 1);
-        let mut edge_face_count = Vec::with_capacity(nh / 2 + 1);
-        let mut halfedge_edge = vec![NONE; nh];
-        let mut twin = vec![NONE; nh];
-        let mut non_manifold_edges = Vec::new();
-        let mut inconsistent_edges = Vec::new();
-        let mut corner_sets = UnionFind::new(nh);
-        let mut group: Vec<(usize, usize)> = Vec::with_capacity(16);
-        for lo in 0..n {
-            group.clear();
-            group.extend(buckets.of(lo).iter().map(|&h| (lo_hi(h).1, h)));
-            group.sort_unstable();
-            let mut i = 0;
-            while i < group.len() {
-                let hi = group[i].0;
-                let mut j = i;
-                while j < group.len() && group[j].0 == hi {
-                    j += 1;
-                }
-                let e = edges.len();
-                edges.push([lo, hi]);
-                edge_face_count.push((j - i) as u32);
-                for &(_, h) in &group[i..j] {
-                    halfedge_edge[h] = e;
-                }
-                if j - i == 2 {
-                    let (h1, h2) = (group[i].1, group[i + 1].1);
-                    let (a1, _) = halfedge_vertices(faces, h1);
-                    let (a2, _) = halfedge_vertices(faces, h2);
-                    if a1 != a2 {
-                        twin[h1] = h2;
-                        twin[h2] = h1;
-                    } else {
-                        inconsistent_edges.push(e);
-                    }
-                    // The corners at both ends of the shared edge belong to the same fan.
-                    for v in [lo, hi] {
-                        corner_sets.union(corner_of(faces, h1, v), corner_of(faces, h2, v));
-                    }
-                } else if j - i > 2 {
-                    non_manifold_edges.push(e);
-                }
-                i = j;
-            }
-        }
-
-        let vertex_faces = Adjacency::from_pairs(
-            n,
-            (0..nf).flat_map(|f| faces[f].iter().map(move |&v| (v, f))),
-        );
-        let mut vertex_neighbours = Adjacency::from_pairs(
-            n,
-            edges
-                .iter()
-                .flat_map(|&[a, b]| [(a, b), (b, a)].into_iter()),
-        );
-        for v in 0..n {
-            let (s, t) = (
-                vertex_neighbours.offsets[v],
-                vertex_neighbours.offsets[v + 1],
-            );
-            vertex_neighbours.items[s..t].sort_unstable();
-        }
-
-        // Fans: count distinct corner sets around each vertex.
-        let mut pinched_vertices = Vec::new();
-        let mut roots: Vec<usize> = Vec::with_capacity(16);
-        for v in 0..n {
-            roots.clear();
-            for &f in vertex_faces.of(v) {
-                let k = faces[f].iter().position(|&w| w == v).unwrap_or(0);
-                roots.push(corner_sets.find(3 * f + k));
-            }
-            roots.sort_unstable();
-            roots.dedup();
-            if roots.len() > 1 {
-                pinched_vertices.push(v);
-            }
-        }
-
-        // Components over referenced vertices.
-        let mut vertex_sets = UnionFind::new(n);
-        for &[a, b] in &edges {
-            vertex_sets.union(a, b);
-        }
-        let mut vertex_component = vec![NONE; n];
-        let mut component_of_root = vec![NONE; n];
-        let mut num_components = 0;
-        let mut num_referenced_vertices = 0;
-        for (v, component) in vertex_component.iter_mut().enumerate() {
-            if vertex_faces.of(v).is_empty() {
-                continue;
-            }
-            num_referenced_vertices += 1;
-            let r = vertex_sets.find(v);
-            if component_of_root[r] == NONE {
-                component_of_root[r] = num_components;
-                num_components += 1;
-            }
-            *component = component_of_root[r];
-        }
-
-        // Boundary: vertices on boundary edges, components of the boundary-edge graph.
-        let mut is_boundary_vertex = vec![false; n];
-        let mut boundary_sets = UnionFind::new(n);
-        for (e, &[a, b]) in edges.iter().enumerate() {
-            if edge_face_count[e] == 1 {
-                is_boundary_vertex[a] = true;
-                is_boundary_vertex[b] = true;
-                boundary_sets.union(a, b);
-            }
-        }
-        let mut length_of_root = vec![0usize; n];
-        for (e, &[a, _]) in edges.iter().enumerate() {
-            if edge_face_count[e] == 1 {
-                length_of_root[boundary_sets.find(a)] += 1;
-            }
-        }
-        let mut boundary_component_lengths: Vec<usize> =
-            length_of_root.into_iter().filter(|&l| l > 0).collect();
-        boundary_component_lengths.sort_unstable_by(|a, b| b.cmp(a));
-
+        let StarsJoined {
+            edges,
+            edge_face_count,
+            neighbours: vertex_neighbours,
+            non_manifold_edges,
+            inconsistent_edges,
+            pinched_vertices,
+            ..
+        } = stars;
+        let (vertex_component, num_components, num_referenced_vertices) =
+            components(n, &edges, &vertex_faces);
+        let (is_boundary_vertex, boundary_component_lengths) =
+            boundary(n, &edges, &edge_face_count);
         Topology {
             num_vertices: n,
             num_faces: nf,
@@ -440,9 +320,268 @@ impl Topology {
     }
 }
 
-/// The corner of `v` in the face of half-edge `h`.
-fn corner_of(faces: &[[usize; 3]], h: usize, v: usize) -> usize {
-    let f = h / 3;
-    let k = faces[f].iter().position(|&w| w == v).unwrap_or(h % 3);
-    3 * f + k
+/// Vertices per block of [`StarBlock::scan`].
+const STAR_BLOCK: usize = 1 << 12;
+
+/// What the stars of a block of vertices give: their one-rings, the edges they are the
+/// smaller end of (in `(a, b)` order), and their problems.
+#[derive(Default)]
+struct StarBlock {
+    /// One-ring sizes and the rings (sorted), vertex after vertex.
+    ring_sizes: Vec<usize>,
+    rings: Vec<usize>,
+    /// Edges starting at each vertex (those whose smaller end it is).
+    edges_from: Vec<usize>,
+    edges: Vec<[usize; 2]>,
+    edge_face_count: Vec<u32>,
+    /// Per edge: its two half-edges when it is interior and consistently oriented (twins),
+    /// [`NONE`] otherwise.
+    twins: Vec<[usize; 2]>,
+    /// Edges (indices into this block's) with more than two faces, and interior edges
+    /// traversed twice in the same direction.
+    non_manifold: Vec<usize>,
+    inconsistent: Vec<usize>,
+    /// Vertices whose faces form more than one fan.
+    pinched: Vec<usize>,
+}
+
+/// The blocks joined: per-edge data for the whole mesh.
+struct StarsJoined {
+    edges: Vec<[usize; 2]>,
+    edge_face_count: Vec<u32>,
+    twins: Vec<[usize; 2]>,
+    /// `edge_start[a]..edge_start[a + 1]`: the edges whose smaller end is `a`.
+    edge_start: Vec<usize>,
+    neighbours: Adjacency,
+    non_manifold_edges: Vec<usize>,
+    inconsistent_edges: Vec<usize>,
+    pinched_vertices: Vec<usize>,
+}
+
+impl StarBlock {
+    /// Scan the stars of `vertices` (corners from [`vertex_corners`]).
+    fn scan(
+        faces: &[[usize; 3]],
+        corner_offsets: &[usize],
+        corners: &[usize],
+        vertices: std::ops::Range<usize>,
+    ) -> StarBlock {
+        let mut block = StarBlock::default();
+        // (other end, half-edge, corner of the vertex in the star): both half-edges of
+        // each corner's face that touch the vertex.
+        let mut incident: Vec<(usize, usize, usize)> = Vec::with_capacity(32);
+        let mut fans: Vec<usize> = Vec::with_capacity(16);
+        for v in vertices {
+            let star = &corners[corner_offsets[v]..corner_offsets[v + 1]];
+            incident.clear();
+            for (local, &c) in star.iter().enumerate() {
+                let (f, k) = (c / 3, c % 3);
+                incident.push((faces[f][(k + 1) % 3], c, local));
+                incident.push((faces[f][(k + 2) % 3], 3 * f + (k + 2) % 3, local));
+            }
+            incident.sort_unstable();
+            fans.clear();
+            fans.extend(0..star.len());
+            block.scan_groups(faces, v, &incident, &mut fans);
+            let mut roots = 0;
+            for local in 0..fans.len() {
+                roots += usize::from(fan_root(&mut fans, local) == local);
+            }
+            if roots > 1 {
+                block.pinched.push(v);
+            }
+        }
+        block
+    }
+
+    /// The edges of vertex `v` from its `incident` half-edges sorted by other end: one-ring,
+    /// edges to larger vertices, and the unions of the fans (`fans`: a union–find over the
+    /// star's corners) across edges with exactly two faces.
+    fn scan_groups(
+        &mut self,
+        faces: &[[usize; 3]],
+        v: usize,
+        incident: &[(usize, usize, usize)],
+        fans: &mut [usize],
+    ) {
+        let (ring_start, edges_start) = (self.rings.len(), self.edges.len());
+        for group in incident.chunk_by(|a, b| a.0 == b.0) {
+            let w = group[0].0;
+            self.rings.push(w);
+            if group.len() == 2 {
+                let (a, b) = (fan_root(fans, group[0].2), fan_root(fans, group[1].2));
+                fans[a.max(b)] = a.min(b);
+            }
+            if w < v {
+                continue;
+            }
+            let e = self.edges.len();
+            self.edges.push([v, w]);
+            self.edge_face_count.push(group.len() as u32);
+            let mut twins = [NONE; 2];
+            if group.len() == 2 {
+                let (h1, h2) = (group[0].1, group[1].1);
+                if halfedge_vertices(faces, h1).0 != halfedge_vertices(faces, h2).0 {
+                    twins = [h1, h2];
+                } else {
+                    self.inconsistent.push(e);
+                }
+            } else if group.len() > 2 {
+                self.non_manifold.push(e);
+            }
+            self.twins.push(twins);
+        }
+        self.ring_sizes.push(self.rings.len() - ring_start);
+        self.edges_from.push(self.edges.len() - edges_start);
+    }
+
+    /// Concatenate the blocks (in vertex order) of a mesh of `n` vertices; the large
+    /// arrays are copied on the rayon pool.
+    fn join(blocks: Vec<StarBlock>, n: usize) -> StarsJoined {
+        let mut out = StarsJoined {
+            edges: Vec::new(),
+            edge_face_count: Vec::new(),
+            twins: Vec::new(),
+            edge_start: running_sum(n, blocks.iter().map(|b| &b.edges_from)),
+            neighbours: Adjacency {
+                offsets: running_sum(n, blocks.iter().map(|b| &b.ring_sizes)),
+                items: Vec::new(),
+            },
+            non_manifold_edges: Vec::new(),
+            inconsistent_edges: Vec::new(),
+            pinched_vertices: Vec::new(),
+        };
+        let mut base = 0;
+        for block in &blocks {
+            out.non_manifold_edges
+                .extend(block.non_manifold.iter().map(|e| e + base));
+            out.inconsistent_edges
+                .extend(block.inconsistent.iter().map(|e| e + base));
+            out.pinched_vertices.extend(&block.pinched);
+            base += block.edges.len();
+        }
+        let ((edges, edge_face_count), (twins, rings)) = rayon::join(
+            || {
+                rayon::join(
+                    || concat(blocks.iter().map(|b| &b.edges[..])),
+                    || concat(blocks.iter().map(|b| &b.edge_face_count[..])),
+                )
+            },
+            || {
+                rayon::join(
+                    || concat(blocks.iter().map(|b| &b.twins[..])),
+                    || concat(blocks.iter().map(|b| &b.rings[..])),
+                )
+            },
+        );
+        (out.edges, out.edge_face_count, out.twins) = (edges, edge_face_count, twins);
+        out.neighbours.items = rings;
+        out
+    }
+}
+
+/// `0` and the running sums of `counts` (`n` in all).
+fn running_sum<'a>(n: usize, counts: impl Iterator<Item = &'a Vec<usize>>) -> Vec<usize> {
+    let mut out = Vec::with_capacity(n + 1);
+    let mut sum = 0;
+    out.push(0);
+    for &c in counts.flatten() {
+        sum += c;
+        out.push(sum);
+    }
+    out
+}
+
+/// The slices `parts` one after the other.
+fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]>) -> Vec<T> {
+    let parts: Vec<&[T]> = parts.collect();
+    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
+    for part in parts {
+        out.extend_from_slice(part);
+    }
+    out
+}
+
+/// The root of `x` in the small union–find `parent` (with path halving).
+fn fan_root(parent: &mut [usize], mut x: usize) -> usize {
+    while parent[x] != x {
+        parent[x] = parent[parent[x]];
+        x = parent[x];
+    }
+    x
+}
+
+/// The edge of every half-edge (found among the edges of its smaller end) and its twin.
+fn halfedge_edges_and_twins(faces: &[[usize; 3]], stars: &StarsJoined) -> (Vec<usize>, Vec<usize>) {
+    (0..3 * faces.len())
+        .into_par_iter()
+        .map(|h| {
+            let (a, b) = halfedge_vertices(faces, h);
+            let (lo, hi) = (a.min(b), a.max(b));
+            let from = stars.edge_start[lo];
+            let own = &stars.edges[from..stars.edge_start[lo + 1]];
+            let e = from + own.partition_point(|edge| edge[1] < hi);
+            let [t1, t2] = stars.twins[e];
+            let twin = match h {
+                _ if h == t1 => t2,
+                _ if h == t2 => t1,
+                _ => NONE,
+            };
+            (e, twin)
+        })
+        .unzip()
+}
+
+/// Connected components over the referenced vertices (joined by edges), numbered in
+/// vertex order: each vertex's component ([`NONE`] if unreferenced), their number, and the
+/// number of referenced vertices.
+fn components(
+    n: usize,
+    edges: &[[usize; 2]],
+    vertex_faces: &Adjacency,
+) -> (Vec<usize>, usize, usize) {
+    let mut vertex_sets = UnionFind::new(n);
+    for &[a, b] in edges {
+        vertex_sets.union(a, b);
+    }
+    let mut vertex_component = vec![NONE; n];
+    let mut component_of_root = vec![NONE; n];
+    let mut num_components = 0;
+    let mut num_referenced_vertices = 0;
+    for (v, component) in vertex_component.iter_mut().enumerate() {
+        if vertex_faces.of(v).is_empty() {
+            continue;
+        }
+        num_referenced_vertices += 1;
+        let r = vertex_sets.find(v);
+        if component_of_root[r] == NONE {
+            component_of_root[r] = num_components;
+            num_components += 1;
+        }
+        *component = component_of_root[r];
+    }
+    (vertex_component, num_components, num_referenced_vertices)
+}
+
+/// Boundary vertices (on an edge with one face) and the edge counts of the components of
+/// the boundary-edge graph, largest first.
+fn boundary(n: usize, edges: &[[usize; 2]], edge_face_count: &[u32]) -> (Vec<bool>, Vec<usize>) {
+    let mut is_boundary_vertex = vec![false; n];
+    let mut boundary_sets = UnionFind::new(n);
+    let mut boundary_edges = Vec::new();
+    for (e, &[a, b]) in edges.iter().enumerate() {
+        if edge_face_count[e] == 1 {
+            is_boundary_vertex[a] = true;
+            is_boundary_vertex[b] = true;
+            boundary_sets.union(a, b);
+            boundary_edges.push(a);
+        }
+    }
+    let mut length_of_root = vec![0usize; n];
+    for a in boundary_edges {
+        length_of_root[boundary_sets.find(a)] += 1;
+    }
+    let mut lengths: Vec<usize> = length_of_root.into_iter().filter(|&l| l > 0).collect();
+    lengths.sort_unstable_by(|a, b| b.cmp(a));
+    (is_boundary_vertex, lengths)
 }
