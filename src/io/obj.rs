@@ -7,125 +7,314 @@
 //! input's numbering back.
 
 pub use super::obj_document::ObjDocument;
+use super::obj_document::{ObjChunk, ReadStart, STATE_KEYWORDS};
 use super::VertexAttributes;
 use crate::{Error, Result, TriMesh, Vec3};
+use rayon::prelude::*;
 use std::io::Write;
 
 /// Parse OBJ text; `source` names the file in messages.
 pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
-    parse(bytes, source, None)
+    Ok(parse(bytes, source, false)?.0)
 }
 
 /// Parse OBJ text into the mesh of its `v` and `f` lines and the document that writes every
 /// line back ([`ObjDocument`]).
 pub fn read_document(bytes: Vec<u8>, source: &str) -> Result<(TriMesh, ObjDocument)> {
-    let mut doc = ObjDocument::default();
-    let mesh = parse(&bytes, source, Some(&mut doc))?;
-    doc.drop_absent_corner_attributes();
+    let (mesh, doc) = parse(&bytes, source, true)?;
+    let mut doc = doc.unwrap_or_default();
     doc.text = bytes;
     Ok((mesh, doc))
 }
 
-/// The reader; with `doc` every line is also recorded.
-fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut ObjDocument>) -> Result<TriMesh> {
-    let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
-    let mut positions: Vec<Vec3> = Vec::with_capacity(bytes.len() / 64);
-    let mut faces: Vec<[usize; 3]> = Vec::with_capacity(bytes.len() / 32);
-    let mut polygon: Vec<usize> = Vec::with_capacity(8);
-    // Largest positive index seen and its line: forward references are resolved at the end.
-    let mut max_index = (0usize, 0usize);
-    let mut offset = 0usize;
-    for (number, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line_no = number + 1;
-        let start = offset;
-        offset += raw.len() + 1;
-        let line = std::str::from_utf8(raw)
-            .map_err(|_| bad(line_no, "binary data in a text OBJ file".into()))?;
-        if let Some(doc) = doc.as_deref_mut() {
-            if start < bytes.len() {
-                doc.record(line, start, positions.len(), faces.len())
-                    .map_err(|msg| bad(line_no, msg))?;
+/// Bytes per chunk of the parallel parse, at least (smaller files are one chunk).
+const MIN_CHUNK_BYTES: usize = 1 << 20;
+
+/// One chunk's mesh part: its vertices, its triangles (file vertex indices) and the largest
+/// positive face index with its line (forward references are checked once all are read).
+struct ChunkMesh {
+    positions: Vec<Vec3>,
+    faces: Vec<[usize; 3]>,
+    max_index: (usize, usize),
+}
+
+/// The reader (with `record`, also the document of every line).
+///
+/// The text is cut into chunks at line ends and read on the rayon pool in two passes: the
+/// first counts each chunk's lines, `v`/`vt`/`vn` lines and `usemtl`/`o`/`g`/`s` lines, so
+/// that the second reads every chunk exactly as a reader going through the whole file
+/// would (line numbers of the messages, relative indices, `vt`/`vn` ranges); the first
+/// error in file order is the one reported, and the result does not depend on the chunks.
+fn parse(bytes: &[u8], source: &str, record: bool) -> Result<(TriMesh, Option<ObjDocument>)> {
+    let most = 4 * rayon::current_num_threads();
+    parse_in_chunks(
+        bytes,
+        source,
+        record,
+        chunk_ranges(bytes, MIN_CHUNK_BYTES, most),
+    )
+}
+
+/// [`parse`] over the chunks `ranges` (consecutive, each ending after a `\n` but the last).
+fn parse_in_chunks(
+    bytes: &[u8],
+    source: &str,
+    record: bool,
+    ranges: Vec<std::ops::Range<usize>>,
+) -> Result<(TriMesh, Option<ObjDocument>)> {
+    let counts: Vec<ChunkCounts> = ranges
+        .par_iter()
+        .map(|r| ChunkCounts::of(&bytes[r.clone()]))
+        .collect();
+    let mut starts = Vec::with_capacity(ranges.len());
+    let mut start = ReadStart::default();
+    for c in &counts {
+        starts.push(start);
+        c.advance(&mut start);
+    }
+    let parsed: Vec<Result<(ChunkMesh, Option<ObjChunk>)>> = ranges
+        .par_iter()
+        .zip(&starts)
+        .map(|(r, s)| parse_chunk(bytes, r.clone(), *s, source, record))
+        .collect();
+    let mut meshes = Vec::with_capacity(parsed.len());
+    let mut docs = Vec::with_capacity(parsed.len());
+    for p in parsed {
+        let (mesh, doc) = p?;
+        meshes.push(mesh);
+        docs.extend(doc);
+    }
+    let vertices: usize = meshes.iter().map(|m| m.positions.len()).sum();
+    // The largest index, at the first line that has it (as a reader going through the file).
+    let max_index = meshes
+        .iter()
+        .map(|m| m.max_index)
+        .max_by(|a, b| a.0.cmp(&b.0).then(b.1.cmp(&a.1)))
+        .unwrap_or((0, 0));
+    if max_index.0 > vertices {
+        return Err(bad_line(
+            source,
+            max_index.1,
+            format!(
+                "face index {} out of range (the file has {vertices} vertices)",
+                max_index.0
+            ),
+        ));
+    }
+    let (positions, faces) = rayon::join(
+        || concat(meshes.iter().map(|m| &m.positions[..])),
+        || concat(meshes.iter().map(|m| &m.faces[..])),
+    );
+    let doc = record.then(|| ObjDocument::join(docs, vertices));
+    Ok((TriMesh::new(positions, faces), doc))
+}
+
+/// The error for line `line` of `source`.
+fn bad_line(source: &str, line: usize, msg: String) -> Error {
+    Error::BadInput(format!("{source}:{line}: {msg}"))
+}
+
+/// The slices `parts` one after the other.
+fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]>) -> Vec<T> {
+    let parts: Vec<&[T]> = parts.collect();
+    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
+    for part in parts {
+        out.extend_from_slice(part);
+    }
+    out
+}
+
+/// Byte ranges of at most `most` chunks of at least `min_bytes` each (one for a smaller
+/// text), about equal, each ending just after a `\n` (the last at the end of the text).
+fn chunk_ranges(bytes: &[u8], min_bytes: usize, most: usize) -> Vec<std::ops::Range<usize>> {
+    let wanted = (bytes.len() / min_bytes).clamp(1, most.max(1));
+    let mut ranges = Vec::with_capacity(wanted);
+    let mut start = 0;
+    for k in 1..=wanted {
+        let target = (bytes.len() * k / wanted).max(start);
+        let end = match bytes[target..].iter().position(|&b| b == b'\n') {
+            Some(i) if k < wanted => target + i + 1,
+            _ => bytes.len(),
+        };
+        if end > start {
+            ranges.push(start..end);
+            start = end;
+        }
+    }
+    ranges
+}
+
+/// The lines of a chunk: its `\n`-separated pieces, without the empty piece after a final
+/// `\n` (which is the next chunk's start, or the end of the file).
+fn chunk_lines(chunk: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let body = chunk.strip_suffix(b"\n").unwrap_or(chunk);
+    let empty = chunk.is_empty();
+    body.split(|&b| b == b'\n').filter(move |_| !empty)
+}
+
+/// What the first pass counts in a chunk (see [`parse`]).
+#[derive(Default)]
+struct ChunkCounts {
+    lines: usize,
+    vertices: usize,
+    uvs: usize,
+    normals: usize,
+    /// The chunk's last `usemtl`, `o`, `g` and `s` lines (0-based within the chunk).
+    state_lines: [Option<usize>; 4],
+}
+
+impl ChunkCounts {
+    /// Count `chunk`'s lines as the reader and the document classify them: a line is a
+    /// vertex when its trimmed first word is `v` (the reader), `vt`, `vn` and the state
+    /// keywords by its first word (the document). Lines after one that is not UTF-8 are
+    /// not counted: reading stops there with an error.
+    fn of(chunk: &[u8]) -> ChunkCounts {
+        let mut counts = ChunkCounts::default();
+        for raw in chunk_lines(chunk) {
+            let (reader, document) = match raw {
+                [b'v', b' ' | b'\t', ..] => ("v", "v"),
+                [b'f', b' ' | b'\t', ..] => ("f", "f"),
+                [b'v', b't', b' ' | b'\t', ..] => ("vt", "vt"),
+                [b'v', b'n', b' ' | b'\t', ..] => ("vn", "vn"),
+                _ => match std::str::from_utf8(raw) {
+                    Ok(line) => (
+                        line.trim().split_ascii_whitespace().next().unwrap_or(""),
+                        line.split_ascii_whitespace().next().unwrap_or(""),
+                    ),
+                    Err(_) => break,
+                },
+            };
+            counts.vertices += usize::from(reader == "v");
+            counts.uvs += usize::from(document == "vt");
+            counts.normals += usize::from(document == "vn");
+            if let Some(k) = STATE_KEYWORDS.iter().position(|&k| k == document) {
+                counts.state_lines[k] = Some(counts.lines);
+            }
+            counts.lines += 1;
+        }
+        counts
+    }
+
+    /// Move `start` past this chunk.
+    fn advance(&self, start: &mut ReadStart) {
+        for (slot, line) in start.current.iter_mut().zip(self.state_lines) {
+            if let Some(l) = line {
+                *slot = Some((start.line + l) as u32);
             }
         }
-        let line = line.trim();
-        let mut tokens = line.split_ascii_whitespace();
+        start.line += self.lines;
+        start.vertices += self.vertices;
+        start.uvs += self.uvs;
+        start.normals += self.normals;
+    }
+}
+
+/// Read the lines of `bytes[range]`, a chunk starting at `start` (with `record`, also its
+/// document records).
+fn parse_chunk(
+    bytes: &[u8],
+    range: std::ops::Range<usize>,
+    start: ReadStart,
+    source: &str,
+    record: bool,
+) -> Result<(ChunkMesh, Option<ObjChunk>)> {
+    let chunk = &bytes[range.clone()];
+    let mut doc = record.then(|| ObjChunk::new(start));
+    let mut mesh = ChunkMesh {
+        positions: Vec::with_capacity(chunk.len() / 64),
+        faces: Vec::with_capacity(chunk.len() / 32),
+        max_index: (0, 0),
+    };
+    let mut polygon: Vec<usize> = Vec::with_capacity(8);
+    let mut offset = range.start;
+    for (number, raw) in chunk_lines(chunk).enumerate() {
+        let line_no = start.line + number + 1;
+        let line_start = offset;
+        offset += raw.len() + 1;
+        let bad = |msg: String| bad_line(source, line_no, msg);
+        let line =
+            std::str::from_utf8(raw).map_err(|_| bad("binary data in a text OBJ file".into()))?;
+        if let Some(doc) = doc.as_mut() {
+            doc.record(line, line_start).map_err(bad)?;
+        }
+        let vertices = start.vertices + mesh.positions.len();
+        let mut tokens = line.trim().split_ascii_whitespace();
         match tokens.next() {
-            Some("v") => {
-                let mut c = [0.0f64; 3];
-                for (k, slot) in c.iter_mut().enumerate() {
-                    let t = tokens.next().ok_or_else(|| {
-                        bad(line_no, format!("vertex has {k} coordinates, needs 3"))
-                    })?;
-                    *slot = t
-                        .parse()
-                        .map_err(|_| bad(line_no, format!("bad coordinate '{t}'")))?;
-                    if !slot.is_finite() {
-                        return Err(bad(line_no, format!("non-finite coordinate '{t}'")));
-                    }
-                }
-                positions.push(Vec3::new(c[0], c[1], c[2]));
-            }
+            Some("v") => mesh.positions.push(parse_vertex(tokens).map_err(bad)?),
             Some("f") => {
-                polygon.clear();
-                for t in tokens {
-                    let index_text = t.split('/').next().unwrap_or("");
-                    let i: i64 = index_text
-                        .parse()
-                        .map_err(|_| bad(line_no, format!("bad face index '{t}'")))?;
-                    let v = if i > 0 {
-                        let v = (i - 1) as usize;
-                        if v >= max_index.0 {
-                            max_index = (v + 1, line_no);
-                        }
-                        v
-                    } else if i < 0 && i.unsigned_abs() <= positions.len() as u64 {
-                        // unsigned_abs: `-i` would overflow for i64::MIN.
-                        positions.len() - i.unsigned_abs() as usize
-                    } else {
-                        return Err(bad(
-                            line_no,
-                            format!(
-                                "face index {i} out of range ({} vertices so far)",
-                                positions.len()
-                            ),
-                        ));
-                    };
-                    polygon.push(v);
-                }
-                if polygon.len() < 3 {
-                    return Err(bad(
-                        line_no,
-                        format!("face has {} vertices, needs at least 3", polygon.len()),
-                    ));
-                }
-                // (Sort-based for long polygons: a pairwise check is quadratic.)
-                if let Some(v) = super::ply::repeated(&polygon) {
-                    return Err(bad(
-                        line_no,
-                        format!("face repeats vertex {} (1-based)", v + 1),
-                    ));
-                }
+                parse_polygon(tokens, vertices, line_no, &mut mesh.max_index, &mut polygon)
+                    .map_err(bad)?;
                 for k in 1..polygon.len() - 1 {
-                    faces.push([polygon[0], polygon[k], polygon[k + 1]]);
+                    mesh.faces.push([polygon[0], polygon[k], polygon[k + 1]]);
                 }
-                if let Some(doc) = doc.as_deref_mut() {
-                    doc.fan_corners(line, &polygon, positions.len());
+                if let Some(doc) = doc.as_mut() {
+                    doc.fan_corners(line, &polygon, vertices);
                 }
             }
             _ => {}
         }
     }
-    if max_index.0 > positions.len() {
-        return Err(bad(
-            max_index.1,
-            format!(
-                "face index {} out of range (the file has {} vertices)",
-                max_index.0,
-                positions.len()
-            ),
+    Ok((mesh, doc))
+}
+
+/// The position of a `v` line from the words after `v`.
+fn parse_vertex(mut tokens: std::str::SplitAsciiWhitespace) -> std::result::Result<Vec3, String> {
+    let mut c = [0.0f64; 3];
+    for (k, slot) in c.iter_mut().enumerate() {
+        let t = tokens
+            .next()
+            .ok_or_else(|| format!("vertex has {k} coordinates, needs 3"))?;
+        *slot = t.parse().map_err(|_| format!("bad coordinate '{t}'"))?;
+        if !slot.is_finite() {
+            return Err(format!("non-finite coordinate '{t}'"));
+        }
+    }
+    Ok(Vec3::new(c[0], c[1], c[2]))
+}
+
+/// The file vertices of an `f` line (words after `f`) into `polygon`, with `vertices` `v`
+/// lines before it (line `line_no`); `max_index` keeps the largest positive index and its
+/// line.
+fn parse_polygon(
+    tokens: std::str::SplitAsciiWhitespace,
+    vertices: usize,
+    line_no: usize,
+    max_index: &mut (usize, usize),
+    polygon: &mut Vec<usize>,
+) -> std::result::Result<(), String> {
+    polygon.clear();
+    for t in tokens {
+        let index_text = t.split('/').next().unwrap_or("");
+        let i: i64 = index_text
+            .parse()
+            .map_err(|_| format!("bad face index '{t}'"))?;
+        let v = if i > 0 {
+            let v = (i - 1) as usize;
+            if v >= max_index.0 {
+                *max_index = (v + 1, line_no);
+            }
+            v
+        } else if i < 0 && i.unsigned_abs() <= vertices as u64 {
+            // unsigned_abs: `-i` would overflow for i64::MIN.
+            vertices - i.unsigned_abs() as usize
+        } else {
+            return Err(format!(
+                "face index {i} out of range ({vertices} vertices so far)"
+            ));
+        };
+        polygon.push(v);
+    }
+    if polygon.len() < 3 {
+        return Err(format!(
+            "face has {} vertices, needs at least 3",
+            polygon.len()
         ));
     }
-    Ok(TriMesh::new(positions, faces))
+    // (Sort-based for long polygons: a pairwise check is quadratic.)
+    if let Some(v) = super::ply::repeated(polygon) {
+        return Err(format!("face repeats vertex {} (1-based)", v + 1));
+    }
+    Ok(())
 }
 
 /// Write OBJ text: `v x y z` lines (with `r g b` in [0, 1] appended when colours are
@@ -167,4 +356,80 @@ pub fn write(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mesh, the document (every field, through `Debug`) or the error of `text` read in
+    /// chunks of about `bytes` bytes.
+    fn read_in_chunks(text: &[u8], bytes: usize) -> String {
+        let ranges = chunk_ranges(text, bytes, usize::MAX);
+        match parse_in_chunks(text, "t.obj", true, ranges) {
+            Ok((mesh, doc)) => format!("{mesh:?}\n{doc:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// Chunks of every size read a file as one chunk does.
+    fn assert_chunking_invisible(text: &[u8]) {
+        let whole = read_in_chunks(text, usize::MAX);
+        for bytes in [1, 2, 7, 16, 40, 100, 333] {
+            assert_eq!(
+                read_in_chunks(text, bytes),
+                whole,
+                "chunks of {bytes} bytes"
+            );
+        }
+    }
+
+    #[test]
+    fn chunks_keep_attributes_states_and_relative_indices() {
+        let text = "# a comment\r\nmtllib m.mtl\no obj\nv 0 0 0\nv 1 0 0 0.5 0.5 0.5\nvt 0 0\n\
+                    vt 1 0\nvn 0 0 1\ng one\nusemtl red\nf 1/1/1 2/2/1 4/-1/1\nv 0 1 0\n\
+                    s 1\nf -3 -2 -1\nv 1 1 0\n\tf 2//1 5//1 4//1 3//1\nusemtl red\ng one\n\
+                    f 1/2 2/1 3/2\nl 1 2\nv 2 2 2\u{3000}\nf 1 3 6\n";
+        assert_chunking_invisible(text.as_bytes());
+        assert_chunking_invisible(&text.as_bytes()[..text.len() - 1]);
+    }
+
+    #[test]
+    fn chunks_report_the_first_error_with_its_line() {
+        let good = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        for bad in [
+            "f 1 2 -9\n",
+            "v 1 x 0\n",
+            "f 1 2\n",
+            "f 1 2 2\n",
+            "f 1 2 99\n",
+            "v 1 1e999 0\n",
+            "\u{00ff}\n",
+        ] {
+            let text = format!("{good}{good}{bad}{good}f 1 2 77\n{bad}");
+            let mut bytes = text.into_bytes();
+            if bad.starts_with('\u{00ff}') {
+                let at = bytes.iter().position(|&b| b == 0xc3).unwrap();
+                bytes[at] = 0xff;
+            }
+            let whole = read_in_chunks(&bytes, usize::MAX);
+            assert!(whole.starts_with("t.obj:"), "{whole}");
+            assert_chunking_invisible(&bytes);
+        }
+    }
+
+    #[test]
+    fn chunks_read_the_shared_meshes_as_one() {
+        let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+            eprintln!("FAIR_TEST_MESHES not set: skipped");
+            return;
+        };
+        for name in ["bob_tri.obj", "spot.obj"] {
+            let text = std::fs::read(std::path::Path::new(&dir).join(name)).unwrap();
+            let whole = read_in_chunks(&text, usize::MAX);
+            for bytes in [4096, 65536] {
+                assert_eq!(read_in_chunks(&text, bytes), whole, "{name}, {bytes} bytes");
+            }
+        }
+    }
 }

@@ -73,8 +73,8 @@ pub struct ObjDocument {
     pub(super) uvs: Vec<[f64; 2]>,
     /// `vn` values.
     pub(super) normals: Vec<Vec3>,
-    /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none). Emptied after
-    /// reading when no corner has one (most large scans): read through
+    /// Per triangle corner: the `vt` and `vn` indices (`u32::MAX`: none). Empty when no
+    /// corner has one (most large scans): read through
     /// [`ObjDocument::corner_vt_of`] and [`ObjDocument::corner_vn_of`].
     corner_vt: Vec<u32>,
     corner_vn: Vec<u32>,
@@ -83,14 +83,9 @@ pub struct ObjDocument {
     vertex_line: Vec<u32>,
     vertex_rest: Vec<u32>,
     first_vt: Vec<u32>,
-    /// The `usemtl`, `o`, `g` and `s` lines in force, and the distinct combinations met.
-    current: [Option<u32>; 4],
+    /// The distinct combinations of `usemtl`, `o`, `g` and `s` lines in force met by the
+    /// faces, in order of first use.
     pub(super) states: Vec<[Option<u32>; 4]>,
-    state_ids: HashMap<[Option<u32>; 4], u32>,
-    /// The last combination looked up and its id (consecutive faces nearly always share it).
-    last_state: Option<([Option<u32>; 4], u32)>,
-    /// The `vt`/`vn` indices of the current face's corners (reused from face to face).
-    corner_scratch: Vec<(u32, u32)>,
     /// Per triangle: its combination (index into `states`).
     pub(super) triangle_state: Vec<u32>,
     /// Per triangle: its `f` line (a line index) and its place k in the fan
@@ -135,15 +130,73 @@ fn floats<const N: usize>(tokens: &mut std::str::SplitAsciiWhitespace) -> [f64; 
     out
 }
 
-impl ObjDocument {
-    /// Record one line (`start`: its byte offset; `vertices`: `v` lines before it).
-    pub(super) fn record(
-        &mut self,
-        line: &str,
-        start: usize,
-        vertices: usize,
-        _faces: usize,
-    ) -> Result<(), String> {
+/// Where a chunk of an OBJ file starts: the lines, `v` lines (as the reader counts them),
+/// `vt` and `vn` lines before it, and the `usemtl`/`o`/`g`/`s` lines in force there.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct ReadStart {
+    pub(super) line: usize,
+    pub(super) vertices: usize,
+    pub(super) uvs: usize,
+    pub(super) normals: usize,
+    pub(super) current: [Option<u32>; 4],
+}
+
+/// The document's records of one chunk of lines, read on its own thread: line, vertex and
+/// `vt`/`vn` numbers are the file's (from the chunk's [`ReadStart`]); the `usemtl`/`o`/`g`/
+/// `s` combinations are numbered within the chunk until [`ObjDocument::join`].
+#[derive(Debug, Default)]
+pub(super) struct ObjChunk {
+    start: ReadStart,
+    line_starts: Vec<u64>,
+    line_kinds: Vec<LineKind>,
+    last_end: Option<usize>,
+    uvs: Vec<[f64; 2]>,
+    normals: Vec<Vec3>,
+    /// Per triangle corner from the chunk's first corner with a `vt` (`vn`) on (`u32::MAX`
+    /// for none), after `vt_from` (`vn_from`) corners without: empty while none has one.
+    corner_vt: Vec<u32>,
+    corner_vn: Vec<u32>,
+    vt_from: usize,
+    vn_from: usize,
+    vertex_line: Vec<u32>,
+    vertex_rest: Vec<u32>,
+    /// (file vertex, `vt`) of every corner with a `vt` on a vertex already read, in order:
+    /// the first per vertex is its first corner's.
+    first_vt: Vec<(usize, u32)>,
+    current: [Option<u32>; 4],
+    states: Vec<[Option<u32>; 4]>,
+    state_ids: HashMap<[Option<u32>; 4], u32>,
+    /// The last combination looked up and its id (consecutive faces nearly always share it).
+    last_state: Option<([Option<u32>; 4], u32)>,
+    /// The `vt`/`vn` indices of the current face's corners (reused from face to face).
+    corner_scratch: Vec<(u32, u32)>,
+    triangle_state: Vec<u32>,
+    triangle_line: Vec<u32>,
+    triangle_fan: Vec<u32>,
+    keywords: BTreeMap<String, usize>,
+    colored_vertices: usize,
+}
+
+/// The `usemtl`, `o`, `g` and `s` keywords, in the order of the combinations' slots.
+pub(super) const STATE_KEYWORDS: [&str; 4] = ["usemtl", "o", "g", "s"];
+
+impl ObjChunk {
+    /// An empty chunk starting at `start`.
+    pub(super) fn new(start: ReadStart) -> ObjChunk {
+        ObjChunk {
+            start,
+            current: start.current,
+            ..ObjChunk::default()
+        }
+    }
+
+    /// The file's line number (0-based) of the next line recorded.
+    fn line_index(&self) -> usize {
+        self.start.line + self.line_starts.len()
+    }
+
+    /// Record one line (`start`: its byte offset in the file).
+    pub(super) fn record(&mut self, line: &str, start: usize) -> Result<(), String> {
         let mut tokens = line.split_ascii_whitespace();
         let keyword = tokens.next().unwrap_or("");
         let kind = match keyword {
@@ -155,10 +208,9 @@ impl ObjDocument {
                 if tokens.nth(2).is_some() {
                     self.colored_vertices += 1;
                 }
-                debug_assert_eq!(vertices, self.vertex_line.len());
                 let rest = u32::try_from(rest)
                     .map_err(|_| "a vertex line longer than 4 GiB".to_string())?;
-                self.vertex_line.push(self.line_count() as u32);
+                self.vertex_line.push(self.line_index() as u32);
                 self.vertex_rest.push(rest);
                 LineKind::Vertex
             }
@@ -173,8 +225,8 @@ impl ObjDocument {
             }
             "mtllib" => LineKind::Mtllib,
             _ => {
-                if let Some(k) = ["usemtl", "o", "g", "s"].iter().position(|&k| k == keyword) {
-                    self.current[k] = Some(self.line_count() as u32);
+                if let Some(k) = STATE_KEYWORDS.iter().position(|&k| k == keyword) {
+                    self.current[k] = Some(self.line_index() as u32);
                 }
                 LineKind::Other
             }
@@ -195,26 +247,28 @@ impl ObjDocument {
         }
         self.line_starts.push(start as u64);
         self.line_kinds.push(kind);
-        self.last_end = start + line.len();
+        self.last_end = Some(start + line.len());
         Ok(())
     }
 
     /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line whose corners
-    /// are the file vertices `polygon` (as the reader resolved them).
+    /// are the file vertices `polygon` (as the reader resolved them; `vertices`: `v` lines
+    /// so far).
     pub(super) fn fan_corners(&mut self, line: &str, polygon: &[usize], vertices: usize) {
         let mut corners = std::mem::take(&mut self.corner_scratch);
         corners.clear();
-        if self.first_vt.len() < vertices {
-            self.first_vt.resize(vertices, u32::MAX);
-        }
         if line.contains('/') {
+            let (uvs, normals) = (
+                self.start.uvs + self.uvs.len(),
+                self.start.normals + self.normals.len(),
+            );
             for (t, &v) in line.split_ascii_whitespace().skip(1).zip(polygon) {
                 let mut parts = t.split('/').skip(1);
-                let vt = resolve(parts.next(), self.uvs.len());
-                let vn = resolve(parts.next(), self.normals.len());
+                let vt = resolve(parts.next(), uvs);
+                let vn = resolve(parts.next(), normals);
                 // A forward reference (v ≥ vertices so far) has no slot yet.
-                if let Some(slot) = self.first_vt.get_mut(v).filter(|s| **s == u32::MAX) {
-                    *slot = vt;
+                if v < vertices && vt != u32::MAX {
+                    self.first_vt.push((v, vt));
                 }
                 corners.push((vt, vn));
             }
@@ -223,19 +277,21 @@ impl ObjDocument {
             corners.resize(polygon.len(), (u32::MAX, u32::MAX));
         }
         let state = self.state_id();
+        let line = self.line_index() as u32 - 1;
         for k in 1..corners.len().saturating_sub(1) {
             self.triangle_state.push(state);
-            self.triangle_line.push(self.line_count() as u32 - 1);
+            self.triangle_line.push(line);
             self.triangle_fan.push(k as u32);
             for c in [corners[0], corners[k], corners[k + 1]] {
-                self.corner_vt.push(c.0);
-                self.corner_vn.push(c.1);
+                push_corner(&mut self.corner_vt, &mut self.vt_from, c.0);
+                push_corner(&mut self.corner_vn, &mut self.vn_from, c.1);
             }
         }
         self.corner_scratch = corners;
     }
 
-    /// The id of the `usemtl`/`o`/`g`/`s` combination in force, registered when new.
+    /// The chunk-local id of the `usemtl`/`o`/`g`/`s` combination in force, registered when
+    /// new.
     fn state_id(&mut self) -> u32 {
         if let Some((state, id)) = self.last_state {
             if state == self.current {
@@ -250,7 +306,90 @@ impl ObjDocument {
         self.last_state = Some((self.current, id));
         id
     }
+}
 
+/// Append corner attribute `k` to `list`, which is empty (and `from` counts the corners)
+/// until the first `k` that is not `u32::MAX`.
+fn push_corner(list: &mut Vec<u32>, from: &mut usize, k: u32) {
+    if list.is_empty() && k == u32::MAX {
+        *from += 1;
+    } else {
+        list.push(k);
+    }
+}
+
+/// `part`'s corner list for the whole file: `from` corners without, then `list`.
+fn extend_corners(out: &mut Vec<u32>, list: &[u32], from: usize) {
+    out.resize(out.len() + from, u32::MAX);
+    out.extend_from_slice(list);
+}
+
+impl ObjDocument {
+    /// The document of a file read in `chunks` (in file order) with `vertices` `v` lines.
+    pub(super) fn join(chunks: Vec<ObjChunk>, vertices: usize) -> ObjDocument {
+        let mut doc = ObjDocument::default();
+        let mut state_ids: HashMap<[Option<u32>; 4], u32> = HashMap::new();
+        let lines: usize = chunks.iter().map(|c| c.line_starts.len()).sum();
+        let triangles: usize = chunks.iter().map(|c| c.triangle_line.len()).sum();
+        doc.line_starts.reserve_exact(lines);
+        doc.line_kinds.reserve_exact(lines);
+        for t in [
+            &mut doc.triangle_state,
+            &mut doc.triangle_line,
+            &mut doc.triangle_fan,
+        ] {
+            t.reserve_exact(triangles);
+        }
+        let vt = chunks.iter().any(|c| !c.corner_vt.is_empty());
+        let vn = chunks.iter().any(|c| !c.corner_vn.is_empty());
+        for chunk in chunks {
+            let local: Vec<u32> = chunk
+                .states
+                .iter()
+                .map(|state| {
+                    let next = doc.states.len() as u32;
+                    let id = *state_ids.entry(*state).or_insert(next);
+                    if id == next {
+                        doc.states.push(*state);
+                    }
+                    id
+                })
+                .collect();
+            doc.triangle_state
+                .extend(chunk.triangle_state.iter().map(|&s| local[s as usize]));
+            doc.line_starts.extend_from_slice(&chunk.line_starts);
+            doc.line_kinds.extend_from_slice(&chunk.line_kinds);
+            doc.last_end = chunk.last_end.unwrap_or(doc.last_end);
+            doc.uvs.extend_from_slice(&chunk.uvs);
+            doc.normals.extend_from_slice(&chunk.normals);
+            if vt {
+                extend_corners(&mut doc.corner_vt, &chunk.corner_vt, chunk.vt_from);
+            }
+            if vn {
+                extend_corners(&mut doc.corner_vn, &chunk.corner_vn, chunk.vn_from);
+            }
+            doc.vertex_line.extend_from_slice(&chunk.vertex_line);
+            doc.vertex_rest.extend_from_slice(&chunk.vertex_rest);
+            if !chunk.first_vt.is_empty() {
+                doc.first_vt.resize(vertices, u32::MAX);
+                for (v, k) in chunk.first_vt {
+                    if doc.first_vt[v] == u32::MAX {
+                        doc.first_vt[v] = k;
+                    }
+                }
+            }
+            doc.triangle_line.extend_from_slice(&chunk.triangle_line);
+            doc.triangle_fan.extend_from_slice(&chunk.triangle_fan);
+            for (key, count) in chunk.keywords {
+                *doc.keywords.entry(key).or_insert(0) += count;
+            }
+            doc.colored_vertices += chunk.colored_vertices;
+        }
+        doc
+    }
+}
+
+impl ObjDocument {
     /// Number of lines recorded.
     fn line_count(&self) -> usize {
         self.line_starts.len()
@@ -264,15 +403,6 @@ impl ObjDocument {
             None => self.last_end,
         };
         start..end
-    }
-
-    /// Free the per-corner `vt`/`vn` lists that hold no index (8 bytes a corner).
-    pub(super) fn drop_absent_corner_attributes(&mut self) {
-        for list in [&mut self.corner_vt, &mut self.corner_vn] {
-            if list.iter().all(|&k| k == u32::MAX) {
-                *list = Vec::new();
-            }
-        }
     }
 
     /// The `vt` index of triangle corner `c` (`3t + k`), `u32::MAX` for none.
