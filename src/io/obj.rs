@@ -227,34 +227,88 @@ fn parse_chunk(
     };
     let mut polygon: Vec<usize> = Vec::with_capacity(8);
     let mut offset = range.start;
-    for (number, raw) in chunk_lines(chunk).enumerate() {
+    let (text, binary) = utf8_lines(chunk);
+    let mut lines = 0;
+    for (number, line) in text.enumerate() {
+        lines += 1;
         let line_no = start.line + number + 1;
         let line_start = offset;
-        offset += raw.len() + 1;
+        offset += line.len() + 1;
         let bad = |msg: String| bad_line(source, line_no, msg);
-        let line =
-            std::str::from_utf8(raw).map_err(|_| bad("binary data in a text OBJ file".into()))?;
+        let trimmed = line.trim();
         if let Some(doc) = doc.as_mut() {
-            doc.record(line, line_start).map_err(bad)?;
+            if !is_plain_vertex(line, trimmed) {
+                doc.record(line, line_start).map_err(bad)?;
+            }
         }
         let vertices = start.vertices + mesh.positions.len();
-        let mut tokens = line.trim().split_ascii_whitespace();
+        let mut tokens = trimmed.split_ascii_whitespace();
         match tokens.next() {
-            Some("v") => mesh.positions.push(parse_vertex(tokens).map_err(bad)?),
+            Some("v") => {
+                if let Some(doc) = doc.as_mut().filter(|_| is_plain_vertex(line, trimmed)) {
+                    let (rest, colored) = vertex_rest(line, tokens.clone());
+                    doc.record_vertex(line, line_start, rest, colored)
+                        .map_err(bad)?;
+                }
+                mesh.positions.push(parse_vertex(tokens).map_err(bad)?)
+            }
             Some("f") => {
-                parse_polygon(tokens, vertices, line_no, &mut mesh.max_index, &mut polygon)
-                    .map_err(bad)?;
+                let slashes =
+                    parse_polygon(tokens, vertices, line_no, &mut mesh.max_index, &mut polygon)
+                        .map_err(bad)?;
                 for k in 1..polygon.len() - 1 {
                     mesh.faces.push([polygon[0], polygon[k], polygon[k + 1]]);
                 }
                 if let Some(doc) = doc.as_mut() {
-                    doc.fan_corners(line, &polygon, vertices);
+                    doc.fan_corners(line, &polygon, vertices, slashes);
                 }
             }
             _ => {}
         }
     }
+    if binary {
+        let line_no = start.line + lines + 1;
+        return Err(bad_line(
+            source,
+            line_no,
+            "binary data in a text OBJ file".into(),
+        ));
+    }
     Ok((mesh, doc))
+}
+
+/// The lines of `chunk` (as [`chunk_lines`]) up to the first that is not UTF-8, and whether
+/// there is one (the chunk is validated at once, not line by line).
+fn utf8_lines(chunk: &[u8]) -> (impl Iterator<Item = &str>, bool) {
+    let (text, binary) = match std::str::from_utf8(chunk) {
+        Ok(text) => (text, false),
+        Err(e) => {
+            // The valid text up to the start of the line with the bad byte.
+            let cut = chunk[..e.valid_up_to()]
+                .iter()
+                .rposition(|&b| b == b'\n')
+                .map_or(0, |i| i + 1);
+            (std::str::from_utf8(&chunk[..cut]).unwrap_or_default(), true)
+        }
+    };
+    let body = text.strip_suffix('\n').unwrap_or(text);
+    let empty = text.is_empty();
+    (body.split('\n').filter(move |_| !empty), binary)
+}
+
+/// True for a `v` line whose words the reader (after trimming) and the document (without)
+/// see alike: its ends hold no whitespace but ASCII (the common case, read in one pass).
+fn is_plain_vertex(line: &str, trimmed: &str) -> bool {
+    matches!(line.as_bytes(), [b'v', b' ' | b'\t', ..]) && trimmed.len() == line.trim_ascii().len()
+}
+
+/// Where the text after a `v` line's `x y z` starts (the line's end without three words),
+/// and whether three more words follow (colours), from the words after `v`.
+fn vertex_rest(line: &str, mut words: std::str::SplitAsciiWhitespace) -> (usize, bool) {
+    let rest = words.nth(2).map_or(line.len(), |z| {
+        z.as_ptr() as usize - line.as_ptr() as usize + z.len()
+    });
+    (rest, words.nth(2).is_some())
 }
 
 /// The position of a `v` line from the words after `v`.
@@ -274,20 +328,20 @@ fn parse_vertex(mut tokens: std::str::SplitAsciiWhitespace) -> std::result::Resu
 
 /// The file vertices of an `f` line (words after `f`) into `polygon`, with `vertices` `v`
 /// lines before it (line `line_no`); `max_index` keeps the largest positive index and its
-/// line.
+/// line. True when a word has a `/` (corner attributes).
 fn parse_polygon(
     tokens: std::str::SplitAsciiWhitespace,
     vertices: usize,
     line_no: usize,
     max_index: &mut (usize, usize),
     polygon: &mut Vec<usize>,
-) -> std::result::Result<(), String> {
+) -> std::result::Result<bool, String> {
     polygon.clear();
+    let mut slashes = false;
     for t in tokens {
-        let index_text = t.split('/').next().unwrap_or("");
-        let i: i64 = index_text
-            .parse()
-            .map_err(|_| format!("bad face index '{t}'"))?;
+        let end = t.bytes().position(|b| b == b'/').unwrap_or(t.len());
+        slashes |= end < t.len();
+        let i = parse_index(&t[..end]).ok_or_else(|| format!("bad face index '{t}'"))?;
         let v = if i > 0 {
             let v = (i - 1) as usize;
             if v >= max_index.0 {
@@ -314,7 +368,16 @@ fn parse_polygon(
     if let Some(v) = super::ply::repeated(polygon) {
         return Err(format!("face repeats vertex {} (1-based)", v + 1));
     }
-    Ok(())
+    Ok(slashes)
+}
+
+/// An OBJ index as `i64` parses it (plain digits without the general parser).
+fn parse_index(text: &str) -> Option<i64> {
+    let digits = text.as_bytes();
+    if !digits.is_empty() && digits.len() <= 18 && digits.iter().all(u8::is_ascii_digit) {
+        return Some(digits.iter().fold(0, |n, &d| 10 * n + i64::from(d - b'0')));
+    }
+    text.parse().ok()
 }
 
 /// Write OBJ text: `v x y z` lines (with `r g b` in [0, 1] appended when colours are

@@ -251,13 +251,39 @@ impl ObjChunk {
         Ok(())
     }
 
+    /// Record a `v` line as [`ObjChunk::record`] does, its words already split: `rest` is
+    /// where the text after `x y z` starts, `colored` whether three more words follow.
+    pub(super) fn record_vertex(
+        &mut self,
+        line: &str,
+        start: usize,
+        rest: usize,
+        colored: bool,
+    ) -> Result<(), String> {
+        let rest =
+            u32::try_from(rest).map_err(|_| "a vertex line longer than 4 GiB".to_string())?;
+        self.colored_vertices += usize::from(colored);
+        self.vertex_line.push(self.line_index() as u32);
+        self.vertex_rest.push(rest);
+        self.line_starts.push(start as u64);
+        self.line_kinds.push(LineKind::Vertex);
+        self.last_end = Some(start + line.len());
+        Ok(())
+    }
+
     /// The `vt`/`vn` indices of the corners of a fan-triangulated `f` line whose corners
     /// are the file vertices `polygon` (as the reader resolved them; `vertices`: `v` lines
-    /// so far).
-    pub(super) fn fan_corners(&mut self, line: &str, polygon: &[usize], vertices: usize) {
+    /// so far; `slashes`: some word has a `/`).
+    pub(super) fn fan_corners(
+        &mut self,
+        line: &str,
+        polygon: &[usize],
+        vertices: usize,
+        slashes: bool,
+    ) {
         let mut corners = std::mem::take(&mut self.corner_scratch);
         corners.clear();
-        if line.contains('/') {
+        if slashes {
             let (uvs, normals) = (
                 self.start.uvs + self.uvs.len(),
                 self.start.normals + self.normals.len(),
