@@ -189,38 +189,74 @@ pub fn first_at_same_position(mesh: &TriMesh) -> Vec<usize> {
             (p.z + 0.0).to_bits(),
         ]
     };
-    // The keys sorted by value (not looked up per comparison): a cache-friendly sort.
-    let mut order: Vec<([u64; 3], usize)> = (0..mesh.num_vertices())
-        .filter(|&v| used[v])
-        .map(|v| (key(v), v))
-        .collect();
-    order.par_sort_unstable();
+    let referenced: Vec<usize> = (0..mesh.num_vertices()).filter(|&v| used[v]).collect();
     let mut first: Vec<usize> = (0..mesh.num_vertices()).collect();
-    for w in order.windows(2) {
-        if w[0].0 == w[1].0 {
-            first[w[1].1] = first[w[0].1];
+    for_each_equal_run(&referenced, key, |run| {
+        for &v in &run[1..] {
+            first[v] = run[0];
         }
-    }
+    });
     first
 }
 
-/// Faces using the same three vertices as an earlier face (either orientation). Sorting
-/// beats hashing here: duplicates are equal neighbours in sorted order; the sorted vertex
-/// triples are packed into one `u128` each when the indices fit in 42 bits (a
-/// single-word comparison sorts faster).
+/// Faces using the same three vertices as an earlier face (either orientation).
 fn count_duplicate_faces(mesh: &TriMesh) -> usize {
-    if mesh.num_vertices() < 1 << 42 {
-        let pack = |f: &[usize; 3]| {
-            let [a, b, c] = sorted(f).map(|v| v as u128);
-            (a << 84) | (b << 42) | c
-        };
-        let mut keys: Vec<u128> = mesh.faces.par_iter().map(pack).collect();
-        keys.par_sort_unstable();
-        keys.windows(2).filter(|w| w[0] == w[1]).count()
-    } else {
-        let mut keys: Vec<[usize; 3]> = mesh.faces.par_iter().map(sorted).collect();
-        keys.par_sort_unstable();
-        keys.windows(2).filter(|w| w[0] == w[1]).count()
+    let faces: Vec<usize> = (0..mesh.num_faces()).collect();
+    let mut count = 0;
+    let key = |f: usize| sorted(&mesh.faces[f]).map(|v| v as u64);
+    for_each_equal_run(&faces, key, |run| count += run.len() - 1);
+    count
+}
+
+/// A 32-bit mix of `words` (for grouping keys; collisions only cost a comparison).
+fn mix32(words: [u64; 3]) -> u64 {
+    let mut h = 0x9e37_79b9_7f4a_7c15u64;
+    for w in words {
+        h = (h ^ w).wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 29;
+    }
+    h >> 32
+}
+
+/// Call `on_run` for every group of two or more `items` with equal `key`s, each group in
+/// ascending item order.
+///
+/// Sorting beats hashing into a table here, and a sort of one `u64` per item (a 32-bit
+/// hash of the key above the item's index) beats a sort of the keys themselves: only items
+/// whose hashes collide have their keys compared, in a sort of their own.
+fn for_each_equal_run(
+    items: &[usize],
+    key: impl Fn(usize) -> [u64; 3] + Sync,
+    mut on_run: impl FnMut(&[usize]),
+) {
+    let mut keyed: Vec<([u64; 3], usize)> = Vec::new();
+    let mut run: Vec<usize> = Vec::new();
+    let mut report = |group: &mut Vec<([u64; 3], usize)>, on_run: &mut dyn FnMut(&[usize])| {
+        group.sort_unstable();
+        for equal in group.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1) {
+            run.clear();
+            run.extend(equal.iter().map(|&(_, i)| i));
+            on_run(&run);
+        }
+    };
+    if items.iter().any(|&i| i > u32::MAX as usize) {
+        keyed.extend(items.iter().map(|&i| (key(i), i)));
+        return report(&mut keyed, &mut on_run);
+    }
+    let mut hashed: Vec<u64> = items
+        .par_iter()
+        .map(|&i| (mix32(key(i)) << 32) | i as u64)
+        .collect();
+    hashed.par_sort_unstable();
+    for same_hash in hashed.chunk_by(|a, b| a >> 32 == b >> 32) {
+        if same_hash.len() > 1 {
+            keyed.clear();
+            keyed.extend(same_hash.iter().map(|&h| {
+                let i = (h & u64::from(u32::MAX)) as usize;
+                (key(i), i)
+            }));
+            report(&mut keyed, &mut on_run);
+        }
     }
 }
 
