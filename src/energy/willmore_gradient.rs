@@ -211,6 +211,20 @@ impl ConsistentWillmore {
     /// and finite, a mesh the operators refuse ([`check_mesh`]), or (tied radius) a mesh
     /// without area.
     pub fn new(mesh: &TriMesh, kind: LaplacianKind, radius: f64, mode: RadiusMode) -> Result<Self> {
+        Self::with_boundary(mesh, kind, radius, mode, None)
+    }
+
+    /// As [`ConsistentWillmore::new`], with `is_boundary` the mesh's boundary vertices when
+    /// the caller knows them already ([`crate::mesh::Topology::is_boundary_vertex`]: at
+    /// 655k vertices recomputing them is an edge sort of a third of a second); `None`
+    /// computes them.
+    pub fn with_boundary(
+        mesh: &TriMesh,
+        kind: LaplacianKind,
+        radius: f64,
+        mode: RadiusMode,
+        is_boundary: Option<&[bool]>,
+    ) -> Result<Self> {
         if !kind.uses_hats() {
             return Err(Error::BadInput(format!(
                 "the exact W_h gradient is implemented for hp and hp-sym, not {kind}"
@@ -228,7 +242,14 @@ impl ConsistentWillmore {
             .map(|v| star_offsets[v + 1] > star_offsets[v])
             .collect();
         let num_referenced = referenced.iter().filter(|&&r| r).count();
-        let is_boundary = boundary_vertices(mesh);
+        let computed;
+        let is_boundary = match is_boundary.filter(|b| b.len() == n) {
+            Some(known) => known,
+            None => {
+                computed = boundary_vertices(mesh);
+                &computed[..]
+            }
+        };
         let boundary: Vec<usize> = (0..n)
             .filter(|&v| is_boundary[v] && referenced[v])
             .collect();

@@ -91,6 +91,16 @@ impl ConsistentMonitor {
     /// steps reuse: one pass over the hats instead of two, and no cotan
     /// matrix, normals or second grid (at 655k vertices, about a second).
     pub fn new(mesh: &TriMesh, options: WillmoreOptions) -> Result<Self> {
+        Self::with_boundary(mesh, options, None)
+    }
+
+    /// As [`ConsistentMonitor::new`], with `is_boundary` the mesh's boundary vertices when
+    /// known ([`crate::mesh::Topology::is_boundary_vertex`]; `None`: computed here).
+    pub fn with_boundary(
+        mesh: &TriMesh,
+        options: WillmoreOptions,
+        is_boundary: Option<&[bool]>,
+    ) -> Result<Self> {
         let mode = RadiusMode::for_rule(&options.laplacian.radius);
         let tie_to_area = mode == RadiusMode::TiedToArea;
         let area0 = mesh.area();
@@ -98,7 +108,7 @@ impl ConsistentMonitor {
         let (evaluator, initial) = if hats_apply {
             // A tied radius on a mesh without area fails here and takes the rebuild path,
             // whose errors are willmore_energy's.
-            match hat_initial(mesh, &options, mode) {
+            match hat_initial(mesh, &options, mode, is_boundary) {
                 Some((hats, initial)) => (Evaluator::Hats(Box::new(hats)), initial),
                 None => rebuilt_initial(mesh, &options)?,
             }
@@ -191,13 +201,15 @@ fn hat_initial(
     mesh: &TriMesh,
     options: &WillmoreOptions,
     mode: RadiusMode,
+    is_boundary: Option<&[bool]>,
 ) -> Option<(ConsistentWillmore, WillmoreEnergy)> {
     let rule = options.laplacian.radius;
     let h = rule.mesh_size(mesh);
     // The area as `Laplacian::new` sums it, so that the radius is the same to the bit.
     let area: f64 = lumped_mass(mesh).iter().sum();
     let radius = rule.radius_for(h, area).ok()?;
-    let mut hats = ConsistentWillmore::new(mesh, options.laplacian.kind, radius, mode).ok()?;
+    let kind = options.laplacian.kind;
+    let mut hats = ConsistentWillmore::with_boundary(mesh, kind, radius, mode, is_boundary).ok()?;
     let energy = hats.value(&mesh.positions);
     if !energy.is_finite() {
         return None;

@@ -162,9 +162,10 @@ impl FairJob {
                 .count(),
         };
         // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
-        let mut monitor = ConsistentMonitor::new(
+        let mut monitor = ConsistentMonitor::with_boundary(
             &mesh,
             WillmoreOptions::new(settings.laplacian).with_radius(settings.radius),
+            Some(&topology.is_boundary_vertex),
         )?;
         let initial = &monitor.initial().curvature;
         let monitor_info = MonitorInfo {
