@@ -29,6 +29,7 @@ use crate::mesh::validate::{
     first_at_same_position, validate, validate_with_first, ValidationReport,
 };
 use crate::{Error, Result, TriMesh, Vec3};
+use rayon::prelude::*;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
@@ -191,7 +192,7 @@ impl Weld {
     /// New file positions: each copy of a welded vertex gets its new position (bitwise for a
     /// copy at the welded vertex's old position, with its offset kept otherwise).
     pub fn write_back(&self, file: &[Vec3], old: &[Vec3], new: &[Vec3]) -> Vec<Vec3> {
-        file.iter()
+        file.par_iter()
             .zip(&self.to_welded)
             .map(|(p, &w)| {
                 if position_key(&old[w]) == position_key(&new[w]) {
@@ -394,14 +395,18 @@ impl Document {
             .iter()
             .map(|f| f.map(to_file))
             .collect();
-        let mut corner_changes = Vec::new();
-        for (t, (now, was)) in result.faces.iter().zip(&self.mesh.faces).enumerate() {
-            for c in 0..3 {
-                if now[c] != was[c] {
-                    corner_changes.push((t, c, to_file(now[c])));
-                }
-            }
-        }
+        // (In parallel and in order: a fairing changes no corner, but every face is looked at.)
+        let corner_changes = result
+            .faces
+            .par_iter()
+            .zip(&self.mesh.faces)
+            .enumerate()
+            .flat_map_iter(|(t, (now, was))| {
+                (0..3)
+                    .filter(|&c| now[c] != was[c])
+                    .map(move |c| (t, c, to_file(now[c])))
+            })
+            .collect();
         let mut update = Update {
             positions,
             file: self.file_positions(),
