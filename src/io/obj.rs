@@ -9,6 +9,7 @@
 pub use super::obj_document::ObjDocument;
 use super::obj_document::{ObjChunk, ReadStart, STATE_KEYWORDS};
 use super::VertexAttributes;
+use crate::mesh::concat;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::io::Write;
@@ -112,16 +113,6 @@ fn parse_in_chunks(
 /// The error for line `line` of `source`.
 fn bad_line(source: &str, line: usize, msg: String) -> Error {
     Error::BadInput(format!("{source}:{line}: {msg}"))
-}
-
-/// The slices `parts` one after the other.
-fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]>) -> Vec<T> {
-    let parts: Vec<&[T]> = parts.collect();
-    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
-    for part in parts {
-        out.extend_from_slice(part);
-    }
-    out
 }
 
 /// Byte ranges of at most `most` chunks of at least `min_bytes` each (one for a smaller

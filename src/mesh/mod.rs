@@ -19,6 +19,16 @@ pub fn all_finite(points: &[Vec3]) -> bool {
     points.par_iter().all(|p| p.iter().all(|c| c.is_finite()))
 }
 
+/// The slices `parts` one after the other.
+pub(crate) fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]>) -> Vec<T> {
+    let parts: Vec<&[T]> = parts.collect();
+    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
+    for part in parts {
+        out.extend_from_slice(part);
+    }
+    out
+}
+
 /// A point or vector in R³ (f64).
 pub type Vec3 = nalgebra::Vector3<f64>;
 

@@ -6,6 +6,7 @@
 //! twin is the opposite half-edge of the neighbouring face, or [`NONE`] on a boundary, a
 //! non-manifold or an inconsistently oriented edge.
 
+use super::concat;
 use super::union_find::UnionFind;
 use crate::{Error, Result, TriMesh};
 use rayon::prelude::*;
@@ -488,16 +489,6 @@ fn running_sum<'a>(n: usize, counts: impl Iterator<Item = &'a Vec<usize>>) -> Ve
     for &c in counts.flatten() {
         sum += c;
         out.push(sum);
-    }
-    out
-}
-
-/// The slices `parts` one after the other.
-fn concat<'a, T: Copy + 'a>(parts: impl Iterator<Item = &'a [T]>) -> Vec<T> {
-    let parts: Vec<&[T]> = parts.collect();
-    let mut out = Vec::with_capacity(parts.iter().map(|p| p.len()).sum());
-    for part in parts {
-        out.extend_from_slice(part);
     }
     out
 }
