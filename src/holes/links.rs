@@ -84,11 +84,10 @@ impl HoleLinks {
     /// `(a, b)` with `b > a` whose faces are not one each way are recorded as problems.
     fn classify_edges(&mut self) {
         let mut problems: Vec<(usize, usize, usize)> = Vec::new();
-        let (mut after, mut before) = (Vec::with_capacity(16), Vec::with_capacity(16));
         for a in 0..self.offsets.len() - 1 {
             let range = self.offsets[a] as usize..self.offsets[a + 1] as usize;
             let ring = &self.rings[range.clone()];
-            if closed_simple_fan(ring, &mut after, &mut before) {
+            if closed_simple_fan(ring) {
                 // Every edge (a, b) has one face each way: nothing to record.
                 continue;
             }
@@ -273,15 +272,26 @@ impl HoleLinks {
 }
 
 /// The fast path of [`HoleLinks::classify_edges`]: true when the vertices after `v` in its
-/// faces (`ring[_][0]`) are distinct and are exactly the vertices before it
+/// faces (`ring[_][0]`) are distinct and each is exactly one of the vertices before it
 /// (`ring[_][1]`), so that every edge at `v` has one face each way (an interior vertex of
-/// a consistently oriented, edge-manifold mesh). `after` and `before` are scratch.
-fn closed_simple_fan(ring: &[[u32; 2]], after: &mut Vec<u32>, before: &mut Vec<u32>) -> bool {
-    after.clear();
-    before.clear();
-    after.extend(ring.iter().map(|r| r[0]));
-    before.extend(ring.iter().map(|r| r[1]));
-    after.sort_unstable();
-    before.sort_unstable();
-    after == before && after.windows(2).all(|w| w[0] < w[1])
+/// a consistently oriented, edge-manifold mesh). O(valence²) comparisons, on fixed-size
+/// arrays up to valence 8 so that they vectorise (faster than sorting the two lists).
+fn closed_simple_fan(ring: &[[u32; 2]]) -> bool {
+    const SMALL: usize = 8;
+    if ring.len() > SMALL {
+        return ring.iter().all(|r| {
+            let count = |side: usize| ring.iter().filter(|s| s[side] == r[0]).count();
+            count(0) == 1 && count(1) == 1
+        });
+    }
+    // Padding that matches no vertex index (nor each other).
+    let (mut after, mut before) = ([u32::MAX - 1; SMALL], [u32::MAX; SMALL]);
+    for (k, r) in ring.iter().enumerate() {
+        after[k] = r[0];
+        before[k] = r[1];
+    }
+    ring.iter().all(|r| {
+        let count = |list: &[u32; SMALL]| list.iter().map(|&x| (x == r[0]) as u32).sum::<u32>();
+        count(&after) == 1 && count(&before) == 1
+    })
 }

@@ -35,6 +35,7 @@
 //!    once (again only after splitting pinched vertices); holes are independent and
 //!    filled in parallel (rayon), each touching only its own neighbourhood.
 
+mod dp;
 pub mod fair_patch;
 pub mod fill;
 pub mod links;

@@ -3,7 +3,8 @@
 //! Loops of up to [`TriangulationOptions::dp_max_vertices`] vertices are triangulated by
 //! Liepa's (2003) dynamic program: over all triangulations of the polygon, minimise the
 //! largest dihedral angle between adjacent triangles (the mesh faces along the loop
-//! included), then the total area. It is O(k³) in time and O(k²) in memory.
+//! included), then the total area. It is O(k³) in time and O(k²) in memory, with exact
+//! pruning of the apexes that cannot win (`holes::dp`).
 //!
 //! Longer loops are split recursively along a chord (a pair of loop vertices) that is short
 //! compared with the loop length between its ends, runs into the hole at both ends and
@@ -17,6 +18,7 @@
 //! make it non-manifold), never repeat an existing face, and are oriented against the loop:
 //! the loop runs with the mesh on its left, so the patch holds each loop edge reversed.
 
+use super::dp::liepa_dp;
 use super::refine::PairHasher;
 use crate::Vec3;
 use std::collections::HashSet;
@@ -296,173 +298,6 @@ fn best_chord(
         }
     }
     best.map(|(_, _, a, b)| (a, b))
-}
-
-/// Per-cell state of the dynamic program for the sub-polygon `i..=j`.
-#[derive(Clone, Copy)]
-struct Cell {
-    /// Largest `1 − cos(dihedral)` (monotone in the angle); infinite when infeasible.
-    badness: f64,
-    /// Total area.
-    area: f64,
-    /// Apex of the triangle on edge (i, j).
-    split: u32,
-    /// Unit normal of that triangle.
-    normal: Vec3,
-}
-
-/// Badness of a degenerate (zero-area) triangle: worse than any fold (at most 2).
-const DEGENERATE: f64 = 4.0;
-
-/// Largest badness counted for a dihedral angle with a mesh face along the loop
-/// (`1 − cos 150°`).
-const BOUNDARY_CAP: f64 = 1.866_025_403_784_438_6;
-
-const INFEASIBLE: Cell = Cell {
-    badness: f64::INFINITY,
-    area: f64::INFINITY,
-    split: u32::MAX,
-    normal: Vec3::new(0.0, 0.0, 0.0),
-};
-
-/// `v / len` (`len` its length), or `None` for a zero or non-finite length.
-#[inline]
-fn unit_of(v: Vec3, len: f64) -> Option<Vec3> {
-    (len > 1e-300 && len.is_finite()).then(|| v / len)
-}
-
-/// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order);
-/// `neighbours[e]` is the unit normal of the face beyond polygon edge `e → e+1`.
-fn liepa_dp(
-    points: &[Vec3],
-    poly: &[usize],
-    neighbours: &[Option<Vec3>],
-    constraints: &LoopConstraints,
-) -> std::result::Result<Vec<[usize; 3]>, String> {
-    let n = poly.len();
-    if n < 3 {
-        return Ok(Vec::new());
-    }
-    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
-    let idx = |i: usize, j: usize| i * n + j;
-    // Squared distances between polygon vertices, read by the degeneracy test.
-    let d2: Vec<f64> = (0..n * n)
-        .map(|c| (p[c / n] - p[c % n]).norm_squared())
-        .collect();
-    // `cells[idx(i, j)]` for the sub-polygon i..=j, and its transpose `by_end[idx(j, i)]`,
-    // so that the inner loop over m reads both (i, m) and (m, j) contiguously.
-    let mut cells = vec![INFEASIBLE; n * n];
-    let mut by_end = vec![INFEASIBLE; n * n];
-    // Their (badness, area) alone, 16 bytes a cell: the pruning test of the inner loop
-    // reads only these, the normals only for the candidates that pass it.
-    let mut score = vec![[f64::INFINITY; 2]; n * n];
-    let mut score_t = vec![[f64::INFINITY; 2]; n * n];
-    for i in 0..n - 1 {
-        score[idx(i, i + 1)] = [0.0; 2];
-        score_t[idx(i + 1, i)] = [0.0; 2];
-        let edge = Cell {
-            badness: 0.0,
-            area: 0.0,
-            split: u32::MAX,
-            normal: neighbours[i].unwrap_or(Vec3::zeros()),
-        };
-        cells[idx(i, i + 1)] = edge;
-        by_end[idx(i + 1, i)] = edge;
-    }
-    let dihedral = |t: &Vec3, nb: &Option<Vec3>| match nb {
-        Some(m) if m.norm_squared() > 0.0 => 1.0 - t.dot(m),
-        _ => 0.0,
-    };
-    // Along the loop the mesh may fold back (a flat sheet's outer border: every patch
-    // triangle meets it at 180°); capping the loop's dihedrals at 150° keeps interior
-    // folds, which are worse, distinguishable.
-    let boundary = |t: &Vec3, nb: &Option<Vec3>| dihedral(t, nb).min(BOUNDARY_CAP);
-    for gap in 2..n {
-        for i in 0..n - gap {
-            let j = i + gap;
-            let closing = i == 0 && j == n - 1;
-            if !closing && constraints.edge_exists(poly[i], poly[j]) {
-                continue;
-            }
-            let mut best = INFEASIBLE;
-            let chord = d2[idx(i, j)];
-            for m in i + 1..j {
-                let ([left_bad, left_area], [right_bad, right_area]) =
-                    (score[idx(i, m)], score_t[idx(j, m)]);
-                if !left_bad.is_finite() || !right_bad.is_finite() {
-                    continue;
-                }
-                let prior = left_bad.max(right_bad);
-                // The candidate's badness is at least `prior` and its area more than the
-                // two sides': it cannot beat `best` when both already lose or tie.
-                if prior > best.badness
-                    || (prior == best.badness && left_area + right_area >= best.area)
-                {
-                    continue;
-                }
-                let (left, right) = (&cells[idx(i, m)], &by_end[idx(j, m)]);
-                // Patch face [j, m, i] (reversed loop order).
-                let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
-                let len = c.norm();
-                let area = 0.5 * len;
-                let total_area = left.area + right.area + area;
-                let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
-                let (normal, mut bad) = match unit_of(c, len) {
-                    Some(t) if len > 1e-10 * longest => (t, 0.0),
-                    _ => (Vec3::zeros(), DEGENERATE),
-                };
-                if bad == 0.0 {
-                    let bl = if m == i + 1 {
-                        boundary(&normal, &neighbours[i])
-                    } else {
-                        dihedral(&normal, &Some(left.normal))
-                    };
-                    let br = if j == m + 1 {
-                        boundary(&normal, &neighbours[m])
-                    } else {
-                        dihedral(&normal, &Some(right.normal))
-                    };
-                    bad = bl.max(br);
-                    if closing {
-                        bad = bad.max(boundary(&normal, &neighbours[n - 1]));
-                    }
-                }
-                let badness = prior.max(bad);
-                if badness < best.badness || (badness == best.badness && total_area < best.area) {
-                    if constraints.face_exists(poly[i], poly[m], poly[j]) {
-                        continue;
-                    }
-                    best = Cell {
-                        badness,
-                        area: total_area,
-                        split: m as u32,
-                        normal,
-                    };
-                }
-            }
-            cells[idx(i, j)] = best;
-            by_end[idx(j, i)] = best;
-            score[idx(i, j)] = [best.badness, best.area];
-            score_t[idx(j, i)] = [best.badness, best.area];
-        }
-    }
-    if !cells[idx(0, n - 1)].badness.is_finite() {
-        return Err(format!(
-            "no triangulation of a loop of {n} vertices avoids the mesh's existing edges"
-        ));
-    }
-    let mut faces = Vec::with_capacity(n - 2);
-    let mut todo = vec![(0usize, n - 1)];
-    while let Some((i, j)) = todo.pop() {
-        if j < i + 2 {
-            continue;
-        }
-        let m = cells[idx(i, j)].split as usize;
-        faces.push([poly[j], poly[m], poly[i]]);
-        todo.push((i, m));
-        todo.push((m, j));
-    }
-    Ok(faces)
 }
 
 #[cfg(test)]
