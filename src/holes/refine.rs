@@ -360,11 +360,12 @@ impl PatchMesh {
         let new = [[a, d, c], [d, b, c]];
         // Worst (largest) cosine of the minimum angles, before and after.
         let before = self.face_cos[f1 as usize].max(self.face_cos[f2 as usize]);
-        let after = self
-            .face_min_angle_cos(&new[0])
-            .max(self.face_min_angle_cos(&new[1]));
-        // The angle test first: it rejects most edges without a hash lookup.
-        if after >= before - margin || self.edge_taken(c, d) {
+        // The angle test first, one new face at a time (the worse decides): it rejects
+        // most edges after one cosine and without a hash lookup.
+        if self.face_min_angle_cos(&new[0]) >= before - margin
+            || self.face_min_angle_cos(&new[1]) >= before - margin
+            || self.edge_taken(c, d)
+        {
             return None;
         }
         // No fold: the new normals agree with the old pair's.
