@@ -327,19 +327,18 @@ mod tests {
         (len > 1e-300 && len.is_finite()).then(|| v * (1.0 / len))
     }
 
-    /// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order);
-    /// `neighbours[e]` is the unit normal of the face beyond polygon edge `e → e+1`.
+    /// The oracle: every apex of every cell in turn, with the sequential pruning of the
+    /// fourth round.
     fn scalar_dp(
         points: &[Vec3],
         poly: &[usize],
         neighbours: &[Option<Vec3>],
         constraints: &LoopConstraints,
     ) -> std::result::Result<Vec<[usize; 3]>, String> {
-        let n = poly.len();
+        let (n, p): (usize, Vec<Vec3>) = (poly.len(), poly.iter().map(|&v| points[v]).collect());
         if n < 3 {
             return Ok(Vec::new());
         }
-        let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
         let idx = |i: usize, j: usize| i * n + j;
         // Squared distances between polygon vertices, read by the degeneracy test.
         let d2: Vec<f64> = (0..n * n)
