@@ -624,7 +624,10 @@ fn fill_one(
             // A first linear fairing, so that remeshing works on the smooth surface.
             let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
             let free = sub.free_mask();
-            let order = options.fairing.linear_order(options.flow.start_order);
+            let order = options
+                .fairing
+                .linear_order(options.flow.start_order)
+                .min(ro.remesh_start_order.max(1));
             if polyharmonic_fair(&mut sub.mesh, &free, order).is_ok() {
                 pm.set_new_positions(sub.new_positions());
             }

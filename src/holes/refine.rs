@@ -85,6 +85,13 @@ pub struct RefineOptions {
     /// Target edge length of the patch relative to the mean length of the mesh edges at
     /// each loop vertex (still at most the mean of its two loop edges).
     pub size_factor: f64,
+    /// Order of the linear polyharmonic solve that places the refined patch before
+    /// remeshing (2 biharmonic, 3 triharmonic), at most the order of the final fairing
+    /// ([`super::FillOptions::fairing`]), whose held rings it uses. On `examples/holes_real.rs` the biharmonic
+    /// start leaves no new triangle under min(20°, forced) (spot's 8 % hole: 19.5° → 21.2°
+    /// with the triharmonic start) for an RMS sum 0.83× CGAL's instead of 0.82×, and
+    /// takes 26 instead of 42 ms of CPU over the 18 cut holes (docs/holes.md, fifth round).
+    pub remesh_start_order: usize,
 }
 
 impl Default for RefineOptions {
@@ -98,6 +105,7 @@ impl Default for RefineOptions {
             graded_remesh_iterations: 0,
             remesh_settle: 0.1,
             size_factor: 1.0,
+            remesh_start_order: 2,
         }
     }
 }
