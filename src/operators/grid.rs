@@ -772,8 +772,11 @@ impl PointGrid {
         let r2 = (radius * (1.0 + 1e-9)).powi(2);
         let (xs, ys, zs) = (&self.xs[..], &self.ys[..], &self.zs[..]);
         for run in runs {
+            // The centres are sorted by x, so each one's chord bounds start the search of
+            // the next one's.
+            let mut hint = (0, 0);
             for (k, span) in spans.iter_mut().enumerate() {
-                *span = self.centre_span(first + k, run, r2);
+                *span = self.centre_span(first + k, run, r2, &mut hint);
             }
             let mut a = run.start;
             while a < run.end {
@@ -793,9 +796,17 @@ impl PointGrid {
     /// The part of `run` that centre `s` needs: the slots within its chord of the run's row,
     /// widened to whole groups of four counted from the run's start (the extra slots lie
     /// outside the ball and weigh 0), so that only the run's own end takes a masked load.
-    /// Short runs are taken whole. Empty when the row is out of reach.
+    /// Short runs are taken whole. Empty when the row is out of reach. `hint` holds the
+    /// unwidened chord bounds (relative to the run's start) of the previous centre, where
+    /// the searches start, and receives this centre's.
     #[inline]
-    fn centre_span(&self, s: usize, run: &BlockRun, r2: f64) -> (usize, usize) {
+    fn centre_span(
+        &self,
+        s: usize,
+        run: &BlockRun,
+        r2: f64,
+        hint: &mut (usize, usize),
+    ) -> (usize, usize) {
         let o = &self.origin;
         let gy = axis_gap(self.ys[s], o.y, run.cy, self.cell);
         let gz = axis_gap(self.zs[s], o.z, run.cz, self.cell);
@@ -808,8 +819,10 @@ impl PointGrid {
         }
         let rx = left.sqrt();
         let xs = &self.xs[run.start..run.end];
-        let lo = xs.partition_point(|&x| x < self.xs[s] - rx);
-        let hi = xs.partition_point(|&x| x <= self.xs[s] + rx);
+        let (below, above) = (self.xs[s] - rx, self.xs[s] + rx);
+        let lo = partition_point_from(xs, hint.0, |x| x < below);
+        let hi = partition_point_from(xs, hint.1.max(lo), |x| x <= above);
+        *hint = (lo, hi);
         let lo = run.start + lo / 4 * 4;
         let hi = (run.start + hi.div_ceil(4) * 4).min(run.end);
         (lo, hi)
@@ -890,6 +903,34 @@ fn sort_cells_by_x(cell_start: &[usize], order: &mut [usize], positions: &[Vec3]
     crate::util::par_segments(cell_start, 0, cell_start.len() - 1, order, &|_, cell| {
         cell.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)))
     });
+}
+
+/// [`slice::partition_point`] of a sorted `xs` (`pred` true on a prefix) by a galloping
+/// search from `hint`: steps of 1, 2, 4, … away from the hint until the partition point is
+/// bracketed, then a binary search inside the bracket. The same index as
+/// `xs.partition_point(pred)`, in O(log d) comparisons for a hint d slots away.
+#[inline]
+fn partition_point_from(xs: &[f64], hint: usize, pred: impl Fn(f64) -> bool) -> usize {
+    let n = xs.len();
+    let h = hint.min(n);
+    let (lo, hi) = if h < n && pred(xs[h]) {
+        // The point lies after h: gallop forward.
+        let (mut lo, mut step) = (h + 1, 1);
+        while lo + step <= n && pred(xs[lo + step - 1]) {
+            lo += step;
+            step *= 2;
+        }
+        (lo, (lo + step).min(n))
+    } else {
+        // At or before h: gallop backward.
+        let (mut hi, mut step) = (h, 1);
+        while hi >= step && !pred(xs[hi - step]) {
+            hi -= step;
+            step *= 2;
+        }
+        (hi.saturating_sub(step - 1).min(hi), hi)
+    };
+    lo + xs[lo..hi].partition_point(|&x| pred(x))
 }
 
 /// Distance along one axis from coordinate `x` to cell `c`'s slab (0 inside it).
@@ -1077,5 +1118,31 @@ mod avx2 {
             _mm256_storeu_pd(lanes.as_mut_ptr(), self.count);
             (out, (lanes[0] + lanes[1] + lanes[2] + lanes[3]) as u32)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::partition_point_from;
+
+    /// The galloping search finds `partition_point`'s index from every hint, on runs with
+    /// ties, at both ends and for empty prefixes and suffixes.
+    #[test]
+    fn galloping_search_equals_partition_point() {
+        let xs: Vec<f64> = (0..97).map(|i| ((i * 7) / 5) as f64 * 0.5).collect();
+        for t in [-1.0, 0.0, 3.5, 17.25, 33.0, 67.0, 100.0] {
+            for strict in [true, false] {
+                let pred = |x: f64| if strict { x < t } else { x <= t };
+                let want = xs.partition_point(|&x| pred(x));
+                for hint in 0..=xs.len() + 3 {
+                    assert_eq!(
+                        partition_point_from(&xs, hint, pred),
+                        want,
+                        "t {t} hint {hint}"
+                    );
+                }
+            }
+        }
+        assert_eq!(partition_point_from(&[], 5, |x| x < 1.0), 0);
     }
 }
