@@ -439,13 +439,25 @@ pub fn run(args: &FairArgs) -> Result<()> {
     let deadline = deadline(args.time_limit)?;
     let mut settings = args.settings()?;
     let clock = Instant::now();
-    let document = load_document(input, args.quiet)?;
+    let mut document = load_document(input, args.quiet)?;
     let mut phases = PhaseSeconds {
         read: clock.elapsed().as_secs_f64(),
         ..PhaseSeconds::default()
     };
     let clock = Instant::now();
-    let mesh = document.mesh.clone();
+    // Fairing keeps the connectivity, so the job can have the document's faces and give
+    // them back (2.6M vertices: 126 MB less at the peak), unless the run may be abandoned
+    // with its result to be written (a time limit, --save-on-interrupt): the flow thread
+    // then keeps them, and the command writes the last accepted state with its own copy.
+    let lend_faces = deadline.is_none() && !args.save_on_interrupt;
+    let mesh = TriMesh {
+        positions: document.mesh.positions.clone(),
+        faces: if lend_faces {
+            std::mem::take(&mut document.mesh.faces)
+        } else {
+            document.mesh.faces.clone()
+        },
+    };
     let n = mesh.num_vertices();
     args.read_vertex_lists(&mut settings, n)?;
     let interrupt = signals::interrupt();
@@ -490,11 +502,15 @@ pub fn run(args: &FairArgs) -> Result<()> {
     let (mesh, report, details) = match outcome {
         Outcome::Finished(done) => {
             let done = done?;
+            if lend_faces {
+                document.mesh.faces.clone_from(&done.mesh.faces);
+            }
             (done.mesh, done.report, Some(done.details))
         }
         Outcome::Abandoned(reason) => {
             // The flow is inside a long phase (a factorisation, an energy evaluation): take
-            // its last accepted state; the thread ends with the process.
+            // its last accepted state; the thread ends with the process. (With lent faces
+            // this is an interrupt without --save-on-interrupt: nothing is written.)
             let p = progress.lock().unwrap_or_else(|e| e.into_inner());
             let mesh = TriMesh {
                 positions: if p.positions.is_empty() {
