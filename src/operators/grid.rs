@@ -372,7 +372,6 @@ impl PointGrid {
                 let c = cell_of(p);
                 let s = cell_start[c];
                 self.order[s] = v;
-                self.slot_of[v] = s;
                 cell_start[c] = s + 1;
             }
         }
@@ -450,8 +449,7 @@ impl PointGrid {
             }
             range[a] = (lo.max(0.0) as usize, hi.min(top) as usize);
         }
-        // A little slack so rounding in the cell assignment never prunes a point in range.
-        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let r2 = padded(radius).powi(2);
         let [dx, dy, _] = self.dims;
         for cz in range[2].0..=range[2].1 {
             let gz = axis_gap(p[2], o[2], cz, self.cell);
@@ -720,7 +718,7 @@ impl PointGrid {
 
     /// How many cells a block's runs reach beyond its own cell along y and z.
     fn block_reach(&self, radius: f64) -> usize {
-        (radius * (1.0 + 1e-9) * self.inv_cell).floor() as usize + 1
+        (padded(radius) * self.inv_cell).floor() as usize + 1
     }
 
     /// The runs that may hold points within `radius` of some point of cell `c`: for each
@@ -730,7 +728,7 @@ impl PointGrid {
     /// Returns how many runs it wrote to `runs`, at most `(2·reach + 1)²`.
     fn block_runs(&self, c: [usize; 3], radius: f64, reach: usize, runs: &mut [BlockRun]) -> usize {
         let mut count = 0;
-        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let r2 = padded(radius).powi(2);
         let cells = |a: usize| c[a].saturating_sub(reach)..=(c[a] + reach).min(self.dims[a] - 1);
         let gap = |a: usize, b: usize| (a.abs_diff(b).saturating_sub(1)) as f64 * self.cell;
         let [dx, dy, _] = self.dims;
@@ -769,7 +767,7 @@ impl PointGrid {
     ) {
         let mut spans = [(0usize, 0usize); BLOCK];
         let spans = &mut spans[..sums.len()];
-        let r2 = (radius * (1.0 + 1e-9)).powi(2);
+        let r2 = padded(radius).powi(2);
         let (xs, ys, zs) = (&self.xs[..], &self.ys[..], &self.zs[..]);
         for run in runs {
             // The centres are sorted by x, so each one's chord bounds start the search of
@@ -928,9 +926,16 @@ fn partition_point_from(xs: &[f64], hint: usize, pred: impl Fn(f64) -> bool) -> 
             hi -= step;
             step *= 2;
         }
-        (hi.saturating_sub(step - 1).min(hi), hi)
+        (hi.saturating_sub(step - 1), hi)
     };
     lo + xs[lo..hi].partition_point(|&x| pred(x))
+}
+
+/// `radius` with a little slack, so that rounding in the cell assignment never prunes a
+/// point in range (every pruning test of the queries uses it).
+#[inline(always)]
+fn padded(radius: f64) -> f64 {
+    radius * (1.0 + 1e-9)
 }
 
 /// Distance along one axis from coordinate `x` to cell `c`'s slab (0 inside it).
