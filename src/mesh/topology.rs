@@ -371,7 +371,7 @@ impl StarBlock {
         // (other end, half-edge, corner of the vertex in the star): both half-edges of
         // each corner's face that touch the vertex.
         let mut incident: Vec<(usize, usize, usize)> = Vec::with_capacity(32);
-        let mut fans: Vec<usize> = Vec::with_capacity(16);
+        let mut fans = UnionFind::new(0);
         for v in vertices {
             let star = &corners[corner_offsets[v]..corner_offsets[v + 1]];
             incident.clear();
@@ -381,14 +381,9 @@ impl StarBlock {
                 incident.push((faces[f][(k + 2) % 3], 3 * f + (k + 2) % 3, local));
             }
             incident.sort_unstable();
-            fans.clear();
-            fans.extend(0..star.len());
+            fans.reset(star.len());
             block.scan_groups(faces, v, &incident, &mut fans);
-            let mut roots = 0;
-            for local in 0..fans.len() {
-                roots += usize::from(fan_root(&mut fans, local) == local);
-            }
-            if roots > 1 {
+            if fans.count_sets() > 1 {
                 block.pinched.push(v);
             }
         }
@@ -403,15 +398,14 @@ impl StarBlock {
         faces: &[[usize; 3]],
         v: usize,
         incident: &[(usize, usize, usize)],
-        fans: &mut [usize],
+        fans: &mut UnionFind,
     ) {
         let (ring_start, edges_start) = (self.rings.len(), self.edges.len());
         for group in incident.chunk_by(|a, b| a.0 == b.0) {
             let w = group[0].0;
             self.rings.push(w);
             if group.len() == 2 {
-                let (a, b) = (fan_root(fans, group[0].2), fan_root(fans, group[1].2));
-                fans[a.max(b)] = a.min(b);
+                fans.union(group[0].2, group[1].2);
             }
             if w < v {
                 continue;
@@ -491,15 +485,6 @@ fn running_sum<'a>(n: usize, counts: impl Iterator<Item = &'a Vec<usize>>) -> Ve
         out.push(sum);
     }
     out
-}
-
-/// The root of `x` in the small union–find `parent` (with path halving).
-fn fan_root(parent: &mut [usize], mut x: usize) -> usize {
-    while parent[x] != x {
-        parent[x] = parent[parent[x]];
-        x = parent[x];
-    }
-    x
 }
 
 /// The edge of every half-edge (found among the edges of its smaller end) and its twin.

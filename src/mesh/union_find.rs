@@ -16,6 +16,22 @@ impl UnionFind {
         }
     }
 
+    /// Make it `n` singleton sets again, reusing its buffers (for many small structures
+    /// built one after the other).
+    pub fn reset(&mut self, n: usize) {
+        self.parent.clear();
+        self.parent.extend(0..n as u32);
+        self.size.clear();
+        self.size.resize(n, 1);
+    }
+
+    /// Number of sets.
+    pub fn count_sets(&mut self) -> usize {
+        (0..self.parent.len())
+            .filter(|&x| self.find(x) == x)
+            .count()
+    }
+
     /// Representative of the set holding `x`.
     pub fn find(&mut self, mut x: usize) -> usize {
         while self.parent[x] as usize != x {
