@@ -274,15 +274,19 @@ impl HoleLinks {
 /// The fast path of [`HoleLinks::classify_edges`]: true when the vertices after `v` in its
 /// faces (`ring[_][0]`) are distinct and each is exactly one of the vertices before it
 /// (`ring[_][1]`), so that every edge at `v` has one face each way (an interior vertex of
-/// a consistently oriented, edge-manifold mesh). O(valence²) comparisons, on fixed-size
-/// arrays up to valence 8 so that they vectorise (faster than sorting the two lists).
+/// a consistently oriented, edge-manifold mesh). Up to valence 8, O(valence²) comparisons
+/// on fixed-size arrays, which vectorise (faster than sorting the two lists); above it the
+/// two lists are sorted and compared (a high-valence pole stays O(valence log valence)).
 fn closed_simple_fan(ring: &[[u32; 2]]) -> bool {
     const SMALL: usize = 8;
     if ring.len() > SMALL {
-        return ring.iter().all(|r| {
-            let count = |side: usize| ring.iter().filter(|s| s[side] == r[0]).count();
-            count(0) == 1 && count(1) == 1
-        });
+        let sorted = |side: usize| {
+            let mut list: Vec<u32> = ring.iter().map(|r| r[side]).collect();
+            list.sort_unstable();
+            list
+        };
+        let after = sorted(0);
+        return after == sorted(1) && after.windows(2).all(|w| w[0] < w[1]);
     }
     // Padding that matches no vertex index (nor each other).
     let (mut after, mut before) = ([u32::MAX - 1; SMALL], [u32::MAX; SMALL]);
