@@ -7,7 +7,7 @@
 //! input's numbering back.
 
 pub use super::obj_document::ObjDocument;
-use super::obj_document::{ObjChunk, ReadStart, STATE_KEYWORDS};
+use super::obj_document::{vertex_rest, ObjChunk, ReadStart, STATE_KEYWORDS};
 use super::VertexAttributes;
 use crate::mesh::concat;
 use crate::{Error, Result, TriMesh, Vec3};
@@ -291,15 +291,6 @@ fn utf8_lines(chunk: &[u8]) -> (impl Iterator<Item = &str>, bool) {
 /// see alike: its ends hold no whitespace but ASCII (the common case, read in one pass).
 fn is_plain_vertex(line: &str, trimmed: &str) -> bool {
     matches!(line.as_bytes(), [b'v', b' ' | b'\t', ..]) && trimmed.len() == line.trim_ascii().len()
-}
-
-/// Where the text after a `v` line's `x y z` starts (the line's end without three words),
-/// and whether three more words follow (colours), from the words after `v`.
-fn vertex_rest(line: &str, mut words: std::str::SplitAsciiWhitespace) -> (usize, bool) {
-    let rest = words.nth(2).map_or(line.len(), |z| {
-        z.as_ptr() as usize - line.as_ptr() as usize + z.len()
-    });
-    (rest, words.nth(2).is_some())
 }
 
 /// The position of a `v` line from the words after `v`.

@@ -201,18 +201,8 @@ impl ObjChunk {
         let keyword = tokens.next().unwrap_or("");
         let kind = match keyword {
             "v" => {
-                let mut rest = line.len();
-                if let Some(z) = tokens.nth(2) {
-                    rest = z.as_ptr() as usize - line.as_ptr() as usize + z.len();
-                }
-                if tokens.nth(2).is_some() {
-                    self.colored_vertices += 1;
-                }
-                let rest = u32::try_from(rest)
-                    .map_err(|_| "a vertex line longer than 4 GiB".to_string())?;
-                self.vertex_line.push(self.line_index() as u32);
-                self.vertex_rest.push(rest);
-                LineKind::Vertex
+                let (rest, colored) = vertex_rest(line, tokens);
+                return self.record_vertex(line, start, rest, colored);
             }
             "vn" => {
                 let [x, y, z] = floats::<3>(&mut tokens);
@@ -251,8 +241,8 @@ impl ObjChunk {
         Ok(())
     }
 
-    /// Record a `v` line as [`ObjChunk::record`] does, its words already split: `rest` is
-    /// where the text after `x y z` starts, `colored` whether three more words follow.
+    /// Record a `v` line, its words already split ([`vertex_rest`]): `rest` is where the
+    /// text after `x y z` starts, `colored` whether three more words follow.
     pub(super) fn record_vertex(
         &mut self,
         line: &str,
@@ -332,6 +322,15 @@ impl ObjChunk {
         self.last_state = Some((self.current, id));
         id
     }
+}
+
+/// Where the text after a `v` line's `x y z` starts (the line's end without three words),
+/// and whether three more words follow (colours), from the words after `v`.
+pub(super) fn vertex_rest(line: &str, mut words: std::str::SplitAsciiWhitespace) -> (usize, bool) {
+    let rest = words.nth(2).map_or(line.len(), |z| {
+        z.as_ptr() as usize - line.as_ptr() as usize + z.len()
+    });
+    (rest, words.nth(2).is_some())
 }
 
 /// Append corner attribute `k` to `list`, which is empty (and `from` counts the corners)
