@@ -87,10 +87,11 @@ pub struct RefineOptions {
     pub size_factor: f64,
     /// Order of the linear polyharmonic solve that places the refined patch before
     /// remeshing (2 biharmonic, 3 triharmonic), at most the order of the final fairing
-    /// ([`super::FillOptions::fairing`]), whose held rings it uses. On `examples/holes_real.rs` the biharmonic
-    /// start leaves no new triangle under min(20°, forced) (spot's 8 % hole: 19.5° → 21.2°
-    /// with the triharmonic start) for an RMS sum 0.83× CGAL's instead of 0.82×, and
-    /// takes 26 instead of 42 ms of CPU over the 18 cut holes (docs/holes.md, fifth round).
+    /// ([`super::FillOptions::fairing`]), whose held rings it uses. On
+    /// `examples/holes_real.rs` the biharmonic start leaves no new triangle under
+    /// min(20°, forced) (spot's 8 % hole: 21.2°, against 19.5° with the triharmonic start)
+    /// for an RMS sum 0.83× CGAL's instead of 0.82×, and takes 26 instead of 42 ms of CPU
+    /// over the 18 cut holes (docs/holes.md, fifth round).
     pub remesh_start_order: usize,
 }
 
@@ -695,8 +696,9 @@ impl PatchMesh {
     /// Tangential smoothing of the new vertices of the triangles whose smallest angle is
     /// below [`SLIVER_DEG`] at a corner the loop does not force (the corner is not between
     /// two loop edges), `sweeps` Jacobi sweeps in their tangent planes, each moving a vertex
-    /// all the way to its neighbours' mean (step 1), then angle-improving flips; kept only when the patch's smallest angle grows (the moves
-    /// are tangential, so the surface barely changes). Returns whether it was kept.
+    /// all the way to its neighbours' mean (step 1), then angle-improving flips; kept only
+    /// when the patch's smallest angle grows (the moves are tangential, so the surface
+    /// barely changes). Returns whether it was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
         let before = self.worst_cos();
         let saved = (
