@@ -109,6 +109,17 @@ impl FlowOptions {
         }
     }
 
+    /// The step control these options start a run with.
+    fn step_control(&self) -> StepControl {
+        let mut ctrl = StepControl::new(self.tau0, self.tau_max);
+        ctrl.tau_min = self.tau_min.min(ctrl.tau);
+        ctrl.armijo = self.armijo;
+        ctrl.growth = self.tau_growth;
+        ctrl.shrink = self.tau_shrink;
+        ctrl.max_backtracks = self.max_backtracks;
+        ctrl
+    }
+
     fn check(&self) -> Result<()> {
         let positive = |x: f64| x.is_finite() && x > 0.0;
         if !positive(self.tau0) || !positive(self.tau_max) || !positive(self.tau_min) {
@@ -342,12 +353,17 @@ impl ImplicitFlow {
     /// coordinate: a trial with a non-finite position or energy is rejected. On return the
     /// positions are those of the last accepted step. Errors: wrong lengths, bad options,
     /// or an input whose energy is not finite.
+    ///
+    /// Phases (private functions): `start_run` (the input's energy, the monitor, row 0),
+    /// `linear_stage` (the linear step), then `implicit_step` (assemble → solve → line
+    /// search → accept or reject) until `stop_before_step` or a step stops the run, and
+    /// `report`.
     pub fn run(
         &mut self,
         positions: &mut [Vec3],
         energy: &mut dyn FlowEnergy,
         options: &FlowOptions,
-        mut monitor: Option<&mut dyn MonitorEnergy>,
+        monitor: Option<&mut dyn MonitorEnergy>,
         observer: &mut dyn FlowObserver,
     ) -> Result<FlowReport> {
         options.check()?;
@@ -355,8 +371,6 @@ impl ImplicitFlow {
         if let Some(sigma) = &options.time_scale {
             self.check_len_of(sigma.len(), "time scales")?;
         }
-        let time_scale = options.time_scale.as_deref();
-        let method = options.solver.resolve(options.max_flow_time);
         if energy.num_vertices() != self.n {
             return Err(Error::BadInput(format!(
                 "flow: the energy is for {} vertices, the mesh has {}",
@@ -364,320 +378,249 @@ impl ImplicitFlow {
                 self.n
             )));
         }
-        let start = Instant::now();
-        let numeric0 = self.numeric_factorizations();
-        let counts0 = self.solve_counts();
-        let timings0 = self.timings;
-        let n = self.n;
-        let nf = self.system.dim();
-        let free = self.system.free.clone();
-        let mut x: Vec<Vec3> = positions.to_vec();
-        let mut trial = x.clone();
-        let mut g = vec![Vec3::zeros(); n];
-        let mut g_trial = vec![Vec3::zeros(); n];
-        let mut delta = vec![Vec3::zeros(); nf];
-        let mut normals = if options.normal_only {
-            vec![Vec3::zeros(); n]
-        } else {
-            Vec::new()
-        };
+        let baseline = (
+            self.numeric_factorizations(),
+            self.solve_counts(),
+            self.timings,
+        );
+        // Shorten the trait object's lifetime to the run's (behind `&mut` that takes a
+        // coercion, which `Option` does not do by itself).
+        let monitor = monitor.map(|m| m as &mut dyn MonitorEnergy);
+        let mut run = self.start_run(positions, energy, options, monitor, observer)?;
+        if let (None, Some(tau_lin)) = (run.stop, options.linear_step_tau) {
+            self.linear_stage(&mut run, tau_lin);
+        }
+        while run.stop.is_none() {
+            if let Some(reason) = run.stop_before_step() {
+                run.stop = Some(reason);
+                break;
+            }
+            self.implicit_step(&mut run);
+        }
+        for &v in &run.free {
+            positions[v] = run.x[v];
+        }
+        Ok(self.report(&run, baseline))
+    }
 
-        let t = Instant::now();
-        let mut e = energy.value_and_gradient(&x, &mut g);
-        self.timings.energy_and_gradient += t.elapsed().as_secs_f64();
-        if !e.is_finite() {
-            return Err(Error::Compute(format!(
-                "flow: the {} energy of the input is not finite ({e}); degenerate or non-finite input?",
-                energy.name()
-            )));
-        }
-        let grad_norm = |g: &[Vec3]| {
-            free.iter()
-                .map(|&v| g[v].norm_squared())
-                .sum::<f64>()
-                .sqrt()
-        };
-        let mut gnorm = grad_norm(&g);
-        let gnorm0 = gnorm;
-        let mut evaluate_monitor = |x: &[Vec3], timings: &mut PhaseTimings| {
-            monitor.as_mut().map(|m| {
-                let t = Instant::now();
-                let w = m.value(x);
-                timings.monitor += t.elapsed().as_secs_f64();
-                w
-            })
-        };
-        let mut w = evaluate_monitor(&x, &mut self.timings);
-        let (e0, w0) = (e, w);
-        let mut record = StepRecord::initial(e, w, gnorm, start.elapsed().as_secs_f64());
-        let mut stop = None;
-        observer.accepted_positions(&x);
-        if observer.observe(&record).is_break() {
-            stop = Some(StopReason::Observer);
-        }
-        if nf == 0 {
-            stop = Some(StopReason::NothingToDo);
-        }
-
-        let mut ctrl = StepControl::new(options.tau0, options.tau_max);
-        ctrl.tau_min = options.tau_min.min(ctrl.tau);
-        ctrl.armijo = options.armijo;
-        ctrl.growth = options.tau_growth;
-        ctrl.shrink = options.tau_shrink;
-        ctrl.max_backtracks = options.max_backtracks;
+    /// Set up a run: buffers, the input's energy and gradient (an error when not finite),
+    /// the monitor's first value and row 0 for the observer.
+    fn start_run<'a>(
+        &mut self,
+        positions: &[Vec3],
+        energy: &'a mut dyn FlowEnergy,
+        options: &'a FlowOptions,
+        monitor: Option<&'a mut dyn MonitorEnergy>,
+        observer: &'a mut dyn FlowObserver,
+    ) -> Result<FlowRun<'a>> {
+        let (n, nf) = (self.n, self.system.dim());
         let converged_tau = options.converged_tau.unwrap_or_else(|| {
             options
                 .tau_max
                 .min((self.free_area / std::f64::consts::PI).powi(2))
         });
-        let (mut steps, mut accepted, mut rejected) = (0usize, 0usize, 0usize);
-        let mut flow_time = 0.0;
-        // An outside stop request or the wall-clock limit, checked between phases.
-        let halt =
-            |start: &Instant| halt_reason(options.interrupt.as_ref(), options.time_limit, start);
-
-        // The linear bi-Laplacian step, kept only if it lowers the flow energy.
-        if let (None, Some(tau_lin)) = (stop, options.linear_step_tau) {
-            if options.max_steps == 0 {
-                stop = Some(StopReason::MaxSteps);
-            } else if let Some(reason) = halt(&start) {
-                stop = Some(reason);
+        let mut run = FlowRun {
+            options,
+            energy,
+            monitor,
+            observer,
+            method: options.solver.resolve(options.max_flow_time),
+            start: Instant::now(),
+            free: self.system.free.clone(),
+            x: positions.to_vec(),
+            trial: positions.to_vec(),
+            g: vec![Vec3::zeros(); n],
+            g_trial: vec![Vec3::zeros(); n],
+            delta: vec![Vec3::zeros(); nf],
+            normals: if options.normal_only {
+                vec![Vec3::zeros(); n]
             } else {
-                steps += 1;
-                let tau_lin = tau_lin.min(options.max_flow_time);
-                let solved = self.linear_step_scaled(&x, tau_lin, time_scale, method, &mut trial);
-                let mut ok = solved.is_ok() && free.iter().all(|&v| is_finite(&trial[v]));
-                let mut e_t = f64::NAN;
-                if ok {
-                    let t = Instant::now();
-                    e_t = energy.value_and_gradient(&trial, &mut g_trial);
-                    self.timings.energy_and_gradient += t.elapsed().as_secs_f64();
-                    ok = e_t.is_finite() && e_t <= e;
-                }
-                let mut max_disp = 0.0;
-                if ok {
-                    max_disp = free
-                        .iter()
-                        .map(|&v| (trial[v] - x[v]).norm())
-                        .fold(0.0, f64::max);
-                    std::mem::swap(&mut x, &mut trial);
-                    std::mem::swap(&mut g, &mut g_trial);
-                    e = e_t;
-                    gnorm = grad_norm(&g);
-                    w = evaluate_monitor(&x, &mut self.timings);
-                    flow_time += tau_lin;
-                    accepted += 1;
-                } else {
-                    rejected += 1;
-                }
-                // Keep the trial buffer equal to x on held vertices (it is, bitwise: the
-                // linear step copies them) and on free ones for the next trial's base.
-                trial.copy_from_slice(&x);
-                record = StepRecord {
-                    step: steps,
-                    kind: StepKind::Linear,
-                    tau: tau_lin,
-                    step_size: 1.0,
-                    energy: e,
-                    willmore_energy: w,
-                    grad_norm: gnorm,
-                    max_displacement: max_disp,
-                    accepted: ok,
-                    seconds: start.elapsed().as_secs_f64(),
-                    flow_time,
-                };
-                if ok {
-                    observer.accepted_positions(&x);
-                }
-                if observer.observe(&record).is_break() {
-                    stop = Some(StopReason::Observer);
-                }
+                Vec::new()
+            },
+            e: 0.0,
+            e0: 0.0,
+            gnorm: 0.0,
+            gnorm0: 0.0,
+            w: None,
+            w0: None,
+            ctrl: options.step_control(),
+            converged_tau,
+            steps: 0,
+            accepted: 0,
+            rejected: 0,
+            flow_time: 0.0,
+            stop: None,
+        };
+        let t = Instant::now();
+        run.e = run.energy.value_and_gradient(&run.x, &mut run.g);
+        self.timings.energy_and_gradient += t.elapsed().as_secs_f64();
+        if !run.e.is_finite() {
+            return Err(Error::Compute(format!(
+                "flow: the {} energy of the input is not finite ({}); degenerate or non-finite input?",
+                run.energy.name(),
+                run.e
+            )));
+        }
+        run.gnorm = run.grad_norm(&run.g);
+        run.gnorm0 = run.gnorm;
+        run.w = run.evaluate_monitor(&mut self.timings);
+        (run.e0, run.w0) = (run.e, run.w);
+        let record = StepRecord::initial(run.e, run.w, run.gnorm, run.seconds());
+        run.observer.accepted_positions(&run.x);
+        if run.observer.observe(&record).is_break() {
+            run.stop = Some(StopReason::Observer);
+        }
+        if nf == 0 {
+            run.stop = Some(StopReason::NothingToDo);
+        }
+        Ok(run)
+    }
+
+    /// The linear bi-Laplacian step of time `tau_lin` (capped by the flow time), kept only
+    /// if it lowers the flow energy.
+    fn linear_stage(&mut self, run: &mut FlowRun<'_>, tau_lin: f64) {
+        if run.options.max_steps == 0 {
+            run.stop = Some(StopReason::MaxSteps);
+            return;
+        }
+        if let Some(reason) = run.halt() {
+            run.stop = Some(reason);
+            return;
+        }
+        run.steps += 1;
+        let tau_lin = tau_lin.min(run.options.max_flow_time);
+        let time_scale = run.options.time_scale.as_deref();
+        let solved =
+            self.linear_step_scaled(&run.x, tau_lin, time_scale, run.method, &mut run.trial);
+        let mut ok = solved.is_ok() && run.free.iter().all(|&v| is_finite(&run.trial[v]));
+        let mut e_t = f64::NAN;
+        if ok {
+            e_t = run.trial_energy(&mut self.timings);
+            ok = e_t.is_finite() && e_t <= run.e;
+        }
+        let mut max_disp = 0.0;
+        if ok {
+            max_disp = run
+                .free
+                .iter()
+                .map(|&v| (run.trial[v] - run.x[v]).norm())
+                .fold(0.0, f64::max);
+            run.take_trial(e_t, tau_lin, &mut self.timings);
+        } else {
+            run.rejected += 1;
+        }
+        // Keep the trial buffer equal to x on held vertices (it is, bitwise: the linear
+        // step copies them) and on free ones for the next trial's base.
+        run.trial.copy_from_slice(&run.x);
+        let record = run.record(StepKind::Linear, tau_lin, 1.0, max_disp, ok);
+        if ok {
+            run.observer.accepted_positions(&run.x);
+        }
+        run.observe(&record);
+    }
+
+    /// One implicit step: assemble and solve `(M + τB) Δ = −τ g` at the current positions,
+    /// search the step size along Δ, then accept or reject. A halt between the phases
+    /// abandons the step (it does not count); a direction with nothing left to gain above
+    /// rounding stops the run as converged.
+    fn implicit_step(&mut self, run: &mut FlowRun<'_>) {
+        let tau = run.ctrl.tau.min(run.options.max_flow_time - run.flow_time);
+        run.steps += 1;
+        let Some(slope) = self.step_direction(run, tau) else {
+            run.steps -= 1;
+            return;
+        };
+        if slope.is_some_and(|slope| -slope <= 1e-14 * run.e.abs()) {
+            // Nothing left to gain above rounding level.
+            run.steps -= 1;
+            run.stop = Some(StopReason::Converged);
+            return;
+        }
+        let (taken, last_s) = match slope {
+            Some(slope) if slope < 0.0 => run.line_search(slope, &mut self.timings),
+            _ => (None, 0.0),
+        };
+        if run.stop.is_some() && taken.is_none() {
+            // The step was abandoned mid-way: it is not a step.
+            run.steps -= 1;
+            return;
+        }
+        let record = match taken {
+            Some((s, e_t)) => run.accept_step(tau, s, e_t, &mut self.timings),
+            None => run.reject_step(tau, last_s),
+        };
+        run.observe(&record);
+    }
+
+    /// Assemble and solve the step system at τ into `run.delta` (projected onto the normals
+    /// for a normal-only flow). `None` when a halt came between the phases (`run.stop` is
+    /// set); otherwise the slope g·Δ, or `Some(None)` when the solve failed or gave a
+    /// non-finite direction.
+    fn step_direction(&mut self, run: &mut FlowRun<'_>, tau: f64) -> Option<Option<f64>> {
+        let t = Instant::now();
+        self.system.update(&run.x);
+        self.timings.assembly += t.elapsed().as_secs_f64();
+        if let Some(reason) = run.halt() {
+            run.stop = Some(reason);
+            return None;
+        }
+        if run.options.normal_only {
+            crate::mesh::vertex_normals_into(&run.x, &self.system.faces, &mut run.normals);
+        }
+        let nf = self.system.dim();
+        for (a, &v) in run.free.iter().enumerate() {
+            for (c, &gc) in run.project(v, run.g[v]).iter().enumerate() {
+                self.rhs[c * nf + a] = -tau * gc;
             }
         }
-
-        while stop.is_none() {
-            if steps >= options.max_steps {
-                stop = Some(StopReason::MaxSteps);
-                break;
-            }
-            if flow_time >= options.max_flow_time * (1.0 - 1e-12) {
-                stop = Some(StopReason::FlowTime);
-                break;
-            }
-            if gnorm <= options.grad_tol * gnorm0 {
-                stop = Some(StopReason::SmallGradient);
-                break;
-            }
-            if let Some(reason) = halt(&start) {
-                stop = Some(reason);
-                break;
-            }
-            let tau = ctrl.tau.min(options.max_flow_time - flow_time);
-            steps += 1;
-
-            // Assemble and solve (M + τB) Δ = −τ g at the current positions.
-            let t = Instant::now();
-            self.system.update(&x);
-            self.timings.assembly += t.elapsed().as_secs_f64();
-            if let Some(reason) = halt(&start) {
-                steps -= 1;
-                stop = Some(reason);
-                break;
-            }
-            if options.normal_only {
-                crate::mesh::vertex_normals_into(&x, &self.system.faces, &mut normals);
-            }
-            let project = |v: usize, d: Vec3| {
-                if options.normal_only {
-                    normals[v] * normals[v].dot(&d)
-                } else {
-                    d
-                }
-            };
-            for (a, &v) in free.iter().enumerate() {
-                for (c, &gc) in project(v, g[v]).iter().enumerate() {
-                    self.rhs[c * nf + a] = -tau * gc;
-                }
-            }
-            let solved = self.solve(tau, time_scale, method);
-            if let Some(reason) = halt(&start) {
-                steps -= 1;
-                stop = Some(reason);
-                break;
-            }
-            let mut slope = 0.0;
-            let mut finite = solved.is_ok();
-            if finite {
-                for (a, d) in delta.iter_mut().enumerate() {
-                    let solution = Vec3::new(self.rhs[a], self.rhs[nf + a], self.rhs[2 * nf + a]);
-                    *d = project(free[a], solution);
-                    finite &= is_finite(d);
-                    slope += g[free[a]].dot(d);
-                }
-            }
-            if finite && -slope <= 1e-14 * e.abs() {
-                // Nothing left to gain above rounding level.
-                steps -= 1;
-                stop = Some(StopReason::Converged);
-                break;
-            }
-
-            // Backtracking line search on s with the Armijo test.
-            let mut taken = None;
-            let mut last_s = 0.0;
-            if finite && slope < 0.0 {
-                for s in ctrl.step_sizes() {
-                    if let Some(reason) = halt(&start) {
-                        stop = Some(reason);
-                        break;
-                    }
-                    last_s = s;
-                    let mut ok = true;
-                    for (a, &v) in free.iter().enumerate() {
-                        trial[v] = x[v] + delta[a] * s;
-                        ok &= is_finite(&trial[v]);
-                    }
-                    if !ok {
-                        continue;
-                    }
-                    let t = Instant::now();
-                    let e_t = energy.value_and_gradient(&trial, &mut g_trial);
-                    self.timings.energy_and_gradient += t.elapsed().as_secs_f64();
-                    if ctrl.armijo_accepts(e, e_t, s, slope) {
-                        taken = Some((s, e_t));
-                        break;
-                    }
-                }
-            }
-            if stop.is_some() && taken.is_none() {
-                // The step was abandoned mid-way: it is not a step.
-                steps -= 1;
-                break;
-            }
-            match taken {
-                Some((s, e_t)) => {
-                    let max_disp = delta.iter().map(|d| d.norm() * s).fold(0.0, f64::max);
-                    std::mem::swap(&mut x, &mut trial);
-                    std::mem::swap(&mut g, &mut g_trial);
-                    let rel = (e - e_t) / e.abs().max(f64::MIN_POSITIVE);
-                    e = e_t;
-                    gnorm = grad_norm(&g);
-                    w = evaluate_monitor(&x, &mut self.timings);
-                    flow_time += s * tau;
-                    accepted += 1;
-                    ctrl.accepted(s);
-                    record = StepRecord {
-                        step: steps,
-                        kind: StepKind::Implicit,
-                        tau,
-                        step_size: s,
-                        energy: e,
-                        willmore_energy: w,
-                        grad_norm: gnorm,
-                        max_displacement: max_disp,
-                        accepted: true,
-                        seconds: start.elapsed().as_secs_f64(),
-                        flow_time,
-                    };
-                    // Both buffers must agree on free vertices before the next trial writes
-                    // into `trial` (held ones are never written, so they agree bitwise).
-                    for &v in &free {
-                        trial[v] = x[v];
-                    }
-                    if rel < options.rel_tol && tau >= converged_tau * (1.0 - 1e-12) {
-                        stop = Some(StopReason::Converged);
-                    }
-                    observer.accepted_positions(&x);
-                }
-                None => {
-                    rejected += 1;
-                    for &v in &free {
-                        trial[v] = x[v];
-                    }
-                    if !ctrl.rejected() {
-                        stop = Some(StopReason::StepTooSmall);
-                    }
-                    record = StepRecord {
-                        step: steps,
-                        kind: StepKind::Implicit,
-                        tau,
-                        step_size: last_s,
-                        energy: e,
-                        willmore_energy: w,
-                        grad_norm: gnorm,
-                        max_displacement: 0.0,
-                        accepted: false,
-                        seconds: start.elapsed().as_secs_f64(),
-                        flow_time,
-                    };
-                }
-            }
-            if observer.observe(&record).is_break() {
-                stop = Some(StopReason::Observer);
-            }
+        let time_scale = run.options.time_scale.as_deref();
+        let solved = self.solve(tau, time_scale, run.method);
+        if let Some(reason) = run.halt() {
+            run.stop = Some(reason);
+            return None;
         }
-
-        for &v in &free {
-            positions[v] = x[v];
+        if solved.is_err() {
+            return Some(None);
         }
+        let mut slope = 0.0;
+        let mut finite = true;
+        for a in 0..nf {
+            let solution = Vec3::new(self.rhs[a], self.rhs[nf + a], self.rhs[2 * nf + a]);
+            let d = run.project(run.free[a], solution);
+            finite &= is_finite(&d);
+            slope += run.g[run.free[a]].dot(&d);
+            run.delta[a] = d;
+        }
+        Some(finite.then_some(slope))
+    }
+
+    /// The report of a finished run; `baseline` holds the factorisation count, solve counts
+    /// and timings before it (a flow object can run more than once).
+    fn report(
+        &self,
+        run: &FlowRun<'_>,
+        baseline: (usize, super::step_solver::SolveCounts, PhaseTimings),
+    ) -> FlowReport {
+        let (numeric0, counts0, timings0) = baseline;
         let t1 = self.timings;
         let counts = self.solve_counts();
-        Ok(FlowReport {
-            initial_energy: e0,
-            final_energy: e,
-            initial_willmore_energy: w0,
-            final_willmore_energy: w,
-            steps,
-            accepted_steps: accepted,
-            rejected_steps: rejected,
-            seconds: start.elapsed().as_secs_f64(),
-            stop_reason: stop.unwrap_or(StopReason::MaxSteps),
-            flow_time,
+        let nf = self.system.dim();
+        FlowReport {
+            initial_energy: run.e0,
+            final_energy: run.e,
+            initial_willmore_energy: run.w0,
+            final_willmore_energy: run.w,
+            steps: run.steps,
+            accepted_steps: run.accepted,
+            rejected_steps: run.rejected,
+            seconds: run.seconds(),
+            stop_reason: run.stop.unwrap_or(StopReason::MaxSteps),
+            flow_time: run.flow_time,
             free_vertices: nf,
-            held_vertices: n - nf,
+            held_vertices: self.n - nf,
             symbolic_factorizations: self.symbolic_factorizations(),
             numeric_factorizations: self.numeric_factorizations() - numeric0,
-            linear_solver: method.name(),
+            linear_solver: run.method.name(),
             iterative_solves: counts.jacobi_solves + counts.reused_factor_solves
                 - counts0.jacobi_solves
                 - counts0.reused_factor_solves,
@@ -690,7 +633,222 @@ impl ImplicitFlow {
                 symbolic_factorization: t1.symbolic_factorization,
                 monitor: t1.monitor - timings0.monitor,
             },
+        }
+    }
+}
+
+/// The state of one [`ImplicitFlow::run`]: the energy, monitor and observer it reports to,
+/// the current and trial positions and gradients, the step control and the counters.
+/// Held vertices are equal, bitwise, in `x` and `trial` throughout (no step writes them).
+struct FlowRun<'a> {
+    options: &'a FlowOptions,
+    energy: &'a mut dyn FlowEnergy,
+    monitor: Option<&'a mut dyn MonitorEnergy>,
+    observer: &'a mut dyn FlowObserver,
+    method: LinearSolver,
+    start: Instant,
+    free: Vec<usize>,
+    x: Vec<Vec3>,
+    trial: Vec<Vec3>,
+    g: Vec<Vec3>,
+    g_trial: Vec<Vec3>,
+    /// The step direction on the free vertices.
+    delta: Vec<Vec3>,
+    /// Vertex normals at `x` (normal-only flows).
+    normals: Vec<Vec3>,
+    e: f64,
+    e0: f64,
+    gnorm: f64,
+    gnorm0: f64,
+    w: Option<f64>,
+    w0: Option<f64>,
+    ctrl: StepControl,
+    converged_tau: f64,
+    steps: usize,
+    accepted: usize,
+    rejected: usize,
+    flow_time: f64,
+    stop: Option<StopReason>,
+}
+
+impl FlowRun<'_> {
+    /// Why the run must stop before its next implicit step, if it must: the step limit,
+    /// the flow time reached, a small gradient, an interrupt or the time limit.
+    fn stop_before_step(&self) -> Option<StopReason> {
+        let options = self.options;
+        if self.steps >= options.max_steps {
+            Some(StopReason::MaxSteps)
+        } else if self.flow_time >= options.max_flow_time * (1.0 - 1e-12) {
+            Some(StopReason::FlowTime)
+        } else if self.gnorm <= options.grad_tol * self.gnorm0 {
+            Some(StopReason::SmallGradient)
+        } else {
+            self.halt()
+        }
+    }
+
+    /// An outside stop request or the wall-clock limit, checked between phases.
+    fn halt(&self) -> Option<StopReason> {
+        halt_reason(
+            self.options.interrupt.as_ref(),
+            self.options.time_limit,
+            &self.start,
+        )
+    }
+
+    /// Seconds since the run started.
+    fn seconds(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Euclidean norm of `g` over the free vertices.
+    fn grad_norm(&self, g: &[Vec3]) -> f64 {
+        self.free
+            .iter()
+            .map(|&v| g[v].norm_squared())
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// `d` as the step may use it at vertex `v`: projected onto the vertex normal for a
+    /// normal-only flow, unchanged otherwise.
+    fn project(&self, v: usize, d: Vec3) -> Vec3 {
+        if self.options.normal_only {
+            self.normals[v] * self.normals[v].dot(&d)
+        } else {
+            d
+        }
+    }
+
+    /// The monitored energy at `x` (timed), `None` without a monitor.
+    fn evaluate_monitor(&mut self, timings: &mut PhaseTimings) -> Option<f64> {
+        let x = &self.x;
+        self.monitor.as_mut().map(|m| {
+            let t = Instant::now();
+            let w = m.value(x);
+            timings.monitor += t.elapsed().as_secs_f64();
+            w
         })
+    }
+
+    /// The flow energy and its gradient (into `g_trial`) at `trial`, timed.
+    fn trial_energy(&mut self, timings: &mut PhaseTimings) -> f64 {
+        let t = Instant::now();
+        let e = self
+            .energy
+            .value_and_gradient(&self.trial, &mut self.g_trial);
+        timings.energy_and_gradient += t.elapsed().as_secs_f64();
+        e
+    }
+
+    /// Backtracking line search along `delta` with the Armijo test: the accepted step size
+    /// and energy, if any, and the last step size tried. A halt stops it (`stop` set).
+    fn line_search(&mut self, slope: f64, timings: &mut PhaseTimings) -> (Option<(f64, f64)>, f64) {
+        let mut last_s = 0.0;
+        for s in self.ctrl.step_sizes() {
+            if let Some(reason) = self.halt() {
+                self.stop = Some(reason);
+                break;
+            }
+            last_s = s;
+            let mut ok = true;
+            for (a, &v) in self.free.iter().enumerate() {
+                self.trial[v] = self.x[v] + self.delta[a] * s;
+                ok &= is_finite(&self.trial[v]);
+            }
+            if !ok {
+                continue;
+            }
+            let e_t = self.trial_energy(timings);
+            if self.ctrl.armijo_accepts(self.e, e_t, s, slope) {
+                return (Some((s, e_t)), last_s);
+            }
+        }
+        (None, last_s)
+    }
+
+    /// Make the trial (energy `e_t`, flow time `dt`) the current state: positions,
+    /// gradient, energy, gradient norm and the monitor's value.
+    fn take_trial(&mut self, e_t: f64, dt: f64, timings: &mut PhaseTimings) {
+        std::mem::swap(&mut self.x, &mut self.trial);
+        std::mem::swap(&mut self.g, &mut self.g_trial);
+        self.e = e_t;
+        self.gnorm = self.grad_norm(&self.g);
+        self.w = self.evaluate_monitor(timings);
+        self.flow_time += dt;
+        self.accepted += 1;
+    }
+
+    /// Accept the implicit step of time `tau` taken with step size `s` (energy `e_t`); stop
+    /// as converged when its relative decrease is below the tolerance at a converged τ.
+    fn accept_step(
+        &mut self,
+        tau: f64,
+        s: f64,
+        e_t: f64,
+        timings: &mut PhaseTimings,
+    ) -> StepRecord {
+        let max_disp = self.delta.iter().map(|d| d.norm() * s).fold(0.0, f64::max);
+        let rel = (self.e - e_t) / self.e.abs().max(f64::MIN_POSITIVE);
+        self.take_trial(e_t, s * tau, timings);
+        self.ctrl.accepted(s);
+        let record = self.record(StepKind::Implicit, tau, s, max_disp, true);
+        self.restore_trial();
+        if rel < self.options.rel_tol && tau >= self.converged_tau * (1.0 - 1e-12) {
+            self.stop = Some(StopReason::Converged);
+        }
+        self.observer.accepted_positions(&self.x);
+        record
+    }
+
+    /// Reject the implicit step of time `tau` (last step size tried `last_s`): τ shrinks,
+    /// and the run stops when it falls below the smallest τ.
+    fn reject_step(&mut self, tau: f64, last_s: f64) -> StepRecord {
+        self.rejected += 1;
+        self.restore_trial();
+        if !self.ctrl.rejected() {
+            self.stop = Some(StopReason::StepTooSmall);
+        }
+        self.record(StepKind::Implicit, tau, last_s, 0.0, false)
+    }
+
+    /// Make `trial` equal to `x` on the free vertices before the next trial writes into it
+    /// (held ones are never written, so they agree bitwise).
+    fn restore_trial(&mut self) {
+        for &v in &self.free {
+            self.trial[v] = self.x[v];
+        }
+    }
+
+    /// The row of the step just taken, with the current energies and counters.
+    fn record(
+        &self,
+        kind: StepKind,
+        tau: f64,
+        step_size: f64,
+        max_disp: f64,
+        accepted: bool,
+    ) -> StepRecord {
+        StepRecord {
+            step: self.steps,
+            kind,
+            tau,
+            step_size,
+            energy: self.e,
+            willmore_energy: self.w,
+            grad_norm: self.gnorm,
+            max_displacement: max_disp,
+            accepted,
+            seconds: self.seconds(),
+            flow_time: self.flow_time,
+        }
+    }
+
+    /// Report `record` to the observer; stop when it asks to.
+    fn observe(&mut self, record: &StepRecord) {
+        if self.observer.observe(record).is_break() {
+            self.stop = Some(StopReason::Observer);
+        }
     }
 }
 
