@@ -722,13 +722,7 @@ impl FlowRun<'_> {
 
     /// The monitored energy at `x` (timed), `None` without a monitor.
     fn evaluate_monitor(&mut self, timings: &mut PhaseTimings) -> Option<f64> {
-        let x = &self.x;
-        self.monitor.as_mut().map(|m| {
-            let t = Instant::now();
-            let w = m.value(x);
-            timings.monitor += t.elapsed().as_secs_f64();
-            w
-        })
+        timings.monitor_value(self.monitor.as_deref_mut(), &self.x)
     }
 
     /// The flow energy and its gradient (into `g_trial`) at `trial`, timed.

@@ -71,6 +71,23 @@ pub struct PhaseTimings {
     pub monitor: f64,
 }
 
+impl PhaseTimings {
+    /// The monitored energy at `x`, its time added to [`PhaseTimings::monitor`]; `None`
+    /// without a monitor.
+    pub(crate) fn monitor_value<'m>(
+        &mut self,
+        monitor: Option<&mut (dyn super::energy::MonitorEnergy + 'm)>,
+        x: &[crate::Vec3],
+    ) -> Option<f64> {
+        monitor.map(|m| {
+            let t = std::time::Instant::now();
+            let w = m.value(x);
+            self.monitor += t.elapsed().as_secs_f64();
+            w
+        })
+    }
+}
+
 /// Summary of a flow run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FlowReport {
