@@ -17,10 +17,11 @@ use fair::flow::{
     read_vertex_list, FairingPlan, FlowObserver, FlowReport, Interrupt, Method, StepRecord,
     StopReason, CSV_HEADER,
 };
+use fair::io::document::Document;
 use fair::io::write_atomically;
 use fair::operators::laplacian::LaplacianKind as OperatorKind;
 use fair::operators::radius::RadiusRule;
-use fair::pipeline::{summary_json, FairJob, FairSettings, MonitorInfo, PhaseSeconds};
+use fair::pipeline::{summary_json, FairJob, FairSettings, FlowDetails, MonitorInfo, PhaseSeconds};
 use fair::{Error, Result, TriMesh, Vec3};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::ops::ControlFlow;
@@ -397,7 +398,8 @@ fn report_from_records(
     }
 }
 
-/// Run the fairing flow.
+/// Run the fairing flow: read, prepare and run the job on its own thread (supervised for
+/// the time limit and interrupts), write the mesh and the side outputs, report.
 pub fn run(args: &FairArgs) -> Result<()> {
     let (Some(input), Some(output)) = (args.input.as_deref(), args.output.as_deref()) else {
         return Err(Error::BadInput("usage: fair IN -o OUT".into()));
@@ -419,6 +421,47 @@ pub fn run(args: &FairArgs) -> Result<()> {
         );
     }
     check_output(input, output, args.overwrite)?;
+    check_side_outputs(args)?;
+    let deadline = deadline(args.time_limit)?;
+    let mut settings = args.settings()?;
+    let clock = Instant::now();
+    let mut document = load_document(input, args.quiet)?;
+    let mut phases = PhaseSeconds {
+        read: clock.elapsed().as_secs_f64(),
+        ..PhaseSeconds::default()
+    };
+    let fairing = run_job(
+        args,
+        input,
+        &mut document,
+        &mut settings,
+        deadline,
+        &mut phases,
+    )?;
+    let interrupted = fairing.report.stop_reason == StopReason::Interrupted;
+    if interrupted && !args.save_on_interrupt {
+        return Err(Error::Interrupted("interrupted; nothing written".into()));
+    }
+    if let Some(d) = &fairing.details {
+        phases.energies = d.energies_seconds;
+    }
+    phases.flow = fairing.report.seconds;
+    let clock = Instant::now();
+    write_outputs(args, input, output, &document, &fairing)?;
+    phases.write = clock.elapsed().as_secs_f64();
+    print_results(args, output, &settings, &fairing, &phases);
+    if interrupted {
+        return Err(Error::Interrupted(format!(
+            "interrupted after {} accepted steps; wrote the last accepted state to {}",
+            fairing.report.accepted_steps,
+            output.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `--plot`, `--log` and `--snapshot` must name `.svg`, `.csv` and `.png` files.
+fn check_side_outputs(args: &FairArgs) -> Result<()> {
     for (path, ext, flag) in [
         (args.plot.as_deref(), "svg", "--plot"),
         (args.log.as_deref(), "csv", "--log"),
@@ -436,19 +479,37 @@ pub fn run(args: &FairArgs) -> Result<()> {
             }
         }
     }
-    let deadline = deadline(args.time_limit)?;
-    let mut settings = args.settings()?;
+    Ok(())
+}
+
+/// What a fairing run left to write and report.
+struct Fairing {
+    /// The result (the last accepted state when the run was abandoned).
+    mesh: TriMesh,
+    report: FlowReport,
+    /// `None` for an abandoned run.
+    details: Option<FlowDetails>,
+    /// Every step's row, for `--log` and `--plot`.
+    records: Vec<StepRecord>,
+    plan: FairingPlan,
+    boundary_vertices: usize,
+}
+
+/// Prepare the job on the document's mesh (the `prepare` phase) and run it, supervised.
+///
+/// Fairing keeps the connectivity, so the job can have the document's faces and give them
+/// back (2.6M vertices: 126 MB less at the peak), unless the run may be abandoned with its
+/// result to be written (a time limit, `--save-on-interrupt`): the flow thread then keeps
+/// them, and the command writes the last accepted state with its own copy.
+fn run_job(
+    args: &FairArgs,
+    input: &Path,
+    document: &mut Document,
+    settings: &mut FairSettings,
+    deadline: Option<Instant>,
+    phases: &mut PhaseSeconds,
+) -> Result<Fairing> {
     let clock = Instant::now();
-    let mut document = load_document(input, args.quiet)?;
-    let mut phases = PhaseSeconds {
-        read: clock.elapsed().as_secs_f64(),
-        ..PhaseSeconds::default()
-    };
-    let clock = Instant::now();
-    // Fairing keeps the connectivity, so the job can have the document's faces and give
-    // them back (2.6M vertices: 126 MB less at the peak), unless the run may be abandoned
-    // with its result to be written (a time limit, --save-on-interrupt): the flow thread
-    // then keeps them, and the command writes the last accepted state with its own copy.
     let lend_faces = deadline.is_none() && !args.save_on_interrupt;
     let mesh = TriMesh {
         positions: document.mesh.positions.clone(),
@@ -459,21 +520,22 @@ pub fn run(args: &FairArgs) -> Result<()> {
         },
     };
     let n = mesh.num_vertices();
-    args.read_vertex_lists(&mut settings, n)?;
+    args.read_vertex_lists(settings, n)?;
     let interrupt = signals::interrupt();
     // Planned before the flow starts: bad options fail before any work, and an abandoned
     // run still reports its plan.
-    let job = FairJob::prepare(mesh, &settings, Some(interrupt.clone()))?;
+    let job = FairJob::prepare(mesh, settings, Some(interrupt.clone()))?;
     phases.prepare = clock.elapsed().as_secs_f64();
     if args.fixed_rings > 0 && job.topology().is_closed() && !args.quiet {
         eprintln!("fair: note: the mesh has no boundary; --fixed-rings has no effect");
     }
     let plan = job.plan().clone();
-    let bar = progress_bar(args);
+    let boundary_vertices = job.constraints().boundary;
     let free = job.constraints().num_free();
     if !args.quiet && free == 0 {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
     }
+    let bar = progress_bar(args);
     let progress = Arc::new(Mutex::new(Progress {
         positions: Vec::new(),
         records: Vec::new(),
@@ -482,7 +544,6 @@ pub fn run(args: &FairArgs) -> Result<()> {
         bar: bar.clone(),
         progress: Arc::clone(&progress),
     };
-    let boundary_vertices = job.constraints().boundary;
     let notes = MonitorNotes {
         quiet: args.quiet,
         radius_from_rule: args.radius.radius.is_none(),
@@ -498,7 +559,7 @@ pub fn run(args: &FairArgs) -> Result<()> {
     // From here a signal ends the process once the write in progress is complete.
     drop(graceful);
     bar.finish_and_clear();
-
+    let p = progress.lock().unwrap_or_else(|e| e.into_inner());
     let (mesh, report, details) = match outcome {
         Outcome::Finished(done) => {
             let done = done?;
@@ -507,77 +568,85 @@ pub fn run(args: &FairArgs) -> Result<()> {
             }
             (done.mesh, done.report, Some(done.details))
         }
-        Outcome::Abandoned(reason) => {
-            // The flow is inside a long phase (a factorisation, an energy evaluation): take
-            // its last accepted state; the thread ends with the process. (With lent faces
-            // this is an interrupt without --save-on-interrupt: nothing is written.)
-            let p = progress.lock().unwrap_or_else(|e| e.into_inner());
-            let mesh = TriMesh {
-                positions: if p.positions.is_empty() {
-                    document.mesh.positions.clone()
-                } else {
-                    p.positions.clone()
-                },
-                // Fairing keeps the connectivity: the input's faces.
-                faces: document.mesh.faces.clone(),
-            };
-            let report = report_from_records(&p.records, reason, free, n - free);
-            (mesh, report, None)
-        }
+        // The flow is inside a long phase (a factorisation, an energy evaluation): take its
+        // last accepted state; the thread ends with the process. (With lent faces this is
+        // an interrupt without --save-on-interrupt: nothing is written.)
+        Outcome::Abandoned(reason) => (
+            last_accepted_mesh(document, &p.positions),
+            report_from_records(&p.records, reason, free, n - free),
+            None,
+        ),
     };
-    let interrupted = report.stop_reason == StopReason::Interrupted;
-    if interrupted && !args.save_on_interrupt {
-        return Err(Error::Interrupted("interrupted; nothing written".into()));
-    }
-    let records = progress
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .records
-        .clone();
+    Ok(Fairing {
+        mesh,
+        report,
+        details,
+        records: p.records.clone(),
+        plan,
+        boundary_vertices,
+    })
+}
 
-    if let Some(d) = &details {
-        phases.energies = d.energies_seconds;
+/// The mesh of an abandoned run: the last accepted positions (the input's when none was
+/// reported) on the input's faces (fairing keeps the connectivity).
+fn last_accepted_mesh(document: &Document, positions: &[Vec3]) -> TriMesh {
+    TriMesh {
+        positions: if positions.is_empty() {
+            document.mesh.positions.clone()
+        } else {
+            positions.to_vec()
+        },
+        faces: document.mesh.faces.clone(),
     }
-    phases.flow = report.seconds;
-    let clock = Instant::now();
-    save(&document, output, &mesh, args.quiet)?;
+}
+
+/// Write the faired mesh (through the document, keeping its attributes) and the
+/// requested log, plot and snapshot.
+fn write_outputs(
+    args: &FairArgs,
+    input: &Path,
+    output: &Path,
+    document: &Document,
+    fairing: &Fairing,
+) -> Result<()> {
+    save(document, output, &fairing.mesh, args.quiet)?;
     if let Some(path) = &args.log {
-        write_log(path, &records)?;
+        write_log(path, &fairing.records)?;
     }
     if let Some(path) = &args.plot {
-        super::plot::write_plot(path, &records, &mesh)?;
+        super::plot::write_plot(path, &fairing.records, &fairing.mesh)?;
     }
     if let Some(path) = &args.snapshot {
-        super::render::snapshot(path, input, &mesh, false)?;
+        super::render::snapshot(path, input, &fairing.mesh, false)?;
     }
+    Ok(())
+}
 
-    phases.write = clock.elapsed().as_secs_f64();
-
+/// The JSON summary (`--json`) or the text one (unless `--quiet`).
+fn print_results(
+    args: &FairArgs,
+    output: &Path,
+    settings: &FairSettings,
+    fairing: &Fairing,
+    phases: &PhaseSeconds,
+) {
     if args.json {
         print_json(&summary_json(
-            &settings,
-            &report,
-            &plan,
-            boundary_vertices,
-            details.as_ref(),
-            &phases,
+            settings,
+            &fairing.report,
+            &fairing.plan,
+            fairing.boundary_vertices,
+            fairing.details.as_ref(),
+            phases,
         ));
     } else if !args.quiet {
         print_summary(
             output,
-            &report,
-            &plan,
-            details.as_ref().and_then(|d| d.denoise.as_ref()),
+            &fairing.report,
+            &fairing.plan,
+            fairing.details.as_ref().and_then(|d| d.denoise.as_ref()),
         );
     }
-    if interrupted {
-        return Err(Error::Interrupted(format!(
-            "interrupted after {} accepted steps; wrote the last accepted state to {}",
-            report.accepted_steps,
-            output.display()
-        )));
-    }
-    Ok(())
 }
 
 /// The notes the command prints once the monitored W_h of the input is known: a hat radius
