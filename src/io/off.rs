@@ -100,88 +100,137 @@ fn span(bytes: &[u8], text: &str) -> (usize, usize) {
 /// The reader; with `doc` the byte spans of the counts, coordinates and element lines are
 /// recorded.
 fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Result<TriMesh> {
-    let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
     let mut lines = Lines {
         bytes,
         pos: 0,
         number: 0,
     };
+    let header = parse_header(&mut lines, source, doc.as_deref_mut())?;
+    let positions = parse_vertices(&mut lines, source, &header, doc.as_deref_mut())?;
+    let faces = parse_faces(&mut lines, source, &header, doc)?;
+    Ok(TriMesh::new(positions, faces))
+}
+
+/// `source:line: msg` as a bad-input error.
+fn bad_line(source: &str, line: usize, msg: String) -> Error {
+    Error::BadInput(format!("{source}:{line}: {msg}"))
+}
+
+/// What the OFF header says.
+struct OffHeader {
+    /// Positions are `x y z w` (4OFF).
+    homogeneous: bool,
+    vertices: usize,
+    faces: usize,
+}
+
+/// The numbers of the header after its keyword, read across lines as needed.
+struct HeaderNumbers<'l, 'a> {
+    lines: &'l mut Lines<'a>,
+    source: &'l str,
+    /// The words of the current header line not read yet.
+    pending: Vec<&'a str>,
+    line: usize,
+}
+
+impl<'a> HeaderNumbers<'_, 'a> {
+    /// The next header number (`what` names it in errors), its line and its bytes.
+    fn next(&mut self, what: &str) -> Result<(usize, u64, (usize, usize))> {
+        loop {
+            if !self.pending.is_empty() {
+                let t = self.pending.remove(0);
+                let v = t.parse::<u64>().map_err(|_| {
+                    bad_line(
+                        self.source,
+                        self.line,
+                        format!("bad {what} '{t}' in the OFF header"),
+                    )
+                })?;
+                return Ok((self.line, v, span(self.lines.bytes, t)));
+            }
+            match self.lines.next_content(self.source)? {
+                Some((no, text)) => {
+                    self.line = no;
+                    self.pending = text.split_ascii_whitespace().collect();
+                }
+                None => {
+                    return Err(Error::BadInput(format!(
+                        "{}: truncated OFF: the file ends in the header (no {what})",
+                        self.source
+                    )))
+                }
+            }
+        }
+    }
+}
+
+/// The header: keyword (optional), dimension for nOFF, then the counts (the edge count,
+/// when present, is ignored). The counts are checked against the bytes that follow before
+/// anything is reserved.
+fn parse_header(
+    lines: &mut Lines<'_>,
+    source: &str,
+    doc: Option<&mut OffDocument>,
+) -> Result<OffHeader> {
     let Some((first_no, first)) = lines.next_content(source)? else {
         return Err(Error::BadInput(format!(
             "{source}: no content (only comments or blank lines)"
         )));
     };
-
-    // Header: keyword (optional), dimension for nOFF, then the counts.
     let mut tokens = first.split_ascii_whitespace();
     let head = tokens.next().unwrap_or("");
-    let (homogeneous, has_dimension, mut pending): (bool, bool, Vec<&str>) =
-        match parse_keyword(head) {
-            Some((h, d)) => {
-                let rest: Vec<&str> = tokens.collect();
-                if rest.first() == Some(&"BINARY") {
-                    return Err(bad(first_no, "binary OFF is not supported".into()));
-                }
-                (h, d, rest)
-            }
-            None if head.parse::<u64>().is_ok() => {
-                (false, false, first.split_ascii_whitespace().collect())
-            }
-            None => {
-                return Err(bad(
+    let (homogeneous, has_dimension, pending): (bool, bool, Vec<&str>) = match parse_keyword(head) {
+        Some((h, d)) => {
+            let rest: Vec<&str> = tokens.collect();
+            if rest.first() == Some(&"BINARY") {
+                return Err(bad_line(
+                    source,
                     first_no,
-                    format!("not an OFF file: expected an 'OFF' header, found '{head}'"),
-                ))
+                    "binary OFF is not supported".into(),
+                ));
             }
-        };
-    let mut header_line = first_no;
-    // Take the next header number, reading further lines when the current one is used up.
-    let mut next_number = |what: &str| -> Result<(usize, u64, (usize, usize))> {
-        loop {
-            if !pending.is_empty() {
-                let t = pending.remove(0);
-                let v = t
-                    .parse::<u64>()
-                    .map_err(|_| bad(header_line, format!("bad {what} '{t}' in the OFF header")))?;
-                return Ok((header_line, v, span(bytes, t)));
-            }
-            match lines.next_content(source)? {
-                Some((no, text)) => {
-                    header_line = no;
-                    pending = text.split_ascii_whitespace().collect();
-                }
-                None => {
-                    return Err(Error::BadInput(format!(
-                        "{source}: truncated OFF: the file ends in the header (no {what})"
-                    )))
-                }
-            }
+            (h, d, rest)
+        }
+        None if head.parse::<u64>().is_ok() => {
+            (false, false, first.split_ascii_whitespace().collect())
+        }
+        None => {
+            return Err(bad_line(
+                source,
+                first_no,
+                format!("not an OFF file: expected an 'OFF' header, found '{head}'"),
+            ))
         }
     };
+    let mut numbers = HeaderNumbers {
+        lines,
+        source,
+        pending,
+        line: first_no,
+    };
     if has_dimension {
-        let (line, dim, _) = next_number("dimension")?;
+        let (line, dim, _) = numbers.next("dimension")?;
         if dim < 3 {
-            return Err(bad(
+            return Err(bad_line(
+                source,
                 line,
                 format!("nOFF dimension {dim} is not supported (needs at least 3)"),
             ));
         }
     }
-    let (count_line, nv, nv_span) = next_number("vertex count")?;
-    let (_, nf, nf_span) = next_number("face count")?;
-    if let Some(doc) = doc.as_deref_mut() {
+    let (count_line, nv, nv_span) = numbers.next("vertex count")?;
+    let (_, nf, nf_span) = numbers.next("face count")?;
+    if let Some(doc) = doc {
         doc.counts = [nv_span, nf_span];
         doc.homogeneous = homogeneous;
     }
-    // The edge count, when present, is ignored.
-
-    // Check the claim against the bytes present before reserving anything.
     let needed = nv
         .checked_mul(MIN_VERTEX_LINE)
         .and_then(|a| nf.checked_mul(MIN_FACE_LINE).and_then(|b| a.checked_add(b)));
     let available = lines.remaining() + 1;
     if needed.is_none_or(|n| n > available) {
-        return Err(bad(
+        return Err(bad_line(
+            source,
             count_line,
             format!(
                 "the header claims {nv} vertices and {nf} faces, but only {} bytes follow: \
@@ -190,9 +239,23 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Resul
             ),
         ));
     }
-    let nv = nv as usize; // bounded by the file size
-    let nf = nf as usize;
+    Ok(OffHeader {
+        homogeneous,
+        // Both bounded by the file size.
+        vertices: nv as usize,
+        faces: nf as usize,
+    })
+}
 
+/// The header's vertex lines: finite positions, divided by w for 4OFF.
+fn parse_vertices(
+    lines: &mut Lines<'_>,
+    source: &str,
+    header: &OffHeader,
+    mut doc: Option<&mut OffDocument>,
+) -> Result<Vec<Vec3>> {
+    let nv = header.vertices;
+    let wanted = if header.homogeneous { 4 } else { 3 };
     let mut positions = Vec::with_capacity(nv);
     for k in 0..nv {
         let Some((no, text)) = lines.next_content(source)? else {
@@ -202,25 +265,26 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Resul
         };
         let mut c = [0.0f64; 4];
         let mut values = text.split_ascii_whitespace();
-        let wanted = if homogeneous { 4 } else { 3 };
         for (j, slot) in c.iter_mut().take(wanted).enumerate() {
             let t = values.next().ok_or_else(|| {
-                bad(
+                bad_line(
+                    source,
                     no,
                     format!("vertex {k} has {j} coordinates, needs {wanted}"),
                 )
             })?;
             *slot = t
                 .parse()
-                .map_err(|_| bad(no, format!("vertex {k}: bad coordinate '{t}'")))?;
+                .map_err(|_| bad_line(source, no, format!("vertex {k}: bad coordinate '{t}'")))?;
         }
-        if homogeneous {
+        if header.homogeneous {
             for j in 0..3 {
                 c[j] /= c[3];
             }
         }
         if !c[..3].iter().all(|x| x.is_finite()) {
-            return Err(bad(
+            return Err(bad_line(
+                source,
                 no,
                 format!(
                     "vertex {k} has a non-finite coordinate ({} {} {})",
@@ -230,10 +294,20 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Resul
         }
         positions.push(Vec3::new(c[0], c[1], c[2]));
         if let Some(doc) = doc.as_deref_mut() {
-            doc.record_vertex(bytes, text, wanted);
+            doc.record_vertex(lines.bytes, text, wanted);
         }
     }
+    Ok(positions)
+}
 
+/// The header's face lines, fanned into triangles.
+fn parse_faces(
+    lines: &mut Lines<'_>,
+    source: &str,
+    header: &OffHeader,
+    mut doc: Option<&mut OffDocument>,
+) -> Result<Vec<[usize; 3]>> {
+    let (nv, nf) = (header.vertices, header.faces);
     let mut faces = Vec::with_capacity(nf);
     let mut polygon: Vec<usize> = Vec::with_capacity(16);
     for k in 0..nf {
@@ -242,47 +316,52 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Resul
                 "{source}: truncated OFF: the file ends after {k} of {nf} faces"
             )));
         };
-        let mut values = text.split_ascii_whitespace();
-        let first = values.next().unwrap_or("");
-        let n: usize = first
-            .parse()
-            .map_err(|_| bad(no, format!("face {k}: bad vertex count '{first}'")))?;
-        if n < 3 {
-            return Err(bad(
-                no,
-                format!("face {k} has {n} vertices, needs at least 3"),
-            ));
-        }
-        polygon.clear();
-        for j in 0..n {
-            let t = values.next().ok_or_else(|| {
-                bad(
-                    no,
-                    format!("face {k} lists {j} of its {n} vertex indices (truncated line)"),
-                )
-            })?;
-            let v: usize = t
-                .parse()
-                .map_err(|_| bad(no, format!("face {k}: bad vertex index '{t}'")))?;
-            if v >= nv {
-                return Err(bad(
-                    no,
-                    format!("face {k}: vertex index {v} out of range (the file has {nv} vertices)"),
-                ));
-            }
-            polygon.push(v);
-        }
-        if let Some(v) = super::ply::repeated(&polygon) {
-            return Err(bad(no, format!("face {k} repeats vertex {v}")));
-        }
-        for j in 1..n - 1 {
+        face_indices(text, k, nv, &mut polygon).map_err(|msg| bad_line(source, no, msg))?;
+        for j in 1..polygon.len() - 1 {
             faces.push([polygon[0], polygon[j], polygon[j + 1]]);
         }
         if let Some(doc) = doc.as_deref_mut() {
-            doc.faces.push(span(bytes, text));
+            doc.faces.push(span(lines.bytes, text));
         }
     }
-    Ok(TriMesh::new(positions, faces))
+    Ok(faces)
+}
+
+/// The vertex indices of face line `text` (face `k`, of a file with `nv` vertices) into
+/// `polygon`: at least three, in range, none repeated.
+fn face_indices(
+    text: &str,
+    k: usize,
+    nv: usize,
+    polygon: &mut Vec<usize>,
+) -> std::result::Result<(), String> {
+    let mut values = text.split_ascii_whitespace();
+    let first = values.next().unwrap_or("");
+    let n: usize = first
+        .parse()
+        .map_err(|_| format!("face {k}: bad vertex count '{first}'"))?;
+    if n < 3 {
+        return Err(format!("face {k} has {n} vertices, needs at least 3"));
+    }
+    polygon.clear();
+    for j in 0..n {
+        let t = values.next().ok_or_else(|| {
+            format!("face {k} lists {j} of its {n} vertex indices (truncated line)")
+        })?;
+        let v: usize = t
+            .parse()
+            .map_err(|_| format!("face {k}: bad vertex index '{t}'"))?;
+        if v >= nv {
+            return Err(format!(
+                "face {k}: vertex index {v} out of range (the file has {nv} vertices)"
+            ));
+        }
+        polygon.push(v);
+    }
+    if let Some(v) = super::ply::repeated(polygon) {
+        return Err(format!("face {k} repeats vertex {v}"));
+    }
+    Ok(())
 }
 
 /// Write ASCII OFF: header, counts, `x y z` lines (shortest round-trip formatting, so
