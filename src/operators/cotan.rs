@@ -3,6 +3,7 @@
 //! `S_ii = −Σ_{j≠i} S_ij`.
 
 use super::sparse::CsrMatrix;
+use crate::mesh::topology::vertex_corners;
 use crate::mesh::validate::is_zero_area;
 use crate::{TriMesh, Vec3};
 use rayon::prelude::*;
@@ -43,10 +44,43 @@ pub fn cotan_stiffness(mesh: &TriMesh) -> CotanStiffness {
 /// no global sort: each row gathers its (neighbour, weight) pairs into a per-thread scratch
 /// buffer, sorts them and merges duplicates. Face indices must be in range.
 pub fn cotan_stiffness_with_boundary(mesh: &TriMesh) -> (CotanStiffness, Vec<bool>) {
+    const CHUNK: usize = 1024;
     let n = mesh.num_vertices();
-    let faces = &mesh.faces;
-    // Half cotangents per face; None for a skipped (zero-area) face.
-    let weights: Vec<Option<[f64; 3]>> = (0..faces.len())
+    let weights = face_half_cotangents(mesh);
+    let degenerate_faces = weights.iter().filter(|w| w.is_none()).count();
+    let (offsets, corners) = vertex_corners(n, &mesh.faces);
+    let blocks: Vec<RowBlock> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map_init(
+            || Vec::<StarEntry>::with_capacity(32),
+            |scratch, c| {
+                let rows = CHUNK * c..(CHUNK * (c + 1)).min(n);
+                let mut block = RowBlock::with_capacity(rows.len());
+                for i in rows {
+                    star_entries(
+                        &corners[offsets[i]..offsets[i + 1]],
+                        &mesh.faces,
+                        &weights,
+                        scratch,
+                    );
+                    block.push_row(i, scratch);
+                }
+                block
+            },
+        )
+        .collect();
+    let (matrix, boundary) = join_row_blocks(n, blocks);
+    let stiffness = CotanStiffness {
+        matrix,
+        degenerate_faces,
+    };
+    (stiffness, boundary)
+}
+
+/// Half cotangents of every face ([`half_cotangents`]); `None` for a zero-area face, which
+/// the assembly skips.
+fn face_half_cotangents(mesh: &TriMesh) -> Vec<Option<[f64; 3]>> {
+    (0..mesh.faces.len())
         .into_par_iter()
         .map(|f| {
             if is_zero_area(mesh, f) {
@@ -56,130 +90,121 @@ pub fn cotan_stiffness_with_boundary(mesh: &TriMesh) -> (CotanStiffness, Vec<boo
                 Some(half_cotangents(&a, &b, &c))
             }
         })
-        .collect();
-    let degenerate_faces = weights.iter().filter(|w| w.is_none()).count();
-    // Vertex → faces (counting sort).
-    let mut offsets = vec![0usize; n + 1];
-    for face in faces {
-        for &v in face {
-            offsets[v + 1] += 1;
+        .collect()
+}
+
+/// One edge of a vertex star: the other end, the half cotangent the face gives it, and
+/// whether the face is non-degenerate (only those put the edge into the pattern).
+type StarEntry = (usize, f64, bool);
+
+/// The two star edges of each corner of a vertex (`corners`, as [`vertex_corners`] gives
+/// them) into `scratch`: edge (i, j) is opposite corner k+2, edge (i, l) opposite k+1.
+fn star_entries(
+    corners: &[usize],
+    faces: &[[usize; 3]],
+    weights: &[Option<[f64; 3]>],
+    scratch: &mut Vec<StarEntry>,
+) {
+    scratch.clear();
+    for &corner in corners {
+        let (f, k) = (corner / 3, corner % 3);
+        let face = faces[f];
+        let (j, l) = (face[(k + 1) % 3], face[(k + 2) % 3]);
+        match weights[f] {
+            Some(w) => {
+                scratch.push((j, w[(k + 2) % 3], true));
+                scratch.push((l, w[(k + 1) % 3], true));
+            }
+            None => {
+                scratch.push((j, 0.0, false));
+                scratch.push((l, 0.0, false));
+            }
         }
     }
-    for i in 0..n {
-        offsets[i + 1] += offsets[i];
-    }
-    let mut fill = offsets.clone();
-    let mut vertex_faces = vec![0usize; offsets[n]];
-    for (f, face) in faces.iter().enumerate() {
-        for &v in face {
-            vertex_faces[fill[v]] = f;
-            fill[v] += 1;
+}
+
+/// Consecutive rows of S in compressed form, with each row's boundary flag.
+struct RowBlock {
+    lens: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+    boundary: Vec<bool>,
+}
+
+impl RowBlock {
+    fn with_capacity(rows: usize) -> Self {
+        RowBlock {
+            lens: Vec::with_capacity(rows),
+            cols: Vec::with_capacity(7 * rows),
+            vals: Vec::with_capacity(7 * rows),
+            boundary: Vec::with_capacity(rows),
         }
     }
-    const CHUNK: usize = 1024;
-    type Part = (Vec<usize>, Vec<usize>, Vec<f64>, Vec<bool>);
-    let parts: Vec<Part> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map_init(
-            || Vec::<(usize, f64, bool)>::with_capacity(32),
-            |scratch, c| {
-                let rows = CHUNK * c..(CHUNK * (c + 1)).min(n);
-                let mut lens = Vec::with_capacity(rows.len());
-                let mut cols = Vec::with_capacity(7 * rows.len());
-                let mut vals = Vec::with_capacity(7 * rows.len());
-                let mut boundary = Vec::with_capacity(rows.len());
-                for i in rows {
-                    scratch.clear();
-                    for &f in &vertex_faces[offsets[i]..offsets[i + 1]] {
-                        let face = faces[f];
-                        let Some(k) = face.iter().position(|&v| v == i) else {
-                            continue;
-                        };
-                        let (j, l) = (face[(k + 1) % 3], face[(k + 2) % 3]);
-                        // Edge (i, j) is opposite corner k+2, edge (i, l) opposite corner k+1.
-                        match weights[f] {
-                            Some(w) => {
-                                scratch.push((j, w[(k + 2) % 3], true));
-                                scratch.push((l, w[(k + 1) % 3], true));
-                            }
-                            None => {
-                                scratch.push((j, 0.0, false));
-                                scratch.push((l, 0.0, false));
-                            }
-                        }
-                    }
-                    scratch.sort_unstable_by_key(|e| e.0);
-                    let start = cols.len();
-                    let mut diag = 0.0;
-                    let mut has_pattern = false;
-                    let mut diag_at = None;
-                    let mut on_boundary = false;
-                    let mut e = 0;
-                    while e < scratch.len() {
-                        let j = scratch[e].0;
-                        let (mut w, mut count, mut pattern) = (0.0, 0, false);
-                        while e < scratch.len() && scratch[e].0 == j {
-                            w += scratch[e].1;
-                            pattern |= scratch[e].2;
-                            count += 1;
-                            e += 1;
-                        }
-                        on_boundary |= count == 1;
-                        if pattern {
-                            if diag_at.is_none() && j > i {
-                                diag_at = Some(cols.len());
-                                cols.push(i);
-                                vals.push(0.0);
-                            }
-                            cols.push(j);
-                            vals.push(-w);
-                            diag += w;
-                            has_pattern = true;
-                        }
-                    }
-                    if has_pattern {
-                        match diag_at {
-                            Some(d) => vals[d] = diag,
-                            None => {
-                                cols.push(i);
-                                vals.push(diag);
-                            }
-                        }
-                    }
-                    lens.push(cols.len() - start);
-                    boundary.push(on_boundary);
+
+    /// Row `i` from its star edges: the entries of one neighbour summed, `S_ij = −Σ w`,
+    /// the diagonal `Σ_j w` in column order; the vertex is on the boundary when an edge
+    /// has exactly one face.
+    fn push_row(&mut self, i: usize, entries: &mut [StarEntry]) {
+        entries.sort_unstable_by_key(|e| e.0);
+        let start = self.cols.len();
+        let mut diag = 0.0;
+        let mut has_pattern = false;
+        let mut diag_at = None;
+        let mut on_boundary = false;
+        for group in entries.chunk_by(|a, b| a.0 == b.0) {
+            let j = group[0].0;
+            let w: f64 = group.iter().fold(0.0, |sum, e| sum + e.1);
+            on_boundary |= group.len() == 1;
+            if group.iter().any(|e| e.2) {
+                if diag_at.is_none() && j > i {
+                    diag_at = Some(self.cols.len());
+                    self.cols.push(i);
+                    self.vals.push(0.0);
                 }
-                (lens, cols, vals, boundary)
-            },
-        )
-        .collect();
-    let nnz: usize = parts.iter().map(|p| p.1.len()).sum();
+                self.cols.push(j);
+                self.vals.push(-w);
+                diag += w;
+                has_pattern = true;
+            }
+        }
+        if has_pattern {
+            match diag_at {
+                Some(d) => self.vals[d] = diag,
+                None => {
+                    self.cols.push(i);
+                    self.vals.push(diag);
+                }
+            }
+        }
+        self.lens.push(self.cols.len() - start);
+        self.boundary.push(on_boundary);
+    }
+}
+
+/// The n×n matrix and the boundary flags from the row blocks, in order.
+fn join_row_blocks(n: usize, blocks: Vec<RowBlock>) -> (CsrMatrix, Vec<bool>) {
+    let nnz: usize = blocks.iter().map(|b| b.cols.len()).sum();
     let mut row_offsets = Vec::with_capacity(n + 1);
     row_offsets.push(0);
     let mut col_indices = Vec::with_capacity(nnz);
     let mut values = Vec::with_capacity(nnz);
     let mut boundary = Vec::with_capacity(n);
-    for (lens, c, v, b) in parts {
-        for l in lens {
+    for block in blocks {
+        for l in block.lens {
             row_offsets.push(row_offsets.last().copied().unwrap_or(0) + l);
         }
-        col_indices.extend_from_slice(&c);
-        values.extend_from_slice(&v);
-        boundary.extend_from_slice(&b);
+        col_indices.extend_from_slice(&block.cols);
+        values.extend_from_slice(&block.vals);
+        boundary.extend_from_slice(&block.boundary);
     }
-    (
-        CotanStiffness {
-            matrix: CsrMatrix {
-                rows: n,
-                cols: n,
-                row_offsets,
-                col_indices,
-                values,
-            },
-            degenerate_faces,
-        },
-        boundary,
-    )
+    let matrix = CsrMatrix {
+        rows: n,
+        cols: n,
+        row_offsets,
+        col_indices,
+        values,
+    };
+    (matrix, boundary)
 }
 
 /// The reference assembly from `(i, j, value)` triplets (serial; for tests).
