@@ -165,92 +165,29 @@ pub(super) fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
         let Some(keyword) = tokens.next() else {
             continue;
         };
-        match keyword {
-            "ply" if line_no == 1 => {}
-            "comment" | "obj_info" => {}
-            "format" => {
-                if encoding.is_some() {
-                    return Err(bad(line_no, "second 'format' line"));
-                }
-                encoding = Some(match tokens.next() {
-                    Some("ascii") => Encoding::Ascii,
-                    Some("binary_little_endian") => Encoding::LittleEndian,
-                    Some("binary_big_endian") => Encoding::BigEndian,
-                    other => {
-                        return Err(bad(
-                            line_no,
-                            &format!(
-                                "unknown PLY format '{}' (expected ascii, binary_little_endian \
-                                 or binary_big_endian)",
-                                other.unwrap_or("")
-                            ),
-                        ))
-                    }
-                });
-            }
-            "element" => {
-                let name = tokens
-                    .next()
-                    .ok_or_else(|| bad(line_no, "element without a name"))?;
-                let count_text = tokens
-                    .next()
-                    .ok_or_else(|| bad(line_no, &format!("element '{name}' without a count")))?;
-                let count: u64 = count_text.parse().map_err(|_| {
-                    bad(
-                        line_no,
-                        &format!("element '{name}' has a bad count '{count_text}'"),
-                    )
-                })?;
+        let line = match keyword {
+            "ply" if line_no == 1 => Ok(()),
+            "comment" | "obj_info" => Ok(()),
+            "format" if encoding.is_some() => Err("second 'format' line".to_string()),
+            "format" => parse_format(tokens).map(|e| encoding = Some(e)),
+            "element" => parse_element(tokens, line_no).and_then(|element| {
                 // A set, not a scan of the earlier elements: a header of many small
                 // elements made the scan quadratic (minutes for a 2 MB file).
+                let name = tokens_name(text);
                 if !names.insert(name) {
-                    return Err(bad(line_no, &format!("second '{name}' element")));
+                    return Err(format!("second '{name}' element"));
                 }
-                elements.push(Element {
-                    name: name.to_string(),
-                    count,
-                    properties: Vec::new(),
-                    line: line_no,
-                });
-            }
-            "property" => {
-                let element = elements
-                    .last_mut()
-                    .ok_or_else(|| bad(line_no, "property before any element"))?;
-                let type_name = tokens
-                    .next()
-                    .ok_or_else(|| bad(line_no, "property without a type"))?;
-                let scalar = |name: Option<&str>| -> Result<Scalar> {
-                    let name = name.unwrap_or("");
-                    Scalar::from_name(name)
-                        .ok_or_else(|| bad(line_no, &format!("unknown property type '{name}'")))
-                };
-                let kind = if type_name == "list" {
-                    let count = scalar(tokens.next())?;
-                    let item = scalar(tokens.next())?;
-                    if matches!(count, Scalar::F32 | Scalar::F64) {
-                        return Err(bad(line_no, "list count type must be an integer type"));
-                    }
-                    Kind::List { count, item }
-                } else {
-                    Kind::Scalar(scalar(Some(type_name))?)
-                };
-                let name = tokens
-                    .next()
-                    .ok_or_else(|| bad(line_no, "property without a name"))?;
-                element.properties.push(Property {
-                    name: name.to_string(),
-                    kind,
-                });
-            }
+                elements.push(element);
+                Ok(())
+            }),
+            "property" => match elements.last_mut() {
+                None => Err("property before any element".to_string()),
+                Some(element) => parse_property(tokens).map(|p| element.properties.push(p)),
+            },
             "end_header" => break,
-            other => {
-                return Err(bad(
-                    line_no,
-                    &format!("unexpected '{other}' in the PLY header"),
-                ))
-            }
-        }
+            other => Err(format!("unexpected '{other}' in the PLY header")),
+        };
+        line.map_err(|msg| bad(line_no, &msg))?;
     }
     let encoding = encoding.ok_or_else(|| bad(line_no, "PLY header has no 'format' line"))?;
     Ok(Header {
@@ -258,6 +195,74 @@ pub(super) fn parse_header(bytes: &[u8], source: &str) -> Result<Header> {
         elements,
         body_start: pos.min(bytes.len()),
         lines: line_no,
+    })
+}
+
+/// The name word of an `element` line (its second word).
+fn tokens_name(line: &str) -> &str {
+    line.split_ascii_whitespace().nth(1).unwrap_or("")
+}
+
+/// The encoding named on a `format` line (the words after `format`).
+fn parse_format<'a>(
+    mut tokens: impl Iterator<Item = &'a str>,
+) -> std::result::Result<Encoding, String> {
+    match tokens.next() {
+        Some("ascii") => Ok(Encoding::Ascii),
+        Some("binary_little_endian") => Ok(Encoding::LittleEndian),
+        Some("binary_big_endian") => Ok(Encoding::BigEndian),
+        other => Err(format!(
+            "unknown PLY format '{}' (expected ascii, binary_little_endian or binary_big_endian)",
+            other.unwrap_or("")
+        )),
+    }
+}
+
+/// The element of an `element NAME COUNT` line (words after `element`; header line
+/// `line`), without properties yet.
+fn parse_element<'a>(
+    mut tokens: impl Iterator<Item = &'a str>,
+    line: usize,
+) -> std::result::Result<Element, String> {
+    let name = tokens.next().ok_or("element without a name")?;
+    let count_text = tokens
+        .next()
+        .ok_or_else(|| format!("element '{name}' without a count"))?;
+    let count: u64 = count_text
+        .parse()
+        .map_err(|_| format!("element '{name}' has a bad count '{count_text}'"))?;
+    Ok(Element {
+        name: name.to_string(),
+        count,
+        properties: Vec::new(),
+        line,
+    })
+}
+
+/// The property of a `property TYPE NAME` or `property list COUNT ITEM NAME` line (words
+/// after `property`).
+fn parse_property<'a>(
+    mut tokens: impl Iterator<Item = &'a str>,
+) -> std::result::Result<Property, String> {
+    let type_name = tokens.next().ok_or("property without a type")?;
+    let scalar = |name: Option<&str>| -> std::result::Result<Scalar, String> {
+        let name = name.unwrap_or("");
+        Scalar::from_name(name).ok_or_else(|| format!("unknown property type '{name}'"))
+    };
+    let kind = if type_name == "list" {
+        let count = scalar(tokens.next())?;
+        let item = scalar(tokens.next())?;
+        if matches!(count, Scalar::F32 | Scalar::F64) {
+            return Err("list count type must be an integer type".into());
+        }
+        Kind::List { count, item }
+    } else {
+        Kind::Scalar(scalar(Some(type_name))?)
+    };
+    let name = tokens.next().ok_or("property without a name")?;
+    Ok(Property {
+        name: name.to_string(),
+        kind,
     })
 }
 
@@ -448,89 +453,11 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
     let header = parse_header(bytes, source)?;
     let encoding = header.encoding;
     let body = &bytes[header.body_start..];
-
-    // The vertex and face elements and the properties read from them.
-    let vertex = header
-        .elements
-        .iter()
-        .find(|e| e.name == "vertex")
-        .ok_or_else(|| Error::BadInput(format!("{source}: PLY header has no 'vertex' element")))?;
-    let mut slots = [false; 3];
-    for p in &vertex.properties {
-        if let Some(k) = coordinate_slot(&p.name) {
-            if let Kind::List { .. } = p.kind {
-                return Err(Error::BadInput(format!(
-                    "{source}:{}: vertex property '{}' is a list, expected a scalar",
-                    vertex.line, p.name
-                )));
-            }
-            slots[k] = true;
-        }
-    }
-    if let Some(k) = slots.iter().position(|&s| !s) {
-        return Err(Error::BadInput(format!(
-            "{source}:{}: the vertex element has no '{}' property",
-            vertex.line,
-            ["x", "y", "z"][k]
-        )));
-    }
-    let face = header
-        .elements
-        .iter()
-        .find(|e| e.name == "face")
-        .or_else(|| header.elements.iter().find(|e| e.name == "tristrips"));
-    if let Some(face) = face {
-        match face
-            .properties
-            .iter()
-            .find(|p| p.name == "vertex_indices" || p.name == "vertex_index")
-        {
-            None => {
-                return Err(Error::BadInput(format!(
-                    "{source}:{}: the face element has no 'vertex_indices' list property",
-                    face.line
-                )))
-            }
-            Some(Property {
-                kind: Kind::Scalar(_),
-                name,
-            }) => {
-                return Err(Error::BadInput(format!(
-                    "{source}:{}: face property '{name}' is a scalar, expected a list",
-                    face.line
-                )))
-            }
-            Some(_) => {}
-        }
-    }
-
-    // Check every claimed count against the bytes present before reserving anything.
-    let available = body.len() as u64 + if encoding == Encoding::Ascii { 1 } else { 0 };
-    let mut needed: u64 = 0;
-    for e in &header.elements {
-        let per_entry = e.min_entry_bytes(encoding) as u64;
-        let total = e
-            .count
-            .checked_mul(per_entry)
-            .and_then(|t| t.checked_add(needed));
-        match total {
-            Some(t) if t <= available => needed = t,
-            _ => {
-                return Err(Error::BadInput(format!(
-                    "{source}:{}: the header claims {} '{}' entries (at least {} bytes each), \
-                     but only {} bytes follow the header: truncated file or absurd count",
-                    e.line,
-                    e.count,
-                    e.name,
-                    per_entry,
-                    body.len()
-                )))
-            }
-        }
-    }
-    let num_vertices = vertex.count as usize; // fits: bounded by the file size above
+    let vertex = vertex_element(&header, source)?;
+    let face = face_element(&header, source)?;
+    check_counts(&header, body.len(), source)?;
+    let num_vertices = vertex.count as usize; // fits: bounded by the file size
     let num_faces = face.map_or(0, |f| f.count as usize);
-
     let mut reader = Reader {
         source,
         encoding,
@@ -559,6 +486,92 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         )?,
     }
     Ok(TriMesh::new(reader.positions, reader.faces))
+}
+
+/// The `vertex` element; an error when there is none or it lacks a scalar x, y or z.
+fn vertex_element<'h>(header: &'h Header, source: &str) -> Result<&'h Element> {
+    let vertex = header
+        .elements
+        .iter()
+        .find(|e| e.name == "vertex")
+        .ok_or_else(|| Error::BadInput(format!("{source}: PLY header has no 'vertex' element")))?;
+    let mut slots = [false; 3];
+    for p in &vertex.properties {
+        if let Some(k) = coordinate_slot(&p.name) {
+            if let Kind::List { .. } = p.kind {
+                return Err(Error::BadInput(format!(
+                    "{source}:{}: vertex property '{}' is a list, expected a scalar",
+                    vertex.line, p.name
+                )));
+            }
+            slots[k] = true;
+        }
+    }
+    if let Some(k) = slots.iter().position(|&s| !s) {
+        return Err(Error::BadInput(format!(
+            "{source}:{}: the vertex element has no '{}' property",
+            vertex.line,
+            ["x", "y", "z"][k]
+        )));
+    }
+    Ok(vertex)
+}
+
+/// The `face` element (or else `tristrips`), if any; an error when it has no
+/// `vertex_indices` (or `vertex_index`) list.
+fn face_element<'h>(header: &'h Header, source: &str) -> Result<Option<&'h Element>> {
+    let face = header
+        .elements
+        .iter()
+        .find(|e| e.name == "face")
+        .or_else(|| header.elements.iter().find(|e| e.name == "tristrips"));
+    let Some(face) = face else {
+        return Ok(None);
+    };
+    match face
+        .properties
+        .iter()
+        .find(|p| p.name == "vertex_indices" || p.name == "vertex_index")
+    {
+        None => Err(Error::BadInput(format!(
+            "{source}:{}: the face element has no 'vertex_indices' list property",
+            face.line
+        ))),
+        Some(Property {
+            kind: Kind::Scalar(_),
+            name,
+        }) => Err(Error::BadInput(format!(
+            "{source}:{}: face property '{name}' is a scalar, expected a list",
+            face.line
+        ))),
+        Some(_) => Ok(Some(face)),
+    }
+}
+
+/// Check every claimed count against the `body_len` bytes present, before anything is
+/// reserved.
+fn check_counts(header: &Header, body_len: usize, source: &str) -> Result<()> {
+    let ascii = header.encoding == Encoding::Ascii;
+    let available = body_len as u64 + if ascii { 1 } else { 0 };
+    let mut needed: u64 = 0;
+    for e in &header.elements {
+        let per_entry = e.min_entry_bytes(header.encoding) as u64;
+        let total = e
+            .count
+            .checked_mul(per_entry)
+            .and_then(|t| t.checked_add(needed));
+        match total {
+            Some(t) if t <= available => needed = t,
+            _ => {
+                return Err(Error::BadInput(format!(
+                    "{source}:{}: the header claims {} '{}' entries (at least {} bytes each), \
+                     but only {} bytes follow the header: truncated file or absurd count",
+                    e.line, e.count, e.name, per_entry, body_len
+                )))
+            }
+        }
+    }
+    Ok(())
 }
 
 struct Reader<'s> {
