@@ -129,7 +129,8 @@ fn measure(
 }
 
 /// `FAIR_DENOISE=key=value,…` overrides the schedule (keys: iterations, guide, normal,
-/// sigma_r, vertex, filter = bilateral | guided) to compare settings.
+/// sigma_r, vertex, filter = bilateral | guided,
+/// update = faces | edges, noise = the gauge) to compare settings.
 fn options_from_env() -> DenoiseOptions {
     let mut o = DenoiseOptions::default();
     for kv in std::env::var("FAIR_DENOISE").unwrap_or_default().split(',') {
@@ -143,6 +144,8 @@ fn options_from_env() -> DenoiseOptions {
             "sigma_r" => o.sigma_r = v.parse().ok(),
             "vertex" => o.vertex_passes = v.parse().ok(),
             "filter" => o.normal_filter = v.parse().ok(),
+            "update" => o.vertex_update = v.parse().ok(),
+            "noise" => o.noise = v.parse().ok(),
             _ => panic!("unknown FAIR_DENOISE key {k}"),
         }
     }
@@ -155,7 +158,7 @@ fn run_fair(noisy: &TriMesh) -> (Vec<Vec3>, f64, String) {
     let (report, plan) = denoise_mesh(&mut m, &options_from_env()).expect("denoise");
     let s = t.elapsed().as_secs_f64();
     let note = format!(
-        "gauge {:.3}, flatness {:.3}, creases {:.3}, {} it, guide {}, {} {:?} × σr {:.2}, {} vertex passes, {} accepted",
+        "gauge {:.3}, flatness {:.3}, creases {:.3}, {} it, guide {}, {} {:?} × σr {:.2}, {} vertex passes ({:?}), {} accepted",
         plan.noise_gauge,
         plan.guide_flatness,
         plan.guide_crease_fraction,
@@ -165,6 +168,7 @@ fn run_fair(noisy: &TriMesh) -> (Vec<Vec3>, f64, String) {
         plan.normal_filter,
         plan.sigma_r,
         plan.vertex_passes,
+        plan.vertex_update,
         report.accepted_steps
     );
     (m.positions, s, note)

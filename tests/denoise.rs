@@ -8,16 +8,19 @@ use fair::denoise::normals::{
     bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, FilterWidths,
 };
 use fair::denoise::taubin::taubin_smooth;
-use fair::denoise::vertex_update::update_vertices;
+use fair::denoise::vertex_update::{update_vertices, update_vertices_along_edges, vertex_normals};
 use fair::denoise::{
-    denoise, denoise_mesh, guide_flatness, guide_shape, noise::noise_gauge, plan, DenoiseOptions,
-    NormalFilter, CLEAN_GAUGE, CREASED_GUIDE, FLAT_BILATERAL_PASSES, FLAT_GUIDE,
+    denoise, denoise_mesh, guide_flatness, guide_shape, noise::noise_gauge, plan, plan_denoising,
+    DenoiseOptions, GuideShape, NormalFilter, VertexUpdate, CLEAN_GAUGE, CREASED_GUIDE,
+    FLAT_BILATERAL_PASSES, FLAT_GUIDE, HEAVY_GAUGE, LIGHT_GAUGE,
 };
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, Recorder, StepKind};
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
-use fair::scenes::{add_noise, grid_faces, icosphere, sphere_without_cap, NoiseKind};
+use fair::scenes::{
+    add_noise, grid_faces, icosphere, jittered_icosphere, sphere_without_cap, NoiseKind,
+};
 use fair::util::SplitMix64;
 use fair::{TriMesh, Vec3};
 
@@ -294,6 +297,137 @@ fn vertex_update_fits_the_vertices_to_given_normals() {
     );
     for (p, q) in before.positions.iter().zip(&after.positions) {
         assert_eq!((p.x, p.y), (q.x, q.y), "moved along the normals only");
+    }
+}
+
+#[test]
+fn heavy_noise_on_the_bilateral_path_takes_the_edge_update() {
+    let curved = GuideShape {
+        flatness: 0.12,
+        crease_fraction: 0.01,
+    };
+    let creased = GuideShape {
+        flatness: 0.07,
+        crease_fraction: 0.06,
+    };
+    let options = DenoiseOptions::default();
+    let update = |g: f64, shape: GuideShape| plan_denoising(g, shape, 1.0, &options).vertex_update;
+    assert_eq!(update(LIGHT_GAUGE, curved), VertexUpdate::Faces);
+    assert_eq!(update(0.99 * HEAVY_GAUGE, curved), VertexUpdate::Faces);
+    assert_eq!(update(HEAVY_GAUGE, curved), VertexUpdate::Edges);
+    assert_eq!(
+        update(HEAVY_GAUGE, creased),
+        VertexUpdate::Faces,
+        "guided keeps creases"
+    );
+    let forced = DenoiseOptions {
+        vertex_update: Some(VertexUpdate::Faces),
+        ..DenoiseOptions::default()
+    };
+    assert_eq!(
+        plan_denoising(HEAVY_GAUGE, curved, 1.0, &forced).vertex_update,
+        VertexUpdate::Faces
+    );
+}
+
+#[test]
+fn edge_update_keeps_an_irregular_sphere_where_the_face_update_moves_it() {
+    // With the exact normals (radial at the vertices, and at the centroids for the face
+    // form) the edge form's fixed point is the sphere for any triangulation:
+    // (x_i + x_j)·(x_j − x_i) = 0. The face form asks each face to be orthogonal to the
+    // smooth normal at its centroid, which an inscribed triangle is not.
+    let sphere = jittered_icosphere(3, 0.3, 7);
+    let topology = Topology::build(&sphere);
+    let held = vec![false; sphere.num_vertices()];
+    let e = mean_edge_length(&sphere, &topology);
+    let radial: Vec<Vec3> = sphere.positions.iter().map(|p| p.normalize()).collect();
+    let mut x = sphere.positions.clone();
+    let mut next = Vec::new();
+    update_vertices_along_edges(
+        &mut x,
+        &topology.vertex_neighbours,
+        &radial,
+        &held,
+        30,
+        &mut next,
+    );
+    let moved = |x: &[Vec3]| {
+        x.iter()
+            .zip(&sphere.positions)
+            .map(|(p, q)| (p - q).norm() / e)
+            .fold(0.0, f64::max)
+    };
+    let edge_moved = moved(&x);
+    let mut geometry = FaceGeometry::default();
+    geometry.update(&sphere.positions, &sphere.faces);
+    let at_centroids: Vec<Vec3> = geometry.centroids.iter().map(|c| c.normalize()).collect();
+    let mut y = sphere.positions.clone();
+    update_vertices(
+        &mut y,
+        &sphere.faces,
+        &topology.vertex_faces,
+        &at_centroids,
+        &held,
+        30,
+        &mut geometry,
+        &mut next,
+    );
+    let face_moved = moved(&y);
+    assert!(
+        edge_moved < 1e-12,
+        "edge form moved the sphere by {edge_moved} ē"
+    );
+    assert!(face_moved > 1e-3, "face form moved it by {face_moved} ē");
+}
+
+#[test]
+fn edge_update_flattens_a_noisy_plane_along_its_normal_and_holds_vertices() {
+    let n = 12;
+    let mut rng = SplitMix64::new(5);
+    let id = |i: usize, j: usize| i * (n + 1) + j;
+    let positions: Vec<Vec3> = (0..=n)
+        .flat_map(|i| (0..=n).map(move |j| (i, j)))
+        .map(|(i, j)| Vec3::new(i as f64, j as f64, 0.0))
+        .map(|p| p + Vec3::z() * (0.2 * rng.symmetric()))
+        .collect();
+    let mesh = TriMesh::new(
+        positions,
+        grid_faces(n, n, |i, j| {
+            [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]
+        }),
+    );
+    let topology = Topology::build(&mesh);
+    let held = topology.is_boundary_vertex.clone();
+    let mut normals = Vec::new();
+    let areas = vec![1.0; mesh.num_faces()];
+    vertex_normals(
+        &topology.vertex_faces,
+        &vec![Vec3::z(); mesh.num_faces()],
+        &areas,
+        &mut normals,
+    );
+    assert!(normals.iter().all(|m| (m - Vec3::z()).norm() < 1e-15));
+    let mut x = mesh.positions.clone();
+    update_vertices_along_edges(
+        &mut x,
+        &topology.vertex_neighbours,
+        &normals,
+        &held,
+        200,
+        &mut Vec::new(),
+    );
+    let interior_spread = |x: &[Vec3]| {
+        let z: Vec<f64> = (0..x.len()).filter(|&v| !held[v]).map(|v| x[v].z).collect();
+        let mean = z.iter().sum::<f64>() / z.len() as f64;
+        (z.iter().map(|z| (z - mean).powi(2)).sum::<f64>() / z.len() as f64).sqrt()
+    };
+    let (before, after) = (interior_spread(&mesh.positions), interior_spread(&x));
+    assert!(after < 0.5 * before, "{before} → {after}");
+    for (v, (p, q)) in mesh.positions.iter().zip(&x).enumerate() {
+        assert_eq!((p.x, p.y), (q.x, q.y), "moved along the normals only");
+        if held[v] {
+            assert_eq!(p, q, "held vertex {v} moved");
+        }
     }
 }
 

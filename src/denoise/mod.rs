@@ -12,7 +12,8 @@
 //! 3. Each iteration smooths a guide mesh ([`taubin`], Taubin 1995), filters the guide's
 //!    face normals, bilaterally ([`normals`], Zheng et al. 2011) or, on a nearly flat guide
 //!    with creases, with patch guidance ([`guided`], Zhang et al. 2015), and moves the vertices of
-//!    the *input* to fit them ([`vertex_update`], Sun et al. 2007): the guide's low-pass
+//!    the *input* to fit them ([`vertex_update`], Sun et al. 2007; at heavy noise after the
+//!    bilateral filter its edge form, [`VertexUpdate::Edges`]): the guide's low-pass
 //!    normals, sharpened at creases by the range weights, with the positions of the data
 //!    (the guide's own positions shrink and are not kept).
 //!
@@ -38,7 +39,7 @@ use normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, Fil
 use serde::Serialize;
 use std::time::{Duration, Instant};
 use taubin::taubin_smooth;
-use vertex_update::update_vertices;
+use vertex_update::{update_vertices, update_vertices_along_edges, vertex_normals};
 
 /// What the user can set; everything else follows from the noise gauge.
 #[derive(Clone, Debug, Default)]
@@ -57,6 +58,8 @@ pub struct DenoiseOptions {
     pub vertex_passes: Option<usize>,
     /// The normal filter, instead of the one chosen from the guide's flatness.
     pub normal_filter: Option<NormalFilter>,
+    /// The vertex update, instead of the one chosen with the normal filter.
+    pub vertex_update: Option<VertexUpdate>,
     /// Wall-clock limit, checked between iterations.
     pub time_limit: Option<Duration>,
     /// A stop request from another thread.
@@ -86,6 +89,30 @@ impl std::str::FromStr for NormalFilter {
     }
 }
 
+/// How the vertices are fitted to the filtered normals ([`vertex_update`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VertexUpdate {
+    /// Every face towards the plane of its filtered normal ([`update_vertices`]).
+    Faces,
+    /// Every edge orthogonal to the mean of its ends' filtered vertex normals
+    /// ([`update_vertices_along_edges`]).
+    Edges,
+}
+
+impl std::str::FromStr for VertexUpdate {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "faces" => Ok(VertexUpdate::Faces),
+            "edges" => Ok(VertexUpdate::Edges),
+            other => Err(Error::BadInput(format!(
+                "unknown vertex update {other:?} (faces or edges)"
+            ))),
+        }
+    }
+}
+
 /// The parameters of one denoising run.
 #[derive(Clone, Debug, Serialize)]
 pub struct DenoisePlan {
@@ -109,6 +136,9 @@ pub struct DenoisePlan {
     /// The normal filter: guided on a flat creased guide, bilateral otherwise
     /// ([`plan_denoising`]).
     pub normal_filter: NormalFilter,
+    /// The vertex update: along edges after the bilateral filter at heavy noise, by faces
+    /// otherwise ([`plan_denoising`]).
+    pub vertex_update: VertexUpdate,
     /// Mean edge length ē of the input.
     pub mean_edge_length: f64,
     /// Wall-clock limit, checked between iterations.
@@ -166,6 +196,14 @@ pub const FLAT_BILATERAL_PASSES: usize = 3;
 /// On a flat guide (`shape.flatness` below [`FLAT_GUIDE`]) the normal filter is the guided
 /// one with [`GUIDED_PASSES`] passes when the guide is creased (`shape.crease_fraction`
 /// above [`CREASED_GUIDE`]), else the bilateral one with [`FLAT_BILATERAL_PASSES`] passes.
+///
+/// The vertex update is the edge form ([`VertexUpdate::Edges`]) after the bilateral filter
+/// from [`HEAVY_GAUGE`] on, the face form otherwise: measured on the benchmark
+/// (`docs/fairing.md`, fourth round), the edge form at ±1 ē gives fertility 0.78× against
+/// 0.83× and bob 0.69× against 0.74× (spot and armadillo within 0.01×), but below heavy
+/// noise it is worse on spot and armadillo (±0.5 ē: 0.97× and 1.18× against 0.88× and
+/// 1.09×), and on creased parts the mean of a crease vertex's normals rounds the crease
+/// (fandisk 0.84–1.07×), so the guided filter keeps the face form.
 pub fn plan_denoising(
     noise_gauge: f64,
     shape: GuideShape,
@@ -204,6 +242,13 @@ pub fn plan_denoising(
         guide_flatness: shape.flatness,
         guide_crease_fraction: shape.crease_fraction,
         normal_filter,
+        vertex_update: options.vertex_update.unwrap_or(
+            if normal_filter == NormalFilter::Bilateral && g >= HEAVY_GAUGE {
+                VertexUpdate::Edges
+            } else {
+                VertexUpdate::Faces
+            },
+        ),
         mean_edge_length: mean_edge,
         time_limit: options.time_limit,
         interrupt: options.interrupt.clone(),
@@ -316,6 +361,7 @@ struct Iteration<'a> {
     guided: GuidedScratch,
     /// Built on the first guided pass only.
     patch_edges: Option<PatchEdges>,
+    vertex_normals: Vec<Vec3>,
     next: Vec<Vec3>,
 }
 
@@ -338,6 +384,7 @@ impl<'a> Iteration<'a> {
             scratch: Vec::new(),
             guided: GuidedScratch::default(),
             patch_edges: None,
+            vertex_normals: Vec::new(),
             next: Vec::new(),
         }
     }
@@ -357,16 +404,34 @@ impl<'a> Iteration<'a> {
             );
         }
         self.filtered_normals_of_guide();
-        update_vertices(
-            x,
-            self.faces,
-            &self.topology.vertex_faces,
-            &self.normals,
-            self.held,
-            self.plan.vertex_passes,
-            &mut self.geometry,
-            &mut self.next,
-        );
+        match self.plan.vertex_update {
+            VertexUpdate::Faces => update_vertices(
+                x,
+                self.faces,
+                &self.topology.vertex_faces,
+                &self.normals,
+                self.held,
+                self.plan.vertex_passes,
+                &mut self.geometry,
+                &mut self.next,
+            ),
+            VertexUpdate::Edges => {
+                vertex_normals(
+                    &self.topology.vertex_faces,
+                    &self.normals,
+                    &self.geometry.areas,
+                    &mut self.vertex_normals,
+                );
+                update_vertices_along_edges(
+                    x,
+                    &self.topology.vertex_neighbours,
+                    &self.vertex_normals,
+                    self.held,
+                    self.plan.vertex_passes,
+                    &mut self.next,
+                );
+            }
+        }
     }
 
     /// The guide's face normals, filtered (bilateral or guided), into `self.normals`.

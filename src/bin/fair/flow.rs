@@ -9,7 +9,7 @@ use super::fill::{run_fill, FillArgs, FillRun};
 use super::radius_args::RadiusArgs;
 use super::signals;
 use clap::{Args, ValueEnum};
-use fair::denoise::DenoisePlan;
+use fair::denoise::{DenoisePlan, VertexUpdate};
 use fair::energy::willmore::MeanCurvature;
 use fair::flow::consistent_energy::FlowEnergyKind;
 use fair::flow::LinearSolver;
@@ -661,8 +661,15 @@ fn print_summary(
                     "clean, left as it is".to_string()
                 } else {
                     format!(
-                        "guide {} Taubin pairs, {} normal pass(es) at σr {:.2}, {} vertex passes",
-                        d.guide_passes, d.normal_passes, d.sigma_r, d.vertex_passes
+                        "guide {} Taubin pairs, {} normal pass(es) at σr {:.2}, {} vertex passes ({})",
+                        d.guide_passes,
+                        d.normal_passes,
+                        d.sigma_r,
+                        d.vertex_passes,
+                        match d.vertex_update {
+                            VertexUpdate::Faces => "face planes",
+                            VertexUpdate::Edges => "edges",
+                        }
                     )
                 }
             )
