@@ -37,23 +37,32 @@ pub fn update_vertices(
     for _ in 0..passes {
         geometry.update(positions, faces);
         let centroids = &geometry.centroids;
-        let current: &[Vec3] = positions;
-        next.resize(current.len(), Vec3::zeros());
-        next.par_iter_mut().enumerate().for_each(|(v, out)| {
-            let x = current[v];
-            let around = vertex_faces.of(v);
-            if held[v] || around.is_empty() {
-                *out = x;
-                return;
-            }
-            let pull = around.iter().fold(Vec3::zeros(), |s, &f| {
-                let n = normals[f];
-                s + n * n.dot(&(centroids[f] - x))
-            });
-            *out = x + pull / around.len() as f64;
+        jacobi_pass(positions, next, |v, current| {
+            let (x, around) = (current[v], vertex_faces.of(v));
+            (!held[v] && !around.is_empty()).then(|| {
+                let pull = around.iter().fold(Vec3::zeros(), |s, &f| {
+                    let n = normals[f];
+                    s + n * n.dot(&(centroids[f] - x))
+                });
+                pull / around.len() as f64
+            })
         });
-        std::mem::swap(positions, next);
     }
+}
+
+/// One Jacobi pass: every vertex `v` moves by `step(v, current)` computed from the current
+/// positions (`None`: it stays), written through `next` and swapped into `positions`.
+fn jacobi_pass(
+    positions: &mut Vec<Vec3>,
+    next: &mut Vec<Vec3>,
+    step: impl Fn(usize, &[Vec3]) -> Option<Vec3> + Sync,
+) {
+    let current: &[Vec3] = positions;
+    next.resize(current.len(), Vec3::zeros());
+    next.par_iter_mut().enumerate().for_each(|(v, out)| {
+        *out = step(v, current).map_or(current[v], |d| current[v] + d);
+    });
+    std::mem::swap(positions, next);
 }
 
 /// Unit vertex normals from filtered face normals: the normalised area-weighted mean of the
@@ -102,27 +111,21 @@ pub fn update_vertices_along_edges(
     next: &mut Vec<Vec3>,
 ) {
     for _ in 0..passes {
-        let current: &[Vec3] = positions;
-        next.resize(current.len(), Vec3::zeros());
-        next.par_iter_mut().enumerate().for_each(|(i, out)| {
-            let x = current[i];
-            let ring = neighbours.of(i);
-            if held[i] || ring.is_empty() {
-                *out = x;
-                return;
-            }
-            let ni = vertex_normals[i];
-            let pull = ring.iter().fold(Vec3::zeros(), |s, &j| {
-                let m = ni + vertex_normals[j];
-                let len2 = m.norm_squared();
-                if len2 > 0.0 {
-                    s + m * (m.dot(&(current[j] - x)) / len2)
-                } else {
-                    s
-                }
-            });
-            *out = x + pull * (2.0 / (3.0 * ring.len() as f64));
+        jacobi_pass(positions, next, |i, current| {
+            let (x, ring) = (current[i], neighbours.of(i));
+            (!held[i] && !ring.is_empty()).then(|| {
+                let ni = vertex_normals[i];
+                let pull = ring.iter().fold(Vec3::zeros(), |s, &j| {
+                    let m = ni + vertex_normals[j];
+                    let len2 = m.norm_squared();
+                    if len2 > 0.0 {
+                        s + m * (m.dot(&(current[j] - x)) / len2)
+                    } else {
+                        s
+                    }
+                });
+                pull * (2.0 / (3.0 * ring.len() as f64))
+            })
         });
-        std::mem::swap(positions, next);
     }
 }
