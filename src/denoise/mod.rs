@@ -499,12 +499,7 @@ pub fn denoise(
             energy.name()
         )));
     }
-    let mut monitor_value = |x: &[Vec3], t: &mut PhaseTimings| {
-        monitor
-            .as_mut()
-            .map(|m| timed(&mut t.monitor, || m.value(x)))
-    };
-    let mut w = monitor_value(&x, &mut timings);
+    let mut w = timings.monitor_value(monitor.as_deref_mut(), &x);
     let (e0, w0) = (e, w);
     let mut record = StepRecord::initial(e, w, 0.0, start.elapsed().as_secs_f64());
     observer.accepted_positions(&x);
@@ -541,7 +536,7 @@ pub fn denoise(
             record.max_displacement = max_displacement(&x, &trial);
             std::mem::swap(&mut x, &mut trial);
             e = e_trial;
-            w = monitor_value(&x, &mut timings);
+            w = timings.monitor_value(monitor.as_deref_mut(), &x);
             accepted += 1;
             record.energy = e;
             record.willmore_energy = w;
@@ -556,26 +551,60 @@ pub fn denoise(
         }
     }
     mesh.positions.copy_from_slice(&x);
-    Ok(FlowReport {
+    let counts = StepCounts {
+        steps,
+        accepted,
+        free,
+        held: n - free,
+    };
+    Ok(denoise_report(
+        (e0, e),
+        (w0, w),
+        counts,
+        &start,
+        stop,
+        timings,
+    ))
+}
+
+/// Step and vertex counts of a denoising run.
+struct StepCounts {
+    steps: usize,
+    accepted: usize,
+    free: usize,
+    held: usize,
+}
+
+/// The report of a denoising run: flow energies and monitored energies (initial, final),
+/// its counts, stop reason (converged when none) and timings; no solver.
+fn denoise_report(
+    (e0, e): (f64, f64),
+    (w0, w): (Option<f64>, Option<f64>),
+    counts: StepCounts,
+    start: &Instant,
+    stop: Option<StopReason>,
+    timings: PhaseTimings,
+) -> FlowReport {
+    FlowReport {
         initial_energy: e0,
         final_energy: e,
         initial_willmore_energy: w0,
         final_willmore_energy: w,
-        steps,
-        accepted_steps: accepted,
-        rejected_steps: steps - accepted,
+        steps: counts.steps,
+        accepted_steps: counts.accepted,
+        rejected_steps: counts.steps - counts.accepted,
         seconds: start.elapsed().as_secs_f64(),
         stop_reason: stop.unwrap_or(StopReason::Converged),
         flow_time: 0.0,
-        free_vertices: free,
-        held_vertices: n - free,
+        free_vertices: counts.free,
+        held_vertices: counts.held,
         symbolic_factorizations: 0,
         numeric_factorizations: 0,
         linear_solver: "none",
         iterative_solves: 0,
         cg_iterations: 0,
         timings,
-    })
+    }
 }
 
 fn max_displacement(a: &[Vec3], b: &[Vec3]) -> f64 {
