@@ -293,42 +293,9 @@ impl PointGrid {
         }
         let n = positions.len();
         let included = |v: usize| include.is_none_or(|inc| inc[v]);
-        let mut lo = Vec3::repeat(f64::INFINITY);
-        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-        let mut count = 0usize;
-        for (v, p) in positions.iter().enumerate() {
-            if !included(v) {
-                continue;
-            }
-            if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
-                return Err(Error::BadInput(format!(
-                    "vertex {v} has a non-finite position"
-                )));
-            }
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-            count += 1;
-        }
-        if count == 0 {
-            lo = Vec3::zeros();
-            hi = Vec3::zeros();
-        }
-        let extent = hi - lo;
+        let (lo, hi, count) = bounding_box(positions, include)?;
         let max_cells = 4 * count + 64;
-        let mut cell = radius / CELLS_PER_RADIUS;
-        let dims_for = |cell: f64| -> [usize; 3] {
-            let d = |e: f64| ((e / cell).floor() as usize).saturating_add(1).max(1);
-            [d(extent.x), d(extent.y), d(extent.z)]
-        };
-        let mut dims = dims_for(cell);
-        loop {
-            let total = (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64);
-            if total <= max_cells as f64 {
-                break;
-            }
-            cell *= (total / max_cells as f64).cbrt().max(1.01);
-            dims = dims_for(cell);
-        }
+        let (cell, dims) = cell_layout(hi - lo, radius, max_cells);
         let inv_cell = 1.0 / cell;
         let cell_of = |p: &Vec3| -> usize {
             let c = |x: f64, o: f64, d: usize| (((x - o) * inv_cell) as usize).min(d - 1);
@@ -891,6 +858,51 @@ impl PointGrid {
             }
         });
     }
+}
+
+/// The bounding box of the included finite positions (`include[v]`, all when `None`)
+/// and their number; a zero box when none is included. Errors on a non-finite position.
+fn bounding_box(positions: &[Vec3], include: Option<&[bool]>) -> Result<(Vec3, Vec3, usize)> {
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    let mut count = 0usize;
+    for (v, p) in positions.iter().enumerate() {
+        if !include.is_none_or(|inc| inc[v]) {
+            continue;
+        }
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "vertex {v} has a non-finite position"
+            )));
+        }
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+        count += 1;
+    }
+    if count == 0 {
+        return Ok((Vec3::zeros(), Vec3::zeros(), 0));
+    }
+    Ok((lo, hi, count))
+}
+
+/// Cell width and grid dimensions for a box of `extent`: cells `radius /
+/// CELLS_PER_RADIUS` wide, enlarged until there are at most `max_cells`.
+fn cell_layout(extent: Vec3, radius: f64, max_cells: usize) -> (f64, [usize; 3]) {
+    let mut cell = radius / CELLS_PER_RADIUS;
+    let dims_for = |cell: f64| -> [usize; 3] {
+        let d = |e: f64| ((e / cell).floor() as usize).saturating_add(1).max(1);
+        [d(extent.x), d(extent.y), d(extent.z)]
+    };
+    let mut dims = dims_for(cell);
+    loop {
+        let total = (dims[0] as f64) * (dims[1] as f64) * (dims[2] as f64);
+        if total <= max_cells as f64 {
+            break;
+        }
+        cell *= (total / max_cells as f64).cbrt().max(1.01);
+        dims = dims_for(cell);
+    }
+    (cell, dims)
 }
 
 /// Sort the slots of every cell by x (ties by vertex index). Cells along x are numbered in
