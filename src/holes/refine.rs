@@ -30,6 +30,13 @@ const NO_FACE: u32 = u32::MAX;
 /// not force get their new vertices smoothed ([`PatchMesh::smooth_slivers`]).
 pub const SLIVER_DEG: f64 = 20.0;
 
+/// A sliver whose largest angle is at least this (degrees) is a cap: its longest edge is
+/// split before the smoothing of [`PatchMesh::smooth_slivers`].
+pub const CAP_DEG: f64 = 120.0;
+
+/// Smoothing steps of a vertex [`PatchMesh::smooth_slivers`] inserts into a cap.
+const SPLIT_SMOOTHING: usize = 3;
+
 /// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
 const SLIVER_STEP: f64 = 1.0;
 
@@ -693,27 +700,37 @@ impl PatchMesh {
         iterations
     }
 
-    /// Tangential smoothing of the new vertices of the triangles whose smallest angle is
-    /// below [`SLIVER_DEG`] at a corner the loop does not force (the corner is not between
-    /// two loop edges), `sweeps` Jacobi sweeps in their tangent planes, each moving a vertex
-    /// all the way to its neighbours' mean (step 1), then angle-improving flips; kept only
-    /// when the patch's smallest angle grows (the moves are tangential, so the surface
-    /// barely changes). Returns whether it was kept.
+    /// Repair of the triangles whose smallest angle is below [`SLIVER_DEG`] at a corner the
+    /// loop does not force (the corner is not between two loop edges), in two stages, each
+    /// kept only when the patch's smallest angle grows (otherwise undone):
+    ///
+    /// 1. `sweeps` Jacobi sweeps move the new vertices of such slivers in their tangent
+    ///    planes all the way to their neighbours' mean (step 1), each followed by
+    ///    angle-improving flips;
+    /// 2. up to `sweeps` times, while the worst triangle is such a sliver and a *cap*
+    ///    (largest angle at least [`CAP_DEG`]) with an interior longest edge, that edge is
+    ///    split at its midpoint and the new vertex smoothed and flipped around. A flip
+    ///    cannot remove a cap whose other diagonal the mesh already has (three loop
+    ///    vertices around a notch of a scan's border, bunny-scan-bun000: 1.8° → 3.1°).
+    ///
+    /// The moves are tangential and a split point lies on an edge of the faired patch, so
+    /// the surface barely changes. Returns whether anything was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
+        let smoothed = self.smooth_sliver_vertices(sweeps);
+        let split = self.split_worst_caps(sweeps);
+        smoothed || split
+    }
+
+    /// The sweeps of [`PatchMesh::smooth_slivers`], kept when the smallest angle grows.
+    fn smooth_sliver_vertices(&mut self, sweeps: usize) -> bool {
         let before = self.worst_cos();
-        let saved = (
-            self.positions.clone(),
-            self.faces.clone(),
-            self.alive.clone(),
-        );
-        let saved_links = (self.edge_faces.clone(), self.vertex_faces.clone());
-        let mut moved = false;
+        let mut saved: Option<PatchMesh> = None;
         for _ in 0..sweeps {
-            let targets = self.sliver_vertices();
+            let targets = self.vertices_of_faces(&self.sliver_faces());
             if targets.is_empty() {
                 break;
             }
-            moved = true;
+            saved.get_or_insert_with(|| self.clone());
             let updates: Vec<(usize, Vec3)> = targets
                 .iter()
                 .map(|&v| (v, self.tangential_target(v, SLIVER_STEP)))
@@ -724,15 +741,68 @@ impl PatchMesh {
             }
             self.relax();
         }
-        if moved && self.worst_cos() < before {
-            return true;
+        self.keep_if_better(before, saved)
+    }
+
+    /// Up to `rounds` times, while the worst triangle is a cap among the slivers: split its
+    /// longest edge at the midpoint, move the new vertex to its neighbours' mean in its
+    /// tangent plane and flip around it. Kept when the smallest angle grows.
+    fn split_worst_caps(&mut self, rounds: usize) -> bool {
+        let before = self.worst_cos();
+        let mut saved: Option<PatchMesh> = None;
+        for _ in 0..rounds {
+            let Some(f) = self.worst_sliver_cap() else {
+                break;
+            };
+            let face = self.faces[f as usize];
+            let p = face.map(|v| self.positions[v as usize]);
+            let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
+            let corner = (0..3)
+                .max_by(|&x, &y| angles[x].total_cmp(&angles[y]))
+                .unwrap_or(0);
+            let (a, b) = (face[(corner + 1) % 3], face[(corner + 2) % 3]);
+            if self.interior_faces(a, b).is_none() {
+                break;
+            }
+            saved.get_or_insert_with(|| self.clone());
+            let Some(v) = self.split_edge(a, b) else {
+                break;
+            };
+            for _ in 0..SPLIT_SMOOTHING {
+                self.positions[v as usize] = self.tangential_target(v as usize, SLIVER_STEP);
+                self.refresh_face_cos(v);
+                let around: Vec<(u32, u32)> =
+                    self.neighbours(v).into_iter().map(|w| (v, w)).collect();
+                self.relax_from(around);
+            }
         }
-        if moved {
-            (self.positions, self.faces, self.alive) = saved;
-            (self.edge_faces, self.vertex_faces) = saved_links;
-            self.refresh_all_face_cos();
+        self.keep_if_better(before, saved)
+    }
+
+    /// The worst sliver ([`PatchMesh::sliver_faces`]) when it is a cap (largest angle at
+    /// least [`CAP_DEG`]).
+    fn worst_sliver_cap(&self) -> Option<u32> {
+        let worst = self
+            .sliver_faces()
+            .into_iter()
+            .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
+        let p = self.faces[worst as usize].map(|v| self.positions[v as usize]);
+        let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
+        let largest = angles[0].max(angles[1]).max(angles[2]);
+        (largest >= CAP_DEG.to_radians()).then_some(worst)
+    }
+
+    /// Keep the changes made since `saved` was taken when the smallest angle grew past
+    /// `before` (a cosine), else restore `saved`. Returns whether changes were kept.
+    fn keep_if_better(&mut self, before: f64, saved: Option<PatchMesh>) -> bool {
+        match saved {
+            Some(_) if self.worst_cos() < before => true,
+            Some(original) => {
+                *self = original;
+                false
+            }
+            None => false,
         }
-        false
     }
 
     /// The largest cached minimum-angle cosine over the alive faces (the worst triangle).
@@ -745,9 +815,8 @@ impl PatchMesh {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// New vertices of the triangles below [`SLIVER_DEG`] at a corner the loop does not
-    /// force (sorted, without repeats).
-    fn sliver_vertices(&self) -> Vec<usize> {
+    /// The faces below [`SLIVER_DEG`] at a corner the loop does not force.
+    fn sliver_faces(&self) -> Vec<u32> {
         let limit = SLIVER_DEG.to_radians().cos();
         let mut out = Vec::new();
         for (f, face) in self.faces.iter().enumerate() {
@@ -761,15 +830,21 @@ impl PatchMesh {
                 .unwrap_or(0);
             let (prev, at, next) = (face[(corner + 2) % 3], face[corner], face[(corner + 1) % 3]);
             let on_loop = |a: u32, b: u32| self.interior_faces(a, b).is_none();
-            if on_loop(prev, at) && on_loop(at, next) {
-                continue;
+            if !(on_loop(prev, at) && on_loop(at, next)) {
+                out.push(f as u32);
             }
-            out.extend(
-                face.iter()
-                    .filter(|&&v| !self.is_fixed(v))
-                    .map(|&v| v as usize),
-            );
         }
+        out
+    }
+
+    /// The new vertices of the faces `faces` (sorted, without repeats).
+    fn vertices_of_faces(&self, faces: &[u32]) -> Vec<usize> {
+        let mut out: Vec<usize> = faces
+            .iter()
+            .flat_map(|&f| self.faces[f as usize])
+            .filter(|&v| !self.is_fixed(v))
+            .map(|v| v as usize)
+            .collect();
         out.sort_unstable();
         out.dedup();
         out
@@ -923,4 +998,58 @@ pub struct Patch {
     pub new_positions: Vec<Vec3>,
     /// Faces, oriented like the mesh.
     pub faces: Vec<[usize; 3]>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Smallest angle (degrees) of a patch's faces.
+    fn min_angle_deg(points: &[Vec3], patch: &Patch) -> f64 {
+        let pos = |p: usize| {
+            if p < patch.num_loop_vertices {
+                points[p]
+            } else {
+                patch.new_positions[p - patch.num_loop_vertices]
+            }
+        };
+        patch
+            .faces
+            .iter()
+            .map(|f| {
+                let t = crate::mesh::measures::triangle_angles(&pos(f[0]), &pos(f[1]), &pos(f[2]));
+                t[0].min(t[1]).min(t[2]).to_degrees()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A quadrilateral loop whose fourth vertex lies next to the diagonal the patch must
+    /// use (the mesh has the other one): the two-triangle patch holds a cap of about 1°,
+    /// which no flip can remove; splitting its longest edge and smoothing the new vertex
+    /// does, without moving a loop vertex.
+    #[test]
+    fn a_cap_no_flip_removes_is_split() {
+        let points = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.02, 0.0),
+        ];
+        let mut outer = LoopConstraints::none();
+        for (a, b) in [(0, 1), (1, 2), (2, 3), (3, 0), (1, 3)] {
+            outer.add_edge(a, b);
+        }
+        let faces = [[0, 1, 2], [0, 2, 3]];
+        let mut pm = PatchMesh::new(&points, &[1.0; 4], &faces, outer);
+        assert_eq!(pm.relax(), 0, "the other diagonal is taken");
+        let before = min_angle_deg(&points, &pm.clone().to_patch());
+        assert!(before < 2.0, "{before}");
+        assert!(pm.smooth_slivers(8));
+        let patch = pm.to_patch();
+        let after = min_angle_deg(&points, &patch);
+        assert!(after > 10.0, "{before} → {after}");
+        assert_eq!(patch.new_positions.len(), 1);
+        assert_eq!(patch.faces.len(), 4);
+        assert_eq!(&pm.positions[..4], &points[..]);
+    }
 }

@@ -9,10 +9,10 @@
 //! Longer loops are split recursively along a chord (a pair of loop vertices) that is short
 //! compared with the loop length between its ends, runs into the hole at both ends and
 //! leaves at least a quarter of the vertices on each side, until the pieces have at most
-//! [`TriangulationOptions::long_loop_piece_vertices`] vertices (50: on a 1,406-edge border
-//! this took the triangulation from 273 ms to 27 ms); the pieces are then triangulated by
-//! the dynamic program. Choosing a chord costs O(k²) distance checks (strided above 2,000
-//! vertices), so a 5,000-vertex loop triangulates in a fraction of a second.
+//! [`TriangulationOptions::long_loop_piece_vertices`] vertices; the pieces are then
+//! triangulated by the dynamic program. Choosing a chord costs O(k²) distance checks up to
+//! 256 vertices and is searched coarse to fine above, so a 5,000-vertex loop triangulates
+//! in milliseconds.
 //!
 //! Triangles never use an edge the mesh already has between two loop vertices (that would
 //! make it non-manifold), never repeat an existing face, and are oriented against the loop:
@@ -84,7 +84,8 @@ pub struct TriangulationOptions {
     pub dp_max_vertices: usize,
     /// A loop longer than `dp_max_vertices` is split until its pieces have at most this
     /// many vertices (the pieces of a long loop are cheap, far from the quality-critical
-    /// size of mid-size holes; docs/holes.md).
+    /// size of mid-size holes; 20 took bunny-scan-bun000's 1,406-edge border from 10 to
+    /// 4 ms; docs/holes.md, sixth round).
     pub long_loop_piece_vertices: usize,
 }
 
@@ -92,7 +93,7 @@ impl Default for TriangulationOptions {
     fn default() -> Self {
         TriangulationOptions {
             dp_max_vertices: 300,
-            long_loop_piece_vertices: 50,
+            long_loop_piece_vertices: 20,
         }
     }
 }
@@ -253,10 +254,17 @@ fn hole_side_directions(geometry: &LoopGeometry) -> Vec<Vec3> {
         .collect()
 }
 
+/// Above this many vertices [`best_chord`] searches coarse to fine: first the pairs of
+/// every `n / COARSE_CHORD_GRID`-th vertex, then every pair within one stride of the best
+/// coarse one (O(n²) pairs would be a million on a 1,406-edge border, per level of the
+/// recursion).
+const COARSE_CHORD_GRID: usize = 128;
+
 /// The chord (a, b), a < b positions in `poly`, that splits it best: both sides hold at
 /// least a quarter of the vertices, the chord is not an existing edge, and it minimises
 /// chord length / (loop length of the shorter side), preferring chords that point into
-/// the hole at both ends.
+/// the hole at both ends. Long polygons are searched coarse to fine
+/// ([`COARSE_CHORD_GRID`]).
 fn best_chord(
     points: &[Vec3],
     poly: &[usize],
@@ -264,40 +272,93 @@ fn best_chord(
     constraints: &LoopConstraints,
 ) -> Option<(usize, usize)> {
     let n = poly.len();
-    let mut arc = vec![0.0f64; n + 1];
-    for i in 0..n {
-        arc[i + 1] = arc[i] + (points[poly[(i + 1) % n]] - points[poly[i]]).norm();
+    let search = ChordSearch::new(points, poly, hole_side, constraints);
+    if n <= 2 * COARSE_CHORD_GRID {
+        return search.best(0..n, |_| 0..n, 1).map(|(_, _, a, b)| (a, b));
     }
-    let total = arc[n];
-    let min_gap = (n / 4).max(2);
-    let stride = n.div_ceil(2000).max(1);
-    // (score, into the hole at both ends, a, b)
-    let mut best: Option<(f64, bool, usize, usize)> = None;
-    for a in (0..n).step_by(stride) {
-        let (pa, da) = (points[poly[a]], hole_side[poly[a]]);
-        for b in (a + min_gap..n).step_by(stride) {
-            if n - (b - a) < min_gap {
-                break;
-            }
-            let (pb, db) = (points[poly[b]], hole_side[poly[b]]);
-            let d = pb - pa;
-            let along = arc[b] - arc[a];
-            let shorter = along.min(total - along);
-            if shorter <= 0.0 {
-                continue;
-            }
-            let score = d.norm() / shorter;
-            let inward = d.dot(&da) > 0.0 && d.dot(&db) < 0.0;
-            let better = match best {
-                None => true,
-                Some((s, w, _, _)) => (inward && !w) || (inward == w && score < s),
-            };
-            if better && !constraints.edge_exists(poly[a], poly[b]) {
-                best = Some((score, inward, a, b));
-            }
+    let stride = n / COARSE_CHORD_GRID;
+    let coarse = search.best(0..n, |_| 0..n, stride);
+    let fine = coarse.and_then(|(_, _, a0, b0)| {
+        let a_range = a0.saturating_sub(stride)..(a0 + stride + 1).min(n);
+        search.best(
+            a_range,
+            |_| b0.saturating_sub(stride)..(b0 + stride + 1).min(n),
+            1,
+        )
+    });
+    fine.or(coarse).map(|(_, _, a, b)| (a, b))
+}
+
+/// The chord candidates of one polygon: its arc lengths and the hole-side directions.
+struct ChordSearch<'a> {
+    points: &'a [Vec3],
+    poly: &'a [usize],
+    hole_side: &'a [Vec3],
+    constraints: &'a LoopConstraints,
+    arc: Vec<f64>,
+}
+
+impl<'a> ChordSearch<'a> {
+    fn new(
+        points: &'a [Vec3],
+        poly: &'a [usize],
+        hole_side: &'a [Vec3],
+        constraints: &'a LoopConstraints,
+    ) -> Self {
+        let n = poly.len();
+        let mut arc = vec![0.0f64; n + 1];
+        for i in 0..n {
+            arc[i + 1] = arc[i] + (points[poly[(i + 1) % n]] - points[poly[i]]).norm();
+        }
+        ChordSearch {
+            points,
+            poly,
+            hole_side,
+            constraints,
+            arc,
         }
     }
-    best.map(|(_, _, a, b)| (a, b))
+
+    /// The best chord `(score, inward, a, b)` with `a` in `a_range` (every `stride`-th)
+    /// and `b` in `b_range(a)` (every `stride`-th), a < b.
+    fn best(
+        &self,
+        a_range: std::ops::Range<usize>,
+        b_range: impl Fn(usize) -> std::ops::Range<usize>,
+        stride: usize,
+    ) -> Option<(f64, bool, usize, usize)> {
+        let (points, poly) = (self.points, self.poly);
+        let n = poly.len();
+        let total = self.arc[n];
+        let min_gap = (n / 4).max(2);
+        let mut best: Option<(f64, bool, usize, usize)> = None;
+        for a in a_range.step_by(stride) {
+            let (pa, da) = (points[poly[a]], self.hole_side[poly[a]]);
+            let range = b_range(a);
+            for b in (range.start.max(a + min_gap)..range.end).step_by(stride) {
+                if n - (b - a) < min_gap {
+                    break;
+                }
+                let (pb, db) = (points[poly[b]], self.hole_side[poly[b]]);
+                let d = pb - pa;
+                let along = self.arc[b] - self.arc[a];
+                let shorter = along.min(total - along);
+                if shorter <= 0.0 {
+                    continue;
+                }
+                let score = d.norm() / shorter;
+                let inward = d.dot(&da) > 0.0 && d.dot(&db) < 0.0;
+                let better = match best {
+                    None => true,
+                    Some((s, w, _, _)) => (inward && !w) || (inward == w && score < s),
+                };
+                if better && !self.constraints.edge_exists(poly[a], poly[b]) {
+                    best = Some((score, inward, a, b));
+                }
+            }
+        }
+        best
+    }
 }
 
 #[cfg(test)]
@@ -311,6 +372,44 @@ mod tests {
                 Vec3::new(t.cos(), t.sin(), 0.3 * (3.0 * t).sin())
             })
             .collect()
+    }
+
+    /// On a long wavy stadium loop (a 1,000-vertex border), the coarse-to-fine chord
+    /// search finds a chord scoring within 2 % of the exhaustive search's best.
+    #[test]
+    fn coarse_to_fine_chords_are_nearly_the_best() {
+        let k = 1000;
+        let points: Vec<Vec3> = (0..k)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / k as f64;
+                Vec3::new(3.0 * t.cos(), t.sin(), 0.1 * (7.0 * t).sin())
+            })
+            .collect();
+        let poly: Vec<usize> = (0..k).collect();
+        let geometry = LoopGeometry {
+            points: &points,
+            edge_face_normals: &vec![None; k],
+            // Seen from the normal the loop runs clockwise: the hole on its right.
+            vertex_normals: &vec![Vec3::new(0.0, 0.0, -1.0); k],
+        };
+        let side = hole_side_directions(&geometry);
+        let none = LoopConstraints::none();
+        let search = ChordSearch::new(&points, &poly, &side, &none);
+        let exhaustive = search.best(0..k, |_| 0..k, 1).unwrap();
+        let (a, b) = best_chord(&points, &poly, &side, &none).unwrap();
+        let found = search.best(a..a + 1, |_| b..b + 1, 1).unwrap();
+        assert!(found.1 && exhaustive.1, "both chords point into the hole");
+        assert!(
+            found.0 <= 1.02 * exhaustive.0,
+            "{} vs {}",
+            found.0,
+            exhaustive.0
+        );
+        // The chord crosses the stadium's narrow middle (|x| small at both ends).
+        assert!(
+            points[a].x.abs() < 0.5 && points[b].x.abs() < 0.5,
+            "{a}, {b}"
+        );
     }
 
     #[test]
