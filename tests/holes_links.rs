@@ -149,3 +149,32 @@ fn links_agree_with_the_topology_on_the_shared_meshes() {
         assert_agrees(&mesh, name);
     }
 }
+
+/// Patching the links around split pinched vertices gives what a fresh build of the split
+/// mesh gives (a pinched sphere, and bunny-scan-bun000 with its pinched border vertices
+/// when `FAIR_TEST_MESHES` is set).
+#[test]
+fn links_after_splits_equal_a_fresh_build() {
+    let mut meshes = vec![(
+        "pinched sphere".to_string(),
+        holes_support::pinched_sphere().0,
+    )];
+    match std::env::var("FAIR_TEST_MESHES") {
+        Ok(dir) => {
+            let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
+            let mesh = fair::io::read_mesh(&path).expect("bun000").mesh;
+            meshes.push(("bunny-scan-bun000".into(), mesh));
+        }
+        Err(_) => eprintln!("FAIR_TEST_MESHES unset: bunny-scan-bun000 skipped"),
+    }
+    for (name, mut mesh) in meshes {
+        let links = HoleLinks::build(&mesh);
+        let splits = fair::holes::loops::split_pinched_boundary_vertices(&mut mesh, &links);
+        assert!(!splits.is_empty(), "{name}: something to split");
+        assert_eq!(
+            links.clone().after_splits(&mesh, &splits),
+            HoleLinks::build(&mesh),
+            "{name}"
+        );
+    }
+}

@@ -137,6 +137,29 @@ impl Program<'_> {
         }
     }
 
+    /// True when apex `m` of cell (i, j) is certainly worse than `threshold` (a value some
+    /// apex of the cell reaches): its sides are worse already, or they tie its badness and
+    /// the triangle's area takes the total past the threshold's by more than rounding
+    /// (`1e-12` of it). The area test compares squared lengths, so the apexes it rejects
+    /// cost no square root and no dihedral; the ones it keeps are evaluated exactly, so
+    /// the program's choice is the same.
+    #[inline]
+    fn cannot_beat(&self, i: usize, m: usize, j: usize, threshold: &Value) -> bool {
+        let (t, n) = (&self.t, self.t.n);
+        let (left, right) = (i * n + m, j * n + m);
+        let prior = t.bad[left].max(t.bad_t[right]);
+        if prior != threshold.badness {
+            return prior > threshold.badness;
+        }
+        let room = threshold.area - (t.area[left] + t.area_t[right]) + 1e-12 * threshold.area;
+        if room < 0.0 {
+            return true;
+        }
+        let p = &self.p;
+        let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
+        c.norm_squared() > 4.0 * room * room
+    }
+
     /// The worst dihedral of the triangle with unit normal `normal` on apex `m` of cell
     /// (i, j) against its two sides' triangles (the mesh's, capped, on loop edges).
     fn dihedrals(&self, normal: &Vec3, i: usize, m: usize, j: usize, closing: bool) -> f64 {
@@ -217,6 +240,13 @@ impl Program<'_> {
         let mut best: Option<(usize, Value)> = None;
         for &m in survivors.iter() {
             let m = m as usize;
+            let threshold = match best {
+                Some((_, b)) if b.beats(&bound) => b,
+                _ => bound,
+            };
+            if self.cannot_beat(i, m, j, &threshold) {
+                continue;
+            }
             let value = self.evaluate(i, m, j, closing);
             if !value.badness.is_finite() {
                 continue;

@@ -233,8 +233,7 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
             PinchedPolicy::Refuse => return Err(pinched_error(&pinched)),
             PinchedPolicy::Split => {
                 split_vertices = split_pinched_boundary_vertices(mesh, &links);
-                links = HoleLinks::build(mesh);
-                require_edge_manifold(&links)?;
+                links = links.after_splits(mesh, &split_vertices);
             }
         }
     }

@@ -13,6 +13,7 @@
 //! ([`HoleLinks::boundary_loops`] walks like [`crate::mesh::Topology::boundary_loops`]),
 //! the same pinched boundary vertices, the same problem edges in the same order.
 
+use super::loops::SplitVertex;
 use crate::mesh::union_find::UnionFind;
 use crate::TriMesh;
 
@@ -23,7 +24,7 @@ fn halfedge(f: usize, k: usize) -> usize {
 }
 
 /// The connectivity of a mesh that hole filling uses (see the module documentation).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct HoleLinks {
     offsets: Vec<u32>,
     /// The corners around each vertex `v`, as half-edges `3f + k` leaving `v`.
@@ -77,6 +78,104 @@ impl HoleLinks {
         };
         links.classify_edges();
         links
+    }
+
+    /// The links of `mesh` after [`super::loops::split_pinched_boundary_vertices`] split
+    /// the vertices `splits` of the mesh `self` was built from: equal to
+    /// [`HoleLinks::build`] on the split mesh, but done in place, touching only the
+    /// corners of the split vertices' faces (the runs of corners between them move down
+    /// within the same arrays; fresh arrays for a 40k-vertex scan cost more in page faults
+    /// than the whole update). Splitting a fan moves both faces of each of its interior
+    /// edges and the one face of each boundary edge, so the boundary half-edges stay and
+    /// no problem edge appears (the mesh had none: hole filling refuses it otherwise).
+    pub fn after_splits(mut self, mesh: &TriMesh, splits: &[SplitVertex]) -> HoleLinks {
+        let old_n = self.offsets.len() - 1;
+        let n = mesh.num_vertices();
+        let mut originals: Vec<usize> = splits.iter().map(|s| s.original).collect();
+        originals.sort_unstable();
+        originals.dedup();
+        let mut copies = splits.to_vec();
+        copies.sort_unstable_by_key(|s| s.copy);
+        // Copies are appended in order, one per new vertex.
+        debug_assert!(copies.iter().enumerate().all(|(i, s)| s.copy == old_n + i));
+        let corner_vertex = |h: u32| mesh.faces[h as usize / 3][h as usize % 3];
+        let ring_of = |h: u32| {
+            let (f, k) = (h as usize / 3, h as usize % 3);
+            let face = mesh.faces[f];
+            [face[(k + 1) % 3] as u32, face[(k + 2) % 3] as u32]
+        };
+        let keeps = |links: &HoleLinks, from: usize, v: usize| -> Vec<u32> {
+            let corners = links.corners_of(from).iter().copied();
+            corners.filter(|&h| corner_vertex(h) == v).collect()
+        };
+        let kept: Vec<Vec<u32>> = originals.iter().map(|&v| keeps(&self, v, v)).collect();
+        let moved: Vec<Vec<u32>> = copies
+            .iter()
+            .map(|s| keeps(&self, s.original, s.copy))
+            .collect();
+        let mut new_offsets = Vec::with_capacity(n + 1);
+        new_offsets.push(0u32);
+        let mut next = originals.iter().zip(&kept).peekable();
+        for v in 0..old_n {
+            let count = match next.peek() {
+                Some(&(&o, list)) if o == v => {
+                    next.next();
+                    list.len()
+                }
+                _ => self.valence(v),
+            };
+            new_offsets.push(new_offsets[v] + count as u32);
+        }
+        for list in &moved {
+            new_offsets.push(new_offsets[new_offsets.len() - 1] + list.len() as u32);
+        }
+        // Move the runs between split vertices down, write the kept corners, then the
+        // copies' corners in the space freed at the end (the total is unchanged).
+        let (mut write, mut cursor) = (0usize, 0usize);
+        for (&v, list) in originals.iter().zip(&kept) {
+            let start = self.offsets[v] as usize;
+            self.corners.copy_within(cursor..start, write);
+            self.rings.copy_within(cursor..start, write);
+            write += start - cursor;
+            for &h in list {
+                self.corners[write] = h;
+                self.rings[write] = ring_of(h);
+                write += 1;
+            }
+            cursor = self.offsets[v + 1] as usize;
+        }
+        let total = self.corners.len();
+        self.corners.copy_within(cursor..total, write);
+        self.rings.copy_within(cursor..total, write);
+        write += total - cursor;
+        for &h in moved.iter().flatten() {
+            self.corners[write] = h;
+            self.rings[write] = ring_of(h);
+            write += 1;
+        }
+        debug_assert_eq!(write, total);
+        self.offsets = new_offsets;
+        // The other corners of the split vertices' faces name a copy now.
+        for &h in kept.iter().chain(&moved).flatten() {
+            let f = h as usize / 3;
+            for k in 0..3 {
+                let e = halfedge(f, k) as u32;
+                let w = mesh.faces[f][k];
+                let range = self.offsets[w] as usize..self.offsets[w + 1] as usize;
+                if let Some(slot) = range.clone().find(|&i| self.corners[i] == e) {
+                    self.rings[slot] = ring_of(e);
+                }
+            }
+        }
+        self.boundary_vertex.resize(n, false);
+        for v in originals.iter().copied().chain(old_n..n) {
+            self.boundary_vertex[v] = self.corners_of(v).iter().any(|&h| {
+                let (f, k) = (h as usize / 3, h as usize % 3);
+                self.boundary_halfedge[h as usize]
+                    || self.boundary_halfedge[halfedge(f, (k + 2) % 3)]
+            });
+        }
+        self
     }
 
     /// One pass over the corners around each vertex `a`: the half-edge `a → b` of a corner

@@ -32,8 +32,8 @@
 //!    20° are smoothed within their tangent planes. Holes whose uniform refinement would
 //!    add thousands of vertices are graded, not remeshed, and faired once.
 //! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's connectivity is built
-//!    once (again only after splitting pinched vertices); holes are independent and
-//!    filled in parallel (rayon), each touching only its own neighbourhood.
+//!    once (and patched around the split vertices after splitting pinched ones); holes are
+//!    independent and filled in parallel (rayon), each touching only its own neighbourhood.
 
 mod dp;
 pub mod fair_patch;
