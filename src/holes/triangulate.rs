@@ -365,13 +365,18 @@ impl<'a> ChordSearch<'a> {
 mod tests {
     use super::*;
 
-    fn circle(k: usize) -> Vec<Vec3> {
+    /// `k` points on the ellipse of half-axes `rx` and 1, lifted by `lift·sin(waves·t)`.
+    fn wavy_ellipse(k: usize, rx: f64, lift: f64, waves: f64) -> Vec<Vec3> {
         (0..k)
             .map(|i| {
                 let t = std::f64::consts::TAU * i as f64 / k as f64;
-                Vec3::new(t.cos(), t.sin(), 0.3 * (3.0 * t).sin())
+                Vec3::new(rx * t.cos(), t.sin(), lift * (waves * t).sin())
             })
             .collect()
+    }
+
+    fn circle(k: usize) -> Vec<Vec3> {
+        wavy_ellipse(k, 1.0, 0.3, 3.0)
     }
 
     /// On a long wavy stadium loop (a 1,000-vertex border), the coarse-to-fine chord
@@ -379,12 +384,7 @@ mod tests {
     #[test]
     fn coarse_to_fine_chords_are_nearly_the_best() {
         let k = 1000;
-        let points: Vec<Vec3> = (0..k)
-            .map(|i| {
-                let t = std::f64::consts::TAU * i as f64 / k as f64;
-                Vec3::new(3.0 * t.cos(), t.sin(), 0.1 * (7.0 * t).sin())
-            })
-            .collect();
+        let points = wavy_ellipse(k, 3.0, 0.1, 7.0);
         let poly: Vec<usize> = (0..k).collect();
         let geometry = LoopGeometry {
             points: &points,
