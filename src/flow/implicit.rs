@@ -526,19 +526,20 @@ impl ImplicitFlow {
     fn implicit_step(&mut self, run: &mut FlowRun<'_>) {
         let tau = run.ctrl.tau.min(run.options.max_flow_time - run.flow_time);
         run.steps += 1;
-        let Some(slope) = self.step_direction(run, tau) else {
-            run.steps -= 1;
-            return;
-        };
-        if slope.is_some_and(|slope| -slope <= 1e-14 * run.e.abs()) {
-            // Nothing left to gain above rounding level.
-            run.steps -= 1;
-            run.stop = Some(StopReason::Converged);
-            return;
-        }
-        let (taken, last_s) = match slope {
-            Some(slope) if slope < 0.0 => run.line_search(slope, &mut self.timings),
-            _ => (None, 0.0),
+        let (taken, last_s) = match self.step_direction(run, tau) {
+            Direction::Halted => {
+                run.steps -= 1;
+                return;
+            }
+            Direction::Descent(slope) if -slope <= 1e-14 * run.e.abs() => {
+                // Nothing left to gain above rounding level.
+                run.steps -= 1;
+                run.stop = Some(StopReason::Converged);
+                return;
+            }
+            Direction::Descent(slope) if slope < 0.0 => run.line_search(slope, &mut self.timings),
+            // No usable direction (or an ascent from rounding): the step is rejected.
+            Direction::Descent(_) | Direction::Unusable => (None, 0.0),
         };
         if run.stop.is_some() && taken.is_none() {
             // The step was abandoned mid-way: it is not a step.
@@ -553,16 +554,14 @@ impl ImplicitFlow {
     }
 
     /// Assemble and solve the step system at τ into `run.delta` (projected onto the normals
-    /// for a normal-only flow). `None` when a halt came between the phases (`run.stop` is
-    /// set); otherwise the slope g·Δ, or `Some(None)` when the solve failed or gave a
-    /// non-finite direction.
-    fn step_direction(&mut self, run: &mut FlowRun<'_>, tau: f64) -> Option<Option<f64>> {
+    /// for a normal-only flow), with its slope g·Δ.
+    fn step_direction(&mut self, run: &mut FlowRun<'_>, tau: f64) -> Direction {
         let t = Instant::now();
         self.system.update(&run.x);
         self.timings.assembly += t.elapsed().as_secs_f64();
         if let Some(reason) = run.halt() {
             run.stop = Some(reason);
-            return None;
+            return Direction::Halted;
         }
         if run.options.normal_only {
             crate::mesh::vertex_normals_into(&run.x, &self.system.faces, &mut run.normals);
@@ -577,10 +576,10 @@ impl ImplicitFlow {
         let solved = self.solve(tau, time_scale, run.method);
         if let Some(reason) = run.halt() {
             run.stop = Some(reason);
-            return None;
+            return Direction::Halted;
         }
         if solved.is_err() {
-            return Some(None);
+            return Direction::Unusable;
         }
         let mut slope = 0.0;
         let mut finite = true;
@@ -591,7 +590,11 @@ impl ImplicitFlow {
             slope += run.g[run.free[a]].dot(&d);
             run.delta[a] = d;
         }
-        Some(finite.then_some(slope))
+        if finite {
+            Direction::Descent(slope)
+        } else {
+            Direction::Unusable
+        }
     }
 
     /// The report of a finished run; `baseline` holds the factorisation count, solve counts
@@ -635,6 +638,16 @@ impl ImplicitFlow {
             },
         }
     }
+}
+
+/// What solving a step's system gave.
+enum Direction {
+    /// A halt (interrupt, time limit) came between the phases; `stop` is set.
+    Halted,
+    /// The solve failed or gave a non-finite direction.
+    Unusable,
+    /// A finite direction with this slope g·Δ (negative for a descent direction).
+    Descent(f64),
 }
 
 /// The state of one [`ImplicitFlow::run`]: the energy, monitor and observer it reports to,
