@@ -202,27 +202,168 @@ fn check_corners(face: &[usize; 3], at: impl Fn() -> String) -> Result<()> {
     Ok(())
 }
 
-fn read_ascii(bytes: &[u8], source: &str) -> Result<TriMesh> {
-    let bad = |line: usize, msg: String| Error::BadInput(format!("{source}:{line}: {msg}"));
-    let mut welder = Welder::with_capacity(bytes.len() / 40);
-    let mut faces: Vec<[usize; 3]> = Vec::with_capacity(bytes.len() / 250);
-    let mut polygon: Vec<usize> = Vec::with_capacity(8);
-    // Where we are: outside a solid, inside a solid, inside a facet, inside its loop.
-    #[derive(PartialEq, Eq, Clone, Copy)]
-    enum State {
-        Outside,
-        Solid,
-        Facet,
-        Loop,
-        LoopDone,
+/// Where the ASCII STL parser is: outside a solid, inside a solid, inside a facet, inside
+/// its loop, or after its `endloop`.
+#[derive(PartialEq, Eq, Clone, Copy)]
+enum State {
+    Outside,
+    Solid,
+    Facet,
+    Loop,
+    LoopDone,
+}
+
+/// The keywords of ASCII STL, in their canonical (lower-case) spelling.
+const KEYWORDS: [&str; 7] = [
+    "solid", "endsolid", "facet", "outer", "vertex", "endloop", "endfacet",
+];
+
+/// The error for line `line` of `source`.
+fn line_error(source: &str, line: usize, msg: String) -> Error {
+    Error::BadInput(format!("{source}:{line}: {msg}"))
+}
+
+/// The state of an ASCII STL parse: the welded vertices and triangles so far, and the facet
+/// being read.
+struct AsciiParser<'s> {
+    source: &'s str,
+    welder: Welder,
+    faces: Vec<[usize; 3]>,
+    /// The corners of the current facet's loop.
+    polygon: Vec<usize>,
+    state: State,
+    /// The line of the current (or last) `facet` keyword.
+    facet_line: usize,
+}
+
+impl<'s> AsciiParser<'s> {
+    /// Handle one non-blank line: `keyword` is its first token, `tokens` the rest.
+    fn line<'t>(
+        &mut self,
+        line_no: usize,
+        keyword: &str,
+        tokens: impl Iterator<Item = &'t str>,
+    ) -> Result<()> {
+        let unexpected = || {
+            line_error(
+                self.source,
+                line_no,
+                format!("unexpected '{keyword}' in ASCII STL"),
+            )
+        };
+        let canonical: &str = KEYWORDS
+            .iter()
+            .find(|k| k.eq_ignore_ascii_case(keyword))
+            .copied()
+            .ok_or_else(unexpected)?;
+        match (canonical, self.state) {
+            ("solid", State::Outside) => self.state = State::Solid,
+            ("endsolid", State::Solid) => self.state = State::Outside,
+            ("facet", State::Solid) => {
+                self.state = State::Facet;
+                self.facet_line = line_no;
+            }
+            ("outer", State::Facet) => {
+                self.state = State::Loop;
+                self.polygon.clear();
+            }
+            ("vertex", State::Loop) => {
+                let p: [f64; 3] = parse_vertex(self.source, line_no, tokens)?;
+                self.polygon.push(self.welder.vertex(p));
+            }
+            ("endloop", State::Loop) => self.state = State::LoopDone,
+            ("endfacet", State::LoopDone) => {
+                self.close_facet()?;
+                self.state = State::Solid;
+            }
+            _ => return Err(unexpected()),
+        }
+        Ok(())
     }
-    let mut state = State::Outside;
-    let mut facet_line = 0;
-    let mut line_no = 0;
-    for raw in bytes.split(|&b| b == b'\n') {
-        line_no += 1;
-        let text = std::str::from_utf8(raw).map_err(|_| {
-            bad(
+
+    /// End the current facet: check its loop and fan it into triangles.
+    fn close_facet(&mut self) -> Result<()> {
+        let polygon: &[usize] = &self.polygon;
+        if polygon.len() < 3 {
+            return Err(line_error(
+                self.source,
+                self.facet_line,
+                format!("facet has {} vertices, needs 3", polygon.len()),
+            ));
+        }
+        if let Some(_v) = super::ply::repeated(polygon) {
+            return Err(line_error(
+                self.source,
+                self.facet_line,
+                "facet: two corners have identical coordinates (a face with a \
+                 repeated vertex)"
+                    .into(),
+            ));
+        }
+        for j in 1..polygon.len() - 1 {
+            self.faces.push([polygon[0], polygon[j], polygon[j + 1]]);
+        }
+        Ok(())
+    }
+
+    /// The mesh read, or an error if the file ended inside a facet.
+    fn finish(self) -> Result<TriMesh> {
+        match self.state {
+            State::Outside | State::Solid => Ok(TriMesh::new(self.welder.positions, self.faces)),
+            _ => Err(Error::BadInput(format!(
+                "{}: truncated ASCII STL: the file ends inside the facet of line {}",
+                self.source, self.facet_line
+            ))),
+        }
+    }
+}
+
+/// The three finite coordinates after a `vertex` keyword on line `line_no`.
+fn parse_vertex<'t>(
+    source: &str,
+    line_no: usize,
+    mut tokens: impl Iterator<Item = &'t str>,
+) -> Result<[f64; 3]> {
+    let mut p = [0.0f64; 3];
+    for (k, slot) in p.iter_mut().enumerate() {
+        let t: &str = tokens.next().ok_or_else(|| {
+            line_error(
+                source,
+                line_no,
+                format!("vertex has {k} coordinates, needs 3"),
+            )
+        })?;
+        *slot = t
+            .parse()
+            .map_err(|_| line_error(source, line_no, format!("bad coordinate '{t}'")))?;
+    }
+    if !p.iter().all(|x| x.is_finite()) {
+        return Err(line_error(
+            source,
+            line_no,
+            format!("non-finite coordinate ({} {} {})", p[0], p[1], p[2]),
+        ));
+    }
+    Ok(p)
+}
+
+/// Read ASCII STL line by line: `solid`, then per facet `facet`, `outer loop`, its
+/// `vertex` lines, `endloop`, `endfacet`; keywords in any case. Polygons are fanned into
+/// triangles and exact copies of a corner are welded.
+fn read_ascii(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let mut parser = AsciiParser {
+        source,
+        welder: Welder::with_capacity(bytes.len() / 40),
+        faces: Vec::with_capacity(bytes.len() / 250),
+        polygon: Vec::with_capacity(8),
+        state: State::Outside,
+        facet_line: 0,
+    };
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line_no: usize = k + 1;
+        let text: &str = std::str::from_utf8(raw).map_err(|_| {
+            line_error(
+                source,
                 line_no,
                 "binary data in an ASCII STL file (or a binary STL whose size does not \
                  match its triangle count)"
@@ -230,77 +371,11 @@ fn read_ascii(bytes: &[u8], source: &str) -> Result<TriMesh> {
             )
         })?;
         let mut tokens = text.split_ascii_whitespace();
-        let Some(keyword) = tokens.next() else {
-            continue;
-        };
-        let unexpected = || bad(line_no, format!("unexpected '{keyword}' in ASCII STL"));
-        const KEYWORDS: [&str; 7] = [
-            "solid", "endsolid", "facet", "outer", "vertex", "endloop", "endfacet",
-        ];
-        let keyword = KEYWORDS
-            .iter()
-            .find(|k| k.eq_ignore_ascii_case(keyword))
-            .copied()
-            .ok_or_else(unexpected)?;
-        match (keyword, state) {
-            ("solid", State::Outside) => state = State::Solid,
-            ("endsolid", State::Solid) => state = State::Outside,
-            ("facet", State::Solid) => {
-                state = State::Facet;
-                facet_line = line_no;
-            }
-            ("outer", State::Facet) => {
-                state = State::Loop;
-                polygon.clear();
-            }
-            ("vertex", State::Loop) => {
-                let mut p = [0.0f64; 3];
-                for (k, slot) in p.iter_mut().enumerate() {
-                    let t = tokens.next().ok_or_else(|| {
-                        bad(line_no, format!("vertex has {k} coordinates, needs 3"))
-                    })?;
-                    *slot = t
-                        .parse()
-                        .map_err(|_| bad(line_no, format!("bad coordinate '{t}'")))?;
-                }
-                if !p.iter().all(|x| x.is_finite()) {
-                    return Err(bad(
-                        line_no,
-                        format!("non-finite coordinate ({} {} {})", p[0], p[1], p[2]),
-                    ));
-                }
-                polygon.push(welder.vertex(p));
-            }
-            ("endloop", State::Loop) => state = State::LoopDone,
-            ("endfacet", State::LoopDone) => {
-                if polygon.len() < 3 {
-                    return Err(bad(
-                        facet_line,
-                        format!("facet has {} vertices, needs 3", polygon.len()),
-                    ));
-                }
-                if let Some(_v) = super::ply::repeated(&polygon) {
-                    return Err(bad(
-                        facet_line,
-                        "facet: two corners have identical coordinates (a face with a \
-                         repeated vertex)"
-                            .into(),
-                    ));
-                }
-                for j in 1..polygon.len() - 1 {
-                    faces.push([polygon[0], polygon[j], polygon[j + 1]]);
-                }
-                state = State::Solid;
-            }
-            _ => return Err(unexpected()),
+        if let Some(keyword) = tokens.next() {
+            parser.line(line_no, keyword, tokens)?;
         }
     }
-    match state {
-        State::Outside | State::Solid => Ok(TriMesh::new(welder.positions, faces)),
-        _ => Err(Error::BadInput(format!(
-            "{source}: truncated ASCII STL: the file ends inside the facet of line {facet_line}"
-        ))),
-    }
+    parser.finish()
 }
 
 /// Write binary STL: an 80-byte header (not starting with `solid`), the triangle count,
