@@ -31,99 +31,167 @@ use std::path::Path;
 
 /// Parse a glTF or GLB file; `base` is the folder external buffers are relative to.
 pub fn read(bytes: &[u8], source: &str, base: &Path) -> Result<TriMesh> {
-    let bad = |msg: String| Error::BadInput(format!("{source}: {msg}"));
     let gltf = parse(bytes, source)?;
     let buffers = load_buffers(&gltf, source, base)?;
     let doc = &gltf.document;
     let instances = mesh_instances(doc, source)?;
-    // Instancing multiplies the buffer data; bound what it may produce (vertices plus
-    // triangles) by the size of the input, so a small file cannot demand a huge mesh: at
-    // most 64 per input byte, or 4 Mi (about 100 MB of mesh) for inputs under 64 kB. (A
-    // floor of 50 M let a 35 kB chain of nodes demand 1.2 GB, and more while the vectors
-    // grew.)
-    let input_bytes = bytes.len() + buffers.iter().map(|b| b.len()).sum::<usize>();
-    let limit = input_bytes.saturating_mul(64).max(1 << 22);
-    let over_limit = |out: &TriMesh| out.positions.len() + out.faces.len() > limit;
-    // Instancing also multiplies the primitives to visit, even empty ones that add
-    // nothing to the mesh: many nodes of a mesh with many primitives took minutes.
-    let primitive_limit = input_bytes.max(1 << 20);
-    let mut primitives_visited = 0usize;
+    let mut budget = Budget::new(bytes, &buffers);
     let mut out = TriMesh::default();
     let mut triangle_primitives = 0usize;
     for (mesh_index, matrix) in instances {
         let Some(mesh) = doc.meshes().nth(mesh_index) else {
             continue;
         };
-        let flip = matrix.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
-        // Position accessor → (first vertex, vertex count) within this instance.
-        let mut shared: HashMap<usize, (usize, usize)> = HashMap::new();
-        for primitive in mesh.primitives() {
-            primitives_visited += 1;
-            if primitives_visited > primitive_limit {
-                return Err(bad(format!(
-                    "the scene instances more than {primitive_limit} mesh primitives, absurd \
-                     for a {input_bytes}-byte input"
-                )));
-            }
-            let mode = primitive.mode();
-            if !matches!(
-                mode,
-                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-            ) {
-                continue;
-            }
-            triangle_primitives += 1;
-            if over_limit(&out) {
-                return Err(bad(format!(
-                    "the scene instances its meshes into more than {limit} vertices and \
-                     triangles, absurd for a {input_bytes}-byte input"
-                )));
-            }
-            let at = format!("mesh {} primitive {}", mesh.index(), primitive.index());
-            let Some(accessor) = primitive.get(&gltf::Semantic::Positions) else {
-                return Err(bad(format!("{at} has no POSITION attribute")));
-            };
-            let (first, count) = match shared.get(&accessor.index()) {
-                Some(&known) => known,
-                None => {
-                    let values = read_accessor(&accessor, &buffers, source, 3)?;
-                    let first = out.positions.len();
-                    for (k, p) in values.chunks_exact(3).enumerate() {
-                        if !p.iter().all(|x| x.is_finite()) {
-                            return Err(bad(format!(
-                                "{at}: vertex {k} has a non-finite coordinate ({} {} {})",
-                                p[0], p[1], p[2]
-                            )));
-                        }
-                        let q = matrix.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
-                        if !(q.x.is_finite() && q.y.is_finite() && q.z.is_finite()) {
-                            return Err(bad(format!(
-                                "{at}: vertex {k} has a non-finite coordinate after the node \
-                                 transforms ({} {} {})",
-                                q.x, q.y, q.z
-                            )));
-                        }
-                        out.positions.push(Vec3::new(q.x, q.y, q.z));
-                    }
-                    let known = (first, values.len() / 3);
-                    shared.insert(accessor.index(), known);
-                    known
-                }
-            };
-            let triangles = primitive_triangles(&primitive, mesh.index(), &buffers, source, count)?;
-            out.faces.extend(triangles.into_iter().map(|[a, b, c]| {
-                let face = if flip { [a, c, b] } else { [a, b, c] };
-                face.map(|v| v + first)
-            }));
-        }
+        triangle_primitives +=
+            read_instance(&mesh, &matrix, &buffers, source, &mut budget, &mut out)?;
     }
     if triangle_primitives == 0 {
-        return Err(bad(format!(
-            "no triangle primitives in the scene ({} meshes in the file)",
+        return Err(Error::BadInput(format!(
+            "{source}: no triangle primitives in the scene ({} meshes in the file)",
             doc.meshes().len()
         )));
     }
     Ok(out)
+}
+
+/// Whether a primitive of this mode is read as triangles (lists, strips and fans).
+pub(super) fn is_triangles(mode: Mode) -> bool {
+    matches!(
+        mode,
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+    )
+}
+
+/// What instancing may make of an input: the bounds [`read`] enforces.
+struct Budget {
+    /// Bytes of the file plus its buffers.
+    input_bytes: usize,
+    /// The most vertices plus triangles the scene may produce.
+    limit: usize,
+    /// The most mesh primitives the scene may visit.
+    primitive_limit: usize,
+    /// Mesh primitives visited so far.
+    primitives_visited: usize,
+}
+
+impl Budget {
+    /// The bounds for a file of `bytes` with these buffers.
+    fn new(bytes: &[u8], buffers: &[Cow<[u8]>]) -> Budget {
+        // Instancing multiplies the buffer data; bound what it may produce (vertices plus
+        // triangles) by the size of the input, so a small file cannot demand a huge mesh: at
+        // most 64 per input byte, or 4 Mi (about 100 MB of mesh) for inputs under 64 kB. (A
+        // floor of 50 M let a 35 kB chain of nodes demand 1.2 GB, and more while the vectors
+        // grew.)
+        let input_bytes: usize = bytes.len() + buffers.iter().map(|b| b.len()).sum::<usize>();
+        Budget {
+            input_bytes,
+            limit: input_bytes.saturating_mul(64).max(1 << 22),
+            // Instancing also multiplies the primitives to visit, even empty ones that add
+            // nothing to the mesh: many nodes of a mesh with many primitives took minutes.
+            primitive_limit: input_bytes.max(1 << 20),
+            primitives_visited: 0,
+        }
+    }
+
+    /// Count one more primitive visited; an error past the limit.
+    fn visit(&mut self, source: &str) -> Result<()> {
+        self.primitives_visited += 1;
+        if self.primitives_visited > self.primitive_limit {
+            return Err(Error::BadInput(format!(
+                "{source}: the scene instances more than {} mesh primitives, absurd \
+                 for a {}-byte input",
+                self.primitive_limit, self.input_bytes
+            )));
+        }
+        Ok(())
+    }
+
+    /// An error if `out` already exceeds the vertex-plus-triangle limit.
+    fn check_size(&self, out: &TriMesh, source: &str) -> Result<()> {
+        if out.positions.len() + out.faces.len() > self.limit {
+            return Err(Error::BadInput(format!(
+                "{source}: the scene instances its meshes into more than {} vertices and \
+                 triangles, absurd for a {}-byte input",
+                self.limit, self.input_bytes
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Append the triangle primitives of one instance of `mesh` (under `matrix`) to `out`;
+/// returns how many triangle primitives it has.
+fn read_instance(
+    mesh: &gltf::Mesh,
+    matrix: &Matrix4<f64>,
+    buffers: &[Cow<[u8]>],
+    source: &str,
+    budget: &mut Budget,
+    out: &mut TriMesh,
+) -> Result<usize> {
+    let flip: bool = matrix.fixed_view::<3, 3>(0, 0).determinant() < 0.0;
+    // Position accessor → (first vertex, vertex count) within this instance.
+    let mut shared: HashMap<usize, (usize, usize)> = HashMap::new();
+    let mut triangle_primitives = 0usize;
+    for primitive in mesh.primitives() {
+        budget.visit(source)?;
+        if !is_triangles(primitive.mode()) {
+            continue;
+        }
+        triangle_primitives += 1;
+        budget.check_size(out, source)?;
+        let at = format!("mesh {} primitive {}", mesh.index(), primitive.index());
+        let Some(accessor) = primitive.get(&gltf::Semantic::Positions) else {
+            return Err(Error::BadInput(format!(
+                "{source}: {at} has no POSITION attribute"
+            )));
+        };
+        let (first, count) = match shared.get(&accessor.index()) {
+            Some(&known) => known,
+            None => {
+                let values = read_accessor(&accessor, buffers, source, 3)?;
+                let known = (out.positions.len(), values.len() / 3);
+                push_transformed(&values, matrix, &at, source, &mut out.positions)?;
+                shared.insert(accessor.index(), known);
+                known
+            }
+        };
+        let triangles = primitive_triangles(&primitive, mesh.index(), buffers, source, count)?;
+        out.faces.extend(triangles.into_iter().map(|[a, b, c]| {
+            let face = if flip { [a, c, b] } else { [a, b, c] };
+            face.map(|v| v + first)
+        }));
+    }
+    Ok(triangle_primitives)
+}
+
+/// Append the positions `values` (x y z flattened) transformed by `matrix` to `positions`;
+/// an error names the first non-finite one, before or after the transform.
+fn push_transformed(
+    values: &[f64],
+    matrix: &Matrix4<f64>,
+    at: &str,
+    source: &str,
+    positions: &mut Vec<Vec3>,
+) -> Result<()> {
+    for (k, p) in values.chunks_exact(3).enumerate() {
+        if !p.iter().all(|x| x.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "{source}: {at}: vertex {k} has a non-finite coordinate ({} {} {})",
+                p[0], p[1], p[2]
+            )));
+        }
+        let q = matrix.transform_point(&nalgebra::Point3::new(p[0], p[1], p[2]));
+        if !(q.x.is_finite() && q.y.is_finite() && q.z.is_finite()) {
+            return Err(Error::BadInput(format!(
+                "{source}: {at}: vertex {k} has a non-finite coordinate after the node \
+                 transforms ({} {} {})",
+                q.x, q.y, q.z
+            )));
+        }
+        positions.push(Vec3::new(q.x, q.y, q.z));
+    }
+    Ok(())
 }
 
 /// Parse and validate a glTF or GLB file (without loading its buffers).
@@ -572,9 +640,40 @@ pub(super) fn read_accessor(
     source: &str,
     dims: usize,
 ) -> Result<Vec<f64>> {
-    let a = accessor.index();
-    let bad = |msg: String| Error::BadInput(format!("{source}: accessor {a}: {msg}"));
-    let found = match accessor.dimensions() {
+    check_dimensions(accessor, source, dims)?;
+    let mut values: Vec<f64> = match accessor.view() {
+        Some(view) => dense_values(accessor, &view, buffers, source, dims)?,
+        None => {
+            // No data: all zeros plus sparse values. Bound the count by the input size.
+            let count = accessor.count();
+            let total_bytes: usize = buffers.iter().map(|b| b.len()).sum();
+            if count > total_bytes {
+                return Err(accessor_error(
+                    accessor,
+                    source,
+                    format!(
+                        "claims {count} elements without a buffer view, more than the \
+                         {total_bytes} bytes of buffer data (absurd count)"
+                    ),
+                ));
+            }
+            vec![0.0; count * dims]
+        }
+    };
+    if let Some(sparse) = accessor.sparse() {
+        apply_sparse(accessor, &sparse, buffers, source, dims, &mut values)?;
+    }
+    Ok(values)
+}
+
+/// The error `msg` about `accessor` of `source`.
+fn accessor_error(accessor: &gltf::Accessor, source: &str, msg: String) -> Error {
+    Error::BadInput(format!("{source}: accessor {}: {msg}", accessor.index()))
+}
+
+/// An error unless the accessor's elements have `dims` components.
+fn check_dimensions(accessor: &gltf::Accessor, source: &str, dims: usize) -> Result<()> {
+    let found: usize = match accessor.dimensions() {
         Dimensions::Scalar => 1,
         Dimensions::Vec2 => 2,
         Dimensions::Vec3 => 3,
@@ -582,104 +681,127 @@ pub(super) fn read_accessor(
         _ => 0,
     };
     if found != dims {
-        return Err(bad(format!(
-            "has type {:?}, expected {}",
-            accessor.dimensions(),
-            ["SCALAR", "VEC2", "VEC3", "VEC4"][dims.clamp(1, 4) - 1]
-        )));
+        return Err(accessor_error(
+            accessor,
+            source,
+            format!(
+                "has type {:?}, expected {}",
+                accessor.dimensions(),
+                ["SCALAR", "VEC2", "VEC3", "VEC4"][dims.clamp(1, 4) - 1]
+            ),
+        ));
     }
-    let t = accessor.data_type();
-    let normalized = accessor.normalized();
-    let size = component_size(t) * dims;
-    let count = accessor.count();
-    let total_bytes: usize = buffers.iter().map(|b| b.len()).sum();
+    Ok(())
+}
 
-    let mut values = match accessor.view() {
-        Some(view) => {
-            let data = view_bytes(&view, buffers, source)?;
-            let stride = view.stride().unwrap_or(size);
-            if stride < size {
-                return Err(bad(format!(
-                    "byte stride {stride} is smaller than an element ({size} bytes)"
-                )));
-            }
-            if !fits(data, accessor.offset(), stride, size, count) {
-                return Err(bad(format!(
-                    "claims {count} elements from offset {} (stride {stride}), but buffer view \
-                     {} has only {} bytes (truncated file or absurd count)",
-                    accessor.offset(),
-                    view.index(),
-                    data.len()
-                )));
-            }
-            let mut values = Vec::with_capacity(count * dims);
-            let c = component_size(t);
-            for e in 0..count {
-                let start = accessor.offset() + e * stride;
-                let element = &data[start..start + size];
-                for k in 0..dims {
-                    values.push(component(&element[k * c..], t, normalized));
-                }
-            }
-            values
-        }
-        None => {
-            // No data: all zeros plus sparse values. Bound the count by the input size.
-            if count > total_bytes {
-                return Err(bad(format!(
-                    "claims {count} elements without a buffer view, more than the {total_bytes} \
-                     bytes of buffer data (absurd count)"
-                )));
-            }
-            vec![0.0; count * dims]
-        }
-    };
-
-    if let Some(sparse) = accessor.sparse() {
-        let n = sparse.count();
-        if n > count {
-            return Err(bad(format!(
-                "sparse count {n} exceeds the accessor's count {count}"
-            )));
-        }
-        let indices = sparse.indices();
-        let index_size = match indices.index_type() {
-            gltf::accessor::sparse::IndexType::U8 => 1,
-            gltf::accessor::sparse::IndexType::U16 => 2,
-            gltf::accessor::sparse::IndexType::U32 => 4,
-        };
-        let index_data = view_bytes(&indices.view(), buffers, source)?;
-        let value_view = sparse.values().view();
-        let value_data = view_bytes(&value_view, buffers, source)?;
-        if !fits(index_data, indices.offset(), index_size, index_size, n)
-            || !fits(value_data, sparse.values().offset(), size, size, n)
-        {
-            return Err(bad(format!(
-                "sparse data for {n} elements exceeds its buffer views"
-            )));
-        }
-        let c = component_size(t);
-        for k in 0..n {
-            let o = indices.offset() + k * index_size;
-            let b = &index_data[o..o + index_size];
-            let e = match index_size {
-                1 => b[0] as usize,
-                2 => u16::from_le_bytes([b[0], b[1]]) as usize,
-                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
-            };
-            if e >= count {
-                return Err(bad(format!(
-                    "sparse index {e} out of range ({count} elements)"
-                )));
-            }
-            let start = sparse.values().offset() + k * size;
-            let element = &value_data[start..start + size];
-            for j in 0..dims {
-                values[e * dims + j] = component(&element[j * c..], t, normalized);
-            }
+/// The values an accessor stores in its buffer view (stride and bounds checked).
+fn dense_values(
+    accessor: &gltf::Accessor,
+    view: &gltf::buffer::View,
+    buffers: &[Cow<[u8]>],
+    source: &str,
+    dims: usize,
+) -> Result<Vec<f64>> {
+    let t: DataType = accessor.data_type();
+    let normalized: bool = accessor.normalized();
+    let c: usize = component_size(t);
+    let size: usize = c * dims;
+    let count: usize = accessor.count();
+    let data = view_bytes(view, buffers, source)?;
+    let stride: usize = view.stride().unwrap_or(size);
+    if stride < size {
+        return Err(accessor_error(
+            accessor,
+            source,
+            format!("byte stride {stride} is smaller than an element ({size} bytes)"),
+        ));
+    }
+    if !fits(data, accessor.offset(), stride, size, count) {
+        return Err(accessor_error(
+            accessor,
+            source,
+            format!(
+                "claims {count} elements from offset {} (stride {stride}), but buffer view \
+                 {} has only {} bytes (truncated file or absurd count)",
+                accessor.offset(),
+                view.index(),
+                data.len()
+            ),
+        ));
+    }
+    let mut values: Vec<f64> = Vec::with_capacity(count * dims);
+    for e in 0..count {
+        let start = accessor.offset() + e * stride;
+        let element = &data[start..start + size];
+        for k in 0..dims {
+            values.push(component(&element[k * c..], t, normalized));
         }
     }
     Ok(values)
+}
+
+/// Substitute an accessor's sparse values into `values` (indices and values bounds
+/// checked).
+fn apply_sparse(
+    accessor: &gltf::Accessor,
+    sparse: &gltf::accessor::sparse::Sparse,
+    buffers: &[Cow<[u8]>],
+    source: &str,
+    dims: usize,
+    values: &mut [f64],
+) -> Result<()> {
+    let bad = |msg: String| accessor_error(accessor, source, msg);
+    let t: DataType = accessor.data_type();
+    let normalized: bool = accessor.normalized();
+    let c: usize = component_size(t);
+    let size: usize = c * dims;
+    let count: usize = accessor.count();
+    let n: usize = sparse.count();
+    if n > count {
+        return Err(bad(format!(
+            "sparse count {n} exceeds the accessor's count {count}"
+        )));
+    }
+    let indices = sparse.indices();
+    let index_size: usize = match indices.index_type() {
+        gltf::accessor::sparse::IndexType::U8 => 1,
+        gltf::accessor::sparse::IndexType::U16 => 2,
+        gltf::accessor::sparse::IndexType::U32 => 4,
+    };
+    let index_data = view_bytes(&indices.view(), buffers, source)?;
+    let value_view = sparse.values().view();
+    let value_data = view_bytes(&value_view, buffers, source)?;
+    if !fits(index_data, indices.offset(), index_size, index_size, n)
+        || !fits(value_data, sparse.values().offset(), size, size, n)
+    {
+        return Err(bad(format!(
+            "sparse data for {n} elements exceeds its buffer views"
+        )));
+    }
+    for k in 0..n {
+        let o = indices.offset() + k * index_size;
+        let e: usize = little_endian_index(&index_data[o..o + index_size]);
+        if e >= count {
+            return Err(bad(format!(
+                "sparse index {e} out of range ({count} elements)"
+            )));
+        }
+        let start = sparse.values().offset() + k * size;
+        let element = &value_data[start..start + size];
+        for j in 0..dims {
+            values[e * dims + j] = component(&element[j * c..], t, normalized);
+        }
+    }
+    Ok(())
+}
+
+/// An unsigned little-endian index of 1, 2 or 4 bytes (`b.len()`).
+fn little_endian_index(b: &[u8]) -> usize {
+    match b.len() {
+        1 => b[0] as usize,
+        2 => u16::from_le_bytes([b[0], b[1]]) as usize,
+        _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize,
+    }
 }
 
 /// sRGB byte to linear float (glTF vertex colours are linear).
@@ -754,27 +876,107 @@ pub fn write_glb(
     mesh: &TriMesh,
     attributes: &VertexAttributes,
 ) -> std::io::Result<()> {
-    use json::validation::Checked::Valid;
-    use json::validation::USize64;
-
     let n = mesh.num_vertices();
     if u32::try_from(n).is_err() {
         return Err(invalid(format!("{n} vertices do not fit glTF u32 indices")));
     }
-    let mut builder = Builder {
-        root: json::Root {
-            asset: json::Asset {
-                generator: Some(format!("fair {}", env!("CARGO_PKG_VERSION"))),
+    let mut builder = Builder::new();
+    // One scratch buffer for every array's bytes.
+    let mut data: Vec<u8> = Vec::with_capacity(12 * n);
+    let semantics = builder.add_vertex_arrays(mesh, attributes, &mut data)?;
+    let indices = builder.add_indices(mesh, &mut data);
+    drop(data);
+    let Builder { mut root, bin } = builder;
+    push_scene(&mut root, semantics, indices, bin.len());
+    write_container(w, &root, bin)
+}
+
+/// The `POSITION` etc. accessors of the one primitive written.
+type Semantics = std::collections::BTreeMap<
+    json::validation::Checked<json::mesh::Semantic>,
+    json::Index<json::Accessor>,
+>;
+
+impl Builder {
+    /// An empty document naming this program as its generator.
+    fn new() -> Builder {
+        Builder {
+            root: json::Root {
+                asset: json::Asset {
+                    generator: Some(format!("fair {}", env!("CARGO_PKG_VERSION"))),
+                    ..Default::default()
+                },
                 ..Default::default()
             },
-            ..Default::default()
-        },
-        bin: Vec::new(),
-    };
-    use json::accessor::{ComponentType as C, Type as T};
-    use json::buffer::Target::{ArrayBuffer, ElementArrayBuffer};
+            bin: Vec::new(),
+        }
+    }
 
-    let mut data = Vec::with_capacity(12 * n);
+    /// Add the positions and the optional normals and colours, each an f32 `VEC3`
+    /// accessor; `data` is scratch space.
+    fn add_vertex_arrays(
+        &mut self,
+        mesh: &TriMesh,
+        attributes: &VertexAttributes,
+        data: &mut Vec<u8>,
+    ) -> std::io::Result<Semantics> {
+        use json::accessor::{ComponentType as C, Type as T};
+        use json::buffer::Target::ArrayBuffer;
+        use json::validation::Checked::Valid;
+        let n = mesh.num_vertices();
+        let bounds = position_bytes(mesh, data)?;
+        let positions = self.add(data, n, C::F32, T::Vec3, ArrayBuffer, Some(bounds));
+        let mut semantics = Semantics::new();
+        semantics.insert(Valid(json::mesh::Semantic::Positions), positions);
+        if let Some(normals) = attributes.normals {
+            data.clear();
+            for nrm in normals {
+                for x in [nrm.x, nrm.y, nrm.z] {
+                    data.extend_from_slice(&(x as f32).to_le_bytes());
+                }
+            }
+            let acc = self.add(data, n, C::F32, T::Vec3, ArrayBuffer, None);
+            semantics.insert(Valid(json::mesh::Semantic::Normals), acc);
+        }
+        if let Some(colors) = attributes.colors {
+            data.clear();
+            for rgb in colors {
+                for &c in rgb {
+                    data.extend_from_slice(&srgb_to_linear(c).to_le_bytes());
+                }
+            }
+            let acc = self.add(data, n, C::F32, T::Vec3, ArrayBuffer, None);
+            semantics.insert(Valid(json::mesh::Semantic::Colors(0)), acc);
+        }
+        Ok(semantics)
+    }
+
+    /// Add the triangle corners as a u32 `SCALAR` index accessor; `data` is scratch space.
+    fn add_indices(&mut self, mesh: &TriMesh, data: &mut Vec<u8>) -> json::Index<json::Accessor> {
+        use json::accessor::{ComponentType as C, Type as T};
+        use json::buffer::Target::ElementArrayBuffer;
+        data.clear();
+        data.reserve(12 * mesh.num_faces());
+        for f in &mesh.faces {
+            for &v in f {
+                data.extend_from_slice(&(v as u32).to_le_bytes());
+            }
+        }
+        self.add(
+            data,
+            3 * mesh.num_faces(),
+            C::U32,
+            T::Scalar,
+            ElementArrayBuffer,
+            None,
+        )
+    }
+}
+
+/// Fill `data` with the positions as little-endian f32 and return their bounds (zeros
+/// for no vertices); an error names a vertex that does not fit f32.
+fn position_bytes(mesh: &TriMesh, data: &mut Vec<u8>) -> std::io::Result<([f32; 3], [f32; 3])> {
+    data.clear();
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
     for (v, p) in mesh.positions.iter().enumerate() {
@@ -791,55 +993,24 @@ pub fn write_glb(
             data.extend_from_slice(&q[k].to_le_bytes());
         }
     }
-    if n == 0 {
-        lo = [0.0; 3];
-        hi = [0.0; 3];
+    if mesh.num_vertices() == 0 {
+        return Ok(([0.0; 3], [0.0; 3]));
     }
-    let positions = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, Some((lo, hi)));
-    let mut attributes_map = std::collections::BTreeMap::new();
-    attributes_map.insert(Valid(json::mesh::Semantic::Positions), positions);
+    Ok((lo, hi))
+}
 
-    if let Some(normals) = attributes.normals {
-        data.clear();
-        for nrm in normals {
-            for x in [nrm.x, nrm.y, nrm.z] {
-                data.extend_from_slice(&(x as f32).to_le_bytes());
-            }
-        }
-        let acc = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, None);
-        attributes_map.insert(Valid(json::mesh::Semantic::Normals), acc);
-    }
-    if let Some(colors) = attributes.colors {
-        data.clear();
-        for rgb in colors {
-            for &c in rgb {
-                data.extend_from_slice(&srgb_to_linear(c).to_le_bytes());
-            }
-        }
-        let acc = builder.add(&data, n, C::F32, T::Vec3, ArrayBuffer, None);
-        attributes_map.insert(Valid(json::mesh::Semantic::Colors(0)), acc);
-    }
-
-    data.clear();
-    data.reserve(12 * mesh.num_faces());
-    for f in &mesh.faces {
-        for &v in f {
-            data.extend_from_slice(&(v as u32).to_le_bytes());
-        }
-    }
-    let indices = builder.add(
-        &data,
-        3 * mesh.num_faces(),
-        C::U32,
-        T::Scalar,
-        ElementArrayBuffer,
-        None,
-    );
-    drop(data);
-    let Builder { mut root, bin } = builder;
-
+/// Add the mesh (one triangle primitive with these accessors), its node, the default
+/// scene and the one buffer of `bin_len` bytes to `root`.
+fn push_scene(
+    root: &mut json::Root,
+    semantics: Semantics,
+    indices: json::Index<json::Accessor>,
+    bin_len: usize,
+) {
+    use json::validation::Checked::Valid;
+    use json::validation::USize64;
     let primitive = json::mesh::Primitive {
-        attributes: attributes_map,
+        attributes: semantics,
         extensions: Default::default(),
         extras: Default::default(),
         indices: Some(indices),
@@ -864,13 +1035,16 @@ pub fn write_glb(
     });
     root.scene = Some(scene);
     root.buffers.push(json::Buffer {
-        byte_length: USize64::from(bin.len()),
+        byte_length: USize64::from(bin_len),
         extensions: Default::default(),
         extras: Default::default(),
         uri: None,
     });
+}
 
-    let json_text = json::serialize::to_vec(&root)
+/// Serialise `root` and write it with the binary chunk `bin` as a GLB container.
+fn write_container(w: &mut dyn Write, root: &json::Root, bin: Vec<u8>) -> std::io::Result<()> {
+    let json_text = json::serialize::to_vec(root)
         .map_err(|e| invalid(format!("cannot serialise the glTF JSON: {e}")))?;
     let total = 12 + 8 + json_text.len().div_ceil(4) * 4 + 8 + bin.len();
     let length = u32::try_from(total)

@@ -32,12 +32,11 @@
 use super::document::{recompute_normals, Update};
 use super::fill_attributes::{extend_from_loop, fill_patches, majority, FillPatch};
 use super::gltf::{
-    glb_extent, load_buffers, mesh_instances, one_line, parse, percent_decode, primitive_triangles,
-    read_accessor,
+    glb_extent, is_triangles, load_buffers, mesh_instances, one_line, parse, percent_decode,
+    primitive_triangles, read_accessor,
 };
 use crate::mesh::union_find::UnionFind;
 use crate::{Error, Result, TriMesh, Vec3};
-use gltf::mesh::Mode;
 use nalgebra::Matrix4;
 use serde_json::{json, Value};
 use std::borrow::Cow;
@@ -168,13 +167,6 @@ fn frozen_meshes(doc: &gltf::Document, json: &Value) -> BTreeMap<usize, &'static
     }
 }
 
-fn is_triangles(mode: Mode) -> bool {
-    matches!(
-        mode,
-        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-    )
-}
-
 /// Read a glTF or GLB file as a document: the file mesh (each faired mesh once, in its own
 /// frame) and the glTF data. `base` is the folder of external buffers and images.
 pub(crate) fn read_document(
@@ -197,75 +189,12 @@ pub(crate) fn read_document(
         .iter()
         .map(|b| Cow::Borrowed(b.as_slice()))
         .collect();
-    let mut mesh = TriMesh::default();
-    let mut pools: Vec<Pool> = Vec::new();
-    let mut primitives = Vec::new();
-    for m in doc.meshes().filter(|m| !frozen.contains_key(&m.index())) {
-        for p in m.primitives().filter(|p| is_triangles(p.mode())) {
-            let Some(accessor) = p.get(&gltf::Semantic::Positions) else {
-                return Err(Error::BadInput(format!(
-                    "{source}: mesh {} primitive {} has no POSITION attribute",
-                    m.index(),
-                    p.index()
-                )));
-            };
-            let pool = match pools.iter().position(|q| q.accessor == accessor.index()) {
-                Some(k) => k,
-                None => {
-                    let values = read_accessor(&accessor, &cows, source, 3)?;
-                    pools.push(Pool {
-                        accessor: accessor.index(),
-                        first: mesh.positions.len(),
-                        count: values.len() / 3,
-                    });
-                    mesh.positions
-                        .extend(values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
-                    pools.len() - 1
-                }
-            };
-            let Pool { first, count, .. } = pools[pool];
-            for (semantic, a) in p.attributes() {
-                if a.count() != count {
-                    return Err(Error::BadInput(format!(
-                        "{source}: mesh {} primitive {}: attribute {} has {} elements, but \
-                         POSITION has {count}",
-                        m.index(),
-                        p.index(),
-                        semantic.to_string(),
-                        a.count()
-                    )));
-                }
-            }
-            let triangles = primitive_triangles(&p, m.index(), &cows, source, count)?;
-            primitives.push(Primitive {
-                mesh: m.index(),
-                index: p.index(),
-                pool,
-                first_face: mesh.faces.len(),
-                num_faces: triangles.len(),
-                attributes: p
-                    .attributes()
-                    .filter(|(s, _)| *s != gltf::Semantic::Positions)
-                    .map(|(s, a)| Attribute {
-                        semantic: s.to_string(),
-                        accessor: a.index(),
-                    })
-                    .collect(),
-                tangent_uv: p
-                    .material()
-                    .normal_texture()
-                    .map_or(0, |t| t.tex_coord() as usize),
-            });
-            mesh.faces
-                .extend(triangles.into_iter().map(|t| t.map(|v| v + first)));
-        }
-    }
-    let mut statics = BTreeMap::new();
-    for &m in frozen.keys() {
-        if let Some(mesh) = doc.meshes().nth(m) {
-            statics.insert(m, static_mesh(&mesh, &cows, source)?);
-        }
-    }
+    let Faired {
+        mesh,
+        pools,
+        primitives,
+    } = faired_primitives(&doc, &frozen, &cows, source)?;
+    let statics = static_meshes(&doc, &frozen, &cows, source)?;
     if primitives.is_empty() {
         return Err(Error::BadInput(format!(
             "{source}: no mesh can be faired: every triangle mesh is skinned, morph-targeted \
@@ -277,13 +206,7 @@ pub(crate) fn read_document(
     let notes = frozen_notes(&frozen, &json, source);
     let split = primitives.iter().any(|p| !p.attributes.is_empty());
     let lost = conversion_losses(&json);
-    let keys: Vec<u64> = if split {
-        (0..scene.num_vertices() as u64).collect()
-    } else {
-        vec![0; scene.num_vertices()]
-    };
-    let scene = super::document::Weld::build(&scene, &keys, tolerance)
-        .apply(&scene.positions, &scene.faces);
+    let scene = welded_scene(&scene, split, tolerance);
     let document = GltfDocument {
         json,
         buffers,
@@ -300,6 +223,151 @@ pub(crate) fn read_document(
         groups,
     };
     Ok((mesh, document))
+}
+
+/// The faired part of a document as read: file vertices and triangles, with the
+/// `POSITION` pools and primitives they come from.
+struct Faired {
+    mesh: TriMesh,
+    pools: Vec<Pool>,
+    primitives: Vec<Primitive>,
+}
+
+/// Read every triangle primitive of the meshes not in `frozen`, in file order
+/// (primitives sharing a `POSITION` accessor share its pool of vertices).
+fn faired_primitives(
+    doc: &gltf::Document,
+    frozen: &BTreeMap<usize, &str>,
+    cows: &[Cow<[u8]>],
+    source: &str,
+) -> Result<Faired> {
+    let mut out = Faired {
+        mesh: TriMesh::default(),
+        pools: Vec::new(),
+        primitives: Vec::new(),
+    };
+    for m in doc.meshes().filter(|m| !frozen.contains_key(&m.index())) {
+        for p in m.primitives().filter(|p| is_triangles(p.mode())) {
+            read_primitive(&m, &p, cows, source, &mut out)?;
+        }
+    }
+    Ok(out)
+}
+
+/// Read one faired primitive `p` of mesh `m` into `out`: its pool (read on first use),
+/// the attribute counts checked against it, and its triangles.
+fn read_primitive(
+    m: &gltf::Mesh,
+    p: &gltf::Primitive,
+    cows: &[Cow<[u8]>],
+    source: &str,
+    out: &mut Faired,
+) -> Result<()> {
+    let Some(accessor) = p.get(&gltf::Semantic::Positions) else {
+        return Err(Error::BadInput(format!(
+            "{source}: mesh {} primitive {} has no POSITION attribute",
+            m.index(),
+            p.index()
+        )));
+    };
+    let pool: usize = match out
+        .pools
+        .iter()
+        .position(|q| q.accessor == accessor.index())
+    {
+        Some(k) => k,
+        None => {
+            let values = read_accessor(&accessor, cows, source, 3)?;
+            out.pools.push(Pool {
+                accessor: accessor.index(),
+                first: out.mesh.positions.len(),
+                count: values.len() / 3,
+            });
+            push_positions(&values, &mut out.mesh.positions);
+            out.pools.len() - 1
+        }
+    };
+    let Pool { first, count, .. } = out.pools[pool];
+    check_attribute_counts(m, p, count, source)?;
+    let triangles = primitive_triangles(p, m.index(), cows, source, count)?;
+    out.primitives.push(Primitive {
+        mesh: m.index(),
+        index: p.index(),
+        pool,
+        first_face: out.mesh.faces.len(),
+        num_faces: triangles.len(),
+        attributes: p
+            .attributes()
+            .filter(|(s, _)| *s != gltf::Semantic::Positions)
+            .map(|(s, a)| Attribute {
+                semantic: s.to_string(),
+                accessor: a.index(),
+            })
+            .collect(),
+        tangent_uv: p
+            .material()
+            .normal_texture()
+            .map_or(0, |t| t.tex_coord() as usize),
+    });
+    out.mesh
+        .faces
+        .extend(triangles.into_iter().map(|t| t.map(|v| v + first)));
+    Ok(())
+}
+
+/// An error unless every attribute of primitive `p` has `count` elements (its
+/// `POSITION`'s).
+fn check_attribute_counts(
+    m: &gltf::Mesh,
+    p: &gltf::Primitive,
+    count: usize,
+    source: &str,
+) -> Result<()> {
+    for (semantic, a) in p.attributes() {
+        if a.count() != count {
+            return Err(Error::BadInput(format!(
+                "{source}: mesh {} primitive {}: attribute {} has {} elements, but \
+                 POSITION has {count}",
+                m.index(),
+                p.index(),
+                semantic.to_string(),
+                a.count()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Append the positions `values` (x y z flattened) to `positions` as they are.
+fn push_positions(values: &[f64], positions: &mut Vec<Vec3>) {
+    positions.extend(values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+}
+
+/// The [`static_mesh`] of every frozen mesh, by mesh index.
+fn static_meshes(
+    doc: &gltf::Document,
+    frozen: &BTreeMap<usize, &str>,
+    cows: &[Cow<[u8]>],
+    source: &str,
+) -> Result<BTreeMap<usize, TriMesh>> {
+    let mut statics = BTreeMap::new();
+    for &m in frozen.keys() {
+        if let Some(mesh) = doc.meshes().nth(m) {
+            statics.insert(m, static_mesh(&mesh, cows, source)?);
+        }
+    }
+    Ok(statics)
+}
+
+/// The flattened scene welded: every vertex its own key when the primitives `split` for
+/// attributes, else one key for all, plus the `tolerance` weld.
+fn welded_scene(scene: &TriMesh, split: bool, tolerance: Option<f64>) -> TriMesh {
+    let keys: Vec<u64> = if split {
+        (0..scene.num_vertices() as u64).collect()
+    } else {
+        vec![0; scene.num_vertices()]
+    };
+    super::document::Weld::build(scene, &keys, tolerance).apply(&scene.positions, &scene.faces)
 }
 
 /// The triangle primitives of a mesh that is not faired, at their own positions
@@ -320,8 +388,7 @@ fn static_mesh(mesh: &gltf::Mesh, buffers: &[Cow<[u8]>], source: &str) -> Result
             None => {
                 let values = read_accessor(&accessor, buffers, source, 3)?;
                 let known = (out.positions.len(), values.len() / 3);
-                out.positions
-                    .extend(values.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+                push_positions(&values, &mut out.positions);
                 first_of.insert(accessor.index(), known);
                 known
             }
