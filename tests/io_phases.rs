@@ -50,19 +50,29 @@ fn square() -> Value {
     })
 }
 
-/// Write `doc` as `name` in a scratch folder and read it.
-fn read_gltf(name: &str, doc: &Value) -> fair::Result<fair::io::ReadMesh> {
-    let path = scratch(name).join(format!("{name}.gltf"));
-    std::fs::write(&path, serde_json::to_vec(doc).unwrap()).unwrap();
+/// Write `bytes` as `name.ext` in a scratch folder and read it.
+fn read_file(name: &str, ext: &str, bytes: &[u8]) -> fair::Result<fair::io::ReadMesh> {
+    let path = scratch(name).join(format!("{name}.{ext}"));
+    std::fs::write(&path, bytes).unwrap();
     read_mesh(&path)
 }
 
-/// The error message of reading `doc`.
-fn gltf_error(name: &str, doc: &Value) -> String {
-    match read_gltf(name, doc) {
-        Ok(_) => panic!("{name}: read without error"),
+/// The error message of reading `bytes` as `name.ext`, which must be an error.
+fn read_error(name: &str, ext: &str, bytes: &[u8]) -> String {
+    match read_file(name, ext, bytes) {
+        Ok(_) => panic!("{name}.{ext}: read without error"),
         Err(e) => e.to_string(),
     }
+}
+
+/// Write `doc` as `name.gltf` and read it.
+fn read_gltf(name: &str, doc: &Value) -> fair::Result<fair::io::ReadMesh> {
+    read_file(name, "gltf", &serde_json::to_vec(doc).unwrap())
+}
+
+/// The error message of reading `doc` as `name.gltf`.
+fn gltf_error(name: &str, doc: &Value) -> String {
+    read_error(name, "gltf", &serde_json::to_vec(doc).unwrap())
 }
 
 #[test]
@@ -153,28 +163,13 @@ const ASCII: &str = "solid t\nfacet normal 0 0 1\n outer loop\n  vertex 0 0 0\n 
 vertex 0 1 0\n endloop\nendfacet\nfacet normal 0 0 1\n outer loop\n  vertex 0 0 0\n  vertex 0 1 \
 0\n  vertex 0 0 1\n  vertex 1 1 1\n endloop\nendfacet\nendsolid t\n";
 
-/// Read `text` as an ASCII STL file named `name`.
-fn read_stl(name: &str, text: &str) -> fair::Result<fair::io::ReadMesh> {
-    let path = scratch(name).join(format!("{name}.stl"));
-    std::fs::write(&path, text).unwrap();
-    read_mesh(&path)
-}
-
-/// The error message of reading `text`, which must be an error.
-fn stl_error(name: &str, text: &str) -> String {
-    match read_stl(name, text) {
-        Ok(_) => panic!("{name}: read without error"),
-        Err(e) => e.to_string(),
-    }
-}
-
 #[test]
 fn ascii_stl_facets_are_fanned_and_welded_in_any_case() {
     for (name, text) in [
         ("lower", ASCII.to_string()),
         ("upper", ASCII.to_uppercase()),
     ] {
-        let read = read_stl(name, &text).unwrap();
+        let read = read_file(name, "stl", text.as_bytes()).unwrap();
         assert_eq!(read.mesh.num_vertices(), 5, "{name}");
         assert_eq!(
             read.mesh.faces,
@@ -224,7 +219,7 @@ fn ascii_stl_errors_name_their_line() {
         ),
     ];
     for (name, text, expected) in cases {
-        let e = stl_error(name, &text);
+        let e = read_error(name, "stl", text.as_bytes());
         assert!(e.contains(expected), "{name}: {e}");
     }
 }
