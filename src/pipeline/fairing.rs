@@ -53,7 +53,7 @@ pub struct PhaseSeconds {
     pub prepare: f64,
     /// Building the flow energy and the monitor (the input's W_h).
     pub energies: f64,
-    /// The denoising or the flow (the report's `seconds`).
+    /// The denoising (its plan included) or the flow: the report's `seconds`.
     pub flow: f64,
     /// Writing the output and the log, plot and snapshot files.
     pub write: f64,
@@ -197,8 +197,12 @@ impl FairJob {
                 interrupt: options.interrupt.clone(),
                 ..DenoiseOptions::default()
             };
+            // The plan (noise gauge, guide shape: 1 s at 655k vertices) is part of the
+            // denoising run, so the phases add up to the command.
+            let planning = Instant::now();
             let plan = crate::denoise::plan(&mesh, &topology, &denoise_options)?;
-            let report = denoise(
+            let planning = planning.elapsed().as_secs_f64();
+            let mut report = denoise(
                 &mut mesh,
                 &topology,
                 constraints.held(),
@@ -207,6 +211,7 @@ impl FairJob {
                 monitor,
                 observer,
             )?;
+            report.seconds += planning;
             (report, Some(plan))
         };
         Ok(FairDone {
