@@ -148,19 +148,7 @@ impl FairJob {
         let kind = settings.energy_kind();
         let hat_options = flow_hat_options(&settings);
         let mut energy = flow_energy(&mesh, &topology, kind, &hat_options)?;
-        let vertices_used = match kind {
-            FlowEnergyKind::Hp => {
-                willmore_energy(&mesh, &hat_options)?
-                    .curvature
-                    .vertices_used
-            }
-            // W_cot's vertices (CotanWillmore::new's selection), counted without building a
-            // second copy of its buffers.
-            _ => default_energy_vertices(&mesh, &topology)
-                .iter()
-                .filter(|&&u| u)
-                .count(),
-        };
+        let vertices_used = energy_vertices_used(&mesh, &topology, kind, &hat_options)?;
         // The monitored willmore_energy: W_h with the chosen operator, radius fixed on the input.
         let mut monitor = ConsistentMonitor::with_boundary(
             &mesh,
@@ -192,26 +180,15 @@ impl FairJob {
             )?;
             (report, None)
         } else {
-            let denoise_options = DenoiseOptions {
-                time_limit: options.time_limit,
-                interrupt: options.interrupt.clone(),
-                ..DenoiseOptions::default()
-            };
-            // The plan (noise gauge, guide shape: 1 s at 655k vertices) is part of the
-            // denoising run, so the phases add up to the command.
-            let planning = Instant::now();
-            let plan = crate::denoise::plan(&mesh, &topology, &denoise_options)?;
-            let planning = planning.elapsed().as_secs_f64();
-            let mut report = denoise(
+            let (report, plan) = run_denoiser(
                 &mut mesh,
                 &topology,
-                constraints.held(),
+                &constraints,
                 energy.as_mut(),
-                &plan,
+                &options,
                 monitor,
                 observer,
             )?;
-            report.seconds += planning;
             (report, Some(plan))
         };
         Ok(FairDone {
@@ -225,6 +202,56 @@ impl FairJob {
             },
         })
     }
+}
+
+/// How many vertices the flow energy uses: W_h's own count for the consistent energy, else
+/// W_cot's selection (counted without building a second copy of its buffers).
+fn energy_vertices_used(
+    mesh: &TriMesh,
+    topology: &Topology,
+    kind: FlowEnergyKind,
+    hat_options: &WillmoreOptions,
+) -> Result<usize> {
+    Ok(match kind {
+        FlowEnergyKind::Hp => willmore_energy(mesh, hat_options)?.curvature.vertices_used,
+        _ => default_energy_vertices(mesh, topology)
+            .iter()
+            .filter(|&&u| u)
+            .count(),
+    })
+}
+
+/// The default run: plan the denoising (noise gauge, guide shape) and denoise, with the
+/// flow's time limit and interrupt. The plan's time is part of the report's `seconds`, so
+/// the phases add up to the command.
+fn run_denoiser(
+    mesh: &mut TriMesh,
+    topology: &Topology,
+    constraints: &Constraints,
+    energy: &mut dyn crate::flow::FlowEnergy,
+    options: &FairingOptions,
+    monitor: Option<&mut dyn MonitorEnergy>,
+    observer: &mut dyn FlowObserver,
+) -> Result<(FlowReport, DenoisePlan)> {
+    let denoise_options = DenoiseOptions {
+        time_limit: options.time_limit,
+        interrupt: options.interrupt.clone(),
+        ..DenoiseOptions::default()
+    };
+    let planning = Instant::now();
+    let plan = crate::denoise::plan(mesh, topology, &denoise_options)?;
+    let planning = planning.elapsed().as_secs_f64();
+    let mut report = denoise(
+        mesh,
+        topology,
+        constraints.held(),
+        energy,
+        &plan,
+        monitor,
+        observer,
+    )?;
+    report.seconds += planning;
+    Ok((report, plan))
 }
 
 /// Fair `mesh` with `settings` from start to end, as `fair IN -o OUT --json` does between
