@@ -13,7 +13,7 @@ use fair::mesh::Topology;
 use fair::operators::laplacian::LaplacianKind;
 use fair::pipeline::reports::curvature_stats;
 use fair::pipeline::{energy_json, EnergyOutputs, EnergySettings};
-use fair::{Error, Result};
+use fair::{Error, Result, TriMesh};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -142,6 +142,32 @@ impl EnergyArgs {
 /// Run `fair energy`.
 pub fn run(args: &EnergyArgs) -> Result<()> {
     let settings = args.checked_settings()?;
+    check_outputs(args)?;
+    let mesh = load(&args.mesh, args.repair, args.quiet)?;
+    let topology = Topology::build(&mesh);
+    if !args.quiet {
+        warn_topology(&args.mesh, &topology);
+    }
+    let result = fair::pipeline::energy(&mesh, &settings)?;
+    if !args.quiet {
+        warn_energy(args, &mesh, &topology, &result);
+    }
+    write_outputs(args, &mesh, &result)?;
+    if args.json {
+        let outputs = EnergyOutputs {
+            file: Some(args.mesh.display().to_string()),
+            curvature_out: args.curvature_out.as_ref().map(|p| p.display().to_string()),
+            output: args.output.as_ref().map(|p| p.display().to_string()),
+        };
+        print_json(&energy_json(&mesh, &result, &settings.radius, &outputs));
+    } else {
+        print_text(args, &mesh, &result);
+    }
+    Ok(())
+}
+
+/// `-o` must be a format with vertex colours, and neither output the input mesh.
+fn check_outputs(args: &EnergyArgs) -> Result<()> {
     if let Some(out) = &args.output {
         check_output(&args.mesh, out, false)?;
         match Format::from_path(out)? {
@@ -159,26 +185,21 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
             return Err(Error::input(csv, "the CSV output is the input mesh"));
         }
     }
-    let mesh = load(&args.mesh, args.repair, args.quiet)?;
-    let topology = Topology::build(&mesh);
-    if !args.quiet {
-        warn_topology(&args.mesh, &topology);
-    }
-    let result = fair::pipeline::energy(&mesh, &settings)?;
-    let c = &result.curvature;
-    if !args.quiet {
-        warn_energy(args, &mesh, &topology, &result);
-    }
-    let left_out = result.vertices_left_out();
+    Ok(())
+}
 
+/// The per-vertex CSV (`--curvature-out`) and the curvature-coloured mesh (`-o` with
+/// `--color-by curvature`).
+fn write_outputs(args: &EnergyArgs, mesh: &TriMesh, result: &WillmoreEnergy) -> Result<()> {
+    let c = &result.curvature;
     if let Some(csv) = &args.curvature_out {
-        write_atomically(csv, |w| write_csv(w, &result))?;
+        write_atomically(csv, |w| write_csv(w, result))?;
     }
     if let (Some(out), Some(ColorBy::Curvature)) = (&args.output, args.color_by) {
         let colors = diverging_colors(&c.signed, Some(&c.used), args.clip_percentile / 100.0);
         write_mesh_with(
             out,
-            &mesh,
+            mesh,
             &VertexAttributes {
                 normals: Some(&c.normals),
                 colors: Some(&colors.colors),
@@ -186,16 +207,14 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
         )?;
     }
 
-    let stats = curvature_stats(&result);
-    if args.json {
-        let outputs = EnergyOutputs {
-            file: Some(args.mesh.display().to_string()),
-            curvature_out: args.curvature_out.as_ref().map(|p| p.display().to_string()),
-            output: args.output.as_ref().map(|p| p.display().to_string()),
-        };
-        print_json(&energy_json(&mesh, &result, &settings.radius, &outputs));
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// The text report: operator, counts, h, r, support size, energy and the range of H.
+fn print_text(args: &EnergyArgs, mesh: &TriMesh, result: &WillmoreEnergy) {
+    let c = &result.curvature;
+    let left_out = result.vertices_left_out();
+    let stats = curvature_stats(result);
     outln!("file                  {}", args.mesh.display());
     outln!(
         "laplacian             {} ({} mass)",
@@ -228,7 +247,6 @@ pub fn run(args: &EnergyArgs) -> Result<()> {
         stats.1,
         stats.2
     );
-    Ok(())
 }
 
 /// Warnings on stderr about the energy's inputs: a hat radius set by a sliver, skipped
