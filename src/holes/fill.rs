@@ -580,6 +580,7 @@ fn fill_one(
     options: &FillOptions,
     report: &mut HoleReport,
 ) -> Option<Patch> {
+    let hole = Hole { mesh, links, lp };
     let ctx = loop_context(mesh, links, lp, options.refine_options.size_factor);
     let geometry = LoopGeometry {
         points: &ctx.points,
@@ -594,12 +595,41 @@ fn fill_one(
         }
     };
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
+    let rings = options
+        .held_rings
+        .max(1)
+        .max(options.fairing.rings_needed(options.flow.start_order));
+    let mut patch = refine_patch(&hole, options, &ctx, &faces, &mut pm, rings, report);
+    fair_refined_patch(&hole, options, &mut pm, &mut patch, rings, report);
+    describe_patch(report, &ctx.points, &patch);
+    Some(patch)
+}
+
+/// One hole: the mesh, its links and the loop's vertices.
+struct Hole<'a> {
+    mesh: &'a TriMesh,
+    links: &'a HoleLinks,
+    lp: &'a [usize],
+}
+
+/// Refine the loop's triangulation `faces` (in `pm`): Liepa's refinement within a budget,
+/// the patch's energy before fairing into `report`, then (graded for large holes) the
+/// isotropic remeshing on a first linear fairing of the patch.
+fn refine_patch(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    ctx: &LoopContext,
+    faces: &[[usize; 3]],
+    pm: &mut PatchMesh,
+    rings: usize,
+    report: &mut HoleReport,
+) -> Patch {
     let ro = &options.refine_options;
-    let expected = uniform_vertex_estimate(&faces, &ctx.points, &ctx.sizing);
+    let expected = uniform_vertex_estimate(faces, &ctx.points, &ctx.sizing);
     // Refinement budget: a generous multiple of what the triangulation's area needs at the
     // loop's mean edge length (guards against runaway refinement of a bad triangulation).
     let max_new = {
-        let budget = 8.0 * expected + 4.0 * lp.len() as f64 + 100.0;
+        let budget = 8.0 * expected + 4.0 * hole.lp.len() as f64 + 100.0;
         (budget.min(ro.max_new_vertices as f64)) as usize
     };
     let graded = expected > ro.grade_above_vertices as f64;
@@ -612,16 +642,12 @@ fn fill_one(
     if options.refine {
         pm.liepa_refine(ro.density, max_new);
     }
-    let rings = options
-        .held_rings
-        .max(1)
-        .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = pm.to_patch();
-    report.energy_before = Some(patch_energy(mesh, links, lp, &patch));
+    report.energy_before = Some(patch_energy(hole.mesh, hole.links, hole.lp, &patch));
     if options.refine && remesh_iterations > 0 {
         if options.fairing != HoleFairing::None {
             // A first linear fairing, so that remeshing works on the smooth surface.
-            let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
+            let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, &patch, rings);
             let free = sub.free_mask();
             let order = options
                 .fairing
@@ -634,7 +660,22 @@ fn fill_one(
         pm.remesh(remesh_iterations, max_new, ro.remesh_settle);
         patch = pm.to_patch();
     }
-    let mut sub = LocalSubmesh::build(mesh, links, lp, &patch, rings);
+    patch
+}
+
+/// Fair the new vertices of `patch` on a submesh of `rings` held rings around the hole,
+/// then flip (and repair slivers) on the faired positions; the fairing's steps, note and
+/// energy after go to `report`. A failed fairing leaves the refined positions (status
+/// "filled, unfaired").
+fn fair_refined_patch(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    pm: &mut PatchMesh,
+    patch: &mut Patch,
+    rings: usize,
+    report: &mut HoleReport,
+) {
+    let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, patch, rings);
     let free = sub.free_mask();
     let energy_vertices = sub.energy_vertices();
     let backup = sub.mesh.positions.clone();
@@ -660,9 +701,9 @@ fn fill_one(
             };
             patch.new_positions = sub.new_positions().to_vec();
             if options.post_flips {
-                patch = flip_faired_patch(&mut pm, &patch, options.smooth_slivers);
+                *patch = flip_faired_patch(pm, patch, options.smooth_slivers);
             }
-            report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
+            report.energy_after = Some(patch_energy(hole.mesh, hole.links, hole.lp, patch));
         }
         Err(e) => {
             sub.mesh.positions = backup;
@@ -670,10 +711,14 @@ fn fill_one(
             report.status = HoleStatus::FilledUnfaired(e);
         }
     }
+}
+
+/// The patch's counts and smallest angle into `report`, with a note for zero-area faces.
+fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
     report.new_vertices = patch.new_positions.len();
     report.new_faces = patch.faces.len();
-    report.min_angle_deg = patch_min_angle_deg(&ctx.points, &patch);
-    let degenerate = patch_zero_area_faces(&ctx.points, &patch);
+    report.min_angle_deg = patch_min_angle_deg(points, patch);
+    let degenerate = patch_zero_area_faces(points, patch);
     if degenerate > 0 {
         let note = format!("{degenerate} zero-area patch face(s) (collinear loop vertices)");
         report.fairing_note = Some(match report.fairing_note.take() {
@@ -681,7 +726,6 @@ fn fill_one(
             None => note,
         });
     }
-    Some(patch)
 }
 
 #[cfg(test)]
