@@ -14,7 +14,6 @@ use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
 use crate::flow::{Interrupt, StopReason};
-use crate::mesh::measures::triangle_angles;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -500,31 +499,9 @@ fn patch_point_of(mesh: &TriMesh, lp: &[usize], patch: &Patch, v: usize) -> Vec3
     }
 }
 
-/// Position of patch vertex `p`: a loop vertex (`points`) or a new one.
-fn patch_point(points: &[Vec3], patch: &Patch, p: usize) -> Vec3 {
-    let k = patch.num_loop_vertices;
-    if p < k {
-        points[p]
-    } else {
-        patch.new_positions[p - k]
-    }
-}
-
-fn patch_min_angle_deg(points: &[Vec3], patch: &Patch) -> Option<f64> {
-    let pos = |p: usize| patch_point(points, patch, p);
-    patch
-        .faces
-        .iter()
-        .map(|f| {
-            let t = triangle_angles(&pos(f[0]), &pos(f[1]), &pos(f[2]));
-            t[0].min(t[1]).min(t[2]).to_degrees()
-        })
-        .reduce(f64::min)
-}
-
 /// Patch faces of zero area in the sense of [`crate::mesh::validate::is_zero_area`].
 fn patch_zero_area_faces(points: &[Vec3], patch: &Patch) -> usize {
-    let pos = |p: usize| patch_point(points, patch, p);
+    let pos = |p: usize| patch.point(points, p);
     let positions: Vec<Vec3> = (0..patch.num_loop_vertices + patch.new_positions.len())
         .map(pos)
         .collect();
@@ -717,7 +694,7 @@ fn fair_refined_patch(
 fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
     report.new_vertices = patch.new_positions.len();
     report.new_faces = patch.faces.len();
-    report.min_angle_deg = patch_min_angle_deg(points, patch);
+    report.min_angle_deg = patch.min_angle_deg(points);
     let degenerate = patch_zero_area_faces(points, patch);
     if degenerate > 0 {
         let note = format!("{degenerate} zero-area patch face(s) (collinear loop vertices)");

@@ -751,16 +751,9 @@ impl PatchMesh {
         let before = self.worst_cos();
         let mut saved: Option<PatchMesh> = None;
         for _ in 0..rounds {
-            let Some(f) = self.worst_sliver_cap() else {
+            let Some((a, b)) = self.worst_sliver_cap() else {
                 break;
             };
-            let face = self.faces[f as usize];
-            let p = face.map(|v| self.positions[v as usize]);
-            let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
-            let corner = (0..3)
-                .max_by(|&x, &y| angles[x].total_cmp(&angles[y]))
-                .unwrap_or(0);
-            let (a, b) = (face[(corner + 1) % 3], face[(corner + 2) % 3]);
             if self.interior_faces(a, b).is_none() {
                 break;
             }
@@ -779,17 +772,22 @@ impl PatchMesh {
         self.keep_if_better(before, saved)
     }
 
-    /// The worst sliver ([`PatchMesh::sliver_faces`]) when it is a cap (largest angle at
-    /// least [`CAP_DEG`]).
-    fn worst_sliver_cap(&self) -> Option<u32> {
+    /// The longest edge (opposite the largest angle) of the worst sliver
+    /// ([`PatchMesh::sliver_faces`]) when that sliver is a cap (largest angle at least
+    /// [`CAP_DEG`]).
+    fn worst_sliver_cap(&self) -> Option<(u32, u32)> {
         let worst = self
             .sliver_faces()
             .into_iter()
             .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
-        let p = self.faces[worst as usize].map(|v| self.positions[v as usize]);
+        let face = self.faces[worst as usize];
+        let p = face.map(|v| self.positions[v as usize]);
         let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
-        let largest = angles[0].max(angles[1]).max(angles[2]);
-        (largest >= CAP_DEG.to_radians()).then_some(worst)
+        let corner = (0..3)
+            .max_by(|&x, &y| angles[x].total_cmp(&angles[y]))
+            .unwrap_or(0);
+        (angles[corner] >= CAP_DEG.to_radians())
+            .then_some((face[(corner + 1) % 3], face[(corner + 2) % 3]))
     }
 
     /// Keep the changes made since `saved` was taken when the smallest angle grew past
@@ -1000,28 +998,34 @@ pub struct Patch {
     pub faces: Vec<[usize; 3]>,
 }
 
+impl Patch {
+    /// Position of patch vertex `p`: loop vertex `points[p]` or a new one.
+    pub fn point(&self, points: &[Vec3], p: usize) -> Vec3 {
+        let k = self.num_loop_vertices;
+        if p < k {
+            points[p]
+        } else {
+            self.new_positions[p - k]
+        }
+    }
+
+    /// The smallest angle (degrees) of the patch's faces, the loop at `points`; `None`
+    /// without faces.
+    pub fn min_angle_deg(&self, points: &[Vec3]) -> Option<f64> {
+        self.faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|p| self.point(points, p));
+                let t = crate::mesh::measures::triangle_angles(&a, &b, &c);
+                t[0].min(t[1]).min(t[2]).to_degrees()
+            })
+            .reduce(f64::min)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Smallest angle (degrees) of a patch's faces.
-    fn min_angle_deg(points: &[Vec3], patch: &Patch) -> f64 {
-        let pos = |p: usize| {
-            if p < patch.num_loop_vertices {
-                points[p]
-            } else {
-                patch.new_positions[p - patch.num_loop_vertices]
-            }
-        };
-        patch
-            .faces
-            .iter()
-            .map(|f| {
-                let t = crate::mesh::measures::triangle_angles(&pos(f[0]), &pos(f[1]), &pos(f[2]));
-                t[0].min(t[1]).min(t[2]).to_degrees()
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
 
     /// A quadrilateral loop whose fourth vertex lies next to the diagonal the patch must
     /// use (the mesh has the other one): the two-triangle patch holds a cap of about 1°,
@@ -1042,11 +1046,11 @@ mod tests {
         let faces = [[0, 1, 2], [0, 2, 3]];
         let mut pm = PatchMesh::new(&points, &[1.0; 4], &faces, outer);
         assert_eq!(pm.relax(), 0, "the other diagonal is taken");
-        let before = min_angle_deg(&points, &pm.clone().to_patch());
+        let before = pm.clone().to_patch().min_angle_deg(&points).unwrap();
         assert!(before < 2.0, "{before}");
         assert!(pm.smooth_slivers(8));
         let patch = pm.to_patch();
-        let after = min_angle_deg(&points, &patch);
+        let after = patch.min_angle_deg(&points).unwrap();
         assert!(after > 10.0, "{before} → {after}");
         assert_eq!(patch.new_positions.len(), 1);
         assert_eq!(patch.faces.len(), 4);
