@@ -776,12 +776,22 @@ fn pinched_vertices() {
     assert!(r.info_text.stdout.contains("1 pinched vertices"));
     assert!(r.energy.ok());
     assert_stderr(&r.energy, "1 pinched vertex(es), first 0");
-    // The flow needs a manifold and says where it is not.
-    assert_refused(
-        &r.flow,
-        2,
-        &["manifold", "1 pinched vertex(es), first vertex 0"],
-    );
+    // Fairing and denoising hold the pinched vertex in place bitwise (with a warning) and
+    // move the two sheets around it; the flow lowers its energy.
+    for run in [&r.flow, &r.denoise] {
+        assert!(run.ok(), "{}: {}", run.what, run.stderr);
+        assert_stderr(run, "1 pinched vertex(es), first 0 (0-based)");
+        let j = run.json.as_ref().unwrap();
+        assert_eq!(count(j, "held_vertices"), 1, "{}", run.what);
+        let out = run.output.as_ref().unwrap();
+        assert_eq!(
+            out.positions[0].map(f64::to_bits),
+            m.positions[0].map(f64::to_bits)
+        );
+    }
+    let flow = r.flow.json.as_ref().unwrap();
+    assert!(num(flow, "final_energy") < num(flow, "initial_energy"));
+    assert!(!same_positions(r.flow.output.as_ref().unwrap(), &m));
     // No boundary, so no hole: the pinch is not a hole's, and the mesh comes back as it was.
     assert!(r.fill.ok());
     assert_eq!(count(r.fill.json.as_ref().unwrap(), "holes_found"), 0);
@@ -963,10 +973,16 @@ fn self_touching_hole_loop() {
     assert_eq!(i["boundary_loop_lengths"], serde_json::json!([8]));
     assert_eq!(count(i, "pinched_vertices"), 1);
     assert_stderr(&r.energy, &format!("1 pinched vertex(es), first {v}"));
-    assert_refused(
+    // The flow warns and holds the pinched vertex (a boundary vertex, held anyway).
+    assert!(r.flow.ok(), "{}", r.flow.stderr);
+    assert_stderr(
         &r.flow,
-        2,
-        &[&format!("pinched vertex(es), first vertex {v}")],
+        &format!("1 pinched vertex(es), first {v} (0-based)"),
+    );
+    let faired = r.flow.output.as_ref().unwrap();
+    assert_eq!(
+        faired.positions[v].map(f64::to_bits),
+        holed.positions[v].map(f64::to_bits)
     );
     // Default policy: v split into one vertex per fan (a copy appended), then the loop is
     // an ordinary one and is filled; the result is closed, manifold and oriented.

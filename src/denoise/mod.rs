@@ -621,15 +621,15 @@ fn timed<T>(acc: &mut f64, f: impl FnOnce() -> T) -> T {
     r
 }
 
-/// Denoise `mesh` with the defaults of `fair IN -o OUT`: boundary and unreferenced vertices
-/// held, the cotan Willmore energy as the flow energy, no monitor. Non-manifold meshes are
-/// refused.
+/// Denoise `mesh` with the defaults of `fair IN -o OUT`: boundary, unreferenced and pinched
+/// vertices held, the cotan Willmore energy as the flow energy, no monitor. Meshes with
+/// non-manifold edges or inconsistent orientation are refused.
 pub fn denoise_mesh(
     mesh: &mut TriMesh,
     options: &DenoiseOptions,
 ) -> Result<(FlowReport, DenoisePlan)> {
     let topology = Topology::build(mesh);
-    topology.require_manifold("denoising")?;
+    topology.require_manifold_edges("denoising")?;
     let constraints = crate::flow::Constraints::new(mesh, &topology);
     let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
     let plan = plan(mesh, &topology, options)?;

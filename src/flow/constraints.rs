@@ -4,7 +4,9 @@
 //! and the flows never write their positions at all: they stay bitwise unchanged (not even
 //! `x + 0.0`, which would turn −0.0 into +0.0).
 //!
-//! Always held: boundary vertices of open meshes and vertices no face uses. On top of that
+//! Always held: boundary vertices of open meshes, vertices no face uses and pinched
+//! (bow-tie) vertices, where surface sheets meet at one point: each sheet is faired up to
+//! the vertex, which keeps its position (a raw scan has them where holes touch). On top of that
 //! a caller may hold a list of vertices ([`Constraints::hold`]), restrict the free vertices
 //! to a region ([`Constraints::restrict_to_region`]), or hold rings of vertices next to the
 //! boundary ([`Constraints::hold_rings_near_boundary`]).
@@ -21,13 +23,16 @@ pub struct Constraints {
     pub boundary: usize,
     /// Vertices no face uses (always held).
     pub unreferenced: usize,
+    /// Pinched vertices that are not on a boundary (always held; pinched boundary
+    /// vertices count as boundary vertices).
+    pub pinched: usize,
     /// True once a caller held vertices or chose a region ([`Constraints::hold`],
     /// [`Constraints::restrict_to_region`]): the fairing defaults then run to convergence.
     pub user_constraints: bool,
 }
 
 impl Constraints {
-    /// The always-held vertices of `mesh`: boundary vertices and unreferenced vertices.
+    /// The always-held vertices of `mesh`: boundary, unreferenced and pinched vertices.
     pub fn new(mesh: &TriMesh, topology: &Topology) -> Self {
         let used = mesh.referenced_vertices();
         let n = mesh.num_vertices();
@@ -42,10 +47,18 @@ impl Constraints {
                 boundary += 1;
             }
         }
+        let mut pinched = 0;
+        for &v in &topology.pinched_vertices {
+            if v < n && !held[v] {
+                held[v] = true;
+                pinched += 1;
+            }
+        }
         Constraints {
             held,
             boundary,
             unreferenced,
+            pinched,
             user_constraints: false,
         }
     }
@@ -58,6 +71,7 @@ impl Constraints {
             held: vec![false; num_vertices],
             boundary: 0,
             unreferenced: 0,
+            pinched: 0,
             user_constraints: false,
         }
     }

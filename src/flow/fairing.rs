@@ -289,12 +289,13 @@ pub fn fair(
 /// 1.5`; the command's own default is the denoiser, [`crate::denoise::denoise_mesh`]): the
 /// cotan Willmore energy as the flow energy, the
 /// consistent `W_h` (`hp`, default radius rule) as the monitored energy, boundary and
-/// unreferenced vertices held, [`FairingOptions::default`]. Non-manifold meshes are refused.
+/// unreferenced vertices held, [`FairingOptions::default`]. Meshes with non-manifold edges
+/// or inconsistent orientation are refused; pinched vertices are held.
 pub fn fair_default(mesh: &mut TriMesh) -> Result<FlowReport> {
     use crate::energy::willmore::WillmoreOptions;
     use crate::operators::laplacian::LaplacianKind;
     let topology = Topology::build(mesh);
-    topology.require_manifold("fairing")?;
+    topology.require_manifold_edges("fairing")?;
     let constraints = Constraints::new(mesh, &topology);
     let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
     let mut monitor =

@@ -250,6 +250,17 @@ impl Topology {
     /// An error naming the first offending elements unless the mesh is edge- and
     /// vertex-manifold and consistently oriented. `what` names the operation that needs it.
     pub fn require_manifold(&self, what: &str) -> Result<()> {
+        self.require_manifold_checks(what, true)
+    }
+
+    /// [`Topology::require_manifold`] without the vertex condition: pinched vertices are
+    /// allowed (the fairing and the denoiser hold them, [`crate::flow::Constraints::new`]),
+    /// non-manifold edges and inconsistent orientation are not.
+    pub fn require_manifold_edges(&self, what: &str) -> Result<()> {
+        self.require_manifold_checks(what, false)
+    }
+
+    fn require_manifold_checks(&self, what: &str, vertices: bool) -> Result<()> {
         let mut problems = Vec::new();
         if let Some(&e) = self.non_manifold_edges.first() {
             let [a, b] = self.edges[e];
@@ -259,7 +270,7 @@ impl Topology {
                 self.edge_face_count[e]
             ));
         }
-        if let Some(&v) = self.pinched_vertices.first() {
+        if let Some(&v) = self.pinched_vertices.first().filter(|_| vertices) {
             problems.push(format!(
                 "{} pinched vertex(es), first vertex {v}",
                 self.pinched_vertices.len()

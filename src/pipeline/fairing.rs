@@ -82,7 +82,8 @@ pub struct FairJob {
 }
 
 impl FairJob {
-    /// Check `settings` ([`FairSettings::validate`]) and the mesh (a manifold), build the
+    /// Check `settings` ([`FairSettings::validate`]) and the mesh (manifold edges and a
+    /// consistent orientation; pinched vertices are allowed and held), build the
     /// constraints (`fix`, `region`, `fixed_rings`, the boundary) and plan the run. Bad
     /// values fail here, before any work, with the command line's messages.
     pub fn prepare(
@@ -92,7 +93,7 @@ impl FairJob {
     ) -> Result<FairJob> {
         settings.validate()?;
         let topology = Topology::build(&mesh);
-        topology.require_manifold("fairing")?;
+        topology.require_manifold_edges("fairing")?;
         let constraints = constraints(&mesh, &topology, settings)?;
         let options = fairing_options(settings, interrupt);
         let plan = plan_fairing(&mesh, &topology, &constraints, &options)?;

@@ -532,6 +532,9 @@ fn run_job(
     let plan = job.plan().clone();
     let boundary_vertices = job.constraints().boundary;
     let free = job.constraints().num_free();
+    if !args.quiet {
+        warn_pinched(input, job.topology());
+    }
     if !args.quiet && free == 0 {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
     }
@@ -782,4 +785,16 @@ fn write_log(path: &Path, records: &[StepRecord]) -> Result<()> {
         }
         Ok(())
     })
+}
+
+/// The warning for pinched (bow-tie) vertices, which the fairing holds in place.
+fn warn_pinched(input: &std::path::Path, topology: &fair::mesh::Topology) {
+    if let Some(&v) = topology.pinched_vertices.first() {
+        eprintln!(
+            "fair: warning: {}: {} pinched vertex(es), first {v} (0-based): surface sheets meet \
+             there at one point; held in place, each sheet is faired up to it",
+            input.display(),
+            topology.pinched_vertices.len()
+        );
+    }
 }
