@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--seed S]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -56,6 +56,9 @@ struct Settings {
     graded_remesh: Option<usize>,
     dp_max: Option<usize>,
     gradation: Option<f64>,
+    /// Base seed of the cut holes (mesh i gets `seed + i`; default 1000, the figures of
+    /// docs/holes.md); other seeds cut other holes, a check against tuning to one set.
+    seed: u64,
 }
 
 fn settings() -> Settings {
@@ -101,6 +104,7 @@ fn settings() -> Settings {
         graded_remesh: value("--graded-remesh").and_then(|r| r.parse().ok()),
         dp_max: value("--dp-max").and_then(|r| r.parse().ok()),
         gradation: value("--gradation").and_then(|r| r.parse().ok()),
+        seed: value("--seed").and_then(|r| r.parse().ok()).unwrap_or(1000),
     }
 }
 
@@ -559,7 +563,7 @@ fn main() {
     let mut summaries = Vec::new();
     let mut totals = Totals::default();
     for (i, name) in CLOSED.iter().enumerate().filter(|(_, n)| wanted(n)) {
-        summaries.extend(run_cut_mesh(name, &dir, &s, 1000 + i as u64, &mut totals));
+        summaries.extend(run_cut_mesh(name, &dir, &s, s.seed + i as u64, &mut totals));
     }
     for name in PUBLISHED.iter().filter(|n| wanted(n)) {
         summaries.extend(run_published(name, &dir, &s));

@@ -10,9 +10,9 @@
 //!
 //! * [`HoleFairing::Triharmonic`], the default, and [`HoleFairing::Biharmonic`], the
 //!   classical baseline (what CGAL, PMP and libigl do): the linear system
-//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S M⁻¹ S
-//!   M⁻¹ S` (G²) or `S M⁻¹ S` (G¹), S and the lumped M assembled once on the current patch
-//!   ([`polyharmonic_fair`]).
+//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S³`
+//!   (G², uniform mass, [`Mass::Uniform`]) or `S M⁻¹ S` (G¹, lumped mass M), assembled once
+//!   on the current patch ([`polyharmonic_fair_with`]).
 //! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
 //!   polyharmonic solution of order [`PatchFlowOptions::start_order`], with the crate's
@@ -47,9 +47,10 @@ pub enum HoleFairing {
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
     /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
-    /// The linear tri-Laplacian fairing `(S M⁻¹ S M⁻¹ S) x = 0` (G² continuation of the
-    /// surrounding curvature; CGAL's `fairing_continuity(2)`), on three held rings: the
-    /// default, the closest to the removed surface on real meshes (docs/holes.md).
+    /// The linear tri-Laplacian fairing `S³ x = 0` (G² continuation of the surrounding
+    /// curvature; CGAL's `fairing_continuity(2)`; uniform mass, [`Mass::Uniform`]), on
+    /// three held rings: the default, the closest to the removed surface on real meshes
+    /// (docs/holes.md).
     #[default]
     Triharmonic,
     /// No fairing: the refined, piecewise flat triangulation.
@@ -294,7 +295,7 @@ pub(crate) fn fair_free_vertices_unmeasured(
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
-        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3)?,
+        HoleFairing::Triharmonic => polyharmonic_fair_with(mesh, free, 3, Mass::Uniform)?,
         HoleFairing::Willmore => {
             polyharmonic_fair(mesh, free, flow.start_order)?;
             let start = mesh.positions.clone();
@@ -442,6 +443,20 @@ fn times_inverse_mass_stiffness(
         .collect()
 }
 
+/// The mass M between the stiffness factors of a polyharmonic system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mass {
+    /// The lumped (barycentric) vertex areas: `A = S (M⁻¹ S)^{order−1}`, the discretisation
+    /// of `∫ |∇Δ^{k−1} x|²`-type energies.
+    Lumped,
+    /// One for every vertex (with area): `A = S^order`. Where the lumped areas vary (the
+    /// irregular rings of a scan around the hole), they stop weighting the rows of the
+    /// intermediate Laplacians; the triharmonic fill of [`HoleFairing::Triharmonic`] uses it
+    /// (docs/holes.md, seventh round: RMS summed over the benchmark's cut holes 0.83× →
+    /// 0.81× CGAL's).
+    Uniform,
+}
+
 /// Linear polyharmonic fairing of order `order` ≥ 1: solve `A_FF x_F = −A_FH x_H` with
 /// `A = S (M⁻¹ S)^{order−1}` (symmetric positive definite on the free vertices F), the held
 /// vertices H fixed; S and the lumped M on the current positions. Order 2 is the
@@ -450,6 +465,16 @@ pub fn polyharmonic_fair(
     mesh: &mut TriMesh,
     free: &[bool],
     order: usize,
+) -> std::result::Result<(), String> {
+    polyharmonic_fair_with(mesh, free, order, Mass::Lumped)
+}
+
+/// [`polyharmonic_fair`] with the mass `mass` between the stiffness factors.
+pub fn polyharmonic_fair_with(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    order: usize,
+    mass: Mass,
 ) -> std::result::Result<(), String> {
     let n = mesh.num_vertices();
     let mut free_index = vec![usize::MAX; n];
@@ -464,7 +489,11 @@ pub fn polyharmonic_fair(
         return Ok(());
     }
     let s = cotan_stiffness(mesh).matrix;
-    let m = lumped_mass(mesh);
+    let mut m = lumped_mass(mesh);
+    if mass == Mass::Uniform {
+        m.iter_mut()
+            .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });
+    }
     let (mut acc, mut mark) = (vec![0.0; n], vec![false; n]);
     let mut lower: Vec<(usize, usize, f64)> = Vec::new();
     let mut rhs = vec![Vec3::zeros(); free_list.len()];
