@@ -385,6 +385,72 @@ struct Totals {
     slivers: usize,
 }
 
+/// Totals over the published holes.
+#[derive(Default)]
+struct PublishedTotals {
+    holes: usize,
+    slivers: usize,
+    below_cgal: usize,
+}
+
+/// Per filled published hole of `mesh` (`filled` by fair, with its pinched vertices'
+/// copies): loop edges, the angle its loop forces, the smallest new angle of fair and of
+/// CGAL (CGAL's new faces assigned to the loop by [`evaluate`], the copies mapped back to
+/// their originals); a hole below min(20°, forced) is marked and counted.
+fn print_published_holes(
+    name: &str,
+    mesh: &TriMesh,
+    filled: &TriMesh,
+    report: &FillReport,
+    cgal: Option<&CgalRun>,
+    totals: &mut PublishedTotals,
+) {
+    let original: HashMap<usize, usize> = report
+        .split_vertices
+        .iter()
+        .map(|s| (s.copy, s.original))
+        .collect();
+    let holes: Vec<_> = report
+        .holes
+        .iter()
+        .filter(|h| h.status.is_filled())
+        .collect();
+    let loops: Vec<Vec<usize>> = holes
+        .iter()
+        .map(|h| {
+            h.loop_vertices
+                .iter()
+                .map(|v| *original.get(v).unwrap_or(v))
+                .collect()
+        })
+        .collect();
+    let cgal_results = cgal.map(|c| evaluate(mesh, &c.mesh, &loops, None, 1.0));
+    println!("\n### {name}: published holes\n");
+    println!("| loop edges | forced angle | new vertices fair / CGAL | min angle fair / CGAL | below min(20°, forced) |");
+    println!("|---|---|---|---|---|");
+    for (h, hole) in holes.iter().enumerate() {
+        let forced = forced_angle_deg(filled, &hole.loop_vertices);
+        let c = cgal_results.as_ref().map(|r| r[h]);
+        let fair = hole.min_angle_deg;
+        let sliver = fair.is_some_and(|a| a < 20.0_f64.min(forced) - 1e-9);
+        let cgal_angle = c.and_then(|c| c.min_angle);
+        totals.holes += 1;
+        totals.slivers += sliver as usize;
+        if let (Some(f), Some(c)) = (fair, cgal_angle) {
+            totals.below_cgal += (f < c - 1e-9) as usize;
+        }
+        println!(
+            "| {} | {forced:.1}° | {} / {} | {}° / {}° | {} |",
+            hole.loop_length,
+            hole.new_vertices,
+            c.map_or("–".into(), |c| c.new_vertices.to_string()),
+            fmt(fair, 1),
+            fmt(cgal_angle, 1),
+            if sliver { "**yes**" } else { "" },
+        );
+    }
+}
+
 /// The mesh at `path`, or `None` with a note.
 fn load(path: &Path, name: &str) -> Option<TriMesh> {
     match fair::io::read_mesh(path) {
@@ -496,7 +562,12 @@ fn run_cut_mesh(
     Some(summary)
 }
 
-fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
+fn run_published(
+    name: &str,
+    dir: &Path,
+    s: &Settings,
+    totals: &mut PublishedTotals,
+) -> Option<Summary> {
     let path = dir.join(format!("{name}.obj"));
     let mesh = load(&path, name)?;
     let topology = Topology::build(&mesh);
@@ -505,7 +576,7 @@ fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
         .iter()
         .map(|lp| forced_angle_deg(&mesh, lp))
         .fold(180.0, f64::min);
-    let (_, report, fair_time) = fill_fair(&mesh, s);
+    let (filled, report, fair_time) = fill_fair(&mesh, s);
     let tmp = tempfile::tempdir().expect("temp dir");
     let cgal = match s
         .cgal
@@ -519,6 +590,7 @@ fn run_published(name: &str, dir: &Path, s: &Settings) -> Option<Summary> {
         }
         None => None,
     };
+    print_published_holes(name, &mesh, &filled, &report, cgal.as_ref(), totals);
     let fair_angle = report
         .holes
         .iter()
@@ -558,11 +630,12 @@ fn main() {
     );
     let mut summaries = Vec::new();
     let mut totals = Totals::default();
+    let mut published = PublishedTotals::default();
     for (i, name) in CLOSED.iter().enumerate().filter(|(_, n)| wanted(n)) {
         summaries.extend(run_cut_mesh(name, &dir, &s, 1000 + i as u64, &mut totals));
     }
     for name in PUBLISHED.iter().filter(|n| wanted(n)) {
-        summaries.extend(run_published(name, &dir, &s));
+        summaries.extend(run_published(name, &dir, &s, &mut published));
     }
     println!("\n## Per mesh\n");
     println!("| mesh | holes | time fair / CGAL | ratio | RMS sum fair / CGAL | min angle fair / CGAL | forced |");
@@ -593,6 +666,13 @@ fn main() {
         totals.worse,
         totals.slivers
     );
+    if published.holes > 0 {
+        println!(
+            "Published holes: {}; with a new angle below min(20°, forced): {}; below CGAL's \
+             smallest on the same hole: {}",
+            published.holes, published.slivers, published.below_cgal
+        );
+    }
     println!(
         "Area-weighted RMS summed fair {:.3} / CGAL {:.3} (ratio {:.2})",
         totals.fair_area_rms,

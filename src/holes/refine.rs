@@ -37,6 +37,9 @@ pub const CAP_DEG: f64 = 120.0;
 /// Smoothing steps of a vertex [`PatchMesh::smooth_slivers`] inserts into a cap.
 const SPLIT_SMOOTHING: usize = 3;
 
+/// Compass-search steps of [`PatchMesh::optimise_vertex`] (moves and step halvings).
+const OPTIMISE_STEPS: usize = 24;
+
 /// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
 const SLIVER_STEP: f64 = 1.0;
 
@@ -116,6 +119,17 @@ impl Default for RefineOptions {
             remesh_start_order: 2,
         }
     }
+}
+
+/// Whether quality key `a` is better than `b` ([`PatchMesh::quality_key`]): smaller at the
+/// first difference (beyond rounding), or a prefix of it (fewer bad faces).
+fn k_better(a: &[f64], b: &[f64]) -> bool {
+    for (x, y) in a.iter().zip(b) {
+        if (x - y).abs() > 1e-12 {
+            return x < y;
+        }
+    }
+    a.len() < b.len()
 }
 
 #[inline]
@@ -713,12 +727,252 @@ impl PatchMesh {
     ///    cannot remove a cap whose other diagonal the mesh already has (three loop
     ///    vertices around a notch of a scan's border, bunny-scan-bun000: 1.8° → 3.1°).
     ///
+    /// 3. [`PatchMesh::optimise_sliver_vertices`]: while the worst triangle is such a sliver
+    ///    with a new vertex, that vertex and its new neighbours are moved in their tangent
+    ///    planes to maximise the smallest angle of their faces, or one of its interior
+    ///    edges is split and the new vertex placed likewise (a short loop edge next to a
+    ///    long one, the Stanford bunny: 9.2° → 15.7°).
+    ///
     /// The moves are tangential and a split point lies on an edge of the faired patch, so
     /// the surface barely changes. Returns whether anything was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
         let smoothed = self.smooth_sliver_vertices(sweeps);
         let split = self.split_worst_caps(sweeps);
-        smoothed || split
+        let optimised = self.optimise_sliver_vertices(sweeps);
+        smoothed || split || optimised
+    }
+
+    /// Up to `rounds` times, while the worst triangle is a sliver
+    /// ([`PatchMesh::sliver_faces`]) with a new vertex: move its new vertices, then their
+    /// new neighbours, each within its tangent plane to where the smallest angle of its
+    /// faces is largest ([`PatchMesh::optimise_vertex`]), then flip around them; when that
+    /// does not help, split one of its interior edges at the midpoint and optimise the new
+    /// vertex likewise (the best of the splits). A step is kept only when it makes the
+    /// patch's list of triangles below 30°, worst first, lexicographically better
+    /// ([`PatchMesh::quality_key`]), so the smallest angle never drops; it stops at the
+    /// first step that does not. Returns whether anything was kept.
+    fn optimise_sliver_vertices(&mut self, rounds: usize) -> bool {
+        let mut any = false;
+        let mut key = self.quality_key();
+        for _ in 0..rounds {
+            let Some(face) = self.worst_repairable_sliver() else {
+                break;
+            };
+            let seeds = self.vertices_of_faces(&[face]);
+            if let Some(k) = self.move_if_better(&seeds, &key) {
+                key = k;
+                any = true;
+                continue;
+            }
+            let mut best: Option<(Vec<f64>, PatchMesh)> = None;
+            for candidate in self.split_candidates(face, &seeds) {
+                let k = candidate.quality_key();
+                if k_better(&k, best.as_ref().map_or(&key, |b| &b.0)) {
+                    best = Some((k, candidate));
+                }
+            }
+            let Some((k, mesh)) = best else {
+                break;
+            };
+            *self = mesh;
+            key = k;
+            any = true;
+        }
+        any
+    }
+
+    /// Optimise the new vertices `seeds` and their new neighbours in place
+    /// ([`PatchMesh::optimise_vertex`]); kept, with flips around them, when the quality key
+    /// beats `key` (the new key is returned), else undone.
+    fn move_if_better(&mut self, seeds: &[usize], key: &[f64]) -> Option<Vec<f64>> {
+        let saved = self.positions.clone();
+        let moved = self.optimise_around(seeds, false);
+        if moved.is_empty() {
+            return None;
+        }
+        let k = self.quality_key();
+        if k_better(&k, key) {
+            self.flip_around(&moved);
+            return Some(self.quality_key());
+        }
+        for &v in &moved {
+            self.positions[v] = saved[v];
+            self.refresh_face_cos(v as u32);
+        }
+        None
+    }
+
+    /// The splits tried on sliver `face` (new vertices `seeds`): each interior edge split at
+    /// its midpoint, the new vertex and `seeds` optimised, flipped around.
+    fn split_candidates(&self, face: u32, seeds: &[usize]) -> Vec<PatchMesh> {
+        let f = self.faces[face as usize];
+        let mut out = Vec::with_capacity(3);
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            if self.interior_faces(a, b).is_none() {
+                continue;
+            }
+            let mut c = self.clone();
+            if let Some(v) = c.split_edge(a, b) {
+                let mut s = vec![v as usize];
+                s.extend(seeds.iter().copied());
+                c.optimise_around(&s, true);
+                out.push(c);
+            }
+        }
+        out
+    }
+
+    /// The cached minimum-angle cosines of the faces below 30°, worst first: a patch is
+    /// better than another when its list is lexicographically smaller ([`k_better`]).
+    fn quality_key(&self) -> Vec<f64> {
+        let limit = 30f64.to_radians().cos();
+        let mut k: Vec<f64> = self
+            .face_cos
+            .iter()
+            .zip(&self.alive)
+            .filter(|(&c, &a)| a && c > limit)
+            .map(|(&c, _)| c)
+            .collect();
+        k.sort_unstable_by(|x, y| y.total_cmp(x));
+        k
+    }
+
+    /// The worst sliver ([`PatchMesh::sliver_faces`]) when it has a new vertex (one that a
+    /// move can change; a sliver of three loop vertices is [`PatchMesh::split_worst_caps`]'
+    /// case).
+    fn worst_repairable_sliver(&self) -> Option<u32> {
+        let worst = self
+            .sliver_faces()
+            .into_iter()
+            .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
+        let face = self.faces[worst as usize];
+        face.iter().any(|&v| !self.is_fixed(v)).then_some(worst)
+    }
+
+    /// Optimise the new vertices `seeds` ([`PatchMesh::optimise_vertex`]), then their new
+    /// neighbours, then (if `flip`) flip around all of them. Returns the vertices moved.
+    fn optimise_around(&mut self, seeds: &[usize], flip: bool) -> Vec<usize> {
+        let mut ring: Vec<usize> = seeds
+            .iter()
+            .flat_map(|&v| self.neighbours(v as u32))
+            .filter(|&w| !self.is_fixed(w))
+            .map(|w| w as usize)
+            .filter(|w| !seeds.contains(w))
+            .collect();
+        ring.sort_unstable();
+        ring.dedup();
+        let mut moved = Vec::new();
+        for &v in seeds.iter().chain(&ring) {
+            if self.optimise_vertex(v) {
+                moved.push(v);
+            }
+        }
+        if flip {
+            let all: Vec<usize> = seeds.iter().chain(&ring).copied().collect();
+            self.flip_around(&all);
+        }
+        moved
+    }
+
+    /// Angle-improving flips starting from the edges around `vertices`.
+    fn flip_around(&mut self, vertices: &[usize]) -> usize {
+        let around: Vec<(u32, u32)> = vertices
+            .iter()
+            .flat_map(|&v| {
+                self.neighbours(v as u32)
+                    .into_iter()
+                    .map(move |w| (v as u32, w))
+            })
+            .collect();
+        self.relax_from(around)
+    }
+
+    /// Move new vertex `v` within its tangent plane to the position where the smallest
+    /// angle of its faces is largest: a compass search (eight directions, the step halved
+    /// when none improves) from a third of its mean edge length, never folding a face
+    /// (each keeps its normal within 60° of where it was). Returns whether it moved.
+    fn optimise_vertex(&mut self, v: usize) -> bool {
+        let start = self.positions[v];
+        let reference: Vec<Vec3> = self.vertex_faces[v]
+            .iter()
+            .map(|&f| self.face_cross(&self.faces[f as usize]))
+            .collect();
+        let normal: Vec3 = reference.iter().sum();
+        let Some(n) = normal.try_normalize(0.0) else {
+            return false;
+        };
+        let seed = if n.x.abs() < 0.9 {
+            Vec3::x()
+        } else {
+            Vec3::y()
+        };
+        let t1 = n.cross(&seed).normalize();
+        let t2 = n.cross(&t1);
+        let neighbours = self.neighbours(v as u32);
+        let mean_len = neighbours
+            .iter()
+            .map(|&w| (self.positions[w as usize] - start).norm())
+            .sum::<f64>()
+            / neighbours.len().max(1) as f64;
+        let mut best = self.star_worst_cos(v, &start, &reference, f64::INFINITY);
+        let (mut pos, mut step) = (start, mean_len / 4.0);
+        let dirs: Vec<Vec3> = (0..8)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::FRAC_PI_4;
+                t1 * a.cos() + t2 * a.sin()
+            })
+            .collect();
+        for _ in 0..OPTIMISE_STEPS {
+            let mut found = None;
+            for d in &dirs {
+                let p = pos + d * step;
+                let bound = found.map_or(best - 1e-12, |(c, _)| c);
+                let c = self.star_worst_cos(v, &p, &reference, bound);
+                if c < bound {
+                    found = Some((c, p));
+                }
+            }
+            match found {
+                Some((c, p)) => (best, pos) = (c, p),
+                None => step *= 0.5,
+            }
+            if step < 1e-2 * mean_len {
+                break;
+            }
+        }
+        if pos == start {
+            return false;
+        }
+        self.positions[v] = pos;
+        self.refresh_face_cos(v as u32);
+        true
+    }
+
+    /// The worst (largest) [`min_angle_cos`] of the faces of vertex `v` with `v` at `p`,
+    /// or infinity when one of them would turn more than 60° from its doubled-area normal
+    /// `reference` (in the order of `vertex_faces[v]`).
+    fn star_worst_cos(&self, v: usize, p: &Vec3, reference: &[Vec3], bound: f64) -> f64 {
+        let mut worst = f64::NEG_INFINITY;
+        for (&f, r) in self.vertex_faces[v].iter().zip(reference) {
+            let corners = self.faces[f as usize].map(|w| {
+                if w as usize == v {
+                    *p
+                } else {
+                    self.positions[w as usize]
+                }
+            });
+            let cross = (corners[1] - corners[0]).cross(&(corners[2] - corners[0]));
+            let d = cross.norm() * r.norm();
+            if d <= 0.0 || cross.dot(r) <= 0.5 * d {
+                return f64::INFINITY;
+            }
+            worst = worst.max(min_angle_cos(&corners[0], &corners[1], &corners[2]));
+            if worst >= bound {
+                return worst;
+            }
+        }
+        worst
     }
 
     /// The sweeps of [`PatchMesh::smooth_slivers`], kept when the smallest angle grows.
@@ -1026,6 +1280,32 @@ impl Patch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A square fanned around a new vertex pushed next to one side: the vertex search
+    /// moves it back towards the middle (every angle of the fan above 40°), the square's
+    /// corners untouched.
+    #[test]
+    fn a_new_vertex_next_to_a_loop_edge_is_moved_off_it() {
+        let points = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
+        let faces = [[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]];
+        let mut pm = PatchMesh::new(&points, &[1.0; 4], &[], LoopConstraints::none());
+        let v = pm.add_vertex(Vec3::new(0.5, 0.03, 0.0), 1.0);
+        for f in faces {
+            pm.add_face(f.map(|x| if x == 4 { v } else { x as u32 }));
+        }
+        let before = pm.clone().to_patch().min_angle_deg(&points).unwrap();
+        assert!(before < 5.0, "{before}");
+        assert!(pm.optimise_sliver_vertices(8));
+        let patch = pm.to_patch();
+        let after = patch.min_angle_deg(&points).unwrap();
+        assert!(after > 40.0, "{before} → {after}");
+        assert_eq!(&pm.positions[..4], &points[..]);
+    }
 
     /// A quadrilateral loop whose fourth vertex lies next to the diagonal the patch must
     /// use (the mesh has the other one): the two-triangle patch holds a cap of about 1°,
