@@ -727,8 +727,8 @@ impl PatchMesh {
     ///    cannot remove a cap whose other diagonal the mesh already has (three loop
     ///    vertices around a notch of a scan's border, bunny-scan-bun000: 1.8° → 3.1°).
     ///
-    /// 3. [`PatchMesh::optimise_sliver_vertices`]: while the worst triangle is such a sliver
-    ///    with a new vertex, that vertex and its new neighbours are moved in their tangent
+    /// 3. [`PatchMesh::optimise_sliver_vertices`]: while the worst triangle is such a sliver,
+    ///    its new vertices and their new neighbours are moved in their tangent
     ///    planes to maximise the smallest angle of their faces, or one of its interior
     ///    edges is split and the new vertex placed likewise (a short loop edge next to a
     ///    long one, the Stanford bunny: 9.2° → 15.7°).
@@ -838,16 +838,16 @@ impl PatchMesh {
         k
     }
 
-    /// The worst sliver ([`PatchMesh::sliver_faces`]) when it has a new vertex (one that a
-    /// move can change; a sliver of three loop vertices is [`PatchMesh::split_worst_caps`]'
-    /// case).
+    /// The worst sliver ([`PatchMesh::sliver_faces`]). One of three loop vertices (a cap
+    /// of a nearly straight run of a scan's border) has nothing to move, so only its splits
+    /// are tried: the new vertex on its interior edge is then placed off the run by the
+    /// same search (bunny-scan-bun000's 1406-edge border: 2.4° → 4.0°).
     fn worst_repairable_sliver(&self) -> Option<u32> {
         let worst = self
             .sliver_faces()
             .into_iter()
             .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
-        let face = self.faces[worst as usize];
-        face.iter().any(|&v| !self.is_fixed(v)).then_some(worst)
+        Some(worst)
     }
 
     /// Optimise the new vertices `seeds` ([`PatchMesh::optimise_vertex`]), then their new
@@ -1304,6 +1304,28 @@ mod tests {
         let patch = pm.to_patch();
         let after = patch.min_angle_deg(&points).unwrap();
         assert!(after > 40.0, "{before} → {after}");
+        assert_eq!(&pm.positions[..4], &points[..]);
+    }
+
+    /// A cap of three loop vertices on a nearly straight run (174° at the middle one) with
+    /// no new vertex to move: the search splits its interior edge and places the new vertex
+    /// off the run, every angle then above 20°; the loop's vertices untouched.
+    #[test]
+    fn a_cap_of_loop_vertices_is_split_and_its_new_vertex_placed() {
+        let points = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.05, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(1.0, -1.5, 0.0),
+        ];
+        let mut pm = PatchMesh::new(&points, &[1.0; 4], &[], LoopConstraints::none());
+        pm.add_face([0, 1, 2]);
+        pm.add_face([0, 2, 3]);
+        let before = pm.clone().to_patch().min_angle_deg(&points).unwrap();
+        assert!(before < 3.0, "{before}");
+        assert!(pm.optimise_sliver_vertices(8));
+        let after = pm.to_patch().min_angle_deg(&points).unwrap();
+        assert!(after > 20.0, "{before} → {after}");
         assert_eq!(&pm.positions[..4], &points[..]);
     }
 
