@@ -10,9 +10,9 @@
 //!
 //! * [`HoleFairing::Triharmonic`], the default, and [`HoleFairing::Biharmonic`], the
 //!   classical baseline (what CGAL, PMP and libigl do): the linear system
-//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S³`
-//!   (G², uniform mass, [`Mass::Uniform`]) or `S M⁻¹ S` (G¹, lumped mass M), assembled once
-//!   on the current patch ([`polyharmonic_fair_with`]).
+//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S M⁻¹ S
+//!   M⁻¹ S` (G²) or `S M⁻¹ S` (G¹), S and the lumped M assembled once on the current patch
+//!   ([`polyharmonic_fair`]; [`polyharmonic_fair_with`] takes another [`Mass`]).
 //! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
 //!   polyharmonic solution of order [`PatchFlowOptions::start_order`], with the crate's
@@ -47,10 +47,9 @@ pub enum HoleFairing {
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
     /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
-    /// The linear tri-Laplacian fairing `S³ x = 0` (G² continuation of the surrounding
-    /// curvature; CGAL's `fairing_continuity(2)`; uniform mass, [`Mass::Uniform`]), on
-    /// three held rings: the default, the closest to the removed surface on real meshes
-    /// (docs/holes.md).
+    /// The linear tri-Laplacian fairing `(S M⁻¹ S M⁻¹ S) x = 0` (G² continuation of the
+    /// surrounding curvature; CGAL's `fairing_continuity(2)`), on three held rings: the
+    /// default, the closest to the removed surface on real meshes (docs/holes.md).
     #[default]
     Triharmonic,
     /// No fairing: the refined, piecewise flat triangulation.
@@ -295,7 +294,7 @@ pub(crate) fn fair_free_vertices_unmeasured(
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
-        HoleFairing::Triharmonic => polyharmonic_fair_with(mesh, free, 3, Mass::Uniform)?,
+        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3)?,
         HoleFairing::Willmore => {
             polyharmonic_fair(mesh, free, flow.start_order)?;
             let start = mesh.positions.clone();
@@ -451,9 +450,9 @@ pub enum Mass {
     Lumped,
     /// One for every vertex (with area): `A = S^order`. Where the lumped areas vary (the
     /// irregular rings of a scan around the hole), they stop weighting the rows of the
-    /// intermediate Laplacians; the triharmonic fill of [`HoleFairing::Triharmonic`] uses it
-    /// (docs/holes.md, seventh round: RMS summed over the benchmark's cut holes 0.83× →
-    /// 0.81× CGAL's).
+    /// intermediate Laplacians. Not the default: on the benchmark's 54 cut holes it took
+    /// the RMS sum from 0.855× to 0.827× CGAL's, but a 3 % hole of bob (tests/holes_real.rs)
+    /// from 0.142 to 0.256 mean edge lengths (docs/holes.md, seventh and ninth rounds).
     Uniform,
 }
 

@@ -22,7 +22,7 @@
 //!    patch plus the rings of held mesh faces the fairing's operator needs: two for the
 //!    bi-Laplacian and the cotan energy, three for the tri-Laplacian); the result is
 //!    written back. Existing vertices stay bitwise unchanged and in order; new vertices are
-//!    appended. The default fairing is the linear tri-Laplacian `S³ x = 0` (uniform mass)
+//!    appended. The default fairing is the linear tri-Laplacian `(S M⁻¹ S M⁻¹ S) x = 0`
 //!    (G²: it continues the surrounding curvature), the closest to the removed surface and
 //!    the fastest on the real-mesh benchmark (`examples/holes_real.rs`, docs/holes.md);
 //!    the cotan Willmore flow ([`crate::flow::fair`], from the linear solution, falling back
@@ -35,6 +35,7 @@
 //!    once (and patched around the split vertices after splitting pinched ones); holes are
 //!    independent and filled in parallel (rayon), each touching only its own neighbourhood.
 
+pub mod delaunay;
 mod dp;
 pub mod fair_patch;
 pub mod fill;

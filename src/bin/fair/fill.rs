@@ -25,7 +25,7 @@ pub enum HoleFairingArg {
     WillmoreNormal,
     /// Linear bi-Laplacian (S M⁻¹ S) x = 0 (what CGAL, PMP and libigl do).
     Biharmonic,
-    /// Linear tri-Laplacian S³ x = 0 (G², CGAL's fairing_continuity(2); uniform mass).
+    /// Linear tri-Laplacian (S M⁻¹ S M⁻¹ S) x = 0 (G², CGAL's fairing_continuity(2)).
     Triharmonic,
     /// No fairing: the refined flat triangulation.
     None,
