@@ -14,6 +14,7 @@
 //! in order of `m` with the lowest (badness, area), as in the plain program (the test
 //! `matches_the_scalar_program` compares the triangulations).
 
+use super::delaunay::has_empty_sphere;
 use super::triangulate::LoopConstraints;
 use crate::Vec3;
 
@@ -197,13 +198,14 @@ impl Program<'_> {
     }
 
     /// Fill cell (i, j): the first apex in order of `m` with the lowest value, skipping
-    /// apexes whose face the mesh has (`face_exists`); `survivors` is scratch.
+    /// `excluded` apexes (whose face the mesh has, or outside the search space); `survivors`
+    /// is scratch.
     fn solve_cell(
         &mut self,
         i: usize,
         j: usize,
         closing: bool,
-        face_exists: impl Fn(usize) -> bool,
+        excluded: impl Fn(usize) -> bool,
         survivors: &mut Vec<u32>,
     ) {
         let n = self.t.n;
@@ -213,7 +215,7 @@ impl Program<'_> {
             let g = g as usize;
             if g > i && g < j {
                 let v = self.evaluate(i, g, j, closing);
-                if v.beats(&bound) && !face_exists(g) {
+                if v.beats(&bound) && !excluded(g) {
                     bound = v;
                 }
             }
@@ -251,7 +253,7 @@ impl Program<'_> {
             if !value.badness.is_finite() {
                 continue;
             }
-            if best.is_none_or(|(_, b)| value.beats(&b)) && !face_exists(m) {
+            if best.is_none_or(|(_, b)| value.beats(&b)) && !excluded(m) {
                 best = Some((m, value));
             }
         }
@@ -262,20 +264,73 @@ impl Program<'_> {
     }
 }
 
-/// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order);
+/// The triangles the program may choose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum SearchSpace {
+    /// Every triangle on three polygon vertices.
+    All,
+    /// Only the faces of the Delaunay tetrahedralisation of the polygon's vertices
+    /// ([`has_empty_sphere`]), as CGAL's `triangulate_hole` by default.
+    Delaunay,
+}
+
+/// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order) over
+/// the Delaunay search space, or over all triangles when that space holds no
+/// triangulation of it (as CGAL does) or only ones with a degenerate triangle;
 /// `neighbours[e]` is the unit normal of the face beyond polygon edge `e → e+1`.
-pub(super) fn liepa_dp(
+pub(super) fn liepa_dp_delaunay_first(
     points: &[Vec3],
     poly: &[usize],
     neighbours: &[Option<Vec3>],
     constraints: &LoopConstraints,
 ) -> std::result::Result<Vec<[usize; 3]>, String> {
+    if !every_edge_on_a_delaunay_face(points, poly) {
+        return liepa_dp(points, poly, neighbours, constraints, SearchSpace::All);
+    }
+    liepa_dp(points, poly, neighbours, constraints, SearchSpace::Delaunay)
+        .or_else(|_| liepa_dp(points, poly, neighbours, constraints, SearchSpace::All))
+}
+
+/// Whether every edge of the polygon `poly` lies on some Delaunay face
+/// ([`has_empty_sphere`]) with a third polygon vertex: a necessary condition for the
+/// Delaunay space to hold a triangulation (each polygon edge is a side of one of its
+/// triangles). The candidates are tried nearest first along the polygon, so an edge that
+/// passes usually costs a few tests.
+fn every_edge_on_a_delaunay_face(points: &[Vec3], poly: &[usize]) -> bool {
+    let n = poly.len();
+    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
+    (0..n).all(|i| {
+        let j = (i + 1) % n;
+        (1..n - 1).any(|d| {
+            // Alternate after j and before i: j + 1, i − 1, j + 2, i − 2, …
+            let step = d.div_ceil(2);
+            let m = if d % 2 == 1 {
+                (j + step) % n
+            } else {
+                (i + n - step) % n
+            };
+            m != i && m != j && has_empty_sphere(&p, i, j, m)
+        })
+    })
+}
+
+/// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order) over
+/// the triangles of `space`; `neighbours[e]` is the unit normal of the face beyond polygon
+/// edge `e → e+1`.
+pub(super) fn liepa_dp(
+    points: &[Vec3],
+    poly: &[usize],
+    neighbours: &[Option<Vec3>],
+    constraints: &LoopConstraints,
+    space: SearchSpace,
+) -> std::result::Result<Vec<[usize; 3]>, String> {
     let n = poly.len();
     if n < 3 {
         return Ok(Vec::new());
     }
+    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let mut program = Program {
-        p: poly.iter().map(|&v| points[v]).collect(),
+        p: p.clone(),
         neighbours,
         t: Tables::new(n),
     };
@@ -297,13 +352,21 @@ pub(super) fn liepa_dp(
             if !closing && constraints.edge_exists(poly[i], poly[j]) {
                 continue;
             }
-            let face_exists = |m: usize| constraints.face_exists(poly[i], poly[m], poly[j]);
-            program.solve_cell(i, j, closing, face_exists, &mut survivors);
+            let excluded = |m: usize| {
+                constraints.face_exists(poly[i], poly[m], poly[j])
+                    || (space == SearchSpace::Delaunay && !has_empty_sphere(&p, i, m, j))
+            };
+            program.solve_cell(i, j, closing, excluded, &mut survivors);
         }
     }
     if !program.t.bad[n - 1].is_finite() {
         return Err(format!(
             "no triangulation of a loop of {n} vertices avoids the mesh's existing edges"
+        ));
+    }
+    if space == SearchSpace::Delaunay && program.t.bad[n - 1] >= DEGENERATE {
+        return Err(format!(
+            "the Delaunay triangulations of a loop of {n} vertices all hold a degenerate triangle"
         ));
     }
     Ok(extract(&program.t, poly))
@@ -539,16 +602,89 @@ mod tests {
                 constraints.add_edge(1, k / 3);
                 constraints.add_face(2, 3, 4);
             }
-            let fast = liepa_dp(&points, &poly, &normals, &constraints);
+            let fast = liepa_dp(&points, &poly, &normals, &constraints, SearchSpace::All);
             let slow = scalar_dp(&points, &poly, &normals, &constraints);
             assert_eq!(fast, slow, "k = {k}");
             assert_eq!(fast.map(|f| f.len()), Ok(k - 2));
             let none = vec![None; k];
             let free = LoopConstraints::none();
             assert_eq!(
-                liepa_dp(&points, &poly, &none, &free),
+                liepa_dp(&points, &poly, &none, &free, SearchSpace::All),
                 scalar_dp(&points, &poly, &none, &free)
             );
         }
+    }
+
+    /// A planar convex polygon (perturbed radii, no four points cocircular): every
+    /// triangulation has the same area and no dihedral, so over all triangles the program
+    /// keeps the first apexes (a fan-like triangulation that is not Delaunay), while the
+    /// Delaunay space gives exactly the Delaunay triangulation.
+    #[test]
+    fn the_delaunay_space_gives_the_delaunay_triangulation_of_a_planar_polygon() {
+        let k = 9;
+        let points: Vec<Vec3> = (0..k)
+            .map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / k as f64;
+                let r = 1.0 + 0.02 * ((i * 5 % 7) as f64);
+                Vec3::new(r * t.cos(), r * t.sin(), 0.0)
+            })
+            .collect();
+        let poly: Vec<usize> = (0..k).collect();
+        let normals = vec![None; k];
+        let free = LoopConstraints::none();
+        let sorted = |faces: Vec<[usize; 3]>| {
+            let mut f: Vec<[usize; 3]> = faces
+                .into_iter()
+                .map(|mut t| {
+                    t.sort_unstable();
+                    t
+                })
+                .collect();
+            f.sort_unstable();
+            f
+        };
+        let mut delaunay = Vec::new();
+        for a in 0..k {
+            for b in a + 1..k {
+                for c in b + 1..k {
+                    if has_empty_sphere(&points, a, b, c) {
+                        delaunay.push([a, b, c]);
+                    }
+                }
+            }
+        }
+        let restricted = liepa_dp_delaunay_first(&points, &poly, &normals, &free).unwrap();
+        assert_eq!(sorted(restricted), delaunay);
+        let all = liepa_dp(&points, &poly, &normals, &free, SearchSpace::All).unwrap();
+        assert_ne!(sorted(all), delaunay);
+    }
+
+    /// A thin rhombus whose short diagonal the mesh already has: the Delaunay space (the
+    /// two triangles on that diagonal) holds no triangulation, so the program falls back
+    /// to all triangles and takes the long diagonal.
+    #[test]
+    fn the_delaunay_space_falls_back_when_it_holds_no_triangulation() {
+        let points = [
+            Vec3::new(-2.0, 0.0, 0.0),
+            Vec3::new(0.0, -0.5, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.5, 0.0),
+        ];
+        let poly = [0, 1, 2, 3];
+        let normals = vec![None; 4];
+        let free = LoopConstraints::none();
+        let faces = liepa_dp_delaunay_first(&points, &poly, &normals, &free).unwrap();
+        assert!(
+            faces.iter().all(|f| f.contains(&1) && f.contains(&3)),
+            "{faces:?}"
+        );
+        let mut blocked = LoopConstraints::none();
+        blocked.add_edge(1, 3);
+        let faces = liepa_dp_delaunay_first(&points, &poly, &normals, &blocked).unwrap();
+        assert_eq!(faces.len(), 2);
+        assert!(
+            faces.iter().all(|f| f.contains(&0) && f.contains(&2)),
+            "{faces:?}"
+        );
     }
 }

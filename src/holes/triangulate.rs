@@ -18,7 +18,7 @@
 //! make it non-manifold), never repeat an existing face, and are oriented against the loop:
 //! the loop runs with the mesh on its left, so the patch holds each loop edge reversed.
 
-use super::dp::liepa_dp;
+use super::dp::{liepa_dp, liepa_dp_delaunay_first, SearchSpace};
 use super::refine::PairHasher;
 use crate::Vec3;
 use std::collections::HashSet;
@@ -87,6 +87,13 @@ pub struct TriangulationOptions {
     /// size of mid-size holes; 20 took bunny-scan-bun000's 1,406-edge border from 10 to
     /// 4 ms; docs/holes.md, sixth round).
     pub long_loop_piece_vertices: usize,
+    /// For a loop the dynamic program takes whole (at most `dp_max_vertices`), search the
+    /// faces of the Delaunay tetrahedralisation of its vertices first, and all triangles
+    /// only when those hold no triangulation or only ones with a degenerate triangle
+    /// (CGAL's default; [`super::delaunay`]). Off by default, and always for the pieces of
+    /// longer loops: on the real-mesh benchmark it moves single holes by up to 2× either
+    /// way and the sum by under 1 % (docs/holes.md, ninth round).
+    pub delaunay_search_space: bool,
 }
 
 impl Default for TriangulationOptions {
@@ -94,6 +101,7 @@ impl Default for TriangulationOptions {
         TriangulationOptions {
             dp_max_vertices: 300,
             long_loop_piece_vertices: 20,
+            delaunay_search_space: false,
         }
     }
 }
@@ -138,9 +146,19 @@ pub fn triangulate_loop(
     } else {
         options.dp_max_vertices.max(3)
     };
+    // The pieces of a long loop (split at chords) keep all triangles: a piece of a scan's
+    // jagged border is nearly collinear, and its Delaunay faces are slivers.
+    let delaunay = options.delaunay_search_space && k <= options.dp_max_vertices.max(3);
+    let program = |poly: &[usize], neigh: &[Option<Vec3>]| {
+        if delaunay {
+            liepa_dp_delaunay_first(geometry.points, poly, neigh, constraints)
+        } else {
+            liepa_dp(geometry.points, poly, neigh, constraints, SearchSpace::All)
+        }
+    };
     while let Some((poly, neigh)) = stack.pop() {
         if poly.len() <= dp_max {
-            faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
+            faces.extend(program(&poly, &neigh)?);
             continue;
         }
         match best_chord(geometry.points, &poly, &hole_side, constraints) {
@@ -160,7 +178,7 @@ pub fn triangulate_loop(
                 stack.push((std::mem::take(&mut pb), nb));
             }
             None if poly.len() <= 4 * dp_max => {
-                faces.extend(liepa_dp(geometry.points, &poly, &neigh, constraints)?);
+                faces.extend(program(&poly, &neigh)?);
             }
             None => {
                 return Err(format!(

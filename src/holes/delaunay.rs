@@ -1,0 +1,158 @@
+//! The Delaunay search space of the hole triangulation: which triangles on loop vertices
+//! are faces of the 3D Delaunay tetrahedralisation of the loop.
+//!
+//! Liepa's dynamic program ([`super::dp`]) may choose any triangle on three loop vertices.
+//! CGAL's `triangulate_hole` by default first restricts the choice to the faces of the
+//! Delaunay tetrahedralisation of the loop's vertices (falling back to all triangles when
+//! that space holds no triangulation of the loop);
+//! [`super::triangulate::TriangulationOptions::delaunay_search_space`] does the same. The
+//! coarse triangulation sets the connectivity the refinement and the fairing start from,
+//! and on real meshes the fill is sensitive to it: the restriction takes single holes of
+//! the real-mesh benchmark up to 2× closer to the removed surface or 2× farther, and moves
+//! the sum over 54 holes by under 1 % (docs/holes.md, ninth round), so it is not the
+//! default.
+//!
+//! A triangle is a Delaunay face when some sphere through its three corners has no other
+//! point inside ([`has_empty_sphere`]). The centres of the spheres through the corners lie
+//! on the line through the triangle's circumcentre `c₀` along its unit normal `n`,
+//! `s(t) = c₀ + t·n`, with squared radius `R₀² + t²`. A point `p` is outside the sphere
+//! `s(t)` when `|c₀ − p|² − R₀² − 2t·n·(p − a) ≥ 0` (`a` any corner): linear in t. So each
+//! point bounds t from one side, and the triangle is a face when the bounds leave an
+//! interval, an O(k) test needing no tetrahedralisation. Points in the triangle's plane
+//! impose `|c₀ − p| ≥ R₀`, the 2D empty-circle test.
+
+use crate::Vec3;
+
+/// Relative slack of [`has_empty_sphere`]: a point within this fraction of the squared
+/// circumradius of the sphere counts as on it, so cospherical (and cocircular) points keep
+/// every triangle among them, a superset of the space in degenerate position.
+const SLACK: f64 = 1e-9;
+
+/// Whether some sphere through `p[a]`, `p[b]`, `p[c]` has none of the other points `p`
+/// strictly inside (within [`SLACK`]): the triangle is a face of the Delaunay
+/// tetrahedralisation of `p` (in general position). A degenerate triangle (collinear
+/// corners) has no circumcircle and is reported as a face, so the dynamic program's own
+/// rule for degenerate triangles decides.
+pub fn has_empty_sphere(p: &[Vec3], a: usize, b: usize, c: usize) -> bool {
+    let (u, v) = (p[b] - p[a], p[c] - p[a]);
+    let normal = u.cross(&v);
+    let n2 = normal.norm_squared();
+    let scale = u.norm_squared().max(v.norm_squared());
+    // Also true for NaN coordinates (no ordering): the program rejects those itself.
+    if n2.partial_cmp(&(1e-24 * scale * scale)) != Some(std::cmp::Ordering::Greater) {
+        return true;
+    }
+    // Circumcentre relative to p[a]: ((|u|²v − |v|²u) × (u × v)) / (2|u × v|²).
+    let offset = (v * u.norm_squared() - u * v.norm_squared()).cross(&normal) / (2.0 * n2);
+    let centre = p[a] + offset;
+    let r2 = offset.norm_squared();
+    let unit = normal / n2.sqrt();
+    let slack = SLACK * r2;
+    let flat = 1e-12 * r2.sqrt();
+    let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
+    // Branch-free over chunks (the corners themselves give alpha = slack > 0 and beta ≈ 0,
+    // no bound), with an early exit between chunks.
+    for chunk in p.chunks(8) {
+        let mut inside = false;
+        for point in chunk {
+            // Outside s(t) when alpha + beta·t ≥ 0.
+            let alpha = (centre - point).norm_squared() - r2 + slack;
+            let beta = -2.0 * unit.dot(&(point - p[a]));
+            let bound = -alpha / beta;
+            low = low.max(if beta > flat {
+                bound
+            } else {
+                f64::NEG_INFINITY
+            });
+            high = high.min(if beta < -flat { bound } else { f64::INFINITY });
+            inside |= beta.abs() <= flat && alpha < 0.0;
+        }
+        if inside || low > high {
+            return false;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A convex polygon in a plane (points on a circle with perturbed radii, so no four
+    /// are cocircular): its 2D Delaunay triangulation has exactly k − 2 triangles, and they
+    /// cover it.
+    #[test]
+    fn a_planar_convex_polygon_has_k_minus_2_delaunay_triangles() {
+        for k in [4usize, 5, 7, 12] {
+            let p: Vec<Vec3> = (0..k)
+                .map(|i| {
+                    let t = i as f64 * std::f64::consts::TAU / k as f64;
+                    let r = 1.0 + 0.05 * ((i * 7 % 5) as f64);
+                    Vec3::new(r * t.cos(), r * t.sin(), 0.0)
+                })
+                .collect();
+            let mut count = 0;
+            let mut area = 0.0;
+            for a in 0..k {
+                for b in a + 1..k {
+                    for c in b + 1..k {
+                        if has_empty_sphere(&p, a, b, c) {
+                            count += 1;
+                            area += 0.5 * (p[b] - p[a]).cross(&(p[c] - p[a])).norm();
+                        }
+                    }
+                }
+            }
+            let polygon: f64 = (0..k).map(|i| 0.5 * p[i].cross(&p[(i + 1) % k]).z).sum();
+            assert_eq!(count, k - 2, "k = {k}");
+            assert!(
+                (area - polygon).abs() < 1e-12,
+                "k = {k}: {area} vs {polygon}"
+            );
+        }
+    }
+
+    /// A thin rhombus: the short diagonal's two triangles are Delaunay, the long one's are
+    /// not (its circumcircle holds the other two corners).
+    #[test]
+    fn a_rhombus_keeps_its_short_diagonal() {
+        let p = [
+            Vec3::new(-2.0, 0.0, 0.0),
+            Vec3::new(0.0, -0.5, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.5, 0.0),
+        ];
+        assert!(has_empty_sphere(&p, 0, 1, 3));
+        assert!(has_empty_sphere(&p, 1, 2, 3));
+        assert!(!has_empty_sphere(&p, 0, 1, 2));
+        assert!(!has_empty_sphere(&p, 0, 2, 3));
+    }
+
+    /// Off the plane a sphere can avoid a point the circumsphere holds: every face of a
+    /// tetrahedron is a hull face, hence Delaunay, with a point near its centroid inside.
+    /// Two points close to a triangle's centroid on either side of its plane leave no empty
+    /// sphere through it (the segment between them pierces it), while a triangle on one of
+    /// them and an edge stays a face.
+    #[test]
+    fn hull_faces_are_delaunay_and_an_enclosed_face_is_not() {
+        let p = [
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(1.0, -1.0, -1.0),
+            Vec3::new(-1.0, 1.0, -1.0),
+            Vec3::new(-1.0, -1.0, 1.0),
+            Vec3::new(0.05, 0.02, -0.03),
+        ];
+        for f in [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]] {
+            assert!(has_empty_sphere(&p, f[0], f[1], f[2]), "{f:?}");
+        }
+        // Two points far on either side of triangle 0-1-2's plane, near its axis, enclose
+        // it: every sphere through its corners holds one of them.
+        let mut q = p.to_vec();
+        let centroid = (p[0] + p[1] + p[2]) / 3.0;
+        let n = (p[1] - p[0]).cross(&(p[2] - p[0])).normalize();
+        q[3] = centroid + n * 0.1;
+        q[4] = centroid - n * 0.1;
+        assert!(!has_empty_sphere(&q, 0, 1, 2));
+        assert!(has_empty_sphere(&q, 0, 1, 3));
+    }
+}
