@@ -1,7 +1,7 @@
 //! The Delaunay search space of the hole triangulation: which triangles on loop vertices
 //! are faces of the 3D Delaunay tetrahedralisation of the loop.
 //!
-//! Liepa's dynamic program ([`super::dp`]) may choose any triangle on three loop vertices.
+//! Liepa's dynamic program (`holes::dp`) may choose any triangle on three loop vertices.
 //! CGAL's `triangulate_hole` by default first restricts the choice to the faces of the
 //! Delaunay tetrahedralisation of the loop's vertices (falling back to all triangles when
 //! that space holds no triangulation of the loop);
@@ -29,7 +29,7 @@ use crate::Vec3;
 const SLACK: f64 = 1e-9;
 
 /// Whether some sphere through `p[a]`, `p[b]`, `p[c]` has none of the other points `p`
-/// strictly inside (within [`SLACK`]): the triangle is a face of the Delaunay
+/// strictly inside (within a relative slack of 1e-9 of the squared circumradius): the triangle is a face of the Delaunay
 /// tetrahedralisation of `p` (in general position). A degenerate triangle (collinear
 /// corners) has no circumcircle and is reported as a face, so the dynamic program's own
 /// rule for degenerate triangles decides.

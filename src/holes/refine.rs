@@ -727,7 +727,7 @@ impl PatchMesh {
     ///    cannot remove a cap whose other diagonal the mesh already has (three loop
     ///    vertices around a notch of a scan's border, bunny-scan-bun000: 1.8° → 3.1°).
     ///
-    /// 3. [`PatchMesh::optimise_sliver_vertices`]: while the worst triangle is such a sliver,
+    /// 3. `PatchMesh::optimise_sliver_vertices`: while the worst triangle is such a sliver,
     ///    its new vertices and their new neighbours are moved in their tangent
     ///    planes to maximise the smallest angle of their faces, or one of its interior
     ///    edges is split and the new vertex placed likewise (a short loop edge next to a
