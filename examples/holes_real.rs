@@ -19,7 +19,7 @@
 #[path = "support/cut_holes.rs"]
 mod cut_holes;
 
-use cut_holes::{cut_holes, forced_angle_deg};
+use cut_holes::{cut_holes, fan_forced_angle_deg, forced_angle_deg};
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
 use fair::mesh::measures::{mean_edge_length, triangle_angles};
 use fair::mesh::union_find::UnionFind;
@@ -400,6 +400,7 @@ struct Totals {
 struct PublishedTotals {
     holes: usize,
     slivers: usize,
+    below_fan: usize,
     below_cgal: usize,
 }
 
@@ -436,27 +437,31 @@ fn print_published_holes(
         .collect();
     let cgal_results = cgal.map(|c| evaluate(mesh, &c.mesh, &loops, None, 1.0));
     println!("\n### {name}: published holes\n");
-    println!("| loop edges | forced angle | new vertices fair / CGAL | min angle fair / CGAL | below min(20°, forced) |");
-    println!("|---|---|---|---|---|");
+    println!("| loop edges | forced angle | fan bound | new vertices fair / CGAL | min angle fair / CGAL | below min(20°, forced) | below min(20°, fan bound) |");
+    println!("|---|---|---|---|---|---|---|");
     for (h, hole) in holes.iter().enumerate() {
         let forced = forced_angle_deg(filled, &hole.loop_vertices);
+        let fan = fan_forced_angle_deg(filled, &hole.loop_vertices);
         let c = cgal_results.as_ref().map(|r| r[h]);
         let fair = hole.min_angle_deg;
         let sliver = fair.is_some_and(|a| a < 20.0_f64.min(forced) - 1e-9);
         let cgal_angle = c.and_then(|c| c.min_angle);
         totals.holes += 1;
         totals.slivers += sliver as usize;
+        let below_fan = fair.is_some_and(|a| a < 20.0_f64.min(fan) - 1e-9);
+        totals.below_fan += below_fan as usize;
         if let (Some(f), Some(c)) = (fair, cgal_angle) {
             totals.below_cgal += (f < c - 1e-9) as usize;
         }
         println!(
-            "| {} | {forced:.1}° | {} / {} | {}° / {}° | {} |",
+            "| {} | {forced:.1}° | {fan:.1}° | {} / {} | {}° / {}° | {} | {} |",
             hole.loop_length,
             hole.new_vertices,
             c.map_or("–".into(), |c| c.new_vertices.to_string()),
             fmt(fair, 1),
             fmt(cgal_angle, 1),
             if sliver { "**yes**" } else { "" },
+            if below_fan { "**yes**" } else { "" },
         );
     }
 }
@@ -678,9 +683,9 @@ fn main() {
     );
     if published.holes > 0 {
         println!(
-            "Published holes: {}; with a new angle below min(20°, forced): {}; below CGAL's \
-             smallest on the same hole: {}",
-            published.holes, published.slivers, published.below_cgal
+            "Published holes: {}; with a new angle below min(20°, forced): {}; below min(20°, \
+             fan bound): {}; below CGAL's smallest on the same hole: {}",
+            published.holes, published.slivers, published.below_fan, published.below_cgal
         );
     }
     println!(

@@ -300,3 +300,52 @@ pub fn forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
         })
         .fold(180.0, f64::min)
 }
+
+/// The largest smallest angle (degrees) a fan of flat triangles can have at a loop corner
+/// of angle `theta` (degrees) between loop edges whose lengths differ by the factor
+/// `ratio` ≥ 1: the fan's `m` triangles split the angle and must grow the spoke from the
+/// short edge to the long one. With equal shares (angle θ/m, spoke ratio ρ^{1/m} per
+/// triangle) the smallest angle of a triangle with sides 1 and q around φ is
+/// `min(φ, asin(sin φ / √(1 + q² − 2q cos φ)))`; the best m is taken (m ≤ 12). The
+/// Stanford bunny's 22-edge hole has a 55.1° corner between edges 8.8× apart: 15.75° at
+/// best (three triangles; a numerical search over unequal shares gives the same).
+pub fn fan_bound_deg(theta: f64, ratio: f64) -> f64 {
+    let theta = theta.to_radians();
+    (1..=12)
+        .map(|m| {
+            let phi = theta / m as f64;
+            let q = ratio.max(1.0).powf(1.0 / m as f64);
+            let c = (1.0 + q * q - 2.0 * q * phi.cos()).max(0.0).sqrt();
+            let opposite = if c > 0.0 {
+                (phi.sin() / c).clamp(-1.0, 1.0).asin()
+            } else {
+                0.0
+            };
+            phi.min(opposite).min(std::f64::consts::PI - phi - opposite)
+        })
+        .fold(0.0, f64::max)
+        .to_degrees()
+}
+
+/// The smallest [`fan_bound_deg`] over the corners of a closed loop: a flat patch cannot
+/// have all its angles above it (a patch that bulges at a corner can, by turning its fan
+/// out of the plane of the two loop edges). Never above [`forced_angle_deg`].
+pub fn fan_forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
+    let k = lp.len();
+    (0..k)
+        .map(|i| {
+            let v = mesh.positions[lp[i]];
+            let (a, b) = (
+                mesh.positions[lp[(i + k - 1) % k]] - v,
+                mesh.positions[lp[(i + 1) % k]] - v,
+            );
+            let (la, lb) = (a.norm(), b.norm());
+            let ratio = if la.min(lb) > 0.0 {
+                la.max(lb) / la.min(lb)
+            } else {
+                1.0
+            };
+            fan_bound_deg(a.angle(&b).to_degrees(), ratio)
+        })
+        .fold(180.0, f64::min)
+}
