@@ -9,7 +9,7 @@
 mod cut_holes;
 mod holes_support;
 
-use cut_holes::{cut_holes, forced_angle_deg, CutHole};
+use cut_holes::{cut_holes, fan_bound_deg, fan_forced_angle_deg, forced_angle_deg, CutHole};
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
@@ -99,4 +99,72 @@ fn cut_holes_in_bob_are_filled_close_to_the_truth_without_slivers() {
     }
     let (sum, sum_b): (f64, f64) = (rms.iter().sum(), rms_b.iter().sum());
     assert!(sum < 0.8 * sum_b, "triharmonic {sum} vs biharmonic {sum_b}");
+}
+
+/// The smallest angle of the flat fan triangle with spokes `l0`, `l1` around angle `phi`
+/// (degrees).
+fn fan_triangle_min_deg(l0: f64, l1: f64, phi: f64) -> f64 {
+    let p = phi.to_radians();
+    let c = (l0 * l0 + l1 * l1 - 2.0 * l0 * l1 * p.cos()).sqrt();
+    let a = (l0.min(l1) * p.sin() / c).asin().to_degrees();
+    phi.min(a).min(180.0 - phi - a)
+}
+
+/// The fan bound (equal shares of the corner's angle and of the spoke growth) against a
+/// direct search over unequal two- and three-triangle fans: never below it by more than the
+/// grid's resolution, and on the Stanford bunny's corner (55.1°, edges 8.8× apart) 15.75°.
+/// A square's corner (90°, equal edges) gives 45°, below the "forced" 90°.
+#[test]
+fn the_fan_bound_is_the_best_flat_fan() {
+    for (theta, ratio) in [(55.08, 8.82), (90.0, 1.0), (40.0, 3.0), (120.0, 6.0)] {
+        let bound = fan_bound_deg(theta, ratio);
+        let mut best: f64 = fan_triangle_min_deg(1.0, ratio, theta);
+        let steps = 200;
+        for i in 1..steps {
+            let share = theta * i as f64 / steps as f64;
+            for j in 0..=steps {
+                // Spoke between the two edges, geometric in the ratio.
+                let l = ratio.powf(j as f64 / steps as f64);
+                let two = fan_triangle_min_deg(1.0, l, share).min(fan_triangle_min_deg(
+                    l,
+                    ratio,
+                    theta - share,
+                ));
+                best = best.max(two);
+            }
+        }
+        for i in 1..60 {
+            for k in 1..60 - i {
+                let (s1, s2) = (theta * i as f64 / 60.0, theta * k as f64 / 60.0);
+                for j1 in 0..=30 {
+                    for j2 in j1..=30 {
+                        let (l1, l2) = (ratio.powf(j1 as f64 / 30.0), ratio.powf(j2 as f64 / 30.0));
+                        let three = fan_triangle_min_deg(1.0, l1, s1)
+                            .min(fan_triangle_min_deg(l1, l2, s2))
+                            .min(fan_triangle_min_deg(l2, ratio, theta - s1 - s2));
+                        best = best.max(three);
+                    }
+                }
+            }
+        }
+        println!("corner {theta}°, ratio {ratio}: bound {bound:.3}°, search {best:.3}°");
+        assert!(
+            best <= bound + 0.2,
+            "{theta}, {ratio}: search {best} above bound {bound}"
+        );
+    }
+    assert!((fan_bound_deg(55.08, 8.82) - 15.75).abs() < 0.01);
+    assert!((fan_bound_deg(90.0, 1.0) - 45.0).abs() < 1e-9);
+    let square = TriMesh::new(
+        vec![
+            fair::Vec3::new(0.0, 0.0, 0.0),
+            fair::Vec3::new(1.0, 0.0, 0.0),
+            fair::Vec3::new(1.0, 1.0, 0.0),
+            fair::Vec3::new(0.0, 1.0, 0.0),
+        ],
+        vec![],
+    );
+    let lp = [0, 1, 2, 3];
+    assert!((forced_angle_deg(&square, &lp) - 90.0).abs() < 1e-9);
+    assert!((fan_forced_angle_deg(&square, &lp) - 45.0).abs() < 1e-9);
 }
