@@ -285,19 +285,24 @@ pub fn cut_holes(
     Ok((cut, holes))
 }
 
+/// The two loop edges at each corner of a closed loop, as vectors from the corner to its
+/// previous and next vertex.
+fn loop_corners<'a>(mesh: &'a TriMesh, lp: &'a [usize]) -> impl Iterator<Item = (Vec3, Vec3)> + 'a {
+    let k = lp.len();
+    (0..k).map(move |i| {
+        let v = mesh.positions[lp[i]];
+        (
+            mesh.positions[lp[(i + k - 1) % k]] - v,
+            mesh.positions[lp[(i + 1) % k]] - v,
+        )
+    })
+}
+
 /// Smallest angle (degrees) between two consecutive edges of a closed loop: no triangle at
 /// that corner can have a larger angle there.
 pub fn forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
-    let k = lp.len();
-    (0..k)
-        .map(|i| {
-            let v = mesh.positions[lp[i]];
-            let (a, b) = (
-                mesh.positions[lp[(i + k - 1) % k]] - v,
-                mesh.positions[lp[(i + 1) % k]] - v,
-            );
-            a.angle(&b).to_degrees()
-        })
+    loop_corners(mesh, lp)
+        .map(|(a, b)| a.angle(&b).to_degrees())
         .fold(180.0, f64::min)
 }
 
@@ -331,14 +336,8 @@ pub fn fan_bound_deg(theta: f64, ratio: f64) -> f64 {
 /// have all its angles above it (a patch that bulges at a corner can, by turning its fan
 /// out of the plane of the two loop edges). Never above [`forced_angle_deg`].
 pub fn fan_forced_angle_deg(mesh: &TriMesh, lp: &[usize]) -> f64 {
-    let k = lp.len();
-    (0..k)
-        .map(|i| {
-            let v = mesh.positions[lp[i]];
-            let (a, b) = (
-                mesh.positions[lp[(i + k - 1) % k]] - v,
-                mesh.positions[lp[(i + 1) % k]] - v,
-            );
+    loop_corners(mesh, lp)
+        .map(|(a, b)| {
             let (la, lb) = (a.norm(), b.norm());
             let ratio = if la.min(lb) > 0.0 {
                 la.max(lb) / la.min(lb)

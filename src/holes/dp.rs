@@ -105,9 +105,11 @@ fn boundary(t: &Vec3, m: &Option<Vec3>) -> f64 {
     m.as_ref().map_or(0.0, |m| dihedral(t, m)).min(BOUNDARY_CAP)
 }
 
-/// One polygon's program: its points, the mesh normals along it and the table.
+/// One polygon's program: its points, its search space, the mesh normals along it and the
+/// table.
 struct Program<'a> {
     p: Vec<Vec3>,
+    space: SearchSpace,
     neighbours: &'a [Option<Vec3>],
     t: Tables,
 }
@@ -198,17 +200,21 @@ impl Program<'_> {
     }
 
     /// Fill cell (i, j): the first apex in order of `m` with the lowest value, skipping
-    /// `excluded` apexes (whose face the mesh has, or outside the search space); `survivors`
-    /// is scratch.
+    /// apexes whose face the mesh has (`face_exists`) or that are outside the search space;
+    /// `survivors` is scratch.
     fn solve_cell(
         &mut self,
         i: usize,
         j: usize,
         closing: bool,
-        excluded: impl Fn(usize) -> bool,
+        face_exists: impl Fn(usize) -> bool,
         survivors: &mut Vec<u32>,
     ) {
         let n = self.t.n;
+        let excluded = |m: usize| {
+            face_exists(m)
+                || (self.space == SearchSpace::Delaunay && !has_empty_sphere(&self.p, i, m, j))
+        };
         // The bound: the better of the neighbouring cells' apexes, if valid here.
         let mut bound = Value::INFEASIBLE;
         for g in [self.t.split[i * n + j - 1], self.t.split[(i + 1) * n + j]] {
@@ -328,9 +334,9 @@ pub(super) fn liepa_dp(
     if n < 3 {
         return Ok(Vec::new());
     }
-    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let mut program = Program {
-        p: p.clone(),
+        p: poly.iter().map(|&v| points[v]).collect(),
+        space,
         neighbours,
         t: Tables::new(n),
     };
@@ -352,11 +358,8 @@ pub(super) fn liepa_dp(
             if !closing && constraints.edge_exists(poly[i], poly[j]) {
                 continue;
             }
-            let excluded = |m: usize| {
-                constraints.face_exists(poly[i], poly[m], poly[j])
-                    || (space == SearchSpace::Delaunay && !has_empty_sphere(&p, i, m, j))
-            };
-            program.solve_cell(i, j, closing, excluded, &mut survivors);
+            let face_exists = |m: usize| constraints.face_exists(poly[i], poly[m], poly[j]);
+            program.solve_cell(i, j, closing, face_exists, &mut survivors);
         }
     }
     if !program.t.bad[n - 1].is_finite() {

@@ -12,7 +12,7 @@
 //!   classical baseline (what CGAL, PMP and libigl do): the linear system
 //!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S M⁻¹ S
 //!   M⁻¹ S` (G²) or `S M⁻¹ S` (G¹), S and the lumped M assembled once on the current patch
-//!   ([`polyharmonic_fair`]; [`polyharmonic_fair_with`] takes another [`Mass`]).
+//!   ([`polyharmonic_fair`]).
 //! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
 //!   polyharmonic solution of order [`PatchFlowOptions::start_order`], with the crate's
@@ -442,20 +442,6 @@ fn times_inverse_mass_stiffness(
         .collect()
 }
 
-/// The mass M between the stiffness factors of a polyharmonic system.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Mass {
-    /// The lumped (barycentric) vertex areas: `A = S (M⁻¹ S)^{order−1}`, the discretisation
-    /// of `∫ |∇Δ^{k−1} x|²`-type energies.
-    Lumped,
-    /// One for every vertex (with area): `A = S^order`. Where the lumped areas vary (the
-    /// irregular rings of a scan around the hole), they stop weighting the rows of the
-    /// intermediate Laplacians. Not the default: on the benchmark's 54 cut holes it took
-    /// the RMS sum from 0.855× to 0.827× CGAL's, but a 3 % hole of bob (tests/holes_real.rs)
-    /// from 0.142 to 0.256 mean edge lengths (docs/holes.md, seventh and ninth rounds).
-    Uniform,
-}
-
 /// Linear polyharmonic fairing of order `order` ≥ 1: solve `A_FF x_F = −A_FH x_H` with
 /// `A = S (M⁻¹ S)^{order−1}` (symmetric positive definite on the free vertices F), the held
 /// vertices H fixed; S and the lumped M on the current positions. Order 2 is the
@@ -464,16 +450,6 @@ pub fn polyharmonic_fair(
     mesh: &mut TriMesh,
     free: &[bool],
     order: usize,
-) -> std::result::Result<(), String> {
-    polyharmonic_fair_with(mesh, free, order, Mass::Lumped)
-}
-
-/// [`polyharmonic_fair`] with the mass `mass` between the stiffness factors.
-pub fn polyharmonic_fair_with(
-    mesh: &mut TriMesh,
-    free: &[bool],
-    order: usize,
-    mass: Mass,
 ) -> std::result::Result<(), String> {
     let n = mesh.num_vertices();
     let mut free_index = vec![usize::MAX; n];
@@ -488,11 +464,7 @@ pub fn polyharmonic_fair_with(
         return Ok(());
     }
     let s = cotan_stiffness(mesh).matrix;
-    let mut m = lumped_mass(mesh);
-    if mass == Mass::Uniform {
-        m.iter_mut()
-            .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });
-    }
+    let m = lumped_mass(mesh);
     let (mut acc, mut mark) = (vec![0.0; n], vec![false; n]);
     let mut lower: Vec<(usize, usize, f64)> = Vec::new();
     let mut rhs = vec![Vec3::zeros(); free_list.len()];

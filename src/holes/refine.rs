@@ -742,12 +742,13 @@ impl PatchMesh {
         smoothed || split || optimised
     }
 
-    /// Up to `rounds` times, while the worst triangle is a sliver
-    /// ([`PatchMesh::sliver_faces`]) with a new vertex: move its new vertices, then their
-    /// new neighbours, each within its tangent plane to where the smallest angle of its
+    /// Up to `rounds` times, while the worst triangle is a sliver ([`PatchMesh::worst_sliver`]):
+    /// move its new vertices, then their new neighbours, each within its tangent plane to where the smallest angle of its
     /// faces is largest ([`PatchMesh::optimise_vertex`]), then flip around them; when that
     /// does not help, split one of its interior edges at the midpoint and optimise the new
-    /// vertex likewise (the best of the splits). A step is kept only when it makes the
+    /// vertex likewise (the best of the splits; a cap of three loop vertices, which has
+    /// nothing to move, goes straight to them: bunny-scan-bun000's 1406-edge border 2.4° →
+    /// 4.2°). A step is kept only when it makes the
     /// patch's list of triangles below 30°, worst first, lexicographically better
     /// ([`PatchMesh::quality_key`]), so the smallest angle never drops; it stops at the
     /// first step that does not. Returns whether anything was kept.
@@ -755,7 +756,7 @@ impl PatchMesh {
         let mut any = false;
         let mut key = self.quality_key();
         for _ in 0..rounds {
-            let Some(face) = self.worst_repairable_sliver() else {
+            let Some(face) = self.worst_sliver() else {
                 break;
             };
             let seeds = self.vertices_of_faces(&[face]);
@@ -838,16 +839,12 @@ impl PatchMesh {
         k
     }
 
-    /// The worst sliver ([`PatchMesh::sliver_faces`]). One of three loop vertices (a cap
-    /// of a nearly straight run of a scan's border) has nothing to move, so only its splits
-    /// are tried: the new vertex on its interior edge is then placed off the run by the
-    /// same search (bunny-scan-bun000's 1406-edge border: 2.4° → 4.0°).
-    fn worst_repairable_sliver(&self) -> Option<u32> {
-        let worst = self
-            .sliver_faces()
+    /// The worst sliver ([`PatchMesh::sliver_faces`]): the largest cached minimum-angle
+    /// cosine among them.
+    fn worst_sliver(&self) -> Option<u32> {
+        self.sliver_faces()
             .into_iter()
-            .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
-        Some(worst)
+            .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))
     }
 
     /// Optimise the new vertices `seeds` ([`PatchMesh::optimise_vertex`]), then their new
@@ -1030,10 +1027,7 @@ impl PatchMesh {
     /// ([`PatchMesh::sliver_faces`]) when that sliver is a cap (largest angle at least
     /// [`CAP_DEG`]).
     fn worst_sliver_cap(&self) -> Option<(u32, u32)> {
-        let worst = self
-            .sliver_faces()
-            .into_iter()
-            .max_by(|&x, &y| self.face_cos[x as usize].total_cmp(&self.face_cos[y as usize]))?;
+        let worst = self.worst_sliver()?;
         let face = self.faces[worst as usize];
         let p = face.map(|v| self.positions[v as usize]);
         let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
