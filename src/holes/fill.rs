@@ -282,7 +282,7 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
         (report, patch)
     };
     let results: Vec<(HoleReport, Option<Patch>)> = if options.parallel {
-        loops.par_iter().map(work).collect()
+        longest_first(&loops, work)
     } else {
         loops.iter().map(work).collect()
     };
@@ -527,6 +527,27 @@ fn flip_faired_patch(pm: &mut PatchMesh, patch: &Patch, smooth_slivers: bool) ->
         return patch.clone();
     }
     pm.to_patch()
+}
+
+/// `work` on every loop in parallel, the results in loop order. Each loop is its own task
+/// and the longest start first (the loop length stands for the cost: the dynamic program
+/// is cubic in it), so that the few large holes of a scan run on different threads from
+/// the start instead of queueing in the same half of the list, and the small ones fill
+/// the gaps (longest-processing-time-first scheduling).
+fn longest_first<T, F>(loops: &[super::loops::BoundaryLoop], work: F) -> Vec<T>
+where
+    T: Send,
+    F: Fn(&super::loops::BoundaryLoop) -> T + Sync,
+{
+    let mut order: Vec<usize> = (0..loops.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(loops[i].vertices.len()));
+    let mut done: Vec<(usize, T)> = order
+        .par_iter()
+        .with_max_len(1)
+        .map(|&i| (i, work(&loops[i])))
+        .collect();
+    done.sort_unstable_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, t)| t).collect()
 }
 
 /// New vertices a uniform refinement of the triangulation `faces` of the loop `points` to
