@@ -9,7 +9,7 @@ use super::loops::{
     pinched_error, select_loops, split_pinched_boundary_vertices, LoopSelection, PinchedPolicy,
     SplitVertex,
 };
-use super::refine::{FastMap, Patch, PatchMesh, RefineOptions};
+use super::refine::{FastMap, Patch, PatchMesh, RefineOptions, SLIVER_DEG};
 use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
@@ -599,9 +599,49 @@ fn fill_one(
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = refine_patch(&hole, options, &ctx, &faces, &mut pm, rings, report);
     fair_refined_patch(&hole, options, &mut pm, &mut patch, rings, report);
+    if options.smooth_slivers {
+        if let Some(coarse) = coarse_if_better(&ctx, &faces, &patch) {
+            patch = coarse;
+            report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
+        }
+    }
     describe_patch(report, &ctx.points, &patch);
     Some(patch)
 }
+
+/// The loop's triangulation without new vertices (`faces`, flipped to better angles)
+/// instead of the faired `patch`, when the patch keeps a triangle below [`SLIVER_DEG`],
+/// every new vertex of the patch lies within [`COARSE_MAX_DEVIATION`] loop target lengths
+/// of `faces`, and the flipped triangulation's smallest angle is larger: then the new
+/// vertices carry no shape the triangulation lacks, only slivers (a small scan hole
+/// between edges of unequal lengths, whose sizing asks for vertices the fairing cannot
+/// place well). The distance test runs first: it rejects a hole with real shape at its
+/// first new vertex off the triangulation, before any flip.
+fn coarse_if_better(ctx: &LoopContext, faces: &[[usize; 3]], patch: &Patch) -> Option<Patch> {
+    let fine = patch.min_angle_deg(&ctx.points)?;
+    if patch.new_positions.is_empty() || fine >= SLIVER_DEG {
+        return None;
+    }
+    let mean = ctx.sizing.iter().sum::<f64>() / ctx.sizing.len() as f64;
+    let tolerance = COARSE_MAX_DEVIATION * mean;
+    let triangles: Vec<[Vec3; 3]> = faces.iter().map(|f| f.map(|v| ctx.points[v])).collect();
+    let near = |p: &Vec3| {
+        triangles.iter().any(|[a, b, c]| {
+            (crate::mesh::distance::closest_point_on_triangle(p, a, b, c) - p).norm() <= tolerance
+        })
+    };
+    if !patch.new_positions.iter().all(near) {
+        return None;
+    }
+    let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, faces, ctx.constraints.clone());
+    pm.relax();
+    let coarse = pm.to_patch();
+    (coarse.min_angle_deg(&ctx.points)? > fine).then_some(coarse)
+}
+
+/// Largest distance, in the loop's mean target lengths, of a faired patch's new vertex
+/// from the triangulation without new vertices for [`coarse_if_better`] to prefer it.
+const COARSE_MAX_DEVIATION: f64 = 0.1;
 
 /// One hole: the mesh, its links and the loop's vertices.
 struct Hole<'a> {
@@ -729,6 +769,53 @@ fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A flat quadrilateral hole filled around one new vertex (19.9° at best, see
+    /// `holes::refine`'s collapse test) is replaced by its two triangles on the better
+    /// diagonal (44.6°); not when the vertex stands 0.3 target lengths off them (it
+    /// carries shape), nor when the patch has no sliver.
+    #[test]
+    fn a_sliver_patch_gives_way_to_the_loop_triangulation_only_where_flat() {
+        let points = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.510_785, 0.503_209, 0.0),
+            Vec3::new(-0.432_009, 0.548_249, 0.0),
+        ];
+        let ctx = LoopContext {
+            points: points.clone(),
+            edge_face_normals: vec![None; 4],
+            vertex_normals: vec![Vec3::z(); 4],
+            sizing: vec![0.5; 4],
+            constraints: LoopConstraints::none(),
+        };
+        let centre: Vec3 = points.iter().sum::<Vec3>() / 4.0;
+        let fan = |p: Vec3| Patch {
+            num_loop_vertices: 4,
+            new_positions: vec![p],
+            faces: (0..4).map(|k| [k, (k + 1) % 4, 4]).collect(),
+        };
+        let worse_diagonal = [[0, 1, 3], [1, 2, 3]];
+        let flat = fan(centre);
+        assert!(flat.min_angle_deg(&points).unwrap() < SLIVER_DEG);
+        let coarse = coarse_if_better(&ctx, &worse_diagonal, &flat).expect("coarse");
+        assert!(coarse.new_positions.is_empty());
+        let angle = coarse.min_angle_deg(&points).unwrap();
+        assert!((angle - 44.57).abs() < 0.05, "{angle}");
+        let lifted = fan(centre + Vec3::new(0.0, 0.0, 0.15));
+        assert!(coarse_if_better(&ctx, &worse_diagonal, &lifted).is_none());
+        let good = Patch {
+            num_loop_vertices: 4,
+            new_positions: vec![],
+            faces: vec![[0, 1, 2], [0, 2, 3]],
+        };
+        let with_vertex = Patch {
+            new_positions: vec![centre],
+            ..good.clone()
+        };
+        assert!(good.min_angle_deg(&points).unwrap() > SLIVER_DEG);
+        assert!(coarse_if_better(&ctx, &worse_diagonal, &with_vertex).is_none());
+    }
 
     /// The face-by-face energy of the report equals the matrix one on the one-ring
     /// submesh (a jittered sphere with a cap removed, closed by a fan around a new vertex

@@ -40,6 +40,14 @@ const SPLIT_SMOOTHING: usize = 3;
 /// Compass-search steps of [`PatchMesh::optimise_vertex`] (moves and step halvings).
 const OPTIMISE_STEPS: usize = 24;
 
+/// Longest edge (times the target length of the collapsed pair) a collapse of
+/// [`PatchMesh::smooth_slivers`] may create.
+pub const COLLAPSE_MAX_LENGTH: f64 = 2.0;
+
+/// Largest distance (times the target length of the collapsed pair) between the vertex a
+/// collapse of [`PatchMesh::smooth_slivers`] removes and the faces that replace its star.
+pub const COLLAPSE_MAX_DEVIATION: f64 = 0.1;
+
 /// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
 const SLIVER_STEP: f64 = 1.0;
 
@@ -731,10 +739,13 @@ impl PatchMesh {
     ///    its new vertices and their new neighbours are moved in their tangent
     ///    planes to maximise the smallest angle of their faces, or one of its interior
     ///    edges is split and the new vertex placed likewise (a short loop edge next to a
-    ///    long one, the Stanford bunny: 9.2° → 15.7°).
+    ///    long one, the Stanford bunny: 9.2° → 15.7°), or one of its new vertices is
+    ///    collapsed into a corner where it carries no shape
+    ///    (`PatchMesh::collapse_candidates`).
     ///
-    /// The moves are tangential and a split point lies on an edge of the faired patch, so
-    /// the surface barely changes. Returns whether anything was kept.
+    /// The moves are tangential, a split point lies on an edge of the faired patch and a
+    /// collapsed vertex lies near the triangles replacing it, so the surface barely
+    /// changes. Returns whether anything was kept.
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
         let smoothed = self.smooth_sliver_vertices(sweeps);
         let split = self.split_worst_caps(sweeps);
@@ -746,7 +757,8 @@ impl PatchMesh {
     /// move its new vertices, then their new neighbours, each within its tangent plane to where the smallest angle of its
     /// faces is largest ([`PatchMesh::optimise_vertex`]), then flip around them; when that
     /// does not help, split one of its interior edges at the midpoint and optimise the new
-    /// vertex likewise (the best of the splits; a cap of three loop vertices, which has
+    /// vertex likewise, or collapse one of its new vertices
+    /// ([`PatchMesh::collapse_candidates`]; the best of the splits and collapses; a cap of three loop vertices, which has
     /// nothing to move, goes straight to them: bunny-scan-bun000's 1406-edge border 2.4° →
     /// 4.2°). A step is kept only when it makes the
     /// patch's list of triangles below 30°, worst first, lexicographically better
@@ -766,7 +778,9 @@ impl PatchMesh {
                 continue;
             }
             let mut best: Option<(Vec<f64>, PatchMesh)> = None;
-            for candidate in self.split_candidates(face, &seeds) {
+            let mut candidates = self.split_candidates(face, &seeds);
+            candidates.extend(self.collapse_candidates(face));
+            for candidate in candidates {
                 let k = candidate.quality_key();
                 if k_better(&k, best.as_ref().map_or(&key, |b| &b.0)) {
                     best = Some((k, candidate));
@@ -822,6 +836,61 @@ impl PatchMesh {
             }
         }
         out
+    }
+
+    /// The collapses tried on sliver `face`: each of its new vertices merged into each
+    /// other corner ([`PatchMesh::collapse`]; a new `keep` moves to the midpoint), then
+    /// `keep`'s new neighbours (and `keep` itself, if new) optimised and flipped around.
+    /// A needle (one short edge) has no cap to split; removing the vertex that makes it
+    /// does, where the patch holds more vertices than its triangles need (a 4-edge scan
+    /// hole refined with one centre vertex: 19.5°, the quad's better diagonal 32.7°).
+    /// Only collapses that keep the surface are tried: every new edge at most
+    /// [`COLLAPSE_MAX_LENGTH`] times the pair's target length and the removed vertex
+    /// within [`COLLAPSE_MAX_DEVIATION`] of it from the triangles that replace its star.
+    fn collapse_candidates(&self, face: u32) -> Vec<PatchMesh> {
+        let f = self.faces[face as usize];
+        let mut out = Vec::new();
+        for k in 0..3 {
+            for (keep, gone) in [(f[k], f[(k + 1) % 3]), (f[(k + 1) % 3], f[k])] {
+                if self.is_fixed(gone) {
+                    continue;
+                }
+                let target = self.target_length(keep, gone);
+                let removed = self.positions[gone as usize];
+                let mut c = self.clone();
+                if !c.collapse(keep, gone, COLLAPSE_MAX_LENGTH * target)
+                    || c.distance_to_star(keep, &removed) > COLLAPSE_MAX_DEVIATION * target
+                {
+                    continue;
+                }
+                let mut seeds: Vec<usize> = c
+                    .neighbours(keep)
+                    .into_iter()
+                    .chain(std::iter::once(keep))
+                    .filter(|&w| !c.is_fixed(w))
+                    .map(|w| w as usize)
+                    .collect();
+                seeds.sort_unstable();
+                seeds.dedup();
+                c.optimise_around(&seeds, true);
+                if seeds.is_empty() {
+                    c.flip_around(&[keep as usize]);
+                }
+                out.push(c);
+            }
+        }
+        out
+    }
+
+    /// Distance from `p` to the nearest face around vertex `v`.
+    fn distance_to_star(&self, v: u32, p: &Vec3) -> f64 {
+        self.vertex_faces[v as usize]
+            .iter()
+            .map(|&f| {
+                let [a, b, c] = self.faces[f as usize].map(|w| self.positions[w as usize]);
+                (crate::mesh::distance::closest_point_on_triangle(p, &a, &b, &c) - p).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The cached minimum-angle cosines of the faces below 30°, worst first: a patch is
@@ -1321,6 +1390,43 @@ mod tests {
         let after = pm.to_patch().min_angle_deg(&points).unwrap();
         assert!(after > 20.0, "{before} → {after}");
         assert_eq!(&pm.positions[..4], &points[..]);
+    }
+
+    /// A flat quadrilateral whose vertex positions leave one new vertex no good place (the
+    /// best of a 60 × 60 grid of positions gives 19.9°, its better diagonal 44.6°): the
+    /// search collapses the vertex into a corner, the two triangles take the better
+    /// diagonal, the corners stay put. Lifted 0.3 target lengths off the plane the vertex
+    /// carries shape, and no collapse is tried.
+    #[test]
+    fn a_vertex_no_position_helps_is_collapsed_where_it_carries_no_shape() {
+        let points = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(0.510_785, 0.503_209, 0.0),
+            Vec3::new(-0.432_009, 0.548_249, 0.0),
+        ];
+        let centre: Vec3 = points.iter().sum::<Vec3>() / 4.0;
+        let fan = |lift: f64| {
+            let mut pm = PatchMesh::new(&points, &[0.5; 4], &[], LoopConstraints::none());
+            let v = pm.add_vertex(centre + Vec3::new(0.0, 0.0, lift), 0.5);
+            for k in 0..4u32 {
+                pm.add_face([k, (k + 1) % 4, v]);
+            }
+            pm
+        };
+        let mut flat = fan(0.0);
+        let before = flat.clone().to_patch().min_angle_deg(&points).unwrap();
+        assert!(before < 20.0, "{before}");
+        assert!(flat.smooth_slivers(8));
+        let patch = flat.to_patch();
+        let after = patch.min_angle_deg(&points).unwrap();
+        assert!(patch.new_positions.is_empty(), "{:?}", patch.new_positions);
+        assert!((after - 44.57).abs() < 0.05, "{before} → {after}");
+        assert_eq!(&flat.positions[..4], &points[..]);
+
+        let mut lifted = fan(0.15);
+        lifted.smooth_slivers(8);
+        assert_eq!(lifted.to_patch().new_positions.len(), 1);
     }
 
     /// A quadrilateral loop whose fourth vertex lies next to the diagonal the patch must
