@@ -1138,10 +1138,11 @@ impl PatchMesh {
             if !self.alive[f] || self.face_cos[f] <= limit {
                 continue;
             }
+            // The smallest angle is opposite the shortest edge (no trigonometry needed).
             let p = face.map(|v| self.positions[v as usize]);
-            let angles = crate::mesh::measures::triangle_angles(&p[0], &p[1], &p[2]);
+            let opposite = |k: usize| (p[(k + 1) % 3] - p[(k + 2) % 3]).norm_squared();
             let corner = (0..3)
-                .min_by(|&x, &y| angles[x].total_cmp(&angles[y]))
+                .min_by(|&x, &y| opposite(x).total_cmp(&opposite(y)))
                 .unwrap_or(0);
             let (prev, at, next) = (face[(corner + 2) % 3], face[corner], face[(corner + 1) % 3]);
             let on_loop = |a: u32, b: u32| self.interior_faces(a, b).is_none();
