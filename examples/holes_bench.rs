@@ -1,5 +1,6 @@
 //! Hole-filling benchmark: fill time, new-vertex counts, accuracy and minimum angle for
-//! the sphere cap (icosphere minus z > 0.7) at levels 4–7 with both fairings, the Stanford
+//! the sphere cap (icosphere minus z > 0.7) at levels 4–7 with the default (triharmonic),
+//! Willmore and biharmonic fairings (levels 6 and 7 are graded holes), the Stanford
 //! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
 //!
 //!     cargo run --release --example holes_bench [-- --quick]
@@ -125,7 +126,12 @@ fn main() {
     let sphere_err = |p: &fair::Vec3| (p.norm() - 1.0).abs();
     let levels = if quick { 4..=5 } else { 4..=7 };
     for level in levels {
-        for fairing in [HoleFairing::Willmore, HoleFairing::Biharmonic] {
+        let fairings = [
+            HoleFairing::Triharmonic,
+            HoleFairing::Willmore,
+            HoleFairing::Biharmonic,
+        ];
+        for fairing in fairings {
             let mesh = scenes::sphere_without_cap(level, 0.7);
             rows.push(run(
                 &format!("sphere cap L{level}"),

@@ -112,3 +112,31 @@ fn json_report_has_the_contract_keys() {
     let h = assert_one_hole_filled_json(&v);
     assert!(h["energy_after"].as_f64().unwrap() < h["energy_before"].as_f64().unwrap());
 }
+
+/// A level-7 cap (a 520-edge loop) is graded: its uniform refinement would add about
+/// 20,000 vertices. The default fill grades its sizes away from the loop and remeshes
+/// twice: far fewer vertices, every angle above 20°, and 7.2e-3 off the sphere measured
+/// (CGAL's fill of the level-6 cap is 0.043 off; without the remeshing this one was
+/// 7.0e-2 off with 9.4° triangles).
+#[test]
+fn a_large_cap_is_graded_remeshed_and_stays_on_the_sphere() {
+    let (before, mesh, report) = fill(7, HoleFairing::Triharmonic);
+    let hole = &report.holes[0];
+    assert_eq!(hole.status, HoleStatus::Filled);
+    assert_eq!(hole.loop_length, 520);
+    assert_only_appended(&before, &mesh);
+    assert_closed_manifold(&mesh);
+    assert!(
+        hole.new_vertices < 2_000,
+        "graded: {} new vertices",
+        hole.new_vertices
+    );
+    let min_angle = hole.min_angle_deg.expect("angle");
+    assert!(min_angle >= 20.0, "min angle {min_angle}°");
+    let (max_err, rms_err) = errors(&mesh, before.num_vertices(), |p| (p.norm() - 1.0).abs());
+    println!("graded cap L7: max {max_err:.3e}, rms {rms_err:.3e}, min angle {min_angle:.1}°");
+    assert!(
+        max_err <= 1e-2,
+        "new vertices up to {max_err} off the sphere"
+    );
+}

@@ -30,7 +30,8 @@
 //!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
 //!    patch then gets angle-improving flips, and the new vertices of triangles still below
 //!    20° are smoothed within their tangent planes. Holes whose uniform refinement would
-//!    add thousands of vertices are graded, not remeshed, and faired once.
+//!    add thousands of vertices get sizes graded away from the loop and two remeshing
+//!    rounds.
 //! 5. [`fill`]: the whole pipeline with a per-hole report. The mesh's connectivity is built
 //!    once (and patched around the split vertices after splitting pinched ones); holes are
 //!    independent and filled in parallel (rayon), each touching only its own neighbourhood.

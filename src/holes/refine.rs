@@ -86,16 +86,21 @@ pub struct RefineOptions {
     /// Growth of the target size away from the loop ([`PatchMesh::set_gradation`]): a new
     /// vertex at distance d from loop vertex i gets at least σ_i + g·d. 0 keeps Liepa's
     /// uniform sizes; 0.2 fills a hole of perimeter P with O(P log P) vertices instead of
-    /// O(P²) (docs/holes.md: 4× faster on large holes, the same area-weighted accuracy);
-    /// the default 1.0, with no remeshing of graded holes, fills bunny-scan-bun000's
-    /// 1,406-edge border with 232 new vertices instead of 3,755 (docs/holes.md, fourth
-    /// round).
+    /// O(P²) (docs/holes.md: 4× faster on large holes, the same area-weighted accuracy).
+    /// The default 0.5, with two remeshing rounds
+    /// ([`RefineOptions::graded_remesh_iterations`]), fills a level-7 sphere cap (a
+    /// 520-edge loop) with 872 new vertices instead of 20,632, 7.2e-3 off the sphere
+    /// (the uniform fill 4.4e-3), every angle above 20° (docs/holes.md, tenth round).
     pub gradation: f64,
     /// Grade only holes whose uniform refinement would add more than this many vertices
     /// (smaller holes keep the surrounding density everywhere).
     pub grade_above_vertices: usize,
     /// Iterations of isotropic remeshing on a graded hole (0: none, and no first fairing
-    /// before it; the graded Liepa refinement is faired once, as CGAL does).
+    /// before it; the graded Liepa refinement is faired once, as CGAL does). Default 2:
+    /// without remeshing the graded refinement's long triangles left the fill as far off
+    /// as CGAL's and below 20° (grading every cut hole of `examples/holes_real.rs`:
+    /// area-weighted RMS 1.21× CGAL's and 15 holes with slivers without, 0.81× and none
+    /// with two rounds; the uniform fill 0.80×).
     pub graded_remesh_iterations: usize,
     /// Stop remeshing after a round whose splits and collapses are at most this fraction
     /// of the new vertices ([`PatchMesh::remesh`]; 0 runs every round).
@@ -119,9 +124,9 @@ impl Default for RefineOptions {
             density: std::f64::consts::SQRT_2,
             remesh_iterations: 6,
             max_new_vertices: 2_000_000,
-            gradation: 1.0,
+            gradation: 0.5,
             grade_above_vertices: 5000,
-            graded_remesh_iterations: 0,
+            graded_remesh_iterations: 2,
             remesh_settle: 0.1,
             size_factor: 1.0,
             remesh_start_order: 2,
