@@ -1,8 +1,9 @@
 //! Hole filling against ground truth on a real mesh (from `FAIR_TEST_MESHES`; CI:
 //! ../shared/meshes): two seeded holes (3 % and 1 % of the area) cut from bob_tri, filled
 //! with the default pipeline. The new triangles must not be slivers (no angle below 20°
-//! unless the loop forces it) and the new vertices must lie close to the removed surface.
-//! Skipped, with a note, when the variable is not set. The full comparison with CGAL is
+//! unless the loop forces it) and the new vertices must lie close to the removed surface;
+//! and bunny-scan-bun000's jagged 1,406-edge border, filled with no angle below what its
+//! loop forces. Skipped, with a note, when the variable is not set. The full comparison with CGAL is
 //! `examples/holes_real.rs` (docs/holes.md).
 
 #[path = "../examples/support/cut_holes.rs"]
@@ -167,4 +168,44 @@ fn the_fan_bound_is_the_best_flat_fan() {
     let lp = [0, 1, 2, 3];
     assert!((forced_angle_deg(&square, &lp) - 90.0).abs() < 1e-9);
     assert!((fan_forced_angle_deg(&square, &lp) - 45.0).abs() < 1e-9);
+}
+
+/// bunny-scan-bun000's outer border (1,406 edges, a single-view scan's jagged rim): the
+/// patch's smallest angle is at least what the loop forces (its smallest corner, 7.5°),
+/// and the mesh's existing vertices keep their positions. The angle search needs one step per
+/// sliver there: with a fixed 8 steps the patch kept a 3.7° cap.
+#[test]
+fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
+    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+        println!("note: FAIR_TEST_MESHES is not set; skipping the scan border test");
+        return;
+    };
+    let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
+    let input = fair::io::read_mesh(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .mesh;
+    let mut mesh = input.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).expect("fill");
+    // Its pinched border vertices are split (their faces renumbered), so only the
+    // positions are a prefix.
+    assert_eq!(
+        &mesh.positions[..input.num_vertices()],
+        &input.positions[..]
+    );
+    let border = report
+        .holes
+        .iter()
+        .max_by_key(|h| h.loop_length)
+        .expect("holes");
+    assert!(border.loop_length > 1000, "{}", border.loop_length);
+    let forced = forced_angle_deg(&mesh, &border.loop_vertices);
+    let angle = border.min_angle_deg.expect("filled");
+    println!(
+        "border: {} edges, forced {forced:.1}°, smallest new angle {angle:.1}°",
+        border.loop_length
+    );
+    assert!(
+        angle >= forced.min(20.0) - 1e-9,
+        "smallest angle {angle}° below the loop's forced {forced}°"
+    );
 }

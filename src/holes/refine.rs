@@ -740,7 +740,10 @@ impl PatchMesh {
     ///    cannot remove a cap whose other diagonal the mesh already has (three loop
     ///    vertices around a notch of a scan's border, bunny-scan-bun000: 1.8° → 3.1°).
     ///
-    /// 3. `PatchMesh::optimise_sliver_vertices`: while the worst triangle is such a sliver,
+    /// 3. `PatchMesh::optimise_sliver_vertices`, up to `sweeps` plus the number of such
+    ///    slivers times (one step repairs about one sliver, and a scan's jagged border
+    ///    leaves dozens: bunny-scan-bun000's 1,406-edge border 3.7° after 8 steps, 11.2°
+    ///    after all): while the worst triangle is such a sliver,
     ///    its new vertices and their new neighbours are moved in their tangent
     ///    planes to maximise the smallest angle of their faces, or one of its interior
     ///    edges is split and the new vertex placed likewise (a short loop edge next to a
@@ -754,7 +757,8 @@ impl PatchMesh {
     pub fn smooth_slivers(&mut self, sweeps: usize) -> bool {
         let smoothed = self.smooth_sliver_vertices(sweeps);
         let split = self.split_worst_caps(sweeps);
-        let optimised = self.optimise_sliver_vertices(sweeps);
+        let rounds = sweeps + self.sliver_faces().len();
+        let optimised = self.optimise_sliver_vertices(rounds);
         smoothed || split || optimised
     }
 
