@@ -14,6 +14,7 @@ use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
 use crate::flow::{Interrupt, StopReason};
+use crate::mesh::distance::PointToMesh;
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -624,13 +625,12 @@ fn coarse_if_better(ctx: &LoopContext, faces: &[[usize; 3]], patch: &Patch) -> O
     }
     let mean = ctx.sizing.iter().sum::<f64>() / ctx.sizing.len() as f64;
     let tolerance = COARSE_MAX_DEVIATION * mean;
-    let triangles: Vec<[Vec3; 3]> = faces.iter().map(|f| f.map(|v| ctx.points[v])).collect();
-    let near = |p: &Vec3| {
-        triangles.iter().any(|[a, b, c]| {
-            (crate::mesh::distance::closest_point_on_triangle(p, a, b, c) - p).norm() <= tolerance
-        })
-    };
-    if !patch.new_positions.iter().all(near) {
+    let triangulation = PointToMesh::new(&ctx.points, faces);
+    if !patch
+        .new_positions
+        .iter()
+        .all(|p| triangulation.distance(p) <= tolerance)
+    {
         return None;
     }
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, faces, ctx.constraints.clone());
