@@ -762,17 +762,18 @@ impl PatchMesh {
         smoothed || split || optimised
     }
 
-    /// Up to `rounds` times, while the worst triangle is a sliver ([`PatchMesh::worst_sliver`]):
-    /// move its new vertices, then their new neighbours, each within its tangent plane to where the smallest angle of its
-    /// faces is largest ([`PatchMesh::optimise_vertex`]), then flip around them; when that
-    /// does not help, split one of its interior edges at the midpoint and optimise the new
-    /// vertex likewise, or collapse one of its new vertices
-    /// ([`PatchMesh::collapse_candidates`]; the best of the splits and collapses; a cap of three loop vertices, which has
-    /// nothing to move, goes straight to them: bunny-scan-bun000's 1406-edge border 2.4° →
-    /// 4.2°). A step is kept only when it makes the
-    /// patch's list of triangles below 30°, worst first, lexicographically better
-    /// ([`PatchMesh::quality_key`]), so the smallest angle never drops; it stops at the
-    /// first step that does not. Returns whether anything was kept.
+    /// Up to `rounds` times, while the worst triangle is a sliver
+    /// ([`PatchMesh::worst_sliver`]): move its new vertices, then their new neighbours,
+    /// each within its tangent plane to where the smallest angle of its faces is largest
+    /// ([`PatchMesh::optimise_vertex`]), then flip around them; when that does not help,
+    /// split one of its interior edges at the midpoint and optimise the new vertex
+    /// likewise, or collapse one of its new vertices ([`PatchMesh::collapse_candidates`]):
+    /// the best of the splits and collapses. A cap of three loop vertices, which has
+    /// nothing to move, goes straight to them (bunny-scan-bun000's 1406-edge border 2.4° →
+    /// 4.2°). A step is kept only when it makes the patch's list of triangles below 30°,
+    /// worst first, lexicographically better ([`PatchMesh::quality_key`]), so the smallest
+    /// angle never drops; it stops at the first step that does not. Returns whether
+    /// anything was kept.
     fn optimise_sliver_vertices(&mut self, rounds: usize) -> bool {
         let mut any = false;
         let mut key = self.quality_key();
