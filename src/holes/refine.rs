@@ -776,17 +776,16 @@ impl PatchMesh {
     /// anything was kept.
     fn optimise_sliver_vertices(&mut self, rounds: usize) -> bool {
         let mut any = false;
-        let mut key = self.quality_key();
         for _ in 0..rounds {
             let Some(face) = self.worst_sliver() else {
                 break;
             };
             let seeds = self.vertices_of_faces(&[face]);
-            if let Some(k) = self.move_if_better(&seeds, &key) {
-                key = k;
+            if self.move_if_better(&seeds) {
                 any = true;
                 continue;
             }
+            let key = self.quality_key();
             let mut best: Option<(Vec<f64>, PatchMesh)> = None;
             let mut candidates = self.split_candidates(face, &seeds);
             candidates.extend(self.collapse_candidates(face));
@@ -796,35 +795,55 @@ impl PatchMesh {
                     best = Some((k, candidate));
                 }
             }
-            let Some((k, mesh)) = best else {
+            let Some((_, mesh)) = best else {
                 break;
             };
             *self = mesh;
-            key = k;
             any = true;
         }
         any
     }
 
     /// Optimise the new vertices `seeds` and their new neighbours in place
-    /// ([`PatchMesh::optimise_vertex`]); kept, with flips around them, when the quality key
-    /// beats `key` (the new key is returned), else undone.
-    fn move_if_better(&mut self, seeds: &[usize], key: &[f64]) -> Option<Vec<f64>> {
-        let saved = self.positions.clone();
-        let moved = self.optimise_around(seeds, false);
+    /// ([`PatchMesh::optimise_vertex`]); kept, with flips around them, when that makes the
+    /// quality key better ([`PatchMesh::quality_key`]), else undone. Only the faces around
+    /// the vertices that may move change, so their keys before and after decide: sorted
+    /// lists that share the other faces' values compare as the lists without them.
+    fn move_if_better(&mut self, seeds: &[usize]) -> bool {
+        let movable = self.with_new_neighbours(seeds);
+        let mut faces: Vec<u32> = movable
+            .iter()
+            .flat_map(|&v| self.vertex_faces[v].iter().copied())
+            .collect();
+        faces.sort_unstable();
+        faces.dedup();
+        let before = self.faces_key(&faces);
+        let saved: Vec<Vec3> = movable.iter().map(|&v| self.positions[v]).collect();
+        let moved = self.optimise_vertices(&movable);
         if moved.is_empty() {
-            return None;
+            return false;
         }
-        let k = self.quality_key();
-        if k_better(&k, key) {
+        if k_better(&self.faces_key(&faces), &before) {
             self.flip_around(&moved);
-            return Some(self.quality_key());
+            return true;
         }
-        for &v in &moved {
-            self.positions[v] = saved[v];
+        for (&v, p) in movable.iter().zip(saved) {
+            self.positions[v] = p;
             self.refresh_face_cos(v as u32);
         }
-        None
+        false
+    }
+
+    /// The key of [`PatchMesh::quality_key`] over the faces `faces` only.
+    fn faces_key(&self, faces: &[u32]) -> Vec<f64> {
+        let limit = 30f64.to_radians().cos();
+        let mut k: Vec<f64> = faces
+            .iter()
+            .map(|&f| self.face_cos[f as usize])
+            .filter(|&c| c > limit)
+            .collect();
+        k.sort_unstable_by(|x, y| y.total_cmp(x));
+        k
     }
 
     /// The splits tried on sliver `face` (new vertices `seeds`): each interior edge split at
@@ -929,6 +948,16 @@ impl PatchMesh {
     /// Optimise the new vertices `seeds` ([`PatchMesh::optimise_vertex`]), then their new
     /// neighbours, then (if `flip`) flip around all of them. Returns the vertices moved.
     fn optimise_around(&mut self, seeds: &[usize], flip: bool) -> Vec<usize> {
+        let all = self.with_new_neighbours(seeds);
+        let moved = self.optimise_vertices(&all);
+        if flip {
+            self.flip_around(&all);
+        }
+        moved
+    }
+
+    /// `seeds`, then their new neighbours not among them (sorted).
+    fn with_new_neighbours(&self, seeds: &[usize]) -> Vec<usize> {
         let mut ring: Vec<usize> = seeds
             .iter()
             .flat_map(|&v| self.neighbours(v as u32))
@@ -938,17 +967,18 @@ impl PatchMesh {
             .collect();
         ring.sort_unstable();
         ring.dedup();
-        let mut moved = Vec::new();
-        for &v in seeds.iter().chain(&ring) {
-            if self.optimise_vertex(v) {
-                moved.push(v);
-            }
-        }
-        if flip {
-            let all: Vec<usize> = seeds.iter().chain(&ring).copied().collect();
-            self.flip_around(&all);
-        }
-        moved
+        let mut all = seeds.to_vec();
+        all.extend(ring);
+        all
+    }
+
+    /// [`PatchMesh::optimise_vertex`] on each of `vertices` in turn; the ones that moved.
+    fn optimise_vertices(&mut self, vertices: &[usize]) -> Vec<usize> {
+        vertices
+            .iter()
+            .copied()
+            .filter(|&v| self.optimise_vertex(v))
+            .collect()
     }
 
     /// Angle-improving flips starting from the edges around `vertices`.
@@ -1065,13 +1095,30 @@ impl PatchMesh {
                 .iter()
                 .map(|&v| (v, self.tangential_target(v, SLIVER_STEP)))
                 .collect();
-            for (v, p) in updates {
+            for &(v, p) in &updates {
                 self.positions[v] = p;
                 self.refresh_face_cos(v as u32);
             }
-            self.relax();
+            self.relax_near(&targets);
         }
         self.keep_if_better(before, saved)
+    }
+
+    /// Angle-improving flips starting from every edge whose two triangles touch one of
+    /// `moved` (its star and its link edges): after moving only those vertices on a
+    /// relaxed patch, no other edge's flip test changed, so this is the full
+    /// [`PatchMesh::relax`] at the cost of the moved vertices' rings.
+    fn relax_near(&mut self, moved: &[usize]) -> usize {
+        let mut seeds: Vec<(u32, u32)> = Vec::new();
+        for &v in moved {
+            for &f in &self.vertex_faces[v] {
+                let [a, b, c] = self.faces[f as usize];
+                seeds.extend_from_slice(&[key(a, b), key(b, c), key(c, a)]);
+            }
+        }
+        seeds.sort_unstable();
+        seeds.dedup();
+        self.relax_from(seeds)
     }
 
     /// Up to `rounds` times, while the worst triangle is a cap among the slivers: split its
@@ -1354,6 +1401,90 @@ impl Patch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A refined disc (a wavy 24-gon fanned from one corner, Liepa-refined, relaxed) with
+    /// some of its new vertices displaced within the plane by a seeded step.
+    fn relaxed_disc_with_moves(seed: u64) -> (PatchMesh, Vec<usize>) {
+        let points: Vec<Vec3> = (0..24)
+            .map(|i| {
+                let t = i as f64 / 24.0 * std::f64::consts::TAU;
+                Vec3::new(t.cos(), t.sin(), 0.1 * (3.0 * t).sin())
+            })
+            .collect();
+        let faces: Vec<[usize; 3]> = (1..23).map(|i| [0, i, i + 1]).collect();
+        let mut pm = PatchMesh::new(&points, &[0.26; 24], &faces, LoopConstraints::none());
+        pm.liepa_refine(std::f64::consts::SQRT_2, 1000);
+        pm.relax();
+        let mut state = seed;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let new: Vec<usize> = (24..pm.positions.len())
+            .filter(|&v| pm.vertex_alive[v])
+            .collect();
+        assert!(new.len() > 20, "{}", new.len());
+        let moved: Vec<usize> = new.iter().copied().step_by(7).collect();
+        for &v in &moved {
+            pm.positions[v] += Vec3::new(next(), next(), 0.0) * 0.15;
+            pm.refresh_face_cos(v as u32);
+        }
+        (pm, moved)
+    }
+
+    fn face_set(pm: &PatchMesh) -> Vec<[u32; 3]> {
+        let mut out: Vec<[u32; 3]> = (0..pm.faces.len())
+            .filter(|&f| pm.alive[f])
+            .map(|f| {
+                let mut t = pm.faces[f];
+                t.sort_unstable();
+                t
+            })
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// Flips seeded at the moved vertices' stars and links reach the same triangulation
+    /// as flips over every edge, and at least one flip happens.
+    #[test]
+    fn flips_near_moved_vertices_equal_a_full_relax() {
+        for seed in 1..6 {
+            let (pm, moved) = relaxed_disc_with_moves(seed);
+            let (mut full, mut near) = (pm.clone(), pm);
+            let flips = full.relax();
+            assert_eq!(near.relax_near(&moved), flips, "seed {seed}");
+            assert!(flips > 0, "seed {seed}");
+            assert_eq!(face_set(&full), face_set(&near), "seed {seed}");
+        }
+    }
+
+    /// The quality key over the faces around the moved vertices orders a move as the key
+    /// over the whole patch does.
+    #[test]
+    fn the_local_quality_key_orders_a_move_as_the_whole_key() {
+        let mut decided = [0, 0];
+        for seed in 1..40 {
+            let (mut pm, moved) = relaxed_disc_with_moves(seed);
+            let v = moved[0];
+            let faces = pm.vertex_faces[v].clone();
+            let (whole, local) = (pm.quality_key(), pm.faces_key(&faces));
+            let saved = pm.positions[v];
+            pm.positions[v] = pm.tangential_target(v, 1.0);
+            pm.refresh_face_cos(v as u32);
+            let better = k_better(&pm.quality_key(), &whole);
+            assert_eq!(
+                k_better(&pm.faces_key(&faces), &local),
+                better,
+                "seed {seed}"
+            );
+            decided[better as usize] += 1;
+            pm.positions[v] = saved;
+        }
+        assert!(decided[0] > 0 && decided[1] > 0, "{decided:?}");
+    }
 
     /// A square fanned around a new vertex pushed next to one side: the vertex search
     /// moves it back towards the middle (every angle of the fan above 40°), the square's
