@@ -657,11 +657,11 @@ fn main() {
     println!("|---|---|---|---|---|---|---|");
     for m in &summaries {
         println!(
-            "| {} | {} | {:.3} s / {} | {} | {} / {} | {}° / {}° | {:.1}° |",
+            "| {} | {} | {:.4} s / {} | {} | {} / {} | {}° / {}° | {:.1}° |",
             m.mesh,
             m.holes,
             m.fair_time,
-            m.cgal_time.map_or("–".into(), |t| format!("{t:.3} s")),
+            m.cgal_time.map_or("–".into(), |t| format!("{t:.4} s")),
             m.cgal_time
                 .map_or("–".into(), |t| format!("{:.2}×", m.fair_time / t)),
             fmt(m.fair_rms, 3),

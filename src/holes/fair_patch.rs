@@ -409,37 +409,62 @@ pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result
     polyharmonic_fair(mesh, free, 2)
 }
 
-/// The row `row · M⁻¹ S` (sparse, columns in order of first appearance: the caller's
-/// [`CsrMatrix::from_triplets`] sorts), with `acc` and `mark` all-zero scratch of the
-/// mesh's size (left zeroed).
-fn times_inverse_mass_stiffness(
-    row: &[(usize, f64)],
-    s: &CsrMatrix,
-    m: &[f64],
-    acc: &mut [f64],
-    mark: &mut [bool],
-) -> Vec<(usize, f64)> {
-    let mut touched = Vec::new();
-    for &(k, v) in row {
-        if m[k] <= 0.0 {
-            continue;
-        }
-        let (cols, vals) = s.row(k);
-        for (&j, &s_kj) in cols.iter().zip(vals) {
-            if !mark[j] {
-                mark[j] = true;
-                touched.push(j);
-            }
-            acc[j] += v * s_kj / m[k];
+/// Scratch for the rows of `S (M⁻¹ S)^k`: a dense accumulator and marks of the mesh's
+/// size (all zero between rows), the columns a product touched, and two row buffers.
+struct RowScratch {
+    acc: Vec<f64>,
+    mark: Vec<bool>,
+    touched: Vec<usize>,
+    row: Vec<(usize, f64)>,
+    next: Vec<(usize, f64)>,
+}
+
+impl RowScratch {
+    fn new(n: usize) -> Self {
+        RowScratch {
+            acc: vec![0.0; n],
+            mark: vec![false; n],
+            touched: Vec::new(),
+            row: Vec::new(),
+            next: Vec::new(),
         }
     }
-    touched
-        .into_iter()
-        .map(|j| {
-            mark[j] = false;
-            (j, std::mem::take(&mut acc[j]))
-        })
-        .collect()
+
+    /// Row `i` of `S (M⁻¹ S)^(order−1)` into `self.row` (columns in order of first
+    /// appearance: the caller's [`CsrMatrix::from_triplets`] sorts).
+    fn polyharmonic_row(&mut self, i: usize, order: usize, s: &CsrMatrix, m: &[f64]) {
+        let (cols, vals) = s.row(i);
+        self.row.clear();
+        self.row
+            .extend(cols.iter().copied().zip(vals.iter().copied()));
+        for _ in 1..order.max(1) {
+            self.times_inverse_mass_stiffness(s, m);
+        }
+    }
+
+    /// `self.row ← self.row · M⁻¹ S`; the accumulator and marks are left zeroed.
+    fn times_inverse_mass_stiffness(&mut self, s: &CsrMatrix, m: &[f64]) {
+        self.touched.clear();
+        for &(k, v) in &self.row {
+            if m[k] <= 0.0 {
+                continue;
+            }
+            let (cols, vals) = s.row(k);
+            for (&j, &s_kj) in cols.iter().zip(vals) {
+                if !self.mark[j] {
+                    self.mark[j] = true;
+                    self.touched.push(j);
+                }
+                self.acc[j] += v * s_kj / m[k];
+            }
+        }
+        self.next.clear();
+        for &j in &self.touched {
+            self.mark[j] = false;
+            self.next.push((j, std::mem::take(&mut self.acc[j])));
+        }
+        std::mem::swap(&mut self.row, &mut self.next);
+    }
 }
 
 /// Linear polyharmonic fairing of order `order` ≥ 1: solve `A_FF x_F = −A_FH x_H` with
@@ -465,16 +490,12 @@ pub fn polyharmonic_fair(
     }
     let s = cotan_stiffness(mesh).matrix;
     let m = lumped_mass(mesh);
-    let (mut acc, mut mark) = (vec![0.0; n], vec![false; n]);
+    let mut scratch = RowScratch::new(n);
     let mut lower: Vec<(usize, usize, f64)> = Vec::new();
     let mut rhs = vec![Vec3::zeros(); free_list.len()];
     for (fi, &i) in free_list.iter().enumerate() {
-        let (cols, vals) = s.row(i);
-        let mut row: Vec<(usize, f64)> = cols.iter().copied().zip(vals.iter().copied()).collect();
-        for _ in 1..order.max(1) {
-            row = times_inverse_mass_stiffness(&row, &s, &m, &mut acc, &mut mark);
-        }
-        for (j, a) in row {
+        scratch.polyharmonic_row(i, order, &s, &m);
+        for &(j, a) in &scratch.row {
             if free[j] {
                 let fj = free_index[j];
                 if fj <= fi {
