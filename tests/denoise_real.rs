@@ -88,3 +88,88 @@ fn default_fairing_beats_taubin_on_real_meshes_and_leaves_clean_ones_alone() {
         assert!(volume.abs() < 5e-3, "{name}: volume changed by {volume:e}");
     }
 }
+
+/// `mesh` with a third of its faces made slivers on the same surface: edges (each face
+/// touched at most once) split at 2–8 % of their length, the two faces on each side
+/// becoming a thin and a full triangle. Seeded, so every run cuts the same slivers.
+fn with_slivers(mesh: &TriMesh) -> TriMesh {
+    let topology = Topology::build(mesh);
+    let mut edge_faces = vec![Vec::new(); topology.edges.len()];
+    for (h, &e) in topology.halfedge_edge.iter().enumerate() {
+        edge_faces[e].push(h / 3);
+    }
+    let mut out = mesh.clone();
+    let mut used = vec![false; mesh.num_faces()];
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let target = mesh.num_faces() / 6;
+    let mut split = 0;
+    for (e, faces) in edge_faces.iter().enumerate() {
+        if split == target || faces.len() != 2 || faces.iter().any(|&f| used[f]) || uniform() < 0.5
+        {
+            continue;
+        }
+        let [a, b] = topology.edges[e];
+        let t = 0.02 + 0.06 * uniform();
+        let p = out.positions.len();
+        out.positions
+            .push(mesh.positions[a] + (mesh.positions[b] - mesh.positions[a]) * t);
+        for &f in faces {
+            let face = out.faces[f];
+            let k = (0..3)
+                .find(|&k| {
+                    let (x, y) = (face[k], face[(k + 1) % 3]);
+                    (x == a && y == b) || (x == b && y == a)
+                })
+                .unwrap();
+            let (x, y, z) = (face[k], face[(k + 1) % 3], face[(k + 2) % 3]);
+            out.faces[f] = [x, p, z];
+            out.faces.push([p, y, z]);
+            used[f] = true;
+        }
+        split += 1;
+    }
+    assert!(split > target / 2, "{split} of {target} edges split");
+    out
+}
+
+/// Slivers on the same surface cost the default nothing: with a third of fertility's faces
+/// thin triangles and the same noise in absolute terms, its result is as close to the
+/// clean surface as without (measured: ±0.3 ē 0.060 → 0.059, ±1 ē 0.125 → 0.123 RMS in ē of
+/// the original mesh; the noisy input 0.170 and 0.561).
+#[test]
+fn slivers_cost_the_default_fairing_nothing() {
+    let Some(dir) = flow_common::test_meshes_dir("denoise_real") else {
+        return;
+    };
+    let clean = fair::io::read_mesh(&dir.join("fertility.obj"))
+        .unwrap()
+        .mesh;
+    let slivered = with_slivers(&clean);
+    let edge = mean_edge_length(&clean, &Topology::build(&clean));
+    let sliver_edge = mean_edge_length(&slivered, &Topology::build(&slivered));
+    let surface = PointToMesh::new(&clean.positions, &clean.faces);
+    for amplitude in [0.3, 1.0] {
+        let mut noisy = clean.clone();
+        add_noise(&mut noisy, amplitude, NoiseKind::Normal, 21);
+        let mut noisy_slivers = slivered.clone();
+        add_noise(
+            &mut noisy_slivers,
+            amplitude * edge / sliver_edge,
+            NoiseKind::Normal,
+            21,
+        );
+        let input = rms_in_edges(&surface, &noisy_slivers.positions, edge);
+        let plain = rms_in_edges(&surface, &fair_default(&noisy), edge);
+        let thin = rms_in_edges(&surface, &fair_default(&noisy_slivers), edge);
+        assert!(
+            thin < 1.1 * plain && thin < 0.4 * input,
+            "±{amplitude} ē: with slivers {thin:.3} ē RMS, without {plain:.3}, noisy {input:.3}"
+        );
+    }
+}
