@@ -209,3 +209,26 @@ fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
         "smallest angle {angle}° below the loop's forced {forced}°"
     );
 }
+
+/// bunny-scan-bun000's 8-edge hole whose smallest corner is 100.5°: one split or collapse
+/// at a time never beats its first refinement (16.7°), two do (20.5°, three new vertices),
+/// so the angle search tries pairs of edits on patches this small.
+#[test]
+fn a_small_scan_hole_gets_no_sliver_it_does_not_force() {
+    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+        println!("note: FAIR_TEST_MESHES is not set; skipping the small scan hole test");
+        return;
+    };
+    let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
+    let mut mesh = fair::io::read_mesh(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .mesh;
+    let report = fill_holes(&mut mesh, &FillOptions::default()).expect("fill");
+    let hole = report
+        .holes
+        .iter()
+        .find(|h| h.loop_length == 8 && forced_angle_deg(&mesh, &h.loop_vertices) > 90.0)
+        .expect("the 8-edge hole with a 100° smallest corner");
+    let angle = hole.min_angle_deg.expect("filled");
+    assert!(angle >= 20.0, "smallest new angle {angle}°");
+}

@@ -48,6 +48,10 @@ pub const COLLAPSE_MAX_LENGTH: f64 = 2.0;
 /// collapse of [`PatchMesh::smooth_slivers`] removes and the faces that replace its star.
 pub const COLLAPSE_MAX_DEVIATION: f64 = 0.1;
 
+/// Patches of at most this many triangles (a scan hole of a few edges) try pairs of edits
+/// in the angle search when no single one helps ([`PatchMesh::optimise_sliver_vertices`]).
+pub const LOOKAHEAD_MAX_FACES: usize = 30;
+
 /// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
 const SLIVER_STEP: f64 = 1.0;
 
@@ -772,7 +776,8 @@ impl PatchMesh {
     /// nothing to move, goes straight to them (bunny-scan-bun000's 1406-edge border 2.4° →
     /// 4.2°). A step is kept only when it makes the patch's list of triangles below 30°,
     /// worst first, lexicographically better ([`PatchMesh::quality_key`]), so the smallest
-    /// angle never drops; it stops at the first step that does not. Returns whether
+    /// angle never drops; it stops at the first step that does not (on a patch of a few
+    /// triangles, after trying pairs of edits: [`PatchMesh::best_edit`]). Returns whether
     /// anything was kept.
     fn optimise_sliver_vertices(&mut self, rounds: usize) -> bool {
         let mut any = false;
@@ -786,22 +791,49 @@ impl PatchMesh {
                 continue;
             }
             let key = self.quality_key();
-            let mut best: Option<(Vec<f64>, PatchMesh)> = None;
-            let mut candidates = self.split_candidates(face, &seeds);
-            candidates.extend(self.collapse_candidates(face));
-            for candidate in candidates {
-                let k = candidate.quality_key();
-                if k_better(&k, best.as_ref().map_or(&key, |b| &b.0)) {
-                    best = Some((k, candidate));
-                }
-            }
-            let Some((_, mesh)) = best else {
+            let Some(mesh) = self.best_edit(face, &seeds, &key) else {
                 break;
             };
             *self = mesh;
             any = true;
         }
         any
+    }
+
+    /// The best of the splits and collapses on sliver `face` (new vertices `seeds`) whose
+    /// quality key beats `key`; on a patch of at most [`LOOKAHEAD_MAX_FACES`] triangles
+    /// where none does, the best pair of edits (a second one on the first's worst sliver):
+    /// a small scan hole can need two vertices where one is worse than none
+    /// (bunny-scan-bun000's 8-edge hole: 16.7° → 20.5°).
+    fn best_edit(&self, face: u32, seeds: &[usize], key: &[f64]) -> Option<PatchMesh> {
+        let candidates = self.edit_candidates(face, seeds);
+        let mut best: Option<(Vec<f64>, &PatchMesh)> = None;
+        for candidate in &candidates {
+            let k = candidate.quality_key();
+            if k_better(&k, best.as_ref().map_or(key, |b| &b.0)) {
+                best = Some((k, candidate));
+            }
+        }
+        if let Some((_, mesh)) = best {
+            return Some(mesh.clone());
+        }
+        if self.num_faces() > LOOKAHEAD_MAX_FACES {
+            return None;
+        }
+        let mut best: Option<(Vec<f64>, PatchMesh)> = None;
+        for candidate in &candidates {
+            let Some(second_face) = candidate.worst_sliver() else {
+                continue;
+            };
+            let second_seeds = candidate.vertices_of_faces(&[second_face]);
+            for second in candidate.edit_candidates(second_face, &second_seeds) {
+                let k = second.quality_key();
+                if k_better(&k, best.as_ref().map_or(key, |b| &b.0)) {
+                    best = Some((k, second));
+                }
+            }
+        }
+        best.map(|(_, mesh)| mesh)
     }
 
     /// Optimise the new vertices `seeds` and their new neighbours in place
@@ -844,6 +876,13 @@ impl PatchMesh {
             .collect();
         k.sort_unstable_by(|x, y| y.total_cmp(x));
         k
+    }
+
+    /// The splits and collapses tried on sliver `face` (new vertices `seeds`).
+    fn edit_candidates(&self, face: u32, seeds: &[usize]) -> Vec<PatchMesh> {
+        let mut candidates = self.split_candidates(face, seeds);
+        candidates.extend(self.collapse_candidates(face));
+        candidates
     }
 
     /// The splits tried on sliver `face` (new vertices `seeds`): each interior edge split at
