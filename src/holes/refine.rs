@@ -49,7 +49,7 @@ pub const COLLAPSE_MAX_LENGTH: f64 = 2.0;
 pub const COLLAPSE_MAX_DEVIATION: f64 = 0.1;
 
 /// Patches of at most this many triangles (a scan hole of a few edges) try pairs of edits
-/// in the angle search when no single one helps ([`PatchMesh::optimise_sliver_vertices`]).
+/// in the angle search when no single one helps (`PatchMesh::optimise_sliver_vertices`).
 pub const LOOKAHEAD_MAX_FACES: usize = 30;
 
 /// Step of [`PatchMesh::smooth_slivers`] towards the neighbours' mean.
