@@ -140,6 +140,30 @@ impl Default for RefineOptions {
 
 /// Whether quality key `a` is better than `b` ([`PatchMesh::quality_key`]): smaller at the
 /// first difference (beyond rounding), or a prefix of it (fewer bad faces).
+/// The quality key of a set of faces given their cached minimum-angle cosines: the ones
+/// below 30° (cosine above cos 30°), worst first ([`PatchMesh::quality_key`]).
+fn quality_key_of(cosines: impl Iterator<Item = f64>) -> Vec<f64> {
+    let limit = 30f64.to_radians().cos();
+    let mut k: Vec<f64> = cosines.filter(|&c| c > limit).collect();
+    k.sort_unstable_by(|x, y| y.total_cmp(x));
+    k
+}
+
+/// The candidate with the best quality key among `candidates` whose key beats `bound`.
+fn best_beating<'m>(
+    bound: &[f64],
+    candidates: impl IntoIterator<Item = &'m PatchMesh>,
+) -> Option<(Vec<f64>, &'m PatchMesh)> {
+    let mut best: Option<(Vec<f64>, &PatchMesh)> = None;
+    for candidate in candidates {
+        let k = candidate.quality_key();
+        if k_better(&k, best.as_ref().map_or(bound, |b| &b.0)) {
+            best = Some((k, candidate));
+        }
+    }
+    best
+}
+
 fn k_better(a: &[f64], b: &[f64]) -> bool {
     for (x, y) in a.iter().zip(b) {
         if (x - y).abs() > 1e-12 {
@@ -807,14 +831,7 @@ impl PatchMesh {
     /// (bunny-scan-bun000's 8-edge hole: 16.7° → 20.5°).
     fn best_edit(&self, face: u32, seeds: &[usize], key: &[f64]) -> Option<PatchMesh> {
         let candidates = self.edit_candidates(face, seeds);
-        let mut best: Option<(Vec<f64>, &PatchMesh)> = None;
-        for candidate in &candidates {
-            let k = candidate.quality_key();
-            if k_better(&k, best.as_ref().map_or(key, |b| &b.0)) {
-                best = Some((k, candidate));
-            }
-        }
-        if let Some((_, mesh)) = best {
+        if let Some((_, mesh)) = best_beating(key, &candidates) {
             return Some(mesh.clone());
         }
         if self.num_faces() > LOOKAHEAD_MAX_FACES {
@@ -826,11 +843,10 @@ impl PatchMesh {
                 continue;
             };
             let second_seeds = candidate.vertices_of_faces(&[second_face]);
-            for second in candidate.edit_candidates(second_face, &second_seeds) {
-                let k = second.quality_key();
-                if k_better(&k, best.as_ref().map_or(key, |b| &b.0)) {
-                    best = Some((k, second));
-                }
+            let seconds = candidate.edit_candidates(second_face, &second_seeds);
+            let bound = best.as_ref().map_or(key, |b| &b.0);
+            if let Some((k, mesh)) = best_beating(bound, &seconds) {
+                best = Some((k, mesh.clone()));
             }
         }
         best.map(|(_, mesh)| mesh)
@@ -868,14 +884,7 @@ impl PatchMesh {
 
     /// The key of [`PatchMesh::quality_key`] over the faces `faces` only.
     fn faces_key(&self, faces: &[u32]) -> Vec<f64> {
-        let limit = 30f64.to_radians().cos();
-        let mut k: Vec<f64> = faces
-            .iter()
-            .map(|&f| self.face_cos[f as usize])
-            .filter(|&c| c > limit)
-            .collect();
-        k.sort_unstable_by(|x, y| y.total_cmp(x));
-        k
+        quality_key_of(faces.iter().map(|&f| self.face_cos[f as usize]))
     }
 
     /// The splits and collapses tried on sliver `face` (new vertices `seeds`).
@@ -964,16 +973,8 @@ impl PatchMesh {
     /// The cached minimum-angle cosines of the faces below 30°, worst first: a patch is
     /// better than another when its list is lexicographically smaller ([`k_better`]).
     fn quality_key(&self) -> Vec<f64> {
-        let limit = 30f64.to_radians().cos();
-        let mut k: Vec<f64> = self
-            .face_cos
-            .iter()
-            .zip(&self.alive)
-            .filter(|(&c, &a)| a && c > limit)
-            .map(|(&c, _)| c)
-            .collect();
-        k.sort_unstable_by(|x, y| y.total_cmp(x));
-        k
+        let alive = self.face_cos.iter().zip(&self.alive).filter(|(_, &a)| a);
+        quality_key_of(alive.map(|(&c, _)| c))
     }
 
     /// The worst sliver ([`PatchMesh::sliver_faces`]): the largest cached minimum-angle
