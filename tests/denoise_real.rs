@@ -100,13 +100,8 @@ fn with_slivers(mesh: &TriMesh) -> TriMesh {
     }
     let mut out = mesh.clone();
     let mut used = vec![false; mesh.num_faces()];
-    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-    let mut uniform = || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = fair::util::SplitMix64::new(7);
+    let mut uniform = || rng.uniform();
     let target = mesh.num_faces() / 6;
     let mut split = 0;
     for (e, faces) in edge_faces.iter().enumerate() {
@@ -140,8 +135,8 @@ fn with_slivers(mesh: &TriMesh) -> TriMesh {
 
 /// Slivers on the same surface cost the default nothing: with a third of fertility's faces
 /// thin triangles and the same noise in absolute terms, its result is as close to the
-/// clean surface as without (measured: ±0.3 ē 0.060 → 0.059, ±1 ē 0.125 → 0.123 RMS in ē of
-/// the original mesh; the noisy input 0.170 and 0.561).
+/// clean surface as without (measured: ±0.3 ē 0.060 → 0.059, ±1 ē 0.125 → 0.125 RMS in ē of
+/// the original mesh; the noisy input 0.170 and 0.562).
 #[test]
 fn slivers_cost_the_default_fairing_nothing() {
     let Some(dir) = flow_common::test_meshes_dir("denoise_real") else {

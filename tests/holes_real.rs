@@ -174,11 +174,12 @@ fn the_fan_bound_is_the_best_flat_fan() {
 /// patch's smallest angle is at least what the loop forces (its smallest corner, 7.5°),
 /// and the mesh's existing vertices keep their positions. The angle search needs one step per
 /// sliver there: with a fixed 8 steps the patch kept a 3.7° cap.
-#[test]
-fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
+/// bunny-scan-bun000 as read, then filled with the default options (`None` with a note
+/// when `FAIR_TEST_MESHES` is not set): the input, the filled mesh and the report.
+fn filled_scan(test: &str) -> Option<(TriMesh, TriMesh, FillReport)> {
     let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
-        println!("note: FAIR_TEST_MESHES is not set; skipping the scan border test");
-        return;
+        println!("note: FAIR_TEST_MESHES is not set; skipping {test}");
+        return None;
     };
     let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
     let input = fair::io::read_mesh(&path)
@@ -186,6 +187,14 @@ fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
         .mesh;
     let mut mesh = input.clone();
     let report = fill_holes(&mut mesh, &FillOptions::default()).expect("fill");
+    Some((input, mesh, report))
+}
+
+#[test]
+fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
+    let Some((input, mesh, report)) = filled_scan("the scan border test") else {
+        return;
+    };
     // Its pinched border vertices are split (their faces renumbered), so only the
     // positions are a prefix.
     assert_eq!(
@@ -215,15 +224,9 @@ fn a_scans_jagged_border_gets_no_angle_below_what_it_forces() {
 /// so the angle search tries pairs of edits on patches this small.
 #[test]
 fn a_small_scan_hole_gets_no_sliver_it_does_not_force() {
-    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
-        println!("note: FAIR_TEST_MESHES is not set; skipping the small scan hole test");
+    let Some((_, mesh, report)) = filled_scan("the small scan hole test") else {
         return;
     };
-    let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
-    let mut mesh = fair::io::read_mesh(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .mesh;
-    let report = fill_holes(&mut mesh, &FillOptions::default()).expect("fill");
     let hole = report
         .holes
         .iter()

@@ -1455,13 +1455,8 @@ mod tests {
         let mut pm = PatchMesh::new(&points, &[0.26; 24], &faces, LoopConstraints::none());
         pm.liepa_refine(std::f64::consts::SQRT_2, 1000);
         pm.relax();
-        let mut state = seed;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::util::SplitMix64::new(seed);
+        let mut next = || 0.5 * rng.symmetric();
         let new: Vec<usize> = (24..pm.positions.len())
             .filter(|&v| pm.vertex_alive[v])
             .collect();
