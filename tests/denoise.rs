@@ -10,9 +10,11 @@ use fair::denoise::normals::{
 use fair::denoise::taubin::taubin_smooth;
 use fair::denoise::vertex_update::{update_vertices, update_vertices_along_edges, vertex_normals};
 use fair::denoise::{
-    denoise, denoise_mesh, guide_flatness, guide_shape, noise::noise_gauge, plan, plan_denoising,
-    DenoiseOptions, GuideShape, NormalFilter, VertexUpdate, CLEAN_GAUGE, CREASED_GUIDE,
-    FLAT_BILATERAL_PASSES, FLAT_GUIDE, HEAVY_GAUGE, LIGHT_GAUGE,
+    denoise, denoise_mesh, denoise_with_guide, guide_flatness, guide_shape,
+    noise::{inflation_noise, noise_gauge, INFLATION_GUIDE_PASSES},
+    plan, plan_denoising, plan_with_guide, DenoiseOptions, DenoiseRun, GuideShape, NormalFilter,
+    VertexUpdate, CLEAN_GAUGE, CREASED_GUIDE, FLAT_BILATERAL_PASSES, FLAT_GUIDE, HEAVY_GAUGE,
+    LIGHT_GAUGE,
 };
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::flow::{Constraints, Recorder, StepKind};
@@ -311,7 +313,8 @@ fn heavy_noise_on_the_bilateral_path_takes_the_edge_update() {
         crease_fraction: 0.06,
     };
     let options = DenoiseOptions::default();
-    let update = |g: f64, shape: GuideShape| plan_denoising(g, shape, 1.0, &options).vertex_update;
+    let update =
+        |g: f64, shape: GuideShape| plan_denoising(g, 0.0, shape, 1.0, &options).vertex_update;
     assert_eq!(update(LIGHT_GAUGE, curved), VertexUpdate::Faces);
     assert_eq!(update(0.99 * HEAVY_GAUGE, curved), VertexUpdate::Faces);
     assert_eq!(update(HEAVY_GAUGE, curved), VertexUpdate::Edges);
@@ -325,7 +328,7 @@ fn heavy_noise_on_the_bilateral_path_takes_the_edge_update() {
         ..DenoiseOptions::default()
     };
     assert_eq!(
-        plan_denoising(HEAVY_GAUGE, curved, 1.0, &forced).vertex_update,
+        plan_denoising(HEAVY_GAUGE, 0.0, curved, 1.0, &forced).vertex_update,
         VertexUpdate::Faces
     );
 }
@@ -477,6 +480,132 @@ fn noise_gauge_grows_with_the_noise_and_reads_near_zero_on_a_clean_mesh() {
         assert!(g > last, "gauge {g} at ±{a} ē not above {last}");
         last = g;
     }
+}
+
+#[test]
+fn inflation_noise_reads_heavy_noise_where_the_gauge_falls() {
+    // Uniform ±a ē along the normals: the edge inflation reads a (low by at most a quarter at
+    // ±3 ē, where the 10-pair guide keeps some noise) and grows with it, while the gauge
+    // peaks near ±1 ē and falls beyond.
+    let clean = icosphere(4);
+    let topology = Topology::build(&clean);
+    let edge = mean_edge_length(&clean, &topology);
+    let inflation = |m: &TriMesh| {
+        let mut guide = m.positions.clone();
+        let held = vec![false; m.num_vertices()];
+        taubin_smooth(
+            &mut guide,
+            &topology.vertex_neighbours,
+            &held,
+            INFLATION_GUIDE_PASSES,
+            &mut Vec::new(),
+        );
+        inflation_noise(m, &topology, &guide)
+    };
+    assert!(inflation(&clean) < 0.05, "clean: {}", inflation(&clean));
+    let (mut last_inflation, mut last_gauge) = (0.0, f64::INFINITY);
+    for a in [0.3, 1.0, 1.5, 2.0, 3.0] {
+        let mut m = clean.clone();
+        add_noise(&mut m, a, NoiseKind::Normal, 3);
+        let (i, g) = (inflation(&m), noise_gauge(&m, edge).unwrap());
+        assert!((0.7 * a..=1.05 * a).contains(&i), "inflation {i} at ±{a} ē");
+        assert!(
+            i > last_inflation,
+            "inflation {i} at ±{a} ē not above {last_inflation}"
+        );
+        if a > 1.0 {
+            assert!(g < last_gauge, "gauge {g} at ±{a} ē not below {last_gauge}");
+        }
+        (last_inflation, last_gauge) = (i, g);
+    }
+}
+
+#[test]
+fn heavy_noise_is_removed_not_left_as_it_is() {
+    // ±4 ē along the normals folds the triangles: the gauge reads light noise (0.08), and its
+    // light schedule raised the cotan energy and was rejected, leaving the mesh as it was.
+    let mut mesh = icosphere(4);
+    add_noise(&mut mesh, 4.0, NoiseKind::Normal, 9);
+    let noisy = mesh.clone();
+    let (report, plan) = denoise_mesh(&mut mesh, &DenoiseOptions::default()).unwrap();
+    assert!(
+        plan.measured_gauge < LIGHT_GAUGE,
+        "gauge {}",
+        plan.measured_gauge
+    );
+    assert!(
+        plan.inflation_noise > 2.0,
+        "inflation {}",
+        plan.inflation_noise
+    );
+    assert!(plan.noise_gauge > HEAVY_GAUGE);
+    assert!(plan.guide_passes > 30 && plan.vertex_passes > 30);
+    assert_eq!(report.accepted_steps, 1);
+    let ratio = flow_common::radial_spread(&mesh) / flow_common::radial_spread(&noisy);
+    assert!(ratio < 0.3, "radial spread after / before {ratio}");
+}
+
+#[test]
+fn the_planned_guide_gives_the_same_denoising_bitwise() {
+    let mut mesh = sphere_without_cap(4, 0.6);
+    add_noise(&mut mesh, 1.5, NoiseKind::Normal, 21);
+    let topology = Topology::build(&mesh);
+    let constraints = Constraints::new(&mesh, &topology);
+    let held = constraints.held();
+    let options = DenoiseOptions::default();
+    let (planned, guide) = plan_with_guide(&mesh, &topology, held, &options).unwrap();
+    assert_eq!(
+        planned.guide_passes,
+        plan(&mesh, &topology, &options).unwrap().guide_passes
+    );
+    let run = |first_guide: Option<Vec<Vec3>>| {
+        let mut m = mesh.clone();
+        let mut energy = CotanWillmore::new(&m, &topology).unwrap();
+        let run = DenoiseRun {
+            topology: &topology,
+            held,
+            plan: &planned,
+            first_guide,
+        };
+        let report =
+            denoise_with_guide(&mut m, run, &mut energy, None, &mut fair::flow::NoObserver)
+                .unwrap();
+        assert_eq!(report.accepted_steps, 1);
+        m
+    };
+    assert_eq!(run(Some(guide)), run(None));
+    let mut m = mesh.clone();
+    let mut energy = CotanWillmore::new(&m, &topology).unwrap();
+    let short = DenoiseRun {
+        topology: &topology,
+        held,
+        plan: &planned,
+        first_guide: Some(vec![Vec3::zeros(); 3]),
+    };
+    assert!(denoise_with_guide(
+        &mut m,
+        short,
+        &mut energy,
+        None,
+        &mut fair::flow::NoObserver
+    )
+    .is_err());
+}
+
+#[test]
+fn a_given_gauge_is_followed_without_the_inflation() {
+    let mut mesh = icosphere(3);
+    add_noise(&mut mesh, 3.0, NoiseKind::Normal, 9);
+    let topology = Topology::build(&mesh);
+    let given = DenoiseOptions {
+        noise: Some(LIGHT_GAUGE),
+        ..DenoiseOptions::default()
+    };
+    let p = plan(&mesh, &topology, &given).unwrap();
+    assert_eq!(
+        (p.noise_gauge, p.inflation_noise, p.guide_passes),
+        (LIGHT_GAUGE, 0.0, 10)
+    );
 }
 
 #[test]

@@ -35,6 +35,7 @@ use crate::mesh::measures::mean_edge_length;
 use crate::mesh::Topology;
 use crate::{Error, Result, TriMesh, Vec3};
 use guided::{guided_filter, GuidedScratch, PatchEdges};
+use noise::INFLATION_GUIDE_PASSES;
 use normals::{bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, FilterWidths};
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -116,8 +117,15 @@ impl std::str::FromStr for VertexUpdate {
 /// The parameters of one denoising run.
 #[derive(Clone, Debug, Serialize)]
 pub struct DenoisePlan {
-    /// The noise gauge, in mean edge lengths (measured or given).
+    /// The noise gauge the schedule follows, in mean edge lengths: the measured (or given)
+    /// gauge, raised to [`HEAVY_GAUGE`] × [`DenoisePlan::inflation_noise`] when that is
+    /// larger ([`plan_denoising`]).
     pub noise_gauge: f64,
+    /// The gauge as measured ([`noise::noise_gauge`]) or given.
+    pub measured_gauge: f64,
+    /// The noise amplitude read from the edges' inflation ([`noise::inflation_noise`]), in
+    /// mean edge lengths; 0 when not measured (a given gauge, or a clean mesh).
+    pub inflation_noise: f64,
     /// Iterations of guide + normal filter + vertex update (0: the mesh is left as it is).
     pub iterations: usize,
     /// Taubin λ|μ pairs of the guide of the first iteration.
@@ -157,6 +165,10 @@ pub const CLEAN_GAUGE: f64 = 0.045;
 pub const LIGHT_GAUGE: f64 = 0.11;
 /// The gauge of heavy noise (±1 ē along the normals).
 pub const HEAVY_GAUGE: f64 = 0.17;
+
+/// The largest factor by which heavy noise multiplies the heavy schedule's Taubin and
+/// vertex passes (30): 180 passes, reached at about ±2.45 ē of inflation noise.
+pub const MAX_HEAVY_SCALE: f64 = 6.0;
 
 /// Below this [`guide_flatness`] the guide counts as flat at the mesh's resolution: its
 /// faces are nearly coplanar with their neighbours, so averaging normals over a ring costs
@@ -206,18 +218,28 @@ pub const FLAT_BILATERAL_PASSES: usize = 3;
 /// (fandisk 0.84–1.07×), so the guided filter keeps the face form.
 pub fn plan_denoising(
     noise_gauge: f64,
+    inflation_noise: f64,
     shape: GuideShape,
     mean_edge: f64,
     options: &DenoiseOptions,
 ) -> DenoisePlan {
-    let g = noise_gauge.max(0.0);
+    let measured = noise_gauge.max(0.0);
+    let inflation = if inflation_noise.is_finite() && measured >= CLEAN_GAUGE {
+        inflation_noise.max(0.0)
+    } else {
+        0.0
+    };
+    // Heavy noise the gauge under-reads: ±1 ē of inflation noise is the heavy gauge.
+    let g = measured.max(HEAVY_GAUGE * inflation);
     let ramp = |lo: f64, hi: f64| ((g - lo) / (hi - lo)).clamp(0.0, 1.0);
     let (light, heavy) = (
         ramp(CLEAN_GAUGE, LIGHT_GAUGE),
         ramp(LIGHT_GAUGE, HEAVY_GAUGE),
     );
-    // Passes: 3 → 10 up to light noise, 10 → 30 up to heavy noise.
-    let passes = (3.0 + 7.0 * light + 20.0 * heavy).round() as usize;
+    // Passes: 3 → 10 up to light noise, 10 → 30 up to heavy noise, then growing with the
+    // square of the inflation noise (the smoothing length of k passes grows like √k).
+    let beyond = inflation.max(1.0).powi(2).min(MAX_HEAVY_SCALE);
+    let passes = ((3.0 + 7.0 * light + 20.0 * heavy) * beyond).round() as usize;
     let flat = shape.flatness < FLAT_GUIDE;
     let normal_filter =
         options
@@ -234,6 +256,8 @@ pub fn plan_denoising(
     };
     DenoisePlan {
         noise_gauge: g,
+        measured_gauge: measured,
+        inflation_noise: inflation,
         iterations: options.iterations.unwrap_or(usize::from(g >= CLEAN_GAUGE)),
         guide_passes: options.guide_passes.unwrap_or(passes),
         normal_passes: options.normal_passes.unwrap_or(normal_passes),
@@ -255,9 +279,31 @@ pub fn plan_denoising(
     }
 }
 
-/// Measure the noise of `mesh` and plan the run ([`noise::noise_gauge`], [`plan_denoising`]).
+/// Measure the noise of `mesh` and plan the run ([`noise::noise_gauge`],
+/// [`noise::inflation_noise`] on a noisy mesh, [`plan_denoising`]). A given gauge
+/// (`options.noise`) is taken as it is, without the inflation. [`plan_with_guide`] with the
+/// boundary vertices held.
 pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Result<DenoisePlan> {
+    plan_with_guide(mesh, topology, &topology.is_boundary_vertex, options).map(|(plan, _)| plan)
+}
+
+/// [`plan`] with the `held` vertices fixed in the Taubin guide, and that guide (the
+/// positions after the plan's `guide_passes` pairs): the first iteration of
+/// [`denoise_with_guide`] with the same `held` starts from it instead of smoothing again.
+pub fn plan_with_guide(
+    mesh: &TriMesh,
+    topology: &Topology,
+    held: &[bool],
+    options: &DenoiseOptions,
+) -> Result<(DenoisePlan, Vec<Vec3>)> {
     check_options(options)?;
+    if held.len() != mesh.num_vertices() {
+        return Err(Error::BadInput(format!(
+            "denoise: {} held flags, mesh has {} vertices",
+            held.len(),
+            mesh.num_vertices()
+        )));
+    }
     let edge = mean_edge_length(mesh, topology);
     if !(edge.is_finite() && edge > 0.0) {
         return Err(Error::BadInput(
@@ -268,10 +314,46 @@ pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Re
         Some(g) => g,
         None => noise::noise_gauge(mesh, edge)?,
     };
-    // The guide's flatness needs the guide's passes, which follow from the gauge alone.
-    let passes = plan_denoising(gauge, GuideShape::default(), edge, options).guide_passes;
-    let shape = guide_shape(mesh, topology, passes);
-    Ok(plan_denoising(gauge, shape, edge, options))
+    let smooth =
+        |positions: Vec<Vec3>, passes: usize| taubin_guide(topology, held, positions, passes);
+    let mut guide = None;
+    let inflation = if options.noise.is_none() && gauge >= CLEAN_GAUGE {
+        let g = guide.insert(smooth(mesh.positions.clone(), INFLATION_GUIDE_PASSES));
+        noise::inflation_noise(mesh, topology, g)
+    } else {
+        0.0
+    };
+    // The guide's flatness needs the guide's passes, which follow from the gauges alone;
+    // Taubin pairs compose, so the inflation's guide is continued when it has no more.
+    let passes =
+        plan_denoising(gauge, inflation, GuideShape::default(), edge, options).guide_passes;
+    let guide = match guide {
+        Some(g) if passes >= INFLATION_GUIDE_PASSES => smooth(g, passes - INFLATION_GUIDE_PASSES),
+        _ => smooth(mesh.positions.clone(), passes),
+    };
+    let shape = shape_of_jumps(guide_jumps_at(mesh, topology, &guide));
+    Ok((
+        plan_denoising(gauge, inflation, shape, edge, options),
+        guide,
+    ))
+}
+
+/// `positions` after `passes` more Taubin λ|μ pairs on `topology`'s connectivity, the
+/// `held` vertices fixed.
+fn taubin_guide(
+    topology: &Topology,
+    held: &[bool],
+    mut positions: Vec<Vec3>,
+    passes: usize,
+) -> Vec<Vec3> {
+    taubin_smooth(
+        &mut positions,
+        &topology.vertex_neighbours,
+        held,
+        passes,
+        &mut Vec::new(),
+    );
+    positions
 }
 
 /// Two statistics of the normal jumps `|n_f − n_g|` across the interior edges of the Taubin
@@ -290,7 +372,17 @@ pub struct GuideShape {
 /// The [`GuideShape`] of the Taubin guide of `mesh` after `passes` λ|μ pairs (boundary
 /// vertices held). A mesh without interior edges gives zeros.
 pub fn guide_shape(mesh: &TriMesh, topology: &Topology, passes: usize) -> GuideShape {
-    let mut jumps = guide_jumps(mesh, topology, passes);
+    let guide = taubin_guide(
+        topology,
+        &topology.is_boundary_vertex,
+        mesh.positions.clone(),
+        passes,
+    );
+    shape_of_jumps(guide_jumps_at(mesh, topology, &guide))
+}
+
+/// The [`GuideShape`] of a guide's normal jumps (zeros without any).
+fn shape_of_jumps(mut jumps: Vec<f64>) -> GuideShape {
     if jumps.is_empty() {
         return GuideShape::default();
     }
@@ -310,18 +402,10 @@ pub fn guide_flatness(mesh: &TriMesh, topology: &Topology, passes: usize) -> f64
     guide_shape(mesh, topology, passes).flatness
 }
 
-/// `|n_f − n_g|` across every interior edge of the guide.
-fn guide_jumps(mesh: &TriMesh, topology: &Topology, passes: usize) -> Vec<f64> {
-    let mut guide = mesh.positions.clone();
-    taubin_smooth(
-        &mut guide,
-        &topology.vertex_neighbours,
-        &topology.is_boundary_vertex,
-        passes,
-        &mut Vec::new(),
-    );
+/// `|n_f − n_g|` across every interior edge of `mesh` with its vertices at `guide`.
+fn guide_jumps_at(mesh: &TriMesh, topology: &Topology, guide: &[Vec3]) -> Vec<f64> {
     let mut geometry = FaceGeometry::default();
-    geometry.update(&guide, &mesh.faces);
+    geometry.update(guide, &mesh.faces);
     let n = &geometry.normals;
     (0..topology.twin.len())
         .filter(|&h| topology.twin[h] != crate::mesh::topology::NONE && topology.twin[h] > h)
@@ -363,6 +447,8 @@ struct Iteration<'a> {
     patch_edges: Option<PatchEdges>,
     vertex_normals: Vec<Vec3>,
     next: Vec<Vec3>,
+    /// The first iteration's guide, when the plan computed it ([`plan_with_guide`]).
+    first_guide: Option<Vec<Vec3>>,
 }
 
 impl<'a> Iteration<'a> {
@@ -386,6 +472,7 @@ impl<'a> Iteration<'a> {
             patch_edges: None,
             vertex_normals: Vec::new(),
             next: Vec::new(),
+            first_guide: None,
         }
     }
 
@@ -393,8 +480,10 @@ impl<'a> Iteration<'a> {
     /// start from the previous result), filter the guide's face normals, then fit the
     /// vertices of `x` to them.
     fn apply(&mut self, x: &mut Vec<Vec3>, first: bool) {
-        self.guide.clone_from(x);
-        if first {
+        if let Some(guide) = self.first_guide.take().filter(|_| first) {
+            self.guide = guide;
+        } else if first {
+            self.guide.clone_from(x);
             taubin_smooth(
                 &mut self.guide,
                 &self.topology.vertex_neighbours,
@@ -402,6 +491,8 @@ impl<'a> Iteration<'a> {
                 self.plan.guide_passes,
                 &mut self.next,
             );
+        } else {
+            self.guide.clone_from(x);
         }
         self.filtered_normals_of_guide();
         match self.plan.vertex_update {
@@ -477,15 +568,59 @@ pub fn denoise(
     held: &[bool],
     energy: &mut dyn FlowEnergy,
     plan: &DenoisePlan,
+    monitor: Option<&mut dyn MonitorEnergy>,
+    observer: &mut dyn FlowObserver,
+) -> Result<FlowReport> {
+    let run = DenoiseRun {
+        topology,
+        held,
+        plan,
+        first_guide: None,
+    };
+    denoise_with_guide(mesh, run, energy, monitor, observer)
+}
+
+/// What [`denoise_with_guide`] runs: the connectivity, the held vertices, the plan, and the
+/// first iteration's guide as [`plan_with_guide`] returned it for the same mesh and
+/// `held` (`None`: smoothed here).
+pub struct DenoiseRun<'a> {
+    /// The mesh's connectivity.
+    pub topology: &'a Topology,
+    /// Vertices that keep their positions bitwise.
+    pub held: &'a [bool],
+    /// The plan ([`plan`], [`plan_with_guide`]).
+    pub plan: &'a DenoisePlan,
+    /// The plan's Taubin guide of the input, if [`plan_with_guide`] computed it.
+    pub first_guide: Option<Vec<Vec3>>,
+}
+
+/// [`denoise`], the first iteration starting from `run.first_guide` when given (the same
+/// result, bitwise, without smoothing the guide a second time).
+pub fn denoise_with_guide(
+    mesh: &mut TriMesh,
+    run: DenoiseRun<'_>,
+    energy: &mut dyn FlowEnergy,
     mut monitor: Option<&mut dyn MonitorEnergy>,
     observer: &mut dyn FlowObserver,
 ) -> Result<FlowReport> {
+    let DenoiseRun {
+        topology,
+        held,
+        plan,
+        first_guide,
+    } = run;
     let n = mesh.num_vertices();
     if held.len() != n || energy.num_vertices() != n {
         return Err(Error::BadInput(format!(
             "denoise: {} held flags and an energy for {} vertices, mesh has {n}",
             held.len(),
             energy.num_vertices()
+        )));
+    }
+    if first_guide.as_ref().is_some_and(|g| g.len() != n) {
+        return Err(Error::BadInput(format!(
+            "denoise: a guide of {} positions for a mesh of {n} vertices",
+            first_guide.map_or(0, |g| g.len())
         )));
     }
     let start = Instant::now();
@@ -510,7 +645,10 @@ pub fn denoise(
     if free == 0 || plan.iterations == 0 {
         stop = stop.or(Some(StopReason::NothingToDo));
     }
-    let mut iteration = Iteration::new(&mesh.faces, topology, held, plan);
+    let mut iteration = Some(Iteration::new(&mesh.faces, topology, held, plan));
+    if let Some(it) = iteration.as_mut() {
+        it.first_guide = first_guide;
+    }
     let (mut steps, mut accepted) = (0usize, 0usize);
     let mut trial = x.clone();
     while stop.is_none() {
@@ -524,9 +662,16 @@ pub fn denoise(
         }
         steps += 1;
         trial.copy_from_slice(&x);
-        timed(&mut timings.assembly, || {
-            iteration.apply(&mut trial, steps == 1)
-        });
+        if let Some(iteration) = iteration.as_mut() {
+            timed(&mut timings.assembly, || {
+                iteration.apply(&mut trial, steps == 1)
+            });
+        }
+        if steps == plan.iterations {
+            // The last iteration's buffers (face rings, normals, guide) go before the
+            // monitor's hat pass allocates its own: they would add to its peak.
+            iteration = None;
+        }
         let e_trial = timed(&mut timings.energy_and_gradient, || energy.value(&trial));
         let ok = e_trial.is_finite() && e_trial < e;
         record.step = steps;
@@ -535,6 +680,9 @@ pub fn denoise(
         if ok {
             record.max_displacement = max_displacement(&x, &trial);
             std::mem::swap(&mut x, &mut trial);
+            if iteration.is_none() {
+                trial = Vec::new();
+            }
             e = e_trial;
             w = timings.monitor_value(monitor.as_deref_mut(), &x);
             accepted += 1;
@@ -632,15 +780,13 @@ pub fn denoise_mesh(
     topology.require_manifold_edges("denoising")?;
     let constraints = crate::flow::Constraints::new(mesh, &topology);
     let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
-    let plan = plan(mesh, &topology, options)?;
-    let report = denoise(
-        mesh,
-        &topology,
-        constraints.held(),
-        &mut energy,
-        &plan,
-        None,
-        &mut crate::flow::NoObserver,
-    )?;
+    let (plan, guide) = plan_with_guide(mesh, &topology, constraints.held(), options)?;
+    let run = DenoiseRun {
+        topology: &topology,
+        held: constraints.held(),
+        plan: &plan,
+        first_guide: Some(guide),
+    };
+    let report = denoise_with_guide(mesh, run, &mut energy, None, &mut crate::flow::NoObserver)?;
     Ok((report, plan))
 }

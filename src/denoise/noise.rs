@@ -11,10 +11,17 @@
 //! part of it) and saturates as noise folds triangles (the noisy cotan weights shrink),
 //! so it is used as a monotone control of the amount of smoothing, not as an
 //! absolute measurement.
+//!
+//! Beyond about ±1 ē the gauge *falls* again (±1.5 ē reads 0.15–0.17, ±2 ē 0.13–0.15,
+//! ±3 ē 0.12: in units of the noisy mesh's own, inflated, mean edge and with folded
+//! triangles' cotan weights). [`inflation_noise`] reads heavy noise where the gauge cannot:
+//! normal noise lengthens the edges, and a low-pass guide takes most of that back.
 
+use crate::mesh::measures::mean_edge_length_at;
+use crate::mesh::Topology;
 use crate::operators::laplacian::{Laplacian, LaplacianKind, LaplacianOptions};
 use crate::operators::radius::RadiusRule;
-use crate::{Result, TriMesh};
+use crate::{Result, TriMesh, Vec3};
 
 /// Hat radius of the gauge, in mean edge lengths: wide enough to hold ~15 vertices, narrow
 /// enough to follow the curvature of features a few edges wide.
@@ -50,4 +57,28 @@ pub fn noise_gauge(mesh: &TriMesh, mean_edge: f64) -> Result<f64> {
     let mid = estimates.len() / 2;
     let (_, median, _) = estimates.select_nth_unstable_by(mid, f64::total_cmp);
     Ok(median.sqrt() / mean_edge)
+}
+
+/// Taubin λ|μ pairs of the guide whose edges [`inflation_noise`] compares with the input's.
+pub const INFLATION_GUIDE_PASSES: usize = 10;
+
+/// The amplitude `a` (in mean edge lengths of `guide`) of uniform noise along the normals
+/// that lengthens the edges of `mesh` by as much as they are longer than those of `guide`,
+/// its low-passed copy (same faces, [`INFLATION_GUIDE_PASSES`] Taubin pairs).
+///
+/// Offsets δᵢ, δⱼ ~ U(−a, a) at an edge's ends add `δᵢ − δⱼ` across it, of mean square
+/// `2a²/3`, so the edge-length ratio is `R ≈ √(1 + 2a²/3)` and `a = √(3/2 (R² − 1))`.
+/// Measured on the six benchmark meshes (`docs/fairing.md`, sixth round): R = 1.01–1.04
+/// clean (their own irregularity, a = 0.2–0.35), 1.27–1.31 at ±1 ē (a = 0.94–1.04), 1.48–1.54
+/// at ±1.5 ē, 1.70–1.77 at ±2 ē, 2.1–2.2 at ±3 ē: monotone where the gauge is not, but
+/// blind to light noise, which lengthens edges by little next to their irregularity.
+/// 0 when either mesh has no edge length.
+pub fn inflation_noise(mesh: &TriMesh, topology: &Topology, guide: &[Vec3]) -> f64 {
+    let input = mean_edge_length_at(&mesh.positions, topology);
+    let smooth = mean_edge_length_at(guide, topology);
+    if !(input > 0.0 && smooth > 0.0 && input.is_finite() && smooth.is_finite()) {
+        return 0.0;
+    }
+    let ratio = input / smooth;
+    (1.5 * (ratio * ratio - 1.0).max(0.0)).sqrt()
 }

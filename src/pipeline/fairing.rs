@@ -3,7 +3,7 @@
 //! command does, and [`summary_json`] is the command's `--json` object.
 
 use super::settings::{describe_radius, FairSettings};
-use crate::denoise::{denoise, DenoiseOptions, DenoisePlan};
+use crate::denoise::{denoise_with_guide, DenoiseOptions, DenoisePlan, DenoiseRun};
 use crate::energy::cotan_willmore::default_energy_vertices;
 use crate::energy::willmore::{willmore_energy, MeanCurvature, WillmoreOptions};
 use crate::flow::consistent_energy::{flow_energy, mixed_hat_options, FlowEnergyKind};
@@ -240,17 +240,16 @@ fn run_denoiser(
         ..DenoiseOptions::default()
     };
     let planning = Instant::now();
-    let plan = crate::denoise::plan(mesh, topology, &denoise_options)?;
+    let (plan, guide) =
+        crate::denoise::plan_with_guide(mesh, topology, constraints.held(), &denoise_options)?;
     let planning = planning.elapsed().as_secs_f64();
-    let mut report = denoise(
-        mesh,
+    let run = DenoiseRun {
         topology,
-        constraints.held(),
-        energy,
-        &plan,
-        monitor,
-        observer,
-    )?;
+        held: constraints.held(),
+        plan: &plan,
+        first_guide: Some(guide),
+    };
+    let mut report = denoise_with_guide(mesh, run, energy, monitor, observer)?;
     report.seconds += planning;
     Ok((report, plan))
 }

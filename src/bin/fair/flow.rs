@@ -727,8 +727,16 @@ fn print_summary(
         "mode                  {}",
         if let Some(d) = denoised {
             format!(
-                "denoising, noise gauge {:.3} mean edges: {}",
+                "denoising, noise gauge {:.3} mean edges{}: {}",
                 d.noise_gauge,
+                if d.noise_gauge > d.measured_gauge {
+                    format!(
+                        " (measured {:.3}, raised by the edges' inflation: ±{:.2} mean edges of noise)",
+                        d.measured_gauge, d.inflation_noise
+                    )
+                } else {
+                    String::new()
+                },
                 if d.iterations == 0 {
                     "clean, left as it is".to_string()
                 } else {
