@@ -593,6 +593,27 @@ fn the_planned_guide_gives_the_same_denoising_bitwise() {
 }
 
 #[test]
+fn the_inflation_raises_the_schedule_from_one_mean_edge_of_noise_on() {
+    let shape = GuideShape {
+        flatness: 0.12,
+        crease_fraction: 0.01,
+    };
+    let options = DenoiseOptions::default();
+    let at = |gauge: f64, inflation: f64| plan_denoising(gauge, inflation, shape, 1.0, &options);
+    // Below ±1 ē of inflation noise the gauge is kept (coarse clean meshes read up to 0.6).
+    let light = at(LIGHT_GAUGE, 0.9);
+    assert_eq!((light.noise_gauge, light.guide_passes), (LIGHT_GAUGE, 10));
+    // From ±1 ē on it follows 0.17 a, with 30 a² passes, at most 180.
+    let heavy = at(0.08, 1.5);
+    assert!((heavy.noise_gauge - 1.5 * HEAVY_GAUGE).abs() < 1e-12);
+    assert_eq!((heavy.guide_passes, heavy.vertex_passes), (68, 68));
+    assert_eq!(heavy.vertex_update, VertexUpdate::Edges);
+    assert_eq!(at(0.08, 5.0).guide_passes, 180);
+    // A clean gauge stays clean whatever the inflation.
+    assert_eq!(at(0.5 * CLEAN_GAUGE, 3.0).iterations, 0);
+}
+
+#[test]
 fn a_given_gauge_is_followed_without_the_inflation() {
     let mut mesh = icosphere(3);
     add_noise(&mut mesh, 3.0, NoiseKind::Normal, 9);

@@ -118,8 +118,8 @@ impl std::str::FromStr for VertexUpdate {
 #[derive(Clone, Debug, Serialize)]
 pub struct DenoisePlan {
     /// The noise gauge the schedule follows, in mean edge lengths: the measured (or given)
-    /// gauge, raised to [`HEAVY_GAUGE`] × [`DenoisePlan::inflation_noise`] when that is
-    /// larger ([`plan_denoising`]).
+    /// gauge, raised to [`HEAVY_GAUGE`] × [`DenoisePlan::inflation_noise`] when the
+    /// inflation noise is at least 1 ē and that is larger ([`plan_denoising`]).
     pub noise_gauge: f64,
     /// The gauge as measured ([`noise::noise_gauge`]) or given.
     pub measured_gauge: f64,
@@ -229,8 +229,14 @@ pub fn plan_denoising(
     } else {
         0.0
     };
-    // Heavy noise the gauge under-reads: ±1 ē of inflation noise is the heavy gauge.
-    let g = measured.max(HEAVY_GAUGE * inflation);
+    // Heavy noise, which the gauge under-reads: from ±1 ē of inflation noise on (the gauge
+    // is monotone below; coarse clean meshes read up to 0.6 there, their guide's shrinking),
+    // the gauge follows it, ±1 ē being the heavy gauge.
+    let g = if inflation >= 1.0 {
+        measured.max(HEAVY_GAUGE * inflation)
+    } else {
+        measured
+    };
     let ramp = |lo: f64, hi: f64| ((g - lo) / (hi - lo)).clamp(0.0, 1.0);
     let (light, heavy) = (
         ramp(CLEAN_GAUGE, LIGHT_GAUGE),
