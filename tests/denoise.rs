@@ -500,7 +500,7 @@ fn inflation_noise_reads_heavy_noise_where_the_gauge_falls() {
             INFLATION_GUIDE_PASSES,
             &mut Vec::new(),
         );
-        inflation_noise(m, &topology, &guide)
+        inflation_noise(m, &topology, &guide, &held)
     };
     assert!(inflation(&clean) < 0.05, "clean: {}", inflation(&clean));
     let (mut last_inflation, mut last_gauge) = (0.0, f64::INFINITY);
@@ -573,7 +573,25 @@ fn the_planned_guide_gives_the_same_denoising_bitwise() {
         assert_eq!(report.accepted_steps, 1);
         m
     };
-    assert_eq!(run(Some(guide)), run(None));
+    let with_guide = run(Some(guide.clone()));
+    assert_eq!(with_guide, run(None));
+    // The guide is what the first iteration filters: a stretched one (other normals) gives
+    // another result.
+    let mut stretched = guide;
+    for p in &mut stretched {
+        p.z *= 1.2;
+    }
+    let other = run(Some(stretched));
+    let moved = other
+        .positions
+        .iter()
+        .zip(&with_guide.positions)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        moved > 1e-3,
+        "a stretched guide moved the result by only {moved}"
+    );
     let mut m = mesh.clone();
     let mut energy = CotanWillmore::new(&m, &topology).unwrap();
     let short = DenoiseRun {
@@ -611,6 +629,53 @@ fn the_inflation_raises_the_schedule_from_one_mean_edge_of_noise_on() {
     assert_eq!(at(0.08, 5.0).guide_passes, 180);
     // A clean gauge stays clean whatever the inflation.
     assert_eq!(at(0.5 * CLEAN_GAUGE, 3.0).iterations, 0);
+}
+
+#[test]
+fn the_planned_guide_is_the_runs_own_with_extra_held_vertices_and_iterations() {
+    // Light and heavy noise (fewer and more passes than the inflation's 10-pair guide), two
+    // iterations, and every 7th vertex held besides the boundary.
+    for (noise, iterations) in [(0.3, Some(2)), (1.5, Some(2)), (0.3, None)] {
+        let mut mesh = sphere_without_cap(4, 0.6);
+        add_noise(&mut mesh, noise, NoiseKind::Normal, 5);
+        let topology = Topology::build(&mesh);
+        let constraints = Constraints::new(&mesh, &topology);
+        let held: Vec<bool> = (0..mesh.num_vertices())
+            .map(|v| constraints.held()[v] || v % 7 == 0)
+            .collect();
+        let options = DenoiseOptions {
+            iterations,
+            ..DenoiseOptions::default()
+        };
+        let (planned, guide) = plan_with_guide(&mesh, &topology, &held, &options).unwrap();
+        let run = |first_guide: Option<Vec<Vec3>>| {
+            let mut m = mesh.clone();
+            let mut energy = CotanWillmore::new(&m, &topology).unwrap();
+            let run = DenoiseRun {
+                topology: &topology,
+                held: &held,
+                plan: &planned,
+                first_guide,
+            };
+            let report =
+                denoise_with_guide(&mut m, run, &mut energy, None, &mut fair::flow::NoObserver)
+                    .unwrap();
+            (m, report.accepted_steps)
+        };
+        let (with_guide, accepted) = run(Some(guide));
+        assert!(accepted >= 1, "±{noise} ē: nothing accepted");
+        assert_eq!(
+            with_guide,
+            run(None).0,
+            "±{noise} ē, {iterations:?} iterations"
+        );
+        for v in (0..mesh.num_vertices()).filter(|&v| held[v]) {
+            assert_eq!(
+                with_guide.positions[v], mesh.positions[v],
+                "held vertex {v} moved"
+            );
+        }
+    }
 }
 
 #[test]

@@ -205,6 +205,12 @@ pub const FLAT_BILATERAL_PASSES: usize = 3;
 /// | [`LIGHT_GAUGE`] | 10 | 1 | 0.3 | 10 |
 /// | ≥ [`HEAVY_GAUGE`] | 30 | 2 | 0.5 | 30 |
 ///
+/// On a noisy mesh (gauge ≥ [`CLEAN_GAUGE`]) whose `inflation_noise` a
+/// ([`noise::inflation_noise`], in ē; 0 when not measured) is at least 1, the gauge is
+/// raised to `max(gauge, HEAVY_GAUGE · a)` and the Taubin and vertex passes are multiplied
+/// by `min(a², MAX_HEAVY_SCALE)`: the gauge falls again beyond ±1 ē, the inflation does
+/// not (`docs/fairing.md`, sixth round).
+///
 /// On a flat guide (`shape.flatness` below [`FLAT_GUIDE`]) the normal filter is the guided
 /// one with [`GUIDED_PASSES`] passes when the guide is creased (`shape.crease_fraction`
 /// above [`CREASED_GUIDE`]), else the bilateral one with [`FLAT_BILATERAL_PASSES`] passes.
@@ -296,6 +302,8 @@ pub fn plan(mesh: &TriMesh, topology: &Topology, options: &DenoiseOptions) -> Re
 /// [`plan`] with the `held` vertices fixed in the Taubin guide, and that guide (the
 /// positions after the plan's `guide_passes` pairs): the first iteration of
 /// [`denoise_with_guide`] with the same `held` starts from it instead of smoothing again.
+/// The guide's shape and the inflation are measured with `held` fixed (held rings, pinched
+/// vertices), as the run smooths it.
 pub fn plan_with_guide(
     mesh: &TriMesh,
     topology: &Topology,
@@ -325,7 +333,7 @@ pub fn plan_with_guide(
     let mut guide = None;
     let inflation = if options.noise.is_none() && gauge >= CLEAN_GAUGE {
         let g = guide.insert(smooth(mesh.positions.clone(), INFLATION_GUIDE_PASSES));
-        noise::inflation_noise(mesh, topology, g)
+        noise::inflation_noise(mesh, topology, g, held)
     } else {
         0.0
     };
@@ -482,8 +490,8 @@ impl<'a> Iteration<'a> {
         }
     }
 
-    /// One iteration on `x`: smooth a guide (Taubin, `first` iteration only; later ones
-    /// start from the previous result), filter the guide's face normals, then fit the
+    /// One iteration on `x`: smooth a guide (Taubin, `first` iteration only, or take the
+    /// plan's `first_guide`; later ones start from the previous result), filter the guide's face normals, then fit the
     /// vertices of `x` to them.
     fn apply(&mut self, x: &mut Vec<Vec3>, first: bool) {
         if let Some(guide) = self.first_guide.take().filter(|_| first) {
@@ -587,8 +595,10 @@ pub fn denoise(
 }
 
 /// What [`denoise_with_guide`] runs: the connectivity, the held vertices, the plan, and the
-/// first iteration's guide as [`plan_with_guide`] returned it for the same mesh and
-/// `held` (`None`: smoothed here).
+/// first iteration's guide as [`plan_with_guide`] returned it for the same mesh, `held` and
+/// plan (`None`: smoothed here). A guide from another mesh, other held vertices or a plan
+/// whose `guide_passes` was changed afterwards gives another result, unchecked.
+#[derive(Clone, Debug)]
 pub struct DenoiseRun<'a> {
     /// The mesh's connectivity.
     pub topology: &'a Topology,
@@ -668,11 +678,12 @@ pub fn denoise_with_guide(
         }
         steps += 1;
         trial.copy_from_slice(&x);
-        if let Some(iteration) = iteration.as_mut() {
-            timed(&mut timings.assembly, || {
-                iteration.apply(&mut trial, steps == 1)
-            });
-        }
+        let buffers = iteration
+            .as_mut()
+            .expect("the iteration's buffers live until the last planned step");
+        timed(&mut timings.assembly, || {
+            buffers.apply(&mut trial, steps == 1)
+        });
         if steps == plan.iterations {
             // The last iteration's buffers (face rings, normals, guide) go before the
             // monitor's hat pass allocates its own: they would add to its peak.

@@ -17,10 +17,10 @@
 //! triangles' cotan weights). [`inflation_noise`] reads heavy noise where the gauge cannot:
 //! normal noise lengthens the edges, and a low-pass guide takes most of that back.
 
-use crate::mesh::measures::mean_edge_length_at;
 use crate::mesh::Topology;
 use crate::operators::laplacian::{Laplacian, LaplacianKind, LaplacianOptions};
 use crate::operators::radius::RadiusRule;
+use crate::util::par_sum;
 use crate::{Result, TriMesh, Vec3};
 
 /// Hat radius of the gauge, in mean edge lengths: wide enough to hold ~15 vertices, narrow
@@ -64,18 +64,34 @@ pub const INFLATION_GUIDE_PASSES: usize = 10;
 
 /// The amplitude `a` (in mean edge lengths of `guide`) of uniform noise along the normals
 /// that lengthens the edges of `mesh` by as much as they are longer than those of `guide`,
-/// its low-passed copy (same faces, [`INFLATION_GUIDE_PASSES`] Taubin pairs).
+/// its low-passed copy (same faces, [`INFLATION_GUIDE_PASSES`] Taubin pairs with the `held`
+/// vertices fixed). Only edges with a free end count: a held edge keeps its length.
 ///
 /// Offsets δᵢ, δⱼ ~ U(−a, a) at an edge's ends add `δᵢ − δⱼ` across it, of mean square
 /// `2a²/3`, so the edge-length ratio is `R ≈ √(1 + 2a²/3)` and `a = √(3/2 (R² − 1))`.
 /// Measured on the six benchmark meshes (`docs/fairing.md`, sixth round): R = 1.01–1.04
-/// clean (their own irregularity, a = 0.2–0.35), 1.27–1.31 at ±1 ē (a = 0.94–1.04), 1.48–1.54
+/// clean (their own irregularity, a = 0.2–0.35), 1.27–1.31 at ±1 ē (a = 0.95–1.04), 1.48–1.54
 /// at ±1.5 ē, 1.70–1.77 at ±2 ē, 2.1–2.2 at ±3 ē: monotone where the gauge is not, but
 /// blind to light noise, which lengthens edges by little next to their irregularity.
-/// 0 when either mesh has no edge length.
-pub fn inflation_noise(mesh: &TriMesh, topology: &Topology, guide: &[Vec3]) -> f64 {
-    let input = mean_edge_length_at(&mesh.positions, topology);
-    let smooth = mean_edge_length_at(guide, topology);
+/// 0 when `guide` or `held` is not one entry per vertex, or no free edge has a length.
+pub fn inflation_noise(mesh: &TriMesh, topology: &Topology, guide: &[Vec3], held: &[bool]) -> f64 {
+    let n = mesh.num_vertices();
+    if guide.len() != n || held.len() != n {
+        return 0.0;
+    }
+    let free: Vec<[usize; 2]> = topology
+        .edges
+        .iter()
+        .copied()
+        .filter(|&[a, b]| !(held[a] && held[b]))
+        .collect();
+    let total = |positions: &[Vec3]| {
+        par_sum(free.len(), |e| {
+            let [a, b] = free[e];
+            (positions[a] - positions[b]).norm()
+        })
+    };
+    let (input, smooth) = (total(&mesh.positions), total(guide));
     if !(input > 0.0 && smooth > 0.0 && input.is_finite() && smooth.is_finite()) {
         return 0.0;
     }

@@ -101,18 +101,12 @@ pub fn mesh_size(mesh: &TriMesh, kind: MeshSize) -> f64 {
 
 /// Mean length of the undirected edges.
 pub fn mean_edge_length(mesh: &TriMesh, topology: &Topology) -> f64 {
-    mean_edge_length_at(&mesh.positions, topology)
-}
-
-/// Mean length of the undirected edges of `topology` with the vertices at `positions` (a
-/// moved copy of the mesh's, e.g. a smoothed guide).
-pub fn mean_edge_length_at(positions: &[Vec3], topology: &Topology) -> f64 {
     if topology.edges.is_empty() {
         return 0.0;
     }
     let total = crate::util::par_sum(topology.edges.len(), |e| {
         let [a, b] = topology.edges[e];
-        (positions[a] - positions[b]).norm()
+        (mesh.positions[a] - mesh.positions[b]).norm()
     });
     total / topology.edges.len() as f64
 }

@@ -729,9 +729,9 @@ fn print_summary(
             format!(
                 "denoising, noise gauge {:.3} mean edges{}: {}",
                 d.noise_gauge,
-                if d.noise_gauge > d.measured_gauge {
+                if d.inflation_noise >= 1.0 {
                     format!(
-                        " (measured {:.3}, raised by the edges' inflation: ±{:.2} mean edges of noise)",
+                        " (measured {:.3}; the edges' inflation reads ±{:.2} mean edges of heavy noise)",
                         d.measured_gauge, d.inflation_noise
                     )
                 } else {
