@@ -135,8 +135,9 @@ fn with_slivers(mesh: &TriMesh) -> TriMesh {
 
 /// Slivers on the same surface cost the default nothing: with a third of fertility's faces
 /// thin triangles and the same noise in absolute terms, its result is as close to the
-/// clean surface as without (measured: ±0.3 ē 0.060 → 0.059, ±1 ē 0.125 → 0.125 RMS in ē of
-/// the original mesh; the noisy input 0.170 and 0.562).
+/// clean surface as without (measured: ±0.3 ē 0.060 → 0.059, ±1 ē 0.124 → 0.122 RMS in ē of
+/// the original mesh since the heavy-noise gauge, 0.125 → 0.125 before; the noisy input
+/// 0.170 and 0.562).
 #[test]
 fn slivers_cost_the_default_fairing_nothing() {
     let Some(dir) = flow_common::test_meshes_dir("denoise_real") else {
