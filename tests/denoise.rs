@@ -4,6 +4,7 @@
 mod flow_common;
 
 use fair::denoise::guided::{guided_filter, GuidedScratch, PatchEdges};
+use fair::denoise::local::local_noise;
 use fair::denoise::normals::{
     bilateral_filter, mean_ring_distance, FaceGeometry, FaceRings, FilterWidths,
 };
@@ -676,6 +677,75 @@ fn the_planned_guide_is_the_runs_own_with_extra_held_vertices_and_iterations() {
             );
         }
     }
+}
+
+#[test]
+fn noise_on_part_of_a_mesh_is_removed_there_and_the_rest_kept_bitwise() {
+    // ±1 ē on the vertices with x > 0.2 (40 % of the sphere): the median gauge reads clean
+    // (it left the mesh as it was), the two-ring medians find the noisy part.
+    let clean = icosphere(4);
+    let mut noisy = clean.clone();
+    add_noise(&mut noisy, 1.0, NoiseKind::Normal, 13);
+    let mut mesh = clean.clone();
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if clean.positions[v].x > 0.2 {
+            *p = noisy.positions[v];
+        }
+    }
+    let input = mesh.clone();
+    let (report, plan) = denoise_mesh(&mut mesh, &DenoiseOptions::default()).unwrap();
+    assert!(
+        plan.measured_gauge < CLEAN_GAUGE,
+        "gauge {}",
+        plan.measured_gauge
+    );
+    assert!(plan.local_weights.is_some(), "the noisy part not found");
+    let fraction = plan.noisy_fraction;
+    assert!((0.25..0.5).contains(&fraction), "noisy fraction {fraction}");
+    assert!(plan.noise_gauge > LIGHT_GAUGE && plan.guide_passes > 10);
+    assert_eq!(report.accepted_steps, 1);
+    let radial_error = |m: &TriMesh, part: &dyn Fn(usize) -> bool| {
+        let e: Vec<f64> = (0..m.num_vertices())
+            .filter(|&v| part(v))
+            .map(|v| m.positions[v].norm() - 1.0)
+            .collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    let noisy_part = |v: usize| clean.positions[v].x > 0.2;
+    let (before, after) = (
+        radial_error(&input, &noisy_part),
+        radial_error(&mesh, &noisy_part),
+    );
+    assert!(after < 0.4 * before, "noisy part: {before} -> {after}");
+    for v in (0..mesh.num_vertices()).filter(|&v| clean.positions[v].x < -0.2) {
+        assert_eq!(
+            mesh.positions[v], input.positions[v],
+            "clean vertex {v} moved"
+        );
+    }
+}
+
+#[test]
+fn local_noise_needs_a_noisy_part_and_weighs_it_fully() {
+    let sphere = icosphere(3);
+    let topology = Topology::build(&sphere);
+    let n = sphere.num_vertices();
+    let at = |s: f64| vec![Some(s); n];
+    assert_eq!(
+        local_noise(&vec![None; n], &topology.vertex_neighbours),
+        None
+    );
+    assert_eq!(
+        local_noise(&at(0.5 * CLEAN_GAUGE), &topology.vertex_neighbours),
+        None
+    );
+    let all = local_noise(&at(0.2), &topology.vertex_neighbours).unwrap();
+    assert_eq!((all.gauge, all.fraction), (0.2, 1.0));
+    assert!(all.weights.iter().all(|&w| w == 1.0));
+    // One noisy vertex in a clean two-ring is outvoted.
+    let mut one = at(0.01);
+    one[0] = Some(1.0);
+    assert_eq!(local_noise(&one, &topology.vertex_neighbours), None);
 }
 
 #[test]

@@ -22,6 +22,7 @@
 //! vertices (the boundary, unreferenced vertices) never move.
 
 pub mod guided;
+pub mod local;
 pub mod noise;
 pub mod normals;
 pub mod taubin;
@@ -126,6 +127,14 @@ pub struct DenoisePlan {
     /// The noise amplitude read from the edges' inflation ([`noise::inflation_noise`]), in
     /// mean edge lengths; 0 when not measured (a given gauge, or a clean mesh).
     pub inflation_noise: f64,
+    /// The fraction of the vertices denoised as noisy: the noisy part's when only part of
+    /// the mesh is ([`local::local_noise`]; then `local_weights` is set), 1 when the whole
+    /// mesh is, 0 when it is clean.
+    pub noisy_fraction: f64,
+    /// Per vertex, the share of the denoised move it takes when only part of the mesh is
+    /// noisy ([`local::LocalNoise::weights`]); `None`: every free vertex takes all of it.
+    #[serde(skip)]
+    pub local_weights: Option<Vec<f64>>,
     /// Iterations of guide + normal filter + vertex update (0: the mesh is left as it is).
     pub iterations: usize,
     /// Taubin λ|μ pairs of the guide of the first iteration.
@@ -270,6 +279,8 @@ pub fn plan_denoising(
         noise_gauge: g,
         measured_gauge: measured,
         inflation_noise: inflation,
+        noisy_fraction: if g >= CLEAN_GAUGE { 1.0 } else { 0.0 },
+        local_weights: None,
         iterations: options.iterations.unwrap_or(usize::from(g >= CLEAN_GAUGE)),
         guide_passes: options.guide_passes.unwrap_or(passes),
         normal_passes: options.normal_passes.unwrap_or(normal_passes),
@@ -324,10 +335,18 @@ pub fn plan_with_guide(
             "denoising needs a mesh with edges of positive length".into(),
         ));
     }
-    let gauge = match options.noise {
-        Some(g) => g,
-        None => noise::noise_gauge(mesh, edge)?,
+    let (measured, local) = match options.noise {
+        Some(g) => (g, None),
+        None => {
+            let estimates = noise::noise_estimates(mesh, edge)?;
+            let g = noise::median_estimate(&estimates);
+            let local = local::local_noise(&estimates, &topology.vertex_neighbours)
+                .filter(|l| g < CLEAN_GAUGE || l.gauge >= local::PARTIAL_GAUGE_RATIO * g);
+            (g, local)
+        }
     };
+    // Noise on part of the mesh: the schedule of the noisy part's gauge, blended in there.
+    let gauge = local.as_ref().map_or(measured, |l| l.gauge);
     let smooth =
         |positions: Vec<Vec3>, passes: usize| taubin_guide(topology, held, positions, passes);
     let mut guide = None;
@@ -346,10 +365,13 @@ pub fn plan_with_guide(
         _ => smooth(mesh.positions.clone(), passes),
     };
     let shape = shape_of_jumps(guide_jumps_at(mesh, topology, &guide));
-    Ok((
-        plan_denoising(gauge, inflation, shape, edge, options),
-        guide,
-    ))
+    let mut plan = plan_denoising(gauge, inflation, shape, edge, options);
+    if let Some(local) = local {
+        plan.measured_gauge = measured;
+        plan.noisy_fraction = local.fraction;
+        plan.local_weights = Some(local.weights);
+    }
+    Ok((plan, guide))
 }
 
 /// `positions` after `passes` more Taubin λ|μ pairs on `topology`'s connectivity, the
@@ -633,6 +655,12 @@ pub fn denoise_with_guide(
             energy.num_vertices()
         )));
     }
+    if plan.local_weights.as_ref().is_some_and(|w| w.len() != n) {
+        return Err(Error::BadInput(format!(
+            "denoise: local weights for {} vertices, mesh has {n}",
+            plan.local_weights.as_ref().map_or(0, |w| w.len())
+        )));
+    }
     if first_guide.as_ref().is_some_and(|g| g.len() != n) {
         return Err(Error::BadInput(format!(
             "denoise: a guide of {} positions for a mesh of {n} vertices",
@@ -684,6 +712,9 @@ pub fn denoise_with_guide(
         timed(&mut timings.assembly, || {
             buffers.apply(&mut trial, steps == 1)
         });
+        if let Some(weights) = &plan.local_weights {
+            blend_moves(&x, &mut trial, weights);
+        }
         if steps == plan.iterations {
             // The last iteration's buffers (face rings, normals, guide) go before the
             // monitor's hat pass allocates its own: they would add to its peak.
@@ -769,6 +800,20 @@ fn denoise_report(
         iterative_solves: 0,
         cg_iterations: 0,
         timings,
+    }
+}
+
+/// `moved[i] ← from[i] + wᵢ (moved[i] − from[i])`; a vertex of weight 0 keeps `from[i]`
+/// bitwise.
+fn blend_moves(from: &[Vec3], moved: &mut [Vec3], weights: &[f64]) {
+    for ((m, &f), &w) in moved.iter_mut().zip(from).zip(weights) {
+        *m = if w <= 0.0 {
+            f
+        } else if w >= 1.0 {
+            *m
+        } else {
+            f + (*m - f) * w
+        };
     }
 }
 

@@ -27,18 +27,42 @@ use crate::{Result, TriMesh, Vec3};
 /// enough to follow the curvature of features a few edges wide.
 pub const GAUGE_RADIUS: f64 = 2.0;
 
-/// The noise gauge of `mesh` in units of `mean_edge` (see the module notes). Vertices whose
-/// hat reaches the boundary are left out; with no vertex left the gauge is 0.
+/// The noise gauge of `mesh` in units of `mean_edge` (see the module notes): the median of
+/// [`noise_estimates`]. Vertices whose hat reaches the boundary are left out; with no vertex
+/// left the gauge is 0.
 pub fn noise_gauge(mesh: &TriMesh, mean_edge: f64) -> Result<f64> {
+    let estimates = noise_estimates(mesh, mean_edge)?;
+    Ok(median_estimate(&estimates))
+}
+
+/// The median of the vertices' estimates (0 without any).
+pub fn median_estimate(estimates: &[Option<f64>]) -> f64 {
+    let mut known: Vec<f64> = estimates.iter().flatten().copied().collect();
+    if known.is_empty() {
+        return 0.0;
+    }
+    let mid = known.len() / 2;
+    let (_, median, _) = known.select_nth_unstable_by(mid, f64::total_cmp);
+    *median
+}
+
+/// Each vertex's own noise estimate `sᵢ = m_i |𝐇_cot,i − 𝐇_h,i| / √cᵢ` in units of
+/// `mean_edge` (see the module notes); `None` where the hat reaches the boundary, the
+/// weights vanish or the value is not finite. One vertex's estimate is a single draw of
+/// the noise (it spreads from 0.10 to 0.23 ē at the 50th and 90th percentiles under uniform
+/// ±0.3 ē); [`noise_gauge`] is their median.
+pub fn noise_estimates(mesh: &TriMesh, mean_edge: f64) -> Result<Vec<Option<f64>>> {
     let options = LaplacianOptions::new(LaplacianKind::Hp)
         .with_radius(RadiusRule::Absolute(GAUGE_RADIUS * mean_edge));
     let lap = Laplacian::new(mesh, &options)?;
     let consistent = lap.mean_curvature_vectors(mesh);
     let stiff = lap.stiffness_times(&mesh.positions);
     let used = lap.used_vertices();
-    let mut estimates: Vec<f64> = (0..mesh.num_vertices())
-        .filter(|&v| used[v])
-        .filter_map(|v| {
+    Ok((0..mesh.num_vertices())
+        .map(|v| {
+            if !used[v] {
+                return None;
+            }
             let (cols, vals) = lap.stiffness.matrix.row(v);
             let (sum, sum_sq) = cols
                 .iter()
@@ -47,16 +71,10 @@ pub fn noise_gauge(mesh: &TriMesh, mean_edge: f64) -> Result<f64> {
                 .fold((0.0, 0.0), |(s, q), (_, &w)| (s - w, q + w * w));
             let c = sum * sum + sum_sq;
             let residual = -stiff[v] - consistent[v] * lap.mass[v];
-            (c > 0.0).then(|| residual.norm_squared() / c)
+            let q = residual.norm_squared() / c;
+            (c > 0.0 && q.is_finite()).then(|| q.sqrt() / mean_edge)
         })
-        .filter(|q| q.is_finite())
-        .collect();
-    if estimates.is_empty() {
-        return Ok(0.0);
-    }
-    let mid = estimates.len() / 2;
-    let (_, median, _) = estimates.select_nth_unstable_by(mid, f64::total_cmp);
-    Ok(median.sqrt() / mean_edge)
+        .collect())
 }
 
 /// Taubin λ|μ pairs of the guide whose edges [`inflation_noise`] compares with the input's.

@@ -729,7 +729,13 @@ fn print_summary(
             format!(
                 "denoising, noise gauge {:.3} mean edges{}: {}",
                 d.noise_gauge,
-                if d.inflation_noise >= 1.0 {
+                if d.local_weights.is_some() {
+                    format!(
+                        " on the noisy {:.0} % of the mesh (the whole reads {:.3}), blended into the rest",
+                        100.0 * d.noisy_fraction,
+                        d.measured_gauge
+                    )
+                } else if d.inflation_noise >= 1.0 {
                     format!(
                         " (measured {:.3}; the edges' inflation reads ±{:.2} mean edges of heavy noise)",
                         d.measured_gauge, d.inflation_noise

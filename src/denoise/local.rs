@@ -1,0 +1,98 @@
+//! Where a mesh is noisy, for the meshes that the global gauge reads as clean although part
+//! of them is noisy.
+//!
+//! [`super::noise::noise_gauge`] is a median over the vertices, so noise on less than half
+//! of the surface reads as clean: ±1 ē on 40 % of spot's vertices reads 0.035 against the
+//! clean threshold 0.045, and the mesh was left as it was. One vertex's estimate is a single
+//! noisy draw, so it cannot mark a vertex as noisy. The median over its two rings (about 19
+//! vertices) can. Its median is 0.16–0.19 inside a region at ±1 ē, and its 99th percentile
+//! is below 0.09 on the six clean benchmark meshes: a crease, one or two vertices wide, is a
+//! minority of any two-ring (`docs/fairing.md`, seventh round).
+//! Where enough of the mesh reads noisy ([`PARTIAL_MIN_FRACTION`]), the run denoises with
+//! the noisy region's gauge and blends its result in by [`LocalNoise::weights`]. The
+//! rest of the mesh keeps its positions bitwise.
+
+use super::{CLEAN_GAUGE, LIGHT_GAUGE};
+use crate::mesh::topology::Adjacency;
+use rayon::prelude::*;
+
+/// The smallest fraction of the estimated vertices whose two-ring median reads at least
+/// [`LIGHT_GAUGE`] for the run to denoise locally.
+pub const PARTIAL_MIN_FRACTION: f64 = 0.1;
+
+/// A mesh counts as noisy in part, and is denoised locally, when the global gauge reads it as
+/// clean or when the noisy part's gauge is at least this multiple of the global one. Uniform
+/// noise gives 1.1–1.3 (the noisy part's gauge is the median over the vertices above
+/// [`LIGHT_GAUGE`], biased up at light noise); ±1 ē on 40 % of armadillo or fandisk 3.0–3.6.
+pub const PARTIAL_GAUGE_RATIO: f64 = 1.5;
+
+/// A noisy part of a mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocalNoise {
+    /// The median of the estimates over the noisy vertices (two-ring median at least
+    /// [`LIGHT_GAUGE`]): the gauge of the noisy part.
+    pub gauge: f64,
+    /// Fraction of the estimated vertices that are noisy.
+    pub fraction: f64,
+    /// Per vertex, how much of the denoised move it takes: 0 up to a two-ring median of
+    /// [`CLEAN_GAUGE`], 1 from [`LIGHT_GAUGE`] on, linear between.
+    pub weights: Vec<f64>,
+}
+
+/// The median of the known estimates over each vertex's two rings (itself included);
+/// `None` where none of them is known.
+pub fn ring_medians(estimates: &[Option<f64>], neighbours: &Adjacency) -> Vec<Option<f64>> {
+    (0..estimates.len())
+        .into_par_iter()
+        .map_init(Vec::new, |ring, v| {
+            ring.clear();
+            ring.push(v);
+            for &j in neighbours.of(v) {
+                ring.push(j);
+                ring.extend(neighbours.of(j).iter().copied());
+            }
+            ring.sort_unstable();
+            ring.dedup();
+            let mut known: Vec<f64> = ring.iter().filter_map(|&j| estimates[j]).collect();
+            if known.is_empty() {
+                return None;
+            }
+            let mid = known.len() / 2;
+            let (_, median, _) = known.select_nth_unstable_by(mid, f64::total_cmp);
+            Some(*median)
+        })
+        .collect()
+}
+
+/// The noisy part of a mesh from its vertices' `estimates`
+/// ([`super::noise::noise_estimates`]), or `None` when less than [`PARTIAL_MIN_FRACTION`]
+/// of the estimated vertices read noisy.
+pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<LocalNoise> {
+    let medians = ring_medians(estimates, neighbours);
+    let known = medians.iter().flatten().count();
+    let mut noisy: Vec<f64> = estimates
+        .iter()
+        .zip(&medians)
+        .filter(|(_, m)| m.is_some_and(|m| m >= LIGHT_GAUGE))
+        .filter_map(|(&s, _)| s)
+        .collect();
+    let fraction = noisy.len() as f64 / known.max(1) as f64;
+    if noisy.is_empty() || fraction < PARTIAL_MIN_FRACTION {
+        return None;
+    }
+    let mid = noisy.len() / 2;
+    let (_, gauge, _) = noisy.select_nth_unstable_by(mid, f64::total_cmp);
+    let weights = medians
+        .iter()
+        .map(|m| {
+            m.map_or(0.0, |m| {
+                ((m - CLEAN_GAUGE) / (LIGHT_GAUGE - CLEAN_GAUGE)).clamp(0.0, 1.0)
+            })
+        })
+        .collect();
+    Some(LocalNoise {
+        gauge: *gauge,
+        fraction,
+        weights,
+    })
+}
