@@ -670,12 +670,7 @@ fn the_planned_guide_is_the_runs_own_with_extra_held_vertices_and_iterations() {
             run(None).0,
             "±{noise} ē, {iterations:?} iterations"
         );
-        for v in (0..mesh.num_vertices()).filter(|&v| held[v]) {
-            assert_eq!(
-                with_guide.positions[v], mesh.positions[v],
-                "held vertex {v} moved"
-            );
-        }
+        assert_kept(&with_guide, &mesh, |v| held[v], "held");
     }
 }
 
@@ -717,10 +712,15 @@ fn noise_on_part_of_a_mesh_is_removed_there_and_the_rest_kept_bitwise() {
         radial_error(&mesh, &noisy_part),
     );
     assert!(after < 0.4 * before, "noisy part: {before} -> {after}");
-    for v in (0..mesh.num_vertices()).filter(|&v| clean.positions[v].x < -0.2) {
+    assert_kept(&mesh, &input, |v| clean.positions[v].x < -0.2, "clean");
+}
+
+/// The vertices `which` of `after` are bitwise where they are in `before`.
+fn assert_kept(after: &TriMesh, before: &TriMesh, which: impl Fn(usize) -> bool, what: &str) {
+    for v in (0..before.num_vertices()).filter(|&v| which(v)) {
         assert_eq!(
-            mesh.positions[v], input.positions[v],
-            "clean vertex {v} moved"
+            after.positions[v], before.positions[v],
+            "{what} vertex {v} moved"
         );
     }
 }
