@@ -35,7 +35,9 @@ pub struct LocalNoise {
     /// Fraction of the estimated vertices that are noisy.
     pub fraction: f64,
     /// Per vertex, how much of the denoised move it takes: 0 up to a two-ring median of
-    /// [`CLEAN_GAUGE`], 1 from [`LIGHT_GAUGE`] on, linear between.
+    /// [`CLEAN_GAUGE`], 1 from [`LIGHT_GAUGE`] on, linear between. A vertex with no
+    /// estimate in its two rings (all of their hats reach the boundary, about two mean
+    /// edges from it) takes 0.
     pub weights: Vec<f64>,
 }
 
