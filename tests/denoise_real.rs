@@ -169,3 +169,41 @@ fn slivers_cost_the_default_fairing_nothing() {
         );
     }
 }
+
+/// Noise on part of a real mesh is found and removed there (`fair IN -o OUT`): ±1 ē on the
+/// 40 % of spot's vertices with the largest x, which the median gauge reads as clean
+/// (measured: 0.362 → 0.110 ē RMS; it was left as it was before the local map), while the
+/// far side keeps its positions bitwise.
+#[test]
+fn noise_on_part_of_a_real_mesh_is_removed_and_the_rest_kept() {
+    let Some(dir) = flow_common::test_meshes_dir("denoise_real") else {
+        return;
+    };
+    let clean = fair::io::read_mesh(&dir.join("spot.obj")).unwrap().mesh;
+    let edge = mean_edge_length(&clean, &Topology::build(&clean));
+    let mut xs: Vec<f64> = clean.positions.iter().map(|p| p.x).collect();
+    xs.sort_by(f64::total_cmp);
+    let quantile = |f: f64| xs[(f * (xs.len() - 1) as f64) as usize];
+    let (noisy_from, kept_below) = (quantile(0.6), quantile(0.4));
+    let mut noise = clean.clone();
+    add_noise(&mut noise, 1.0, NoiseKind::Normal, 7);
+    let mut mesh = clean.clone();
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        if clean.positions[v].x >= noisy_from {
+            *p = noise.positions[v];
+        }
+    }
+    let surface = PointToMesh::new(&clean.positions, &clean.faces);
+    let out = fair_default(&mesh);
+    let (before, after) = (
+        rms_in_edges(&surface, &mesh.positions, edge),
+        rms_in_edges(&surface, &out, edge),
+    );
+    assert!(after < 0.45 * before, "RMS {before:.3} -> {after:.3} ē");
+    for v in (0..clean.num_vertices()).filter(|&v| clean.positions[v].x < kept_below) {
+        assert_eq!(
+            out[v], mesh.positions[v],
+            "vertex {v} of the clean side moved"
+        );
+    }
+}

@@ -35,7 +35,9 @@ pub struct LocalNoise {
     /// Fraction of the estimated vertices that are noisy.
     pub fraction: f64,
     /// Per vertex, how much of the denoised move it takes: 0 up to a two-ring median of
-    /// [`CLEAN_GAUGE`], 1 from [`LIGHT_GAUGE`] on, linear between. A vertex with no
+    /// [`CLEAN_GAUGE`], 1 from [`LIGHT_GAUGE`] on, linear between, within two rings of a
+    /// noisy vertex; 0 farther away, where a clean mesh's own detail (two-ring medians up to
+    /// 0.086 on the clean benchmark meshes) would otherwise take a share. A vertex with no
     /// estimate in its two rings (all of their hats reach the boundary, about two mean
     /// edges from it) takes 0.
     pub weights: Vec<f64>,
@@ -66,6 +68,22 @@ pub fn ring_medians(estimates: &[Option<f64>], neighbours: &Adjacency) -> Vec<Op
         .collect()
 }
 
+/// The vertices within two rings of one whose two-ring median satisfies `noisy`.
+fn two_rings_of(
+    medians: &[Option<f64>],
+    neighbours: &Adjacency,
+    noisy: impl Fn(f64) -> bool,
+) -> Vec<bool> {
+    let mut near: Vec<bool> = medians.iter().map(|m| m.is_some_and(&noisy)).collect();
+    for _ in 0..2 {
+        let grown: Vec<bool> = (0..near.len())
+            .map(|v| near[v] || neighbours.of(v).iter().any(|&j| near[j]))
+            .collect();
+        near = grown;
+    }
+    near
+}
+
 /// The noisy part of a mesh from its vertices' `estimates`
 /// ([`super::noise::noise_estimates`]), or `None` when less than [`PARTIAL_MIN_FRACTION`]
 /// of the estimated vertices read noisy.
@@ -84,12 +102,13 @@ pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<
     }
     let mid = noisy.len() / 2;
     let (_, gauge, _) = noisy.select_nth_unstable_by(mid, f64::total_cmp);
+    let near = two_rings_of(&medians, neighbours, |m| m >= LIGHT_GAUGE);
     let weights = medians
         .iter()
-        .map(|m| {
-            m.map_or(0.0, |m| {
-                ((m - CLEAN_GAUGE) / (LIGHT_GAUGE - CLEAN_GAUGE)).clamp(0.0, 1.0)
-            })
+        .zip(&near)
+        .map(|(m, &near)| match m {
+            Some(m) if near => ((m - CLEAN_GAUGE) / (LIGHT_GAUGE - CLEAN_GAUGE)).clamp(0.0, 1.0),
+            _ => 0.0,
         })
         .collect();
     Some(LocalNoise {
