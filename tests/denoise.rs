@@ -583,12 +583,7 @@ fn the_planned_guide_gives_the_same_denoising_bitwise() {
         p.z *= 1.2;
     }
     let other = run(Some(stretched));
-    let moved = other
-        .positions
-        .iter()
-        .zip(&with_guide.positions)
-        .map(|(p, q)| (p - q).norm())
-        .fold(0.0, f64::max);
+    let moved = flow_common::max_displacement(&other, &with_guide);
     assert!(
         moved > 1e-3,
         "a stretched guide moved the result by only {moved}"
