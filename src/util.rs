@@ -39,6 +39,13 @@ impl SplitMix64 {
     }
 }
 
+/// The upper median of `values` (the element of rank `len / 2` in the order of
+/// [`f64::total_cmp`]), reordering them; `None` when empty.
+pub fn upper_median(values: &mut [f64]) -> Option<f64> {
+    let mid = values.len() / 2;
+    (!values.is_empty()).then(|| *values.select_nth_unstable_by(mid, f64::total_cmp).1)
+}
+
 /// Terms per block of [`par_sum`].
 const SUM_BLOCK: usize = 4096;
 
@@ -86,7 +93,7 @@ pub(crate) fn par_segments<T: Send, F>(
 
 #[cfg(test)]
 mod tests {
-    use super::par_sum;
+    use super::{par_sum, upper_median};
 
     #[test]
     fn par_sum_is_the_blockwise_sequential_sum() {
@@ -106,5 +113,12 @@ mod tests {
             assert_eq!(s.to_bits(), blockwise.to_bits(), "{threads} threads");
         }
         assert_eq!(par_sum(0, f), 0.0);
+    }
+
+    #[test]
+    fn upper_median_is_the_element_of_rank_half_the_length() {
+        assert_eq!(upper_median(&mut []), None);
+        assert_eq!(upper_median(&mut [3.0, 1.0, 2.0]), Some(2.0));
+        assert_eq!(upper_median(&mut [4.0, 1.0, 3.0, 2.0]), Some(3.0));
     }
 }

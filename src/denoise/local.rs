@@ -14,6 +14,7 @@
 
 use super::{CLEAN_GAUGE, LIGHT_GAUGE};
 use crate::mesh::topology::Adjacency;
+use crate::util::upper_median;
 use rayon::prelude::*;
 
 /// The smallest fraction of the estimated vertices whose two-ring median reads at least
@@ -58,12 +59,7 @@ pub fn ring_medians(estimates: &[Option<f64>], neighbours: &Adjacency) -> Vec<Op
             ring.sort_unstable();
             ring.dedup();
             let mut known: Vec<f64> = ring.iter().filter_map(|&j| estimates[j]).collect();
-            if known.is_empty() {
-                return None;
-            }
-            let mid = known.len() / 2;
-            let (_, median, _) = known.select_nth_unstable_by(mid, f64::total_cmp);
-            Some(*median)
+            upper_median(&mut known)
         })
         .collect()
 }
@@ -97,11 +93,10 @@ pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<
         .filter_map(|(&s, _)| s)
         .collect();
     let fraction = noisy.len() as f64 / known.max(1) as f64;
-    if noisy.is_empty() || fraction < PARTIAL_MIN_FRACTION {
+    if fraction < PARTIAL_MIN_FRACTION {
         return None;
     }
-    let mid = noisy.len() / 2;
-    let (_, gauge, _) = noisy.select_nth_unstable_by(mid, f64::total_cmp);
+    let gauge = upper_median(&mut noisy)?;
     let near = two_rings_of(&medians, neighbours, |m| m >= LIGHT_GAUGE);
     let weights = medians
         .iter()
@@ -112,7 +107,7 @@ pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<
         })
         .collect();
     Some(LocalNoise {
-        gauge: *gauge,
+        gauge,
         fraction,
         weights,
     })

@@ -419,12 +419,9 @@ pub fn guide_shape(mesh: &TriMesh, topology: &Topology, passes: usize) -> GuideS
 
 /// The [`GuideShape`] of a guide's normal jumps (zeros without any).
 fn shape_of_jumps(mut jumps: Vec<f64>) -> GuideShape {
-    if jumps.is_empty() {
+    let Some(median) = crate::util::upper_median(&mut jumps) else {
         return GuideShape::default();
-    }
-    let mid = jumps.len() / 2;
-    let (_, median, _) = jumps.select_nth_unstable_by(mid, f64::total_cmp);
-    let median = *median;
+    };
     let creases = jumps.iter().filter(|&&j| j > CREASE_JUMP * median).count();
     GuideShape {
         flatness: median,

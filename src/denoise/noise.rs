@@ -20,7 +20,7 @@
 use crate::mesh::Topology;
 use crate::operators::laplacian::{Laplacian, LaplacianKind, LaplacianOptions};
 use crate::operators::radius::RadiusRule;
-use crate::util::par_sum;
+use crate::util::{par_sum, upper_median};
 use crate::{Result, TriMesh, Vec3};
 
 /// Hat radius of the gauge, in mean edge lengths: wide enough to hold ~15 vertices, narrow
@@ -38,12 +38,7 @@ pub fn noise_gauge(mesh: &TriMesh, mean_edge: f64) -> Result<f64> {
 /// The median of the vertices' estimates (0 without any).
 pub fn median_estimate(estimates: &[Option<f64>]) -> f64 {
     let mut known: Vec<f64> = estimates.iter().flatten().copied().collect();
-    if known.is_empty() {
-        return 0.0;
-    }
-    let mid = known.len() / 2;
-    let (_, median, _) = known.select_nth_unstable_by(mid, f64::total_cmp);
-    *median
+    upper_median(&mut known).unwrap_or(0.0)
 }
 
 /// Each vertex's own noise estimate `sᵢ = m_i |𝐇_cot,i − 𝐇_h,i| / √cᵢ` in units of
