@@ -726,21 +726,22 @@ fn local_noise_needs_a_noisy_part_and_weighs_it_fully() {
     let topology = Topology::build(&sphere);
     let n = sphere.num_vertices();
     let at = |s: f64| vec![Some(s); n];
-    assert_eq!(
-        local_noise(&vec![None; n], &topology.vertex_neighbours),
-        None
-    );
-    assert_eq!(
-        local_noise(&at(0.5 * CLEAN_GAUGE), &topology.vertex_neighbours),
-        None
-    );
-    let all = local_noise(&at(0.2), &topology.vertex_neighbours).unwrap();
+    // The whole mesh reading clean (gauge 0), as a mesh noisy in part does.
+    let part = |estimates: &[Option<f64>]| local_noise(estimates, &topology.vertex_neighbours, 0.0);
+    assert_eq!(part(&vec![None; n]), None);
+    assert_eq!(part(&at(0.5 * CLEAN_GAUGE)), None);
+    let all = part(&at(0.2)).unwrap();
     assert_eq!((all.gauge, all.fraction), (0.2, 1.0));
     assert!(all.weights.iter().all(|&w| w == 1.0));
     // One noisy vertex in a clean two-ring is outvoted.
     let mut one = at(0.01);
     one[0] = Some(1.0);
-    assert_eq!(local_noise(&one, &topology.vertex_neighbours), None);
+    assert_eq!(part(&one), None);
+    // Noise all over (the whole mesh's gauge near the part's) is the global schedule's.
+    assert_eq!(
+        local_noise(&at(0.2), &topology.vertex_neighbours, 0.2),
+        None
+    );
 }
 
 #[test]

@@ -81,9 +81,16 @@ fn two_rings_of(
 }
 
 /// The noisy part of a mesh from its vertices' `estimates`
-/// ([`super::noise::noise_estimates`]), or `None` when less than [`PARTIAL_MIN_FRACTION`]
-/// of the estimated vertices read noisy.
-pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<LocalNoise> {
+/// ([`super::noise::noise_estimates`]) and the whole mesh's gauge `whole` (their median), or
+/// `None` when less than [`PARTIAL_MIN_FRACTION`] of the estimated vertices read noisy, or
+/// when the whole mesh reads noisy (at least [`CLEAN_GAUGE`]) and the part's gauge is below
+/// [`PARTIAL_GAUGE_RATIO`] times `whole`: noise all over, for the global schedule. The
+/// weights are only built for a part that is kept.
+pub fn local_noise(
+    estimates: &[Option<f64>],
+    neighbours: &Adjacency,
+    whole: f64,
+) -> Option<LocalNoise> {
     let medians = ring_medians(estimates, neighbours);
     let known = medians.iter().flatten().count();
     let mut noisy: Vec<f64> = estimates
@@ -97,6 +104,9 @@ pub fn local_noise(estimates: &[Option<f64>], neighbours: &Adjacency) -> Option<
         return None;
     }
     let gauge = upper_median(&mut noisy)?;
+    if whole >= CLEAN_GAUGE && gauge < PARTIAL_GAUGE_RATIO * whole {
+        return None;
+    }
     let near = two_rings_of(&medians, neighbours, |m| m >= LIGHT_GAUGE);
     let weights = medians
         .iter()

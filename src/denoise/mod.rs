@@ -340,8 +340,7 @@ pub fn plan_with_guide(
         None => {
             let estimates = noise::noise_estimates(mesh, edge)?;
             let g = noise::median_estimate(&estimates);
-            let local = local::local_noise(&estimates, &topology.vertex_neighbours)
-                .filter(|l| g < CLEAN_GAUGE || l.gauge >= local::PARTIAL_GAUGE_RATIO * g);
+            let local = local::local_noise(&estimates, &topology.vertex_neighbours, g);
             (g, local)
         }
     };
