@@ -685,10 +685,9 @@ pub fn denoise_with_guide(
     if free == 0 || plan.iterations == 0 {
         stop = stop.or(Some(StopReason::NothingToDo));
     }
-    let mut iteration = Some(Iteration::new(&mesh.faces, topology, held, plan));
-    if let Some(it) = iteration.as_mut() {
-        it.first_guide = first_guide;
-    }
+    let mut iteration = Iteration::new(&mesh.faces, topology, held, plan);
+    iteration.first_guide = first_guide;
+    let mut iteration = Some(iteration);
     let (mut steps, mut accepted) = (0usize, 0usize);
     let mut trial = x.clone();
     while stop.is_none() {
