@@ -9,6 +9,7 @@
 mod atomic;
 pub mod document;
 mod fill_attributes;
+mod float_text;
 pub mod gltf;
 mod gltf_document;
 pub mod obj;

@@ -6,6 +6,7 @@
 //! and drops unreferenced ones (see the dependency notes), and fairing must write the
 //! input's numbering back.
 
+use super::float_text::write_triple;
 pub use super::obj_document::ObjDocument;
 use super::obj_document::{vertex_rest, ObjChunk, ReadStart, STATE_KEYWORDS};
 use super::VertexAttributes;
@@ -385,12 +386,16 @@ pub fn write(
                     b as f64 / 255.0
                 )?
             }
-            None => writeln!(w, "v {:?} {:?} {:?}", p.x, p.y, p.z)?,
+            None => {
+                write_triple(w, "v ", [p.x, p.y, p.z])?;
+                writeln!(w)?
+            }
         }
     }
     if let Some(normals) = attributes.normals {
         for n in normals {
-            writeln!(w, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+            write_triple(w, "vn ", [n.x, n.y, n.z])?;
+            writeln!(w)?;
         }
         for &[a, b, c] in &mesh.faces {
             writeln!(w, "f {0}//{0} {1}//{1} {2}//{2}", a + 1, b + 1, c + 1)?;

@@ -5,6 +5,7 @@
 //! they are and remain found). Vertices and faces added by hole filling are appended.
 
 use super::document::{fan_corner, hash_bits, recompute_normals, relative_path, Update};
+use super::float_text::push_triple;
 use crate::{TriMesh, Vec3};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -641,12 +642,14 @@ impl ObjDocument {
             match kind {
                 LineKind::Vertex if update.file_moved(vertex) => {
                     let p = update.positions[vertex];
-                    write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+                    out.extend_from_slice(b"v ");
+                    push_triple(out, [p.x, p.y, p.z]);
                     out.extend_from_slice(&raw[self.vertex_rest[vertex] as usize..]);
                 }
                 LineKind::Normal if lines.normals.contains_key(&normal) => {
                     let n = lines.normals[&normal];
-                    write!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+                    out.extend_from_slice(b"vn ");
+                    push_triple(out, [n.x, n.y, n.z]);
                 }
                 LineKind::Mtllib => self.write_mtllib(out, raw, update, warnings)?,
                 _ => out.extend_from_slice(raw),

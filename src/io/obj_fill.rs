@@ -16,6 +16,7 @@
 
 use super::document::Update;
 use super::fill_attributes::{fill_patches, harmonic_extension, majority};
+use super::float_text::write_triple;
 use super::obj_document::ObjDocument;
 use std::collections::HashMap;
 use std::io::Write;
@@ -146,7 +147,7 @@ impl ObjDocument {
         let has_vn = !self.normals.is_empty();
         for (k, p) in update.new_positions.iter().enumerate() {
             let row = &values[k];
-            write!(out, "v {:?} {:?} {:?}", p.x, p.y, p.z)?;
+            write_triple(out, "v ", [p.x, p.y, p.z])?;
             if self.colored_vertices > 0 && row.len() >= 5 {
                 write!(out, " {:.6} {:.6} {:.6}", row[2], row[3], row[4])?;
             }
@@ -163,7 +164,8 @@ impl ObjDocument {
         }
         if has_vn {
             for n in &normals[welded..] {
-                writeln!(out, "vn {:?} {:?} {:?}", n.x, n.y, n.z)?;
+                write_triple(out, "vn ", [n.x, n.y, n.z])?;
+                writeln!(out)?;
             }
         }
         for patch in &patches {

@@ -12,6 +12,7 @@
 //!
 //! Writes `OFF` with full-precision coordinates (shortest round-trip formatting).
 
+use super::float_text::write_triple;
 use crate::{Error, Result, TriMesh, Vec3};
 use std::io::Write;
 
@@ -371,7 +372,8 @@ pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
     writeln!(w, "# written by fair {}", env!("CARGO_PKG_VERSION"))?;
     writeln!(w, "{} {} 0", mesh.num_vertices(), mesh.num_faces())?;
     for p in &mesh.positions {
-        writeln!(w, "{:?} {:?} {:?}", p.x, p.y, p.z)?;
+        write_triple(w, "", [p.x, p.y, p.z])?;
+        writeln!(w)?;
     }
     for &[a, b, c] in &mesh.faces {
         writeln!(w, "3 {a} {b} {c}")?;
