@@ -170,3 +170,23 @@ fn unreferenced_vertices_do_not_count_as_components() {
     assert_eq!(t.num_referenced_vertices, mesh.num_vertices() - 1);
     assert_eq!(t.euler_characteristic(), 2);
 }
+
+/// The 32-bit stars the energies keep list, for every vertex, the corners `vertex_corners`
+/// lists, in the same order, also for a vertex no face uses.
+#[test]
+fn vertex_stars_equal_the_corner_lists() {
+    use fair::mesh::topology::{vertex_corners, VertexStars};
+    let mut mesh = scenes::icosphere(2);
+    mesh.positions.push(Vec3::new(5.0, 0.0, 0.0));
+    let n = mesh.num_vertices();
+    let (offsets, corners) = vertex_corners(n, &mesh.faces);
+    let stars = VertexStars::build(n, &mesh.faces).unwrap();
+    for v in 0..n {
+        let expected: Vec<u32> = corners[offsets[v]..offsets[v + 1]]
+            .iter()
+            .map(|&c| c as u32)
+            .collect();
+        assert_eq!(stars.of(v), &expected[..], "vertex {v}");
+        assert_eq!(stars.is_used(v), v + 1 < n, "vertex {v}");
+    }
+}

@@ -25,7 +25,10 @@
 
 use crate::mesh::validate::ZERO_AREA_RELATIVE;
 use crate::mesh::Topology;
-use crate::mesh::{all_finite, topology::vertex_corners};
+use crate::mesh::{
+    all_finite,
+    topology::{compact_faces, VertexStars},
+};
 use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 
@@ -115,7 +118,7 @@ pub fn face_corner_gradient(
 /// face's corners and of its area.
 pub fn corner_gradients_into(
     x: &[Vec3],
-    faces: &[[usize; 3]],
+    faces: &[[u32; 3]],
     face_cot: &[[f64; 3]],
     face_area: &[f64],
     corner_grad: &mut [[Vec3; 3]],
@@ -129,32 +132,28 @@ pub fn corner_gradients_into(
                 *grad = [Vec3::zeros(); 3];
                 return;
             }
-            let face = &faces[f];
+            let face = faces[f].map(|v| v as usize);
             let p = [x[face[0]], x[face[1]], x[face[2]]];
-            let (y_bar, area_bar) = adjoints(face);
+            let (y_bar, area_bar) = adjoints(&face);
             *grad = face_corner_gradient(&p, &face_cot[f], y_bar, area_bar);
         });
 }
 
-/// `Σ` of the corner gradients of vertex `i`'s corners (`star[offsets[i]..offsets[i + 1]]`,
-/// corner `c` = face `c / 3`, slot `c % 3`).
+/// `Σ` of the corner gradients of vertex `i`'s corners (`stars.of(i)`, corner `c` = face
+/// `c / 3`, slot `c % 3`).
 #[inline]
-pub fn gather_corners(
-    offsets: &[usize],
-    star: &[usize],
-    corner_grad: &[[Vec3; 3]],
-    i: usize,
-) -> Vec3 {
-    star[offsets[i]..offsets[i + 1]]
-        .iter()
-        .fold(Vec3::zeros(), |s, &c| s + corner_grad[c / 3][c % 3])
+pub fn gather_corners(stars: &VertexStars, corner_grad: &[[Vec3; 3]], i: usize) -> Vec3 {
+    stars.of(i).iter().fold(Vec3::zeros(), |s, &c| {
+        let c = c as usize;
+        s + corner_grad[c / 3][c % 3]
+    })
 }
 
 /// Half cotangents and areas of every face at positions `x`, in parallel, into the caller's
 /// buffers (zeros for a degenerate face, which so drops out of S and the masses).
 pub fn face_cotangents_and_areas(
     x: &[Vec3],
-    faces: &[[usize; 3]],
+    faces: &[[u32; 3]],
     face_cot: &mut [[f64; 3]],
     face_area: &mut [f64],
 ) {
@@ -163,7 +162,8 @@ pub fn face_cotangents_and_areas(
         .zip(face_area.par_iter_mut())
         .zip(faces.par_iter())
         .for_each(|((cot, area), f)| {
-            match face_cotangents_and_area(&x[f[0]], &x[f[1]], &x[f[2]]) {
+            let [a, b, c] = f.map(|v| v as usize);
+            match face_cotangents_and_area(&x[a], &x[b], &x[c]) {
                 Some((w, a)) => {
                     *cot = w;
                     *area = a;
@@ -198,10 +198,10 @@ struct VertexTerms {
 /// do not allocate.
 #[derive(Clone, Debug)]
 pub struct CotanWillmore {
-    faces: Vec<[usize; 3]>,
-    /// Corners `3f + k` around each vertex: `star[star_offsets[v]..star_offsets[v + 1]]`.
-    star_offsets: Vec<usize>,
-    star: Vec<usize>,
+    /// The triangles, with 32-bit indices.
+    faces: Vec<[u32; 3]>,
+    /// Corners `3f + k` around each vertex.
+    stars: VertexStars,
     enters: Vec<bool>,
     used: usize,
     face_cot: Vec<[f64; 3]>,
@@ -240,15 +240,12 @@ impl CotanWillmore {
                 "cotan Willmore energy: face {f} has a vertex index out of range ({n} vertices)"
             )));
         }
-        let (star_offsets, star) = vertex_corners(n, &mesh.faces);
-        let used = (0..n)
-            .filter(|&v| enters[v] && star_offsets[v + 1] > star_offsets[v])
-            .count();
+        let stars = VertexStars::build(n, &mesh.faces)?;
+        let used = (0..n).filter(|&v| enters[v] && stars.is_used(v)).count();
         let nf = mesh.num_faces();
         Ok(CotanWillmore {
-            faces: mesh.faces.clone(),
-            star_offsets,
-            star,
+            faces: compact_faces(&mesh.faces)?,
+            stars,
             enters,
             used,
             face_cot: vec![[0.0; 3]; nf],
@@ -314,18 +311,19 @@ impl CotanWillmore {
         let faces = &self.faces;
         face_cotangents_and_areas(x, faces, &mut self.face_cot, &mut self.face_area);
         let (face_cot, face_area) = (&self.face_cot, &self.face_area);
-        let (offsets, star, enters) = (&self.star_offsets, &self.star, &self.enters);
+        let (stars, enters) = (&self.stars, &self.enters);
         self.vertex.par_iter_mut().enumerate().for_each(|(i, t)| {
             let mut mass = 0.0;
             let mut y = Vec3::zeros();
-            for &corner in &star[offsets[i]..offsets[i + 1]] {
-                let (f, k) = (corner / 3, corner % 3);
+            for &corner in stars.of(i) {
+                let (f, k) = (corner as usize / 3, corner as usize % 3);
                 let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
                 let face = &faces[f];
                 let w = &face_cot[f];
                 mass += face_area[f];
+                let (xn, xp) = (x[face[next] as usize], x[face[prev] as usize]);
                 // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
-                y += (x[i] - x[face[next]]) * w[prev] + (x[i] - x[face[prev]]) * w[next];
+                y += (x[i] - xn) * w[prev] + (x[i] - xp) * w[next];
             }
             mass /= 3.0;
             t.mass = mass;
@@ -363,9 +361,9 @@ impl CotanWillmore {
                 (y_bar, (t[0].mass_bar + t[1].mass_bar + t[2].mass_bar) / 3.0)
             },
         );
-        let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
+        let (stars, corner_grad) = (&self.stars, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
-            *g = gather_corners(offsets, star, corner_grad, i);
+            *g = gather_corners(stars, corner_grad, i);
         });
     }
 

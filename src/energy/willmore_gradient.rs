@@ -51,7 +51,10 @@
 
 use super::cotan_willmore::{corner_gradients_into, face_cotangents_and_areas, gather_corners};
 use super::willmore::{MassKind, WillmoreOptions};
-use crate::mesh::{all_finite, topology::vertex_corners};
+use crate::mesh::{
+    all_finite,
+    topology::{compact_faces, VertexStars},
+};
 use crate::operators::boundary::boundary_vertices;
 use crate::operators::grid::{HatKernel, PointGrid, SimdLevel, SlotFlags, NOT_IN_GRID};
 use crate::operators::laplacian::{check_mesh, LaplacianKind};
@@ -183,10 +186,9 @@ pub struct ConsistentWillmore {
     mode: RadiusMode,
     radius0: f64,
     area0: f64,
-    faces: Vec<[usize; 3]>,
-    /// Corners `3f + k` around each vertex: `star[star_offsets[v]..star_offsets[v + 1]]`.
-    star_offsets: Vec<usize>,
-    star: Vec<usize>,
+    faces: Vec<[u32; 3]>,
+    /// Corners `3f + k` around each vertex.
+    stars: VertexStars,
     referenced: Vec<bool>,
     num_referenced: usize,
     /// Referenced boundary vertices.
@@ -237,10 +239,8 @@ impl ConsistentWillmore {
         }
         check_mesh(mesh)?;
         let n = mesh.num_vertices();
-        let (star_offsets, star) = vertex_corners(n, &mesh.faces);
-        let referenced: Vec<bool> = (0..n)
-            .map(|v| star_offsets[v + 1] > star_offsets[v])
-            .collect();
+        let stars = VertexStars::build(n, &mesh.faces)?;
+        let referenced: Vec<bool> = (0..n).map(|v| stars.is_used(v)).collect();
         let num_referenced = referenced.iter().filter(|&&r| r).count();
         let computed;
         let is_boundary = match is_boundary.filter(|b| b.len() == n) {
@@ -259,9 +259,8 @@ impl ConsistentWillmore {
             mode,
             radius0: radius,
             area0: 0.0,
-            faces: mesh.faces.clone(),
-            star_offsets,
-            star,
+            faces: compact_faces(&mesh.faces)?,
+            stars,
             referenced,
             num_referenced,
             boundary,
@@ -327,9 +326,10 @@ impl ConsistentWillmore {
         self.radius0
     }
 
-    /// The triangles (the connectivity the energy was built for).
-    pub fn faces(&self) -> &[[usize; 3]] {
-        &self.faces
+    /// The triangles (the connectivity the energy was built for), with the mesh's index
+    /// type (a copy: the energy keeps them with 32-bit indices).
+    pub fn faces(&self) -> Vec<[usize; 3]> {
+        self.faces.iter().map(|f| f.map(|v| v as usize)).collect()
     }
 
     /// Number of vertices the energy is defined for.
@@ -412,21 +412,22 @@ impl ConsistentWillmore {
         let faces = &self.faces;
         face_cotangents_and_areas(x, faces, &mut self.face_cot, &mut self.face_area);
         let (face_cot, face_area) = (&self.face_cot, &self.face_area);
-        let (offsets, star) = (&self.star_offsets, &self.star);
+        let stars = &self.stars;
         self.mass
             .par_iter_mut()
             .zip(self.y.par_iter_mut())
             .enumerate()
             .for_each(|(i, (mass, y))| {
                 let (mut m, mut s) = (0.0, Vec3::zeros());
-                for &corner in &star[offsets[i]..offsets[i + 1]] {
-                    let (f, k) = (corner / 3, corner % 3);
+                for &corner in stars.of(i) {
+                    let (f, k) = (corner as usize / 3, corner as usize % 3);
                     let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
                     let face = &faces[f];
                     let w = &face_cot[f];
                     m += face_area[f];
+                    let (xn, xp) = (x[face[next] as usize], x[face[prev] as usize]);
                     // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
-                    s += (x[i] - x[face[next]]) * w[prev] + (x[i] - x[face[prev]]) * w[next];
+                    s += (x[i] - xn) * w[prev] + (x[i] - xp) * w[next];
                 }
                 *mass = m / 3.0;
                 *y = s;
@@ -657,9 +658,9 @@ impl ConsistentWillmore {
                 ([yb(0), yb(1), yb(2)], a_bar)
             },
         );
-        let (offsets, star, corner_grad) = (&self.star_offsets, &self.star, &self.corner_grad);
+        let (stars, corner_grad) = (&self.stars, &self.corner_grad);
         gradient.par_iter_mut().enumerate().for_each(|(i, g)| {
-            let mut s = gather_corners(offsets, star, corner_grad, i);
+            let mut s = gather_corners(stars, corner_grad, i);
             let slot = slot_of[i];
             if slot != NOT_IN_GRID {
                 let t = &gathered[slot];

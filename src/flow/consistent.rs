@@ -146,7 +146,7 @@ impl ConsistentMonitor {
                 &*scratch
             }
             Evaluator::Hats(hats) => {
-                owned = TriMesh::new(x.to_vec(), hats.faces().to_vec());
+                owned = TriMesh::new(x.to_vec(), hats.faces());
                 &owned
             }
         };

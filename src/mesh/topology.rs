@@ -74,6 +74,83 @@ pub fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>
     (offsets, corners)
 }
 
+/// The corners `3f + k` around each vertex, as [`vertex_corners`] gives them, with 32-bit
+/// offsets and corners: 12 bytes a face and 4 a vertex instead of 24 and 8, for the
+/// energies that keep them for a whole run (two of them at once in a default run: 2.6M
+/// vertices, about 150 MB less at the peak).
+#[derive(Clone, Debug, Default)]
+pub struct VertexStars {
+    offsets: Vec<u32>,
+    corners: Vec<u32>,
+}
+
+impl VertexStars {
+    /// The stars of vertices `0..n` of `faces` (every index below `n`). Errors when the
+    /// corners do not fit 32 bits (1,431,655,765 faces or more).
+    pub fn build(n: usize, faces: &[[usize; 3]]) -> Result<Self> {
+        let corners = 3 * faces.len();
+        if u32::try_from(corners).is_err() {
+            return Err(Error::BadInput(format!(
+                "{} faces: more than the {} the energies index with 32 bits",
+                faces.len(),
+                u32::MAX / 3
+            )));
+        }
+        let mut offsets = vec![0u32; n + 1];
+        for f in faces {
+            for &v in f {
+                offsets[v + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut star = vec![0u32; corners];
+        for (f, face) in faces.iter().enumerate() {
+            for (k, &v) in face.iter().enumerate() {
+                star[fill[v] as usize] = (3 * f + k) as u32;
+                fill[v] += 1;
+            }
+        }
+        Ok(VertexStars {
+            offsets,
+            corners: star,
+        })
+    }
+
+    /// The corners around vertex `v`, in face order.
+    #[inline]
+    pub fn of(&self, v: usize) -> &[u32] {
+        &self.corners[self.offsets[v] as usize..self.offsets[v + 1] as usize]
+    }
+
+    /// Whether vertex `v` is a corner of some face.
+    #[inline]
+    pub fn is_used(&self, v: usize) -> bool {
+        self.offsets[v + 1] > self.offsets[v]
+    }
+}
+
+/// `faces` with 32-bit vertex indices (12 bytes a face instead of 24), for the energies
+/// that keep a copy of the connectivity for a whole run. Errors when an index does not fit.
+pub fn compact_faces(faces: &[[usize; 3]]) -> Result<Vec<[u32; 3]>> {
+    faces
+        .iter()
+        .map(|f| {
+            let narrow = |v: usize| u32::try_from(v);
+            match (narrow(f[0]), narrow(f[1]), narrow(f[2])) {
+                (Ok(a), Ok(b), Ok(c)) => Ok([a, b, c]),
+                _ => Err(Error::BadInput(format!(
+                    "vertex index {} above the {} the energies index with 32 bits",
+                    f.iter().max().copied().unwrap_or(0),
+                    u32::MAX
+                ))),
+            }
+        })
+        .collect()
+}
+
 /// Start and end vertex of half-edge `h`.
 #[inline]
 pub fn halfedge_vertices(faces: &[[usize; 3]], h: usize) -> (usize, usize) {
