@@ -48,23 +48,19 @@ impl PatchEdges {
                 adjacent.push([(h / 3) as u32, (t / 3) as u32]);
             }
         }
-        let rows: Vec<Vec<u32>> = (0..rings.len())
-            .into_par_iter()
-            .map(|g| {
-                let patch = rings.of(g);
-                let mut row: Vec<u32> = patch
+        let (offsets, inside) = compressed_rows(rings.len(), |g, row| {
+            let patch = rings.of(g);
+            row.extend(
+                patch
                     .iter()
                     .flat_map(|&h| (0..3).map(move |k| 3 * h as usize + k))
                     .filter(|&e| index[e] != u32::MAX)
                     .filter(|&e| patch.binary_search(&((twin[e] / 3) as u32)).is_ok())
-                    .map(|e| index[e])
-                    .collect();
-                row.sort_unstable();
-                row.dedup();
-                row
-            })
-            .collect();
-        let (offsets, inside) = compressed_rows(rows);
+                    .map(|e| index[e]),
+            );
+            row.sort_unstable();
+            row.dedup();
+        });
         PatchEdges {
             adjacent,
             offsets,

@@ -27,20 +27,16 @@ impl FaceRings {
     /// Build the rings from `vertex_faces`, the faces around each vertex
     /// ([`crate::mesh::Topology::vertex_faces`]).
     pub fn new(faces: &[[usize; 3]], vertex_faces: &Adjacency) -> Self {
-        let rows: Vec<Vec<u32>> = faces
-            .par_iter()
-            .map(|face| {
-                let mut ring: Vec<u32> = face
+        let (offsets, faces) = compressed_rows(faces.len(), |f, ring| {
+            ring.extend(
+                faces[f]
                     .iter()
                     .flat_map(|&v| vertex_faces.of(v))
-                    .map(|&g| g as u32)
-                    .collect();
-                ring.sort_unstable();
-                ring.dedup();
-                ring
-            })
-            .collect();
-        let (offsets, faces) = compressed_rows(rows);
+                    .map(|&g| g as u32),
+            );
+            ring.sort_unstable();
+            ring.dedup();
+        });
         FaceRings { offsets, faces }
     }
 
@@ -61,15 +57,54 @@ impl FaceRings {
     }
 }
 
-/// Rows of indices as compressed rows: the offsets (one more than the rows) and the
-/// concatenated entries.
-pub(crate) fn compressed_rows(rows: Vec<Vec<u32>>) -> (Vec<usize>, Vec<u32>) {
-    let mut offsets = Vec::with_capacity(rows.len() + 1);
+/// Rows `0..count` of indices as compressed rows: the offsets (one more than the rows) and
+/// the concatenated entries. `row(i, out)` appends row `i` to the empty `out`, the same
+/// row each time it is asked.
+///
+/// Two parallel passes, the row lengths and then the entries straight into the result, so
+/// that no row is kept on its own: a `Vec` per row cost its header, its unused capacity
+/// and the allocator's overhead, about 110 bytes a face for the face rings (2.6M
+/// vertices: 580 MB alive at once beside the result).
+pub(crate) fn compressed_rows(
+    count: usize,
+    row: impl Fn(usize, &mut Vec<u32>) + Sync,
+) -> (Vec<usize>, Vec<u32>) {
+    const BLOCK: usize = 4096;
+    let lengths: Vec<usize> = (0..count)
+        .into_par_iter()
+        .map_init(Vec::new, |scratch, i| {
+            scratch.clear();
+            row(i, scratch);
+            scratch.len()
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(count + 1);
     offsets.push(0);
-    for r in &rows {
-        offsets.push(offsets.last().copied().unwrap_or(0) + r.len());
+    for len in lengths {
+        offsets.push(offsets.last().copied().unwrap_or(0) + len);
     }
-    (offsets, rows.concat())
+    let mut entries = vec![0u32; offsets[count]];
+    // One slice of the result per block of rows, filled in parallel.
+    let mut blocks = Vec::with_capacity(count.div_ceil(BLOCK));
+    let mut rest = &mut entries[..];
+    for start in (0..count).step_by(BLOCK) {
+        let end = (start + BLOCK).min(count);
+        let (head, tail) = rest.split_at_mut(offsets[end] - offsets[start]);
+        blocks.push((start..end, head));
+        rest = tail;
+    }
+    blocks.into_par_iter().for_each(|(rows, out)| {
+        let mut scratch = Vec::new();
+        let mut at = 0;
+        for i in rows {
+            scratch.clear();
+            row(i, &mut scratch);
+            out[at..at + scratch.len()].copy_from_slice(&scratch);
+            at += scratch.len();
+        }
+        debug_assert_eq!(at, out.len(), "a row changed between the passes");
+    });
+    (offsets, entries)
 }
 
 /// Centroids, unit normals and areas of the faces at the current positions (a zero-area
