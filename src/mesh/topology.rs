@@ -54,21 +54,60 @@ pub fn prev_halfedge(h: usize) -> usize {
 /// Corners `3f + k` around each vertex as CSR: corner list of vertex `v` is
 /// `corners[offsets[v]..offsets[v + 1]]` (a counting sort, no topology needed).
 pub fn vertex_corners(n: usize, faces: &[[usize; 3]]) -> (Vec<usize>, Vec<usize>) {
-    let mut offsets = vec![0usize; n + 1];
+    corner_lists(n, faces)
+}
+
+/// The index types the vertex → corner lists are built with: `usize` for
+/// [`vertex_corners`], `u32` for [`VertexStars`].
+trait CornerIndex: Copy {
+    /// `i` as this type (the caller checks that it fits).
+    fn from_index(i: usize) -> Self;
+    /// This index as a `usize`.
+    fn index(self) -> usize;
+}
+
+impl CornerIndex for usize {
+    #[inline]
+    fn from_index(i: usize) -> Self {
+        i
+    }
+    #[inline]
+    fn index(self) -> usize {
+        self
+    }
+}
+
+impl CornerIndex for u32 {
+    #[inline]
+    fn from_index(i: usize) -> Self {
+        i as u32
+    }
+    #[inline]
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The counting sort behind [`vertex_corners`] and [`VertexStars`], with offsets and
+/// corners of type `I` (every corner index `3f + k` must fit it).
+fn corner_lists<I: CornerIndex>(n: usize, faces: &[[usize; 3]]) -> (Vec<I>, Vec<I>) {
+    let zero = I::from_index(0);
+    let mut offsets = vec![zero; n + 1];
     for f in faces {
         for &v in f {
-            offsets[v + 1] += 1;
+            offsets[v + 1] = I::from_index(offsets[v + 1].index() + 1);
         }
     }
     for i in 0..n {
-        offsets[i + 1] += offsets[i];
+        offsets[i + 1] = I::from_index(offsets[i + 1].index() + offsets[i].index());
     }
     let mut fill = offsets.clone();
-    let mut corners = vec![0usize; 3 * faces.len()];
+    let mut corners = vec![zero; 3 * faces.len()];
     for (f, face) in faces.iter().enumerate() {
         for (k, &v) in face.iter().enumerate() {
-            corners[fill[v]] = 3 * f + k;
-            fill[v] += 1;
+            let slot = fill[v].index();
+            corners[slot] = I::from_index(3 * f + k);
+            fill[v] = I::from_index(slot + 1);
         }
     }
     (offsets, corners)
@@ -88,35 +127,15 @@ impl VertexStars {
     /// The stars of vertices `0..n` of `faces` (every index below `n`). Errors when the
     /// corners do not fit 32 bits (1,431,655,765 faces or more).
     pub fn build(n: usize, faces: &[[usize; 3]]) -> Result<Self> {
-        let corners = 3 * faces.len();
-        if u32::try_from(corners).is_err() {
+        if u32::try_from(3 * faces.len()).is_err() {
             return Err(Error::BadInput(format!(
                 "{} faces: more than the {} the energies index with 32 bits",
                 faces.len(),
                 u32::MAX / 3
             )));
         }
-        let mut offsets = vec![0u32; n + 1];
-        for f in faces {
-            for &v in f {
-                offsets[v + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            offsets[i + 1] += offsets[i];
-        }
-        let mut fill = offsets.clone();
-        let mut star = vec![0u32; corners];
-        for (f, face) in faces.iter().enumerate() {
-            for (k, &v) in face.iter().enumerate() {
-                star[fill[v] as usize] = (3 * f + k) as u32;
-                fill[v] += 1;
-            }
-        }
-        Ok(VertexStars {
-            offsets,
-            corners: star,
-        })
+        let (offsets, corners) = corner_lists(n, faces);
+        Ok(VertexStars { offsets, corners })
     }
 
     /// The corners around vertex `v`, in face order.
