@@ -149,6 +149,31 @@ pub fn gather_corners(stars: &VertexStars, corner_grad: &[[Vec3; 3]], i: usize) 
     })
 }
 
+/// The sum of the areas of vertex `i`'s faces (three times its lumped mass) and
+/// `Y_i = (S X)_i`, from the faces' half cotangents and areas (`face_cot`, `face_area`).
+#[inline]
+pub fn star_area_and_y(
+    x: &[Vec3],
+    faces: &[[u32; 3]],
+    stars: &VertexStars,
+    face_cot: &[[f64; 3]],
+    face_area: &[f64],
+    i: usize,
+) -> (f64, Vec3) {
+    let (mut area, mut y) = (0.0, Vec3::zeros());
+    for &corner in stars.of(i) {
+        let (f, k) = (corner as usize / 3, corner as usize % 3);
+        let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
+        let face = &faces[f];
+        let w = &face_cot[f];
+        area += face_area[f];
+        let (xn, xp) = (x[face[next] as usize], x[face[prev] as usize]);
+        // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
+        y += (x[i] - xn) * w[prev] + (x[i] - xp) * w[next];
+    }
+    (area, y)
+}
+
 /// Half cotangents and areas of every face at positions `x`, in parallel, into the caller's
 /// buffers (zeros for a degenerate face, which so drops out of S and the masses).
 pub fn face_cotangents_and_areas(
@@ -313,19 +338,8 @@ impl CotanWillmore {
         let (face_cot, face_area) = (&self.face_cot, &self.face_area);
         let (stars, enters) = (&self.stars, &self.enters);
         self.vertex.par_iter_mut().enumerate().for_each(|(i, t)| {
-            let mut mass = 0.0;
-            let mut y = Vec3::zeros();
-            for &corner in stars.of(i) {
-                let (f, k) = (corner as usize / 3, corner as usize % 3);
-                let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
-                let face = &faces[f];
-                let w = &face_cot[f];
-                mass += face_area[f];
-                let (xn, xp) = (x[face[next] as usize], x[face[prev] as usize]);
-                // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
-                y += (x[i] - xn) * w[prev] + (x[i] - xp) * w[next];
-            }
-            mass /= 3.0;
+            let (area, y) = star_area_and_y(x, faces, stars, face_cot, face_area, i);
+            let mass = area / 3.0;
             t.mass = mass;
             t.y = y;
             if enters[i] && mass > 0.0 {

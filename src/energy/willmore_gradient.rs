@@ -49,7 +49,9 @@
 //! neighbourhoods (two for hp-sym: `V̄ = K Q̄` first) and O(faces) work; the measured cost
 //! of value and gradient is reported by `examples/energy_choice.rs`.
 
-use super::cotan_willmore::{corner_gradients_into, face_cotangents_and_areas, gather_corners};
+use super::cotan_willmore::{
+    corner_gradients_into, face_cotangents_and_areas, gather_corners, star_area_and_y,
+};
 use super::willmore::{MassKind, WillmoreOptions};
 use crate::mesh::{
     all_finite,
@@ -418,18 +420,8 @@ impl ConsistentWillmore {
             .zip(self.y.par_iter_mut())
             .enumerate()
             .for_each(|(i, (mass, y))| {
-                let (mut m, mut s) = (0.0, Vec3::zeros());
-                for &corner in stars.of(i) {
-                    let (f, k) = (corner as usize / 3, corner as usize % 3);
-                    let (next, prev) = ((k + 1) % 3, (k + 2) % 3);
-                    let face = &faces[f];
-                    let w = &face_cot[f];
-                    m += face_area[f];
-                    let (xn, xp) = (x[face[next] as usize], x[face[prev] as usize]);
-                    // Edge (i, next) is opposite corner prev; edge (i, prev) opposite next.
-                    s += (x[i] - xn) * w[prev] + (x[i] - xp) * w[next];
-                }
-                *mass = m / 3.0;
+                let (area, s) = star_area_and_y(x, faces, stars, face_cot, face_area, i);
+                *mass = area / 3.0;
                 *y = s;
             });
     }
