@@ -66,12 +66,18 @@ pub fn push_triple(out: &mut Vec<u8>, [a, b, c]: [f64; 3]) {
     push_f64(out, c);
 }
 
-/// Write `prefix` and `a b c` to `w` (no line end), formatted as [`push_triple`].
-pub fn write_triple(w: &mut dyn Write, prefix: &str, xyz: [f64; 3]) -> std::io::Result<()> {
-    let mut line = Vec::with_capacity(prefix.len() + 72);
+/// Write `prefix` and `a b c` to `w` (no line end), formatted as [`push_triple`] in `line`,
+/// a buffer the caller keeps across lines (so a writer's loop allocates once).
+pub fn write_triple(
+    w: &mut dyn Write,
+    line: &mut Vec<u8>,
+    prefix: &str,
+    xyz: [f64; 3],
+) -> std::io::Result<()> {
+    line.clear();
     line.extend_from_slice(prefix.as_bytes());
-    push_triple(&mut line, xyz);
-    w.write_all(&line)
+    push_triple(line, xyz);
+    w.write_all(line)
 }
 
 #[cfg(test)]

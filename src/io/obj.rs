@@ -371,6 +371,7 @@ pub fn write(
     attributes: &VertexAttributes,
 ) -> std::io::Result<()> {
     writeln!(w, "# written by fair {}", env!("CARGO_PKG_VERSION"))?;
+    let mut line = Vec::new();
     for (v, p) in mesh.positions.iter().enumerate() {
         match attributes.colors {
             Some(c) => {
@@ -387,14 +388,14 @@ pub fn write(
                 )?
             }
             None => {
-                write_triple(w, "v ", [p.x, p.y, p.z])?;
+                write_triple(w, &mut line, "v ", [p.x, p.y, p.z])?;
                 writeln!(w)?
             }
         }
     }
     if let Some(normals) = attributes.normals {
         for n in normals {
-            write_triple(w, "vn ", [n.x, n.y, n.z])?;
+            write_triple(w, &mut line, "vn ", [n.x, n.y, n.z])?;
             writeln!(w)?;
         }
         for &[a, b, c] in &mesh.faces {

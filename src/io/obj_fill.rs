@@ -145,9 +145,10 @@ impl ObjDocument {
         }
         let has_uv = !self.uvs.is_empty();
         let has_vn = !self.normals.is_empty();
+        let mut line = Vec::new();
         for (k, p) in update.new_positions.iter().enumerate() {
             let row = &values[k];
-            write_triple(out, "v ", [p.x, p.y, p.z])?;
+            write_triple(out, &mut line, "v ", [p.x, p.y, p.z])?;
             if self.colored_vertices > 0 && row.len() >= 5 {
                 write!(out, " {:.6} {:.6} {:.6}", row[2], row[3], row[4])?;
             }
@@ -164,7 +165,7 @@ impl ObjDocument {
         }
         if has_vn {
             for n in &normals[welded..] {
-                write_triple(out, "vn ", [n.x, n.y, n.z])?;
+                write_triple(out, &mut line, "vn ", [n.x, n.y, n.z])?;
                 writeln!(out)?;
             }
         }

@@ -371,8 +371,9 @@ pub fn write(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
     writeln!(w, "OFF")?;
     writeln!(w, "# written by fair {}", env!("CARGO_PKG_VERSION"))?;
     writeln!(w, "{} {} 0", mesh.num_vertices(), mesh.num_faces())?;
+    let mut line = Vec::new();
     for p in &mesh.positions {
-        write_triple(w, "", [p.x, p.y, p.z])?;
+        write_triple(w, &mut line, "", [p.x, p.y, p.z])?;
         writeln!(w)?;
     }
     for &[a, b, c] in &mesh.faces {
