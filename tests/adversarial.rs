@@ -799,6 +799,58 @@ fn pinched_vertices() {
 }
 
 #[test]
+fn non_manifold_edge() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = icosphere(3);
+    add_noise(&mut a, 0.5, NoiseKind::Normal, 8);
+    // A second sphere, the mirror image of the first across the plane through the middle
+    // of its edge (p, q) facing +x, sharing that edge: it has four faces.
+    let t = Topology::build(&a);
+    let mid = |e: &[usize; 2]| a.positions[e[0]].x + a.positions[e[1]].x;
+    let [p, q] = *t
+        .edges
+        .iter()
+        .max_by(|e, f| mid(e).total_cmp(&mid(f)))
+        .unwrap();
+    let (mirror, n) = (mid(&[p, q]) / 2.0, a.num_vertices());
+    let mut m = a.clone();
+    let copy = |v: usize| if v == p || v == q { v } else { n + v };
+    m.positions.extend(
+        a.positions
+            .iter()
+            .map(|v| Vec3::new(2.0 * mirror - v.x, v.y, v.z)),
+    );
+    m.faces
+        .extend(a.faces.iter().map(|f| [copy(f[0]), copy(f[2]), copy(f[1])]));
+    let (_, r) = four_ways(dir.path(), "non-manifold", &m);
+    assert_eq!(info_count(&r, "non_manifold_edges"), 1);
+    // The flow needs manifold edges; the default denoiser holds the edge's two vertices
+    // (with a warning that names the edge) and denoises the rest.
+    assert_refused(&r.flow, 2, &["non-manifold edge", "with 4 faces"]);
+    assert!(r.denoise.ok(), "{}", r.denoise.stderr);
+    let (lo, hi) = (p.min(q), p.max(q));
+    assert_stderr(
+        &r.denoise,
+        &format!("1 non-manifold edge(s), first ({lo}, {hi}) with 4 faces (0-based): their 2 vertices are held"),
+    );
+    let out = r.denoise.output.as_ref().unwrap();
+    for v in [p, q] {
+        assert_eq!(
+            out.positions[v].map(f64::to_bits),
+            m.positions[v].map(f64::to_bits)
+        );
+    }
+    assert!(
+        !same_positions(out, &m),
+        "the noisy spheres were not denoised"
+    );
+    let j = r.denoise.json.as_ref().unwrap();
+    assert!(num(j, "final_energy") < num(j, "initial_energy"));
+    assert!(count(j, "held_vertices") >= 2);
+    assert_refused(&r.fill, 2, &["non-manifold edge", "with 4 faces"]);
+}
+
+#[test]
 fn flipped_faces() {
     let dir = tempfile::tempdir().unwrap();
     let clean = noisy_sphere(3, 7);

@@ -827,14 +827,14 @@ fn timed<T>(acc: &mut f64, f: impl FnOnce() -> T) -> T {
 }
 
 /// Denoise `mesh` with the defaults of `fair IN -o OUT`: boundary, unreferenced and pinched
-/// vertices held, the cotan Willmore energy as the flow energy, no monitor. Meshes with
-/// non-manifold edges or inconsistent orientation are refused.
+/// vertices and the vertices of non-manifold edges held, the cotan Willmore energy as the
+/// flow energy, no monitor. Meshes with inconsistent orientation are refused.
 pub fn denoise_mesh(
     mesh: &mut TriMesh,
     options: &DenoiseOptions,
 ) -> Result<(FlowReport, DenoisePlan)> {
     let topology = Topology::build(mesh);
-    topology.require_manifold_edges("denoising")?;
+    topology.require_consistent_orientation("denoising")?;
     let constraints = crate::flow::Constraints::new(mesh, &topology);
     let mut energy = crate::energy::cotan_willmore::CotanWillmore::new(mesh, &topology)?;
     let (plan, guide) = plan_with_guide(mesh, &topology, constraints.held(), options)?;

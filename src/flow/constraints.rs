@@ -6,7 +6,9 @@
 //!
 //! Always held: boundary vertices of open meshes, vertices no face uses and pinched
 //! (bow-tie) vertices, where surface sheets meet at one point: each sheet is faired up to
-//! the vertex, which keeps its position (a raw scan has them where holes touch). On top of that
+//! the vertex, which keeps its position (a raw scan has them where holes touch), and the
+//! vertices of non-manifold edges (more than two faces; only the denoiser accepts such
+//! meshes, the flows refuse them). On top of that
 //! a caller may hold a list of vertices ([`Constraints::hold`]), restrict the free vertices
 //! to a region ([`Constraints::restrict_to_region`]), or hold rings of vertices next to the
 //! boundary ([`Constraints::hold_rings_near_boundary`]).
@@ -26,13 +28,17 @@ pub struct Constraints {
     /// Pinched vertices that are not on a boundary (always held; pinched boundary
     /// vertices count as boundary vertices).
     pub pinched: usize,
+    /// Vertices of non-manifold edges that are neither boundary nor pinched vertices
+    /// (always held).
+    pub non_manifold: usize,
     /// True once a caller held vertices or chose a region ([`Constraints::hold`],
     /// [`Constraints::restrict_to_region`]): the fairing defaults then run to convergence.
     pub user_constraints: bool,
 }
 
 impl Constraints {
-    /// The always-held vertices of `mesh`: boundary, unreferenced and pinched vertices.
+    /// The always-held vertices of `mesh`: boundary, unreferenced and pinched vertices and
+    /// the vertices of non-manifold edges.
     pub fn new(mesh: &TriMesh, topology: &Topology) -> Self {
         let used = mesh.referenced_vertices();
         let n = mesh.num_vertices();
@@ -54,11 +60,19 @@ impl Constraints {
                 pinched += 1;
             }
         }
+        let mut non_manifold = 0;
+        for v in topology.non_manifold_edge_vertices() {
+            if v < n && !held[v] {
+                held[v] = true;
+                non_manifold += 1;
+            }
+        }
         Constraints {
             held,
             boundary,
             unreferenced,
             pinched,
+            non_manifold,
             user_constraints: false,
         }
     }
@@ -72,6 +86,7 @@ impl Constraints {
             boundary: 0,
             unreferenced: 0,
             pinched: 0,
+            non_manifold: 0,
             user_constraints: false,
         }
     }

@@ -346,19 +346,39 @@ impl Topology {
     /// An error naming the first offending elements unless the mesh is edge- and
     /// vertex-manifold and consistently oriented. `what` names the operation that needs it.
     pub fn require_manifold(&self, what: &str) -> Result<()> {
-        self.require_manifold_checks(what, true)
+        self.require_manifold_checks(what, true, true)
     }
 
     /// [`Topology::require_manifold`] without the vertex condition: pinched vertices are
     /// allowed (the fairing and the denoiser hold them, [`crate::flow::Constraints::new`]),
     /// non-manifold edges and inconsistent orientation are not.
     pub fn require_manifold_edges(&self, what: &str) -> Result<()> {
-        self.require_manifold_checks(what, false)
+        self.require_manifold_checks(what, true, false)
     }
 
-    fn require_manifold_checks(&self, what: &str, vertices: bool) -> Result<()> {
+    /// An error naming the first inconsistently oriented edge, if any: the one condition
+    /// of the denoiser, which holds the vertices of non-manifold edges and pinched vertices
+    /// ([`crate::flow::Constraints::new`]) but needs face normals that agree across edges.
+    pub fn require_consistent_orientation(&self, what: &str) -> Result<()> {
+        self.require_manifold_checks(what, false, false)
+    }
+
+    /// The vertices of the non-manifold edges (edges with more than two faces), sorted and
+    /// without repeats.
+    pub fn non_manifold_edge_vertices(&self) -> Vec<usize> {
+        let mut vertices: Vec<usize> = self
+            .non_manifold_edges
+            .iter()
+            .flat_map(|&e| self.edges[e])
+            .collect();
+        vertices.sort_unstable();
+        vertices.dedup();
+        vertices
+    }
+
+    fn require_manifold_checks(&self, what: &str, edges: bool, vertices: bool) -> Result<()> {
         let mut problems = Vec::new();
-        if let Some(&e) = self.non_manifold_edges.first() {
+        if let Some(&e) = self.non_manifold_edges.first().filter(|_| edges) {
             let [a, b] = self.edges[e];
             problems.push(format!(
                 "{} non-manifold edge(s), first ({a}, {b}) with {} faces",
@@ -383,8 +403,13 @@ impl Topology {
         if problems.is_empty() {
             Ok(())
         } else {
+            let needs = if edges {
+                "a manifold, consistently oriented mesh"
+            } else {
+                "a consistently oriented mesh"
+            };
             Err(Error::BadInput(format!(
-                "{what} needs a manifold, consistently oriented mesh: {} (vertex indices 0-based)",
+                "{what} needs {needs}: {} (vertex indices 0-based)",
                 problems.join("; ")
             )))
         }

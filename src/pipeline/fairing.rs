@@ -82,8 +82,9 @@ pub struct FairJob {
 }
 
 impl FairJob {
-    /// Check `settings` ([`FairSettings::validate`]) and the mesh (manifold edges and a
-    /// consistent orientation; pinched vertices are allowed and held), build the
+    /// Check `settings` ([`FairSettings::validate`]) and the mesh (a consistent orientation,
+    /// and for the flow manifold edges; pinched vertices, and for the denoiser the vertices
+    /// of non-manifold edges, are allowed and held), build the
     /// constraints (`fix`, `region`, `fixed_rings`, the boundary) and plan the run. Bad
     /// values fail here, before any work, with the command line's messages.
     pub fn prepare(
@@ -93,7 +94,11 @@ impl FairJob {
     ) -> Result<FairJob> {
         settings.validate()?;
         let topology = Topology::build(&mesh);
-        topology.require_manifold_edges("fairing")?;
+        if settings.runs_flow() {
+            topology.require_manifold_edges("fairing")?;
+        } else {
+            topology.require_consistent_orientation("denoising")?;
+        }
         let constraints = constraints(&mesh, &topology, settings)?;
         let options = fairing_options(settings, interrupt);
         let plan = plan_fairing(&mesh, &topology, &constraints, &options)?;

@@ -534,6 +534,7 @@ fn run_job(
     let free = job.constraints().num_free();
     if !args.quiet {
         warn_pinched(input, job.topology());
+        warn_non_manifold(input, job.topology());
     }
     if !args.quiet && free == 0 {
         eprintln!("fair: warning: every vertex is held; the output equals the input");
@@ -799,6 +800,22 @@ fn write_log(path: &Path, records: &[StepRecord]) -> Result<()> {
         }
         Ok(())
     })
+}
+
+/// The warning for non-manifold edges (more than two faces), whose vertices the denoiser
+/// holds in place (the flows refuse such meshes before this).
+fn warn_non_manifold(input: &std::path::Path, topology: &fair::mesh::Topology) {
+    if let Some(&e) = topology.non_manifold_edges.first() {
+        let [a, b] = topology.edges[e];
+        eprintln!(
+            "fair: warning: {}: {} non-manifold edge(s), first ({a}, {b}) with {} faces \
+             (0-based): their {} vertices are held in place, not denoised",
+            input.display(),
+            topology.non_manifold_edges.len(),
+            topology.edge_face_count[e],
+            topology.non_manifold_edge_vertices().len()
+        );
+    }
 }
 
 /// The warning for pinched (bow-tie) vertices, which the fairing holds in place.
