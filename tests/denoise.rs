@@ -896,3 +896,44 @@ fn a_mesh_with_a_non_manifold_edge_is_denoised_and_the_edge_held() {
         off(&mesh)
     );
 }
+
+#[test]
+fn no_vertex_moves_farther_than_the_plans_bound() {
+    // A unit icosphere with one vertex drawn out 30 mean edge lengths into a spike, whose
+    // faces are levers for the vertex update; then noise of ±0.5 ē.
+    let mut clean = icosphere(4);
+    let edge = mean_edge_length(&clean, &Topology::build(&clean));
+    clean.positions[0] *= 1.0 + 30.0 * edge;
+    let mut mesh = clean.clone();
+    add_noise(&mut mesh, 0.5, NoiseKind::Normal, 3);
+    let noisy = mesh.clone();
+    let (report, plan) = denoise_mesh(&mut mesh, &DenoiseOptions::default()).unwrap();
+    assert!(report.accepted_steps > 0);
+    let bound = plan.move_bound * plan.mean_edge_length;
+    assert!(
+        plan.move_bound > 1.0 && plan.move_bound < 4.0,
+        "bound {} ē at gauge {} and inflation {}",
+        plan.move_bound,
+        plan.noise_gauge,
+        plan.inflation_noise
+    );
+    let moves: Vec<f64> = (0..mesh.num_vertices())
+        .map(|v| (mesh.positions[v] - noisy.positions[v]).norm())
+        .collect();
+    let longest = moves.iter().copied().fold(0.0, f64::max);
+    assert!(longest <= bound * (1.0 + 1e-12), "{longest} > {bound}");
+    // The spike's tip is what the bound stops (it would slide ~26 ē down its spike).
+    assert!(moves[0] > 0.99 * bound, "tip moved {} of {bound}", moves[0]);
+    // Away from the spike the noise is removed as before.
+    let off = |m: &TriMesh| {
+        (1..m.num_vertices())
+            .map(|v| (m.positions[v].norm() - 1.0).powi(2))
+            .sum::<f64>()
+    };
+    assert!(
+        off(&mesh) < 0.25 * off(&noisy),
+        "{} → {}",
+        off(&noisy),
+        off(&mesh)
+    );
+}

@@ -158,6 +158,11 @@ pub struct DenoisePlan {
     pub vertex_update: VertexUpdate,
     /// Mean edge length ē of the input.
     pub mean_edge_length: f64,
+    /// The longest move of a vertex in one iteration, in mean edge lengths:
+    /// [`MOVE_BOUND_FACTOR`] times the noise amplitude the plan reads ([`move_bound`]).
+    /// Longer moves are shortened to it (a safeguard: faces far larger than ē turn the
+    /// vertex update's planes into levers), which no benchmark case reaches.
+    pub move_bound: f64,
     /// Wall-clock limit, checked between iterations.
     #[serde(skip)]
     pub time_limit: Option<Duration>,
@@ -174,6 +179,19 @@ pub const CLEAN_GAUGE: f64 = 0.045;
 pub const LIGHT_GAUGE: f64 = 0.11;
 /// The gauge of heavy noise (±1 ē along the normals).
 pub const HEAVY_GAUGE: f64 = 0.17;
+
+/// A vertex moves at most this many times the noise amplitude the plan reads
+/// ([`move_bound`]) in one iteration.
+pub const MOVE_BOUND_FACTOR: f64 = 4.0;
+
+/// The longest move of one iteration, in mean edge lengths, for the schedule's gauge `g`
+/// and the inflation noise `inflation` (both in ē): [`MOVE_BOUND_FACTOR`] times the larger
+/// of the two amplitude estimates. The gauge reads about 0.6× the standard deviation
+/// a/√3 of uniform noise ±a up to ±0.5 ē (`docs/fairing.md`), so it stands for
+/// a ≈ √3·g/0.6; beyond, where it saturates, the inflation noise reads a itself.
+pub fn move_bound(g: f64, inflation: f64) -> f64 {
+    MOVE_BOUND_FACTOR * (3f64.sqrt() * g / 0.6).max(inflation)
+}
 
 /// The largest factor by which heavy noise multiplies the heavy schedule's Taubin and
 /// vertex passes (30): 180 passes, reached at about ±2.45 ē of inflation noise.
@@ -297,6 +315,7 @@ pub fn plan_denoising(
             },
         ),
         mean_edge_length: mean_edge,
+        move_bound: move_bound(g, inflation),
         time_limit: options.time_limit,
         interrupt: options.interrupt.clone(),
     }
@@ -710,6 +729,7 @@ pub fn denoise_with_guide(
         if let Some(weights) = &plan.local_weights {
             blend_moves(&x, &mut trial, weights);
         }
+        bound_moves(&x, &mut trial, plan.move_bound * plan.mean_edge_length);
         if steps == plan.iterations {
             // The last iteration's buffers (face rings, normals, guide) go before the
             // monitor's hat pass allocates its own: they would add to its peak.
@@ -809,6 +829,22 @@ fn blend_moves(from: &[Vec3], moved: &mut [Vec3], weights: &[f64]) {
         } else {
             f + (*m - f) * w
         };
+    }
+}
+
+/// Shorten every move from `from` to `moved` longer than `bound` to that length, along
+/// its direction (a bound that is not positive and finite leaves the moves as they are).
+/// Unmoved vertices stay bitwise.
+fn bound_moves(from: &[Vec3], moved: &mut [Vec3], bound: f64) {
+    if !(bound > 0.0 && bound.is_finite()) {
+        return;
+    }
+    for (m, f) in moved.iter_mut().zip(from) {
+        let d = *m - f;
+        let length = d.norm();
+        if length > bound {
+            *m = f + d * (bound / length);
+        }
     }
 }
 
