@@ -227,20 +227,27 @@ fn bad_input_is_refused_with_exit_code_2() {
     );
     assert!(!out.exists(), "no output on failure");
 
-    // Non-manifold input is refused, naming the edge.
+    // Non-manifold input is refused by the flow, naming the edge; the default denoiser
+    // holds the edge's vertices instead (here every vertex is on the boundary too).
     let nm = dir.path().join("nm.obj");
     std::fs::write(
         &nm,
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nf 1 2 3\nf 2 1 4\nf 1 2 5\n",
     )
     .unwrap();
-    let o = fair(&[s(&nm), "-o", s(&out)]);
+    let o = fair(&[s(&nm), "-o", s(&out), "--smoothing-length", "1.5"]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("non-manifold edge") && err.contains("(0, 1)"),
         "{err}"
     );
+    assert!(!out.exists(), "no output on failure");
+    let o = fair(&[s(&nm), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("1 non-manifold edge(s), first (0, 1)"), "{err}");
+    std::fs::remove_file(&out).unwrap();
 
     // The input is not overwritten without --overwrite.
     let o = fair(&[s(&input), "-o", s(&input)]);
