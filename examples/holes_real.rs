@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--delaunay] [--seed S]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--delaunay] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -20,7 +20,7 @@
 mod cut_holes;
 
 use cut_holes::{cut_holes, fan_forced_angle_deg, forced_angle_deg};
-use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PatchLaplacian, PatchMass};
 use fair::mesh::measures::{mean_edge_length, triangle_angles};
 use fair::mesh::union_find::UnionFind;
 use fair::mesh::{PointToMesh, Topology};
@@ -268,6 +268,18 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     }
     if let Some(d) = s.dp_max {
         options.triangulation.dp_max_vertices = d;
+    }
+    if let Some(mass) = flag_value::<String>("--mass") {
+        options.triharmonic_operator.mass = match mass.as_str() {
+            "lumped" => PatchMass::Lumped,
+            _ => PatchMass::Uniform,
+        };
+    }
+    if let Some(laplacian) = flag_value::<String>("--laplacian") {
+        options.triharmonic_operator.laplacian = match laplacian.as_str() {
+            "cotan" => PatchLaplacian::Cotan,
+            _ => PatchLaplacian::IntrinsicDelaunay,
+        };
     }
     if let Some(k) = flag_value("--piece") {
         options.triangulation.long_loop_piece_vertices = k;

@@ -246,7 +246,10 @@ fn bad_input_is_refused_with_exit_code_2() {
     let o = fair(&[s(&nm), "-o", s(&out)]);
     assert_eq!(o.status.code(), Some(0));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("1 non-manifold edge(s), first (0, 1)"), "{err}");
+    assert!(
+        err.contains("1 non-manifold edge(s), first (0, 1)"),
+        "{err}"
+    );
     std::fs::remove_file(&out).unwrap();
 
     // The input is not overwritten without --overwrite.

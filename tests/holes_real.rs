@@ -32,6 +32,46 @@ fn cut_bob() -> Option<(TriMesh, Vec<CutHole>, f64)> {
     Some((cut, holes, edge))
 }
 
+/// `mesh` with about `fraction` of its interior edges flipped (seeded; no two flips share a
+/// face, and only where both new triangles keep their orientation): a non-Delaunay
+/// tessellation of nearly the same surface, with negative cotan weights across every flip.
+fn with_flips(mesh: &TriMesh, fraction: f64, seed: u64) -> TriMesh {
+    let topology = Topology::build(mesh);
+    let mut rng = fair::util::SplitMix64::new(seed);
+    let mut out = mesh.clone();
+    let mut touched = vec![false; mesh.num_faces()];
+    let normal = |m: &TriMesh, f: [usize; 3]| {
+        let p = |i: usize| m.positions[f[i]];
+        (p(1) - p(0)).cross(&(p(2) - p(0)))
+    };
+    for h in 0..topology.twin.len() {
+        let t = topology.twin[h];
+        if t == fair::mesh::topology::NONE || t < h || rng.uniform() >= fraction {
+            continue;
+        }
+        let (f, g) = (h / 3, t / 3);
+        if touched[f] || touched[g] {
+            continue;
+        }
+        let (a, b) = (mesh.faces[f][h % 3], mesh.faces[f][(h % 3 + 1) % 3]);
+        let c = mesh.faces[f][(h % 3 + 2) % 3];
+        let d = mesh.faces[g][(t % 3 + 2) % 3];
+        let (new_f, new_g) = ([a, d, c], [d, b, c]);
+        let before = normal(mesh, mesh.faces[f]) + normal(mesh, mesh.faces[g]);
+        if normal(mesh, new_f).dot(&before) <= 0.0 || normal(mesh, new_g).dot(&before) <= 0.0 {
+            continue;
+        }
+        if topology.vertex_neighbours.of(c).contains(&d) {
+            continue;
+        }
+        touched[f] = true;
+        touched[g] = true;
+        out.faces[f] = new_f;
+        out.faces[g] = new_g;
+    }
+    out
+}
+
 /// RMS distance (mean edge lengths) of each hole's new vertices to its removed surface;
 /// the new vertices are appended hole by hole in the report's order.
 fn rms_per_hole(
@@ -95,7 +135,7 @@ fn cut_holes_in_bob_are_filled_close_to_the_truth_without_slivers() {
             rms[i],
             rms_b[i]
         );
-        // Measured 0.142 and 0.007 (biharmonic 0.269 and 0.006).
+        // Measured 0.173 and 0.008 (biharmonic 0.269 and 0.006).
         assert!(rms[i] < 0.25, "hole {i}: RMS {} mean edge lengths", rms[i]);
     }
     let (sum, sum_b): (f64, f64) = (rms.iter().sum(), rms_b.iter().sum());
@@ -234,4 +274,49 @@ fn a_small_scan_hole_gets_no_sliver_it_does_not_force() {
         .expect("the 8-edge hole with a 100° smallest corner");
     let angle = hole.min_angle_deg.expect("filled");
     assert!(angle >= 20.0, "smallest new angle {angle}°");
+}
+
+#[test]
+fn a_non_delaunay_tessellation_around_the_holes_does_not_throw_the_fill_off() {
+    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+        println!("note: FAIR_TEST_MESHES is not set; skipping the real-mesh accuracy test");
+        return;
+    };
+    for name in ["bob_tri", "spot"] {
+        let path = std::path::Path::new(&dir).join(format!("{name}.obj"));
+        let clean = fair::io::read_mesh(&path).unwrap().mesh;
+        // Nearly the same surface, with 30 % of its edges flipped: negative cotan weights
+        // across every flip, as on a decimated or remeshed-by-hand scan.
+        let mesh = with_flips(&clean, 0.3, 7);
+        let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
+        let classical = FillOptions {
+            triharmonic_operator: fair::holes::PolyharmonicOperator::CLASSICAL,
+            ..FillOptions::default()
+        };
+        let (mut sum, mut sum_classical) = (0.0, 0.0);
+        for seed in [1004, 1005, 1006] {
+            let (cut, holes) = cut_holes(&mesh, &[0.03, 0.01], seed).expect("two disc holes");
+            let mut rms = Vec::new();
+            for options in [FillOptions::default(), classical.clone()] {
+                let mut filled = cut.clone();
+                let report = fill_holes(&mut filled, &options).expect("fill");
+                assert_eq!(report.holes_filled, 2);
+                rms.push(rms_per_hole(&cut, &filled, &report, &holes, edge));
+            }
+            println!(
+                "{name} seed {seed}: RMS {:.3?}, classical {:.3?}",
+                rms[0], rms[1]
+            );
+            for &r in &rms[0] {
+                assert!(r < 0.4, "{name} seed {seed}: RMS {r} mean edge lengths");
+            }
+            sum += rms[0].iter().sum::<f64>();
+            sum_classical += rms[1].iter().sum::<f64>();
+        }
+        // Measured bob 0.488 against 2.371, spot 0.364 against 2.377.
+        assert!(
+            sum < 0.5 * sum_classical,
+            "{name}: {sum} vs classical {sum_classical}"
+        );
+    }
 }

@@ -14,6 +14,12 @@ Distances: every vertex to the decimated clean mesh (trimesh, exact point–tria
 A mesh `name:faces` is decimated to about that many vertices (2× the faces); `:keep` keeps
 the vertices in place (no optimal placement: the quadric optimum of a flat region can lie
 far outside the part). Needs pymeshlab, trimesh and numpy.
+
+    python3 examples/peers/decimated_bench.py --write-decimated DIR
+
+writes the decimated copies of the hole benchmark's six closed meshes (every vertex kept in
+place) under their own names, for `FAIR_TEST_MESHES=DIR cargo run --release --example
+holes_real` (docs/holes.md, thirteenth round).
 """
 
 import argparse
@@ -65,14 +71,30 @@ def best_taubin(noisy_path, clean, edge):
     return best
 
 
+HOLE_MESHES = "spot:1200,armadillo:8000,fertility:3000,rocker-arm:3000,bob_tri:2000,fandisk:2500"
+
+
+def write_decimated(folder, out):
+    out.mkdir(parents=True, exist_ok=True)
+    for spec in HOLE_MESHES.split(","):
+        name, vertices = spec.split(":")
+        m = decimate(Path(folder) / f"{name}.obj", int(vertices), True, out / f"{name}.obj")
+        print(f"{out / name}.obj: {len(m.vertices)} vertices")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("fair")
+    p.add_argument("fair", nargs="?")
+    p.add_argument("--write-decimated", metavar="DIR")
     p.add_argument("--meshes", default=DEFAULT_MESHES)
     p.add_argument("--noise", default="0.3,1.0")
     p.add_argument("--folder", default=str(Path(__file__).resolve().parents[3] / "shared/meshes"))
     p.add_argument("--seed", type=int, default=1)
     a = p.parse_args()
+    if a.write_decimated:
+        return write_decimated(a.folder, Path(a.write_decimated))
+    if not a.fair:
+        p.error("the fair binary to run is required")
     work = Path(tempfile.mkdtemp(prefix="decimated_bench_"))
     print("| mesh | vertices | noise | noisy RMS | fair RMS / max | best Taubin RMS / max | fair ÷ Taubin | gauge | move bound ē |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -10,9 +10,10 @@
 //!
 //! * [`HoleFairing::Triharmonic`], the default, and [`HoleFairing::Biharmonic`], the
 //!   classical baseline (what CGAL, PMP and libigl do): the linear system
-//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S M⁻¹ S
-//!   M⁻¹ S` (G²) or `S M⁻¹ S` (G¹), S and the lumped M assembled once on the current patch
-//!   ([`polyharmonic_fair`]).
+//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S³`
+//!   (G², S of the intrinsic Delaunay triangulation and a uniform mass,
+//!   [`PolyharmonicOperator::ROBUST`]) or `S M⁻¹ S` (G¹, the cotan S and the lumped M),
+//!   assembled once on the current patch ([`polyharmonic_fair`]).
 //! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
 //!   `W_cot = ¼ Σ_i |(S X)_i|² / m_i` over the free vertices, starting from the
 //!   polyharmonic solution of order [`PatchFlowOptions::start_order`], with the crate's
@@ -28,7 +29,7 @@ use super::refine::{FastMap, Patch};
 use crate::flow::solver::SparseCholesky;
 use crate::flow::{Interrupt, StopReason};
 use crate::mesh::Topology;
-use crate::operators::{cotan_stiffness, lumped_mass, CsrMatrix};
+use crate::operators::{cotan_stiffness, intrinsic_delaunay_laplacian, lumped_mass, CsrMatrix};
 use crate::{TriMesh, Vec3};
 use std::time::Instant;
 
@@ -47,9 +48,11 @@ pub enum HoleFairing {
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
     /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
-    /// The linear tri-Laplacian fairing `(S M⁻¹ S M⁻¹ S) x = 0` (G² continuation of the
-    /// surrounding curvature; CGAL's `fairing_continuity(2)`), on three held rings: the
-    /// default, the closest to the removed surface on real meshes (docs/holes.md).
+    /// The linear tri-Laplacian fairing `S³ x = 0` (G² continuation of the surrounding
+    /// curvature; CGAL's `fairing_continuity(2)`) with S of the intrinsic Delaunay
+    /// triangulation and a uniform mass ([`PolyharmonicOperator::ROBUST`]), on three held
+    /// rings: the default, the closest to the removed surface on real meshes, regular or
+    /// decimated (docs/holes.md).
     #[default]
     Triharmonic,
     /// No fairing: the refined, piecewise flat triangulation.
@@ -261,18 +264,19 @@ pub fn cotan_willmore_energy(mesh: &TriMesh, vertices: &[usize]) -> f64 {
         .sum()
 }
 
-/// Fair the free vertices of `mesh` (flags `free`) with `method`; `energy_vertices` are the
-/// vertices whose terms the energy sums. Held vertices are never written. This is the one
-/// place where the fairing method is chosen.
+/// Fair the free vertices of `mesh` (flags `free`) with `method` (the triharmonic solve with
+/// `operator`); `energy_vertices` are the vertices whose terms the energy sums. Held
+/// vertices are never written. This is the one place where the fairing method is chosen.
 pub fn fair_free_vertices(
     mesh: &mut TriMesh,
     free: &[bool],
     energy_vertices: &[usize],
-    method: HoleFairing,
+    (method, operator): (HoleFairing, PolyharmonicOperator),
     flow: &PatchFlowOptions,
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
-    let mut outcome = fair_free_vertices_unmeasured(mesh, free, energy_vertices, method, flow)?;
+    let mut outcome =
+        fair_free_vertices_unmeasured(mesh, free, energy_vertices, (method, operator), flow)?;
     outcome.energy_before = energy_before;
     outcome.energy_after = cotan_willmore_energy(mesh, energy_vertices);
     Ok(outcome)
@@ -284,7 +288,7 @@ pub(crate) fn fair_free_vertices_unmeasured(
     mesh: &mut TriMesh,
     free: &[bool],
     energy_vertices: &[usize],
-    method: HoleFairing,
+    (method, operator): (HoleFairing, PolyharmonicOperator),
     flow: &PatchFlowOptions,
 ) -> std::result::Result<FairingOutcome, String> {
     let mut steps = 0;
@@ -294,9 +298,14 @@ pub(crate) fn fair_free_vertices_unmeasured(
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
-        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3)?,
+        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3, operator)?,
         HoleFairing::Willmore => {
-            polyharmonic_fair(mesh, free, flow.start_order)?;
+            polyharmonic_fair(
+                mesh,
+                free,
+                flow.start_order,
+                PolyharmonicOperator::CLASSICAL,
+            )?;
             let start = mesh.positions.clone();
             let before = min_free_angle_deg(mesh, free);
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, false)?;
@@ -313,7 +322,12 @@ pub(crate) fn fair_free_vertices_unmeasured(
             }
         }
         HoleFairing::WillmoreNormal => {
-            polyharmonic_fair(mesh, free, flow.start_order)?;
+            polyharmonic_fair(
+                mesh,
+                free,
+                flow.start_order,
+                PolyharmonicOperator::CLASSICAL,
+            )?;
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, true)?;
         }
     }
@@ -406,7 +420,57 @@ fn crate_flow_fair(
 /// Linear bi-Laplacian fairing: solve `(S M⁻¹ S)_FF x_F = −(S M⁻¹ S)_FH x_H` for the free
 /// vertices F with the held vertices H fixed; S and the lumped M on the current positions.
 pub fn biharmonic_fair(mesh: &mut TriMesh, free: &[bool]) -> std::result::Result<(), String> {
-    polyharmonic_fair(mesh, free, 2)
+    polyharmonic_fair(mesh, free, 2, PolyharmonicOperator::CLASSICAL)
+}
+
+/// The triangulation whose cotan stiffness S a polyharmonic fill uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PatchLaplacian {
+    /// The submesh's own triangles (the cotan Laplacian).
+    Cotan,
+    /// The intrinsic Delaunay triangulation of the same surface
+    /// ([`crate::operators::intrinsic_delaunay_laplacian`]): non-negative weights where
+    /// the rings around the hole have slivers; the cotan Laplacian where they are
+    /// Delaunay already.
+    IntrinsicDelaunay,
+}
+
+/// The mass M between the Laplacians of a polyharmonic fill `S (M⁻¹ S)^{k−1}`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PatchMass {
+    /// The lumped (barycentric) vertex areas: the discretisation of the polyharmonic
+    /// energy. Where the rings around the hole are irregular (decimated meshes, slivers),
+    /// the intermediate curvature field `M⁻¹ S x` of their small-area vertices is what the
+    /// G² fill continues, and it overshoots.
+    Lumped,
+    /// A mass of ones (vertices without area keep 0): `S³` for the tri-Laplacian.
+    Uniform,
+}
+
+/// The discrete operator `S (M⁻¹ S)^{k−1}` of a polyharmonic fill.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PolyharmonicOperator {
+    /// Where S comes from.
+    pub laplacian: PatchLaplacian,
+    /// M.
+    pub mass: PatchMass,
+}
+
+impl PolyharmonicOperator {
+    /// The cotan S and the lumped M of the submesh: the bi-Laplacian fills and the flow's
+    /// start.
+    pub const CLASSICAL: PolyharmonicOperator = PolyharmonicOperator {
+        laplacian: PatchLaplacian::Cotan,
+        mass: PatchMass::Lumped,
+    };
+    /// The intrinsic Delaunay S with a uniform M: the default of
+    /// [`HoleFairing::Triharmonic`]. On 54 holes cut from decimated real meshes its RMS is
+    /// 0.80× CGAL's where the classical operator's is 1.16×, and on 54 holes of the
+    /// originals 0.83× against 0.85× (docs/holes.md, thirteenth round).
+    pub const ROBUST: PolyharmonicOperator = PolyharmonicOperator {
+        laplacian: PatchLaplacian::IntrinsicDelaunay,
+        mass: PatchMass::Lumped,
+    };
 }
 
 /// Scratch for the rows of `S (M⁻¹ S)^k`: a dense accumulator and marks of the mesh's
@@ -469,12 +533,13 @@ impl RowScratch {
 
 /// Linear polyharmonic fairing of order `order` ≥ 1: solve `A_FF x_F = −A_FH x_H` with
 /// `A = S (M⁻¹ S)^{order−1}` (symmetric positive definite on the free vertices F), the held
-/// vertices H fixed; S and the lumped M on the current positions. Order 2 is the
+/// vertices H fixed; S and M of `operator` on the current positions. Order 2 is the
 /// bi-Laplacian, 3 the tri-Laplacian (its rows reach three rings from a free vertex).
 pub fn polyharmonic_fair(
     mesh: &mut TriMesh,
     free: &[bool],
     order: usize,
+    operator: PolyharmonicOperator,
 ) -> std::result::Result<(), String> {
     let n = mesh.num_vertices();
     let mut free_index = vec![usize::MAX; n];
@@ -488,8 +553,14 @@ pub fn polyharmonic_fair(
     if free_list.is_empty() {
         return Ok(());
     }
-    let s = cotan_stiffness(mesh).matrix;
-    let m = lumped_mass(mesh);
+    let (s, mut m) = match operator.laplacian {
+        PatchLaplacian::Cotan => (cotan_stiffness(mesh).matrix, lumped_mass(mesh)),
+        PatchLaplacian::IntrinsicDelaunay => intrinsic_delaunay_laplacian(mesh),
+    };
+    if operator.mass == PatchMass::Uniform {
+        m.iter_mut()
+            .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });
+    }
     let mut scratch = RowScratch::new(n);
     let mut lower: Vec<(usize, usize, f64)> = Vec::new();
     let mut rhs = vec![Vec3::zeros(); free_list.len()];

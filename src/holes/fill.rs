@@ -2,14 +2,14 @@
 
 use super::fair_patch::{
     cotan_willmore_energy, fair_free_vertices_unmeasured, polyharmonic_fair, HoleFairing,
-    LocalSubmesh, PatchFlowOptions,
+    LocalSubmesh, PatchFlowOptions, PolyharmonicOperator,
 };
 use super::links::HoleLinks;
 use super::loops::{
     pinched_error, select_loops, split_pinched_boundary_vertices, LoopSelection, PinchedPolicy,
     SplitVertex,
 };
-use super::refine::{FastMap, Patch, PatchMesh, RefineOptions, SLIVER_DEG};
+use super::refine::{FastMap, Patch, PatchMesh, RefineOptions, LOOKAHEAD_MAX_FACES, SLIVER_DEG};
 use super::triangulate::{
     encloses_no_area, triangulate_loop, LoopConstraints, LoopGeometry, TriangulationOptions,
 };
@@ -31,6 +31,8 @@ pub struct FillOptions {
     /// How the patch is faired (default: the linear triharmonic solve, the most accurate
     /// and fastest on the real-mesh benchmark `examples/holes_real.rs`; see docs/holes.md).
     pub fairing: HoleFairing,
+    /// The operator of the triharmonic solve (default [`PolyharmonicOperator::ROBUST`]).
+    pub triharmonic_operator: PolyharmonicOperator,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
     pub refine: bool,
@@ -67,6 +69,7 @@ impl Default for FillOptions {
             keep_largest_boundary: false,
             pinched: PinchedPolicy::Split,
             fairing: HoleFairing::Triharmonic,
+            triharmonic_operator: PolyharmonicOperator::ROBUST,
             refine: true,
             refine_options: RefineOptions::default(),
             triangulation: TriangulationOptions::default(),
@@ -599,7 +602,15 @@ fn fill_one(
         .max(1)
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = refine_patch(&hole, options, &ctx, &faces, &mut pm, rings, report);
-    fair_refined_patch(&hole, options, &mut pm, &mut patch, rings, report);
+    fair_with_classical_fallback(
+        &hole,
+        options,
+        &ctx.points,
+        &mut pm,
+        &mut patch,
+        rings,
+        report,
+    );
     if options.smooth_slivers {
         if let Some(coarse) = coarse_if_better(&ctx, &faces, &patch) {
             patch = coarse;
@@ -691,7 +702,9 @@ fn refine_patch(
                 .fairing
                 .linear_order(options.flow.start_order)
                 .min(ro.remesh_start_order.max(1));
-            if polyharmonic_fair(&mut sub.mesh, &free, order).is_ok() {
+            if polyharmonic_fair(&mut sub.mesh, &free, order, PolyharmonicOperator::CLASSICAL)
+                .is_ok()
+            {
                 pm.set_new_positions(sub.new_positions());
             }
         }
@@ -699,6 +712,67 @@ fn refine_patch(
         patch = pm.to_patch();
     }
     patch
+}
+
+/// [`fair_refined_patch`] with the options' triharmonic operator and, when that is not the
+/// classical one ([`PolyharmonicOperator::CLASSICAL`]), a second fill with the classical
+/// operator in two cases:
+///
+/// * the first raised the patch's cotan Willmore energy above the unfaired patch's (the
+///   report's `energy_before` → `energy_after`): the classical fill is kept when its energy
+///   is lower. A fill reported as raising the energy it is measured by is not kept while
+///   one that lowers it exists (the Stanford bunny's 22-edge hole: 2.192 → 2.393);
+/// * the patch is small enough for the angle search's lookahead ([`LOOKAHEAD_MAX_FACES`]
+///   triangles): the fill with the larger smallest angle is kept. The angle search is
+///   local and its end depends on where the solve put the few new vertices; the operators
+///   differ little on so few, but from one start it can stop below 20° where the other
+///   gets above (bunny-scan-bun000's 8-edge hole: 19.2° against 20.5°).
+fn fair_with_classical_fallback(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    points: &[Vec3],
+    pm: &mut PatchMesh,
+    patch: &mut Patch,
+    rings: usize,
+    report: &mut HoleReport,
+) {
+    let alternative = (options.fairing == HoleFairing::Triharmonic
+        && options.triharmonic_operator != PolyharmonicOperator::CLASSICAL)
+        .then(|| (pm.clone(), patch.clone(), report.clone()));
+    fair_refined_patch(hole, options, pm, patch, rings, report);
+    let Some((mut pm_b, mut patch_b, mut report_b)) = alternative else {
+        return;
+    };
+    let raised = |r: &HoleReport| match (r.energy_before, r.energy_after) {
+        (Some(before), Some(after)) => after > before,
+        _ => false,
+    };
+    let small = patch.faces.len() <= LOOKAHEAD_MAX_FACES && options.post_flips;
+    if !raised(report) && !small {
+        return;
+    }
+    let classical = FillOptions {
+        triharmonic_operator: PolyharmonicOperator::CLASSICAL,
+        ..options.clone()
+    };
+    fair_refined_patch(
+        hole,
+        &classical,
+        &mut pm_b,
+        &mut patch_b,
+        rings,
+        &mut report_b,
+    );
+    let angle = |p: &Patch| p.min_angle_deg(points).unwrap_or(0.0);
+    let energy = |r: &HoleReport| r.energy_after.unwrap_or(f64::INFINITY);
+    let take_classical = if raised(report) {
+        energy(&report_b) < energy(report)
+    } else {
+        angle(&patch_b) > angle(patch)
+    };
+    if take_classical {
+        (*pm, *patch, *report) = (pm_b, patch_b, report_b);
+    }
 }
 
 /// Fair the new vertices of `patch` on a submesh of `rings` held rings around the hole,
@@ -721,7 +795,7 @@ fn fair_refined_patch(
         &mut sub.mesh,
         &free,
         &energy_vertices,
-        options.fairing,
+        (options.fairing, options.triharmonic_operator),
         &options.flow,
     ) {
         Ok(outcome) => {

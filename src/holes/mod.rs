@@ -45,6 +45,8 @@ pub mod loops;
 pub mod refine;
 pub mod triangulate;
 
-pub use fair_patch::{FairingOutcome, HoleFairing, PatchFlowOptions};
+pub use fair_patch::{
+    FairingOutcome, HoleFairing, PatchFlowOptions, PatchLaplacian, PatchMass, PolyharmonicOperator,
+};
 pub use fill::{fill_holes, FillOptions, FillReport, HoleReport, HoleStatus};
 pub use loops::PinchedPolicy;
