@@ -847,7 +847,50 @@ fn non_manifold_edge() {
     let j = r.denoise.json.as_ref().unwrap();
     assert!(num(j, "final_energy") < num(j, "initial_energy"));
     assert!(count(j, "held_vertices") >= 2);
-    assert_refused(&r.fill, 2, &["non-manifold edge", "with 4 faces"]);
+    // Hole filling: nothing to fill on the closed pair; a hole in the first sphere far
+    // from the edge is filled with the edge's vertices kept; a hole through p is left open
+    // with the reason.
+    assert!(r.fill.ok(), "{}", r.fill.stderr);
+    assert_eq!(count(r.fill.json.as_ref().unwrap(), "holes_found"), 0);
+    let pole = Vec3::new(-1.0, 0.0, 0.0);
+    let far: Vec<usize> = (0..a.num_faces())
+        .filter(|&f| {
+            let c = a.faces[f].iter().map(|&v| a.positions[v]).sum::<Vec3>() / 3.0;
+            (c - pole).norm() < 0.35
+        })
+        .collect();
+    assert!(!far.is_empty());
+    let touching = (0..a.num_faces())
+        .find(|&f| a.faces[f].contains(&p))
+        .unwrap();
+    let holed = without_faces(&m, &[far, vec![touching]].concat());
+    let (_, h) = four_ways(dir.path(), "non-manifold-holes", &holed);
+    assert!(h.fill.ok(), "{}", h.fill.stderr);
+    let holes = fill_report(&h.fill);
+    // The far hole is filled; the walk around the one through p breaks where the sheets
+    // meet, and every piece of it is left open with its reason, one naming the edge.
+    let filled: Vec<&Value> = holes.iter().filter(|h| h["status"] == "filled").collect();
+    assert_eq!(filled.len(), 1, "{holes:?}");
+    assert!(count(filled[0], "loop_length") > 10, "{holes:?}");
+    let reasons: Vec<&str> = holes
+        .iter()
+        .filter(|h| h["status"] != "filled")
+        .map(|h| h["reason"].as_str().unwrap())
+        .collect();
+    assert!(!reasons.is_empty());
+    assert!(
+        reasons
+            .iter()
+            .any(|r| r.contains("vertex") && r.contains("of a non-manifold edge")),
+        "{reasons:?}"
+    );
+    let out = h.fill.output.as_ref().unwrap();
+    for v in [p, q] {
+        assert_eq!(
+            out.positions[v].map(f64::to_bits),
+            holed.positions[v].map(f64::to_bits)
+        );
+    }
 }
 
 #[test]

@@ -420,11 +420,25 @@ fn closed_meshes_and_bad_input() {
         ],
         vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
     );
-    let e = fill_holes(&mut fan, &FillOptions::default()).unwrap_err();
+    // Every loop runs through the edge's ends: each is left open with its reason, and the
+    // mesh comes back as it was.
+    let before = fan.clone();
+    let r = fill_holes(&mut fan, &FillOptions::default()).unwrap();
+    assert!(r.holes_found > 0);
+    assert_eq!(r.holes_filled, 0);
+    let reasons: Vec<String> = r
+        .holes
+        .iter()
+        .map(|h| match &h.status {
+            HoleStatus::Skipped(reason) => reason.clone(),
+            other => panic!("{other:?}"),
+        })
+        .collect();
     assert!(
-        matches!(e, Error::BadInput(_)) && e.to_string().contains("non-manifold"),
-        "{e}"
+        reasons.iter().any(|r| r.contains("non-manifold edge")),
+        "{reasons:?}"
     );
+    assert_eq!(fan, before);
 
     // Inconsistent orientation.
     let mut flipped = TriMesh::new(

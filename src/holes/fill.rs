@@ -218,9 +218,10 @@ pub const ZERO_AREA_LOOP_REASON: &str = "the loop encloses no area (a slit whose
 
 /// Fill the holes of `mesh` (see the [module documentation](super)).
 ///
-/// The mesh must be edge-manifold and consistently oriented (otherwise
-/// [`Error::BadInput`] names the offending edges); pinched boundary vertices are split or
-/// refused per [`FillOptions::pinched`]. Existing vertices keep their positions bitwise and
+/// The mesh must be consistently oriented (otherwise [`Error::BadInput`] names the
+/// offending edges); loops through a vertex of a non-manifold edge are left open with the
+/// reason ([`super::loops::SkipReason::NonManifoldEdge`]), the other holes are filled;
+/// pinched boundary vertices are split or refused per [`FillOptions::pinched`]. Existing vertices keep their positions bitwise and
 /// their order; new vertices (and copies of split vertices) are appended, new faces are
 /// appended after the existing ones. A hole that cannot be filled is reported and left
 /// open; the call fails only on unusable input.
@@ -228,8 +229,12 @@ pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillRepor
     let start = Instant::now();
     crate::mesh::validate::check(mesh, "hole filling")?;
     let mut links = HoleLinks::build(mesh);
-    require_edge_manifold(&links)?;
-    let pinched = links.pinched_boundary_vertices(mesh);
+    require_consistent_orientation(&links)?;
+    // The ends of non-manifold edges are not split: their loops are left open
+    // (`SkipReason::NonManifoldEdge`), and the split assumes manifold edges around it.
+    let mut pinched = links.pinched_boundary_vertices(mesh);
+    let non_manifold = links.non_manifold_vertices();
+    pinched.retain(|v| non_manifold.binary_search(v).is_err());
     let mut split_vertices = Vec::new();
     if !pinched.is_empty() {
         match options.pinched {
@@ -331,29 +336,15 @@ fn stop_note(reason: StopReason) -> &'static str {
 /// Why a hole not started before the stop is open.
 const NOT_STARTED: &str = "the hole was left open";
 
-fn require_edge_manifold(links: &HoleLinks) -> Result<()> {
-    let mut problems = Vec::new();
-    if let Some(&([a, b], count)) = links.non_manifold_edges.first() {
-        problems.push(format!(
-            "{} non-manifold edge(s), first ({a}, {b}) with {count} faces",
-            links.non_manifold_edges.len(),
-        ));
-    }
-    if let Some(&[a, b]) = links.inconsistent_edges.first() {
-        problems.push(format!(
-            "{} inconsistently oriented edge(s), first ({a}, {b}) (`fair convert IN -o OUT \
-             --repair` reorients the faces)",
+fn require_consistent_orientation(links: &HoleLinks) -> Result<()> {
+    match links.inconsistent_edges.first() {
+        None => Ok(()),
+        Some(&[a, b]) => Err(Error::BadInput(format!(
+            "hole filling needs a consistently oriented mesh: {} inconsistently oriented \
+             edge(s), first ({a}, {b}) (`fair convert IN -o OUT --repair` reorients the \
+             faces) (vertex indices 0-based)",
             links.inconsistent_edges.len()
-        ));
-    }
-    if problems.is_empty() {
-        Ok(())
-    } else {
-        Err(Error::BadInput(format!(
-            "hole filling needs an edge-manifold, consistently oriented mesh: {} (vertex \
-             indices 0-based)",
-            problems.join("; ")
-        )))
+        ))),
     }
 }
 

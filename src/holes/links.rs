@@ -87,7 +87,7 @@ impl HoleLinks {
     /// within the same arrays; fresh arrays for a 40k-vertex scan cost more in page faults
     /// than the whole update). Splitting a fan moves both faces of each of its interior
     /// edges and the one face of each boundary edge, so the boundary half-edges stay and
-    /// no problem edge appears (the mesh had none: hole filling refuses it otherwise).
+    /// no problem edge appears (hole filling never splits the ends of non-manifold edges).
     pub fn after_splits(mut self, mesh: &TriMesh, splits: &[SplitVertex]) -> HoleLinks {
         let old_n = self.offsets.len() - 1;
         let n = mesh.num_vertices();
@@ -222,6 +222,18 @@ impl HoleLinks {
                 problems.clear();
             }
         }
+    }
+
+    /// The ends of the non-manifold edges, sorted and without repeats.
+    pub fn non_manifold_vertices(&self) -> Vec<usize> {
+        let mut ends: Vec<usize> = self
+            .non_manifold_edges
+            .iter()
+            .flat_map(|&(edge, _)| edge)
+            .collect();
+        ends.sort_unstable();
+        ends.dedup();
+        ends
     }
 
     /// Faces around vertex `v`.

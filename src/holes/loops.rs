@@ -40,9 +40,15 @@ pub enum SkipReason {
     },
     /// The largest boundary of its component, kept open on request.
     LargestBoundaryKept,
-    /// The walk along the boundary did not close (only on meshes that are not manifold
-    /// or not consistently oriented, which the pipeline refuses first).
+    /// The walk along the boundary did not close (next to a non-manifold edge, where a
+    /// loop's walk breaks into pieces; inconsistent orientation the pipeline refuses first).
     OpenWalk,
+    /// The loop passes through a vertex of a non-manifold edge (more than two faces), where
+    /// the sheets' fans, and so the patch's side, are ambiguous.
+    NonManifoldEdge {
+        /// The loop's first such vertex.
+        vertex: usize,
+    },
 }
 
 impl std::fmt::Display for SkipReason {
@@ -56,6 +62,11 @@ impl std::fmt::Display for SkipReason {
                 "largest boundary of its component, kept open (--keep-largest-boundary)"
             ),
             SkipReason::OpenWalk => write!(f, "the boundary walk did not close"),
+            SkipReason::NonManifoldEdge { vertex } => write!(
+                f,
+                "the loop passes through vertex {vertex} of a non-manifold edge (more than two \
+                 faces), where the patch's side is ambiguous"
+            ),
         }
     }
 }
@@ -158,6 +169,7 @@ pub fn select_loops(
     let components = selection
         .keep_largest_boundary
         .then(|| links.vertex_components(mesh));
+    let non_manifold = links.non_manifold_vertices();
     let mut loops: Vec<BoundaryLoop> = links
         .boundary_loops(mesh)
         .into_iter()
@@ -166,7 +178,12 @@ pub fn select_loops(
                 (Some(c), Some(&v)) => c[v],
                 _ => usize::MAX,
             };
-            let skip = if loop_closes(mesh, links, &vertices) {
+            let on_non_manifold = vertices
+                .iter()
+                .find(|v| non_manifold.binary_search(v).is_ok());
+            let skip = if let Some(&vertex) = on_non_manifold {
+                Some(SkipReason::NonManifoldEdge { vertex })
+            } else if loop_closes(mesh, links, &vertices) {
                 None
             } else {
                 Some(SkipReason::OpenWalk)
