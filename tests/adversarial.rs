@@ -803,25 +803,9 @@ fn non_manifold_edge() {
     let dir = tempfile::tempdir().unwrap();
     let mut a = icosphere(3);
     add_noise(&mut a, 0.5, NoiseKind::Normal, 8);
-    // A second sphere, the mirror image of the first across the plane through the middle
-    // of its edge (p, q) facing +x, sharing that edge: it has four faces.
-    let t = Topology::build(&a);
-    let mid = |e: &[usize; 2]| a.positions[e[0]].x + a.positions[e[1]].x;
-    let [p, q] = *t
-        .edges
-        .iter()
-        .max_by(|e, f| mid(e).total_cmp(&mid(f)))
-        .unwrap();
-    let (mirror, n) = (mid(&[p, q]) / 2.0, a.num_vertices());
-    let mut m = a.clone();
-    let copy = |v: usize| if v == p || v == q { v } else { n + v };
-    m.positions.extend(
-        a.positions
-            .iter()
-            .map(|v| Vec3::new(2.0 * mirror - v.x, v.y, v.z)),
-    );
-    m.faces
-        .extend(a.faces.iter().map(|f| [copy(f[0]), copy(f[2]), copy(f[1])]));
+    // A second sphere, the mirror image of the first, sharing its edge (p, q) facing +x:
+    // that edge has four faces.
+    let (m, [p, q]) = flow_common::spheres_sharing_an_edge(&a);
     let (_, r) = four_ways(dir.path(), "non-manifold", &m);
     assert_eq!(info_count(&r, "non_manifold_edges"), 1);
     // The flow needs manifold edges; the default denoiser holds the edge's two vertices

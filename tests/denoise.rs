@@ -830,39 +830,9 @@ fn noisy_open_mesh_is_denoised_with_falling_energy_and_its_boundary_held() {
     assert!(flow_common::min_angle_deg(&mesh) > 5.0);
 }
 
-/// Two icospheres whose edges `(a, b)` and `(c, d)` are identified: that edge has four
-/// faces (non-manifold) and its two vertices are where the spheres meet.
-fn spheres_sharing_an_edge(level: u32) -> (TriMesh, [usize; 2]) {
-    let sphere = icosphere(level);
-    let n = sphere.num_vertices();
-    // An edge of A facing +x, and the mirror image of it on B, which lies at x = 2·x_ab.
-    let [a, b] = {
-        let topology = Topology::build(&sphere);
-        let mid = |e: &[usize; 2]| (sphere.positions[e[0]] + sphere.positions[e[1]]).x;
-        *topology
-            .edges
-            .iter()
-            .max_by(|e, f| mid(e).total_cmp(&mid(f)))
-            .unwrap()
-    };
-    let mirror_x = (sphere.positions[a].x + sphere.positions[b].x) / 2.0;
-    let mut mesh = sphere.clone();
-    // B: A mirrored across the plane x = mirror_x (faces reversed to keep it outward);
-    // its copies of a and b are a and b themselves.
-    let copy = |v: usize| if v == a || v == b { v } else { n + v };
-    for p in &sphere.positions {
-        mesh.positions
-            .push(Vec3::new(2.0 * mirror_x - p.x, p.y, p.z));
-    }
-    for f in &sphere.faces {
-        mesh.faces.push([copy(f[0]), copy(f[2]), copy(f[1])]);
-    }
-    (mesh, [a, b])
-}
-
 #[test]
 fn a_mesh_with_a_non_manifold_edge_is_denoised_and_the_edge_held() {
-    let (clean, [a, b]) = spheres_sharing_an_edge(3);
+    let (clean, [a, b]) = flow_common::spheres_sharing_an_edge(&icosphere(3));
     let topology = Topology::build(&clean);
     assert_eq!(topology.non_manifold_edges.len(), 1);
     assert_eq!(

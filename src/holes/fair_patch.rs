@@ -300,12 +300,7 @@ pub(crate) fn fair_free_vertices_unmeasured(
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
         HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3, operator)?,
         HoleFairing::Willmore => {
-            polyharmonic_fair(
-                mesh,
-                free,
-                flow.start_order,
-                PolyharmonicOperator::CLASSICAL,
-            )?;
+            flow_start(mesh, free, flow)?;
             let start = mesh.positions.clone();
             let before = min_free_angle_deg(mesh, free);
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, false)?;
@@ -322,12 +317,7 @@ pub(crate) fn fair_free_vertices_unmeasured(
             }
         }
         HoleFairing::WillmoreNormal => {
-            polyharmonic_fair(
-                mesh,
-                free,
-                flow.start_order,
-                PolyharmonicOperator::CLASSICAL,
-            )?;
+            flow_start(mesh, free, flow)?;
             (steps, stopped) = crate_flow_fair(mesh, free, energy_vertices, flow, true)?;
         }
     }
@@ -339,6 +329,21 @@ pub(crate) fn fair_free_vertices_unmeasured(
         note,
         stopped,
     })
+}
+
+/// The linear start of the patch flow: the polyharmonic solution of order
+/// [`PatchFlowOptions::start_order`] with the classical operator.
+fn flow_start(
+    mesh: &mut TriMesh,
+    free: &[bool],
+    flow: &PatchFlowOptions,
+) -> std::result::Result<(), String> {
+    polyharmonic_fair(
+        mesh,
+        free,
+        flow.start_order,
+        PolyharmonicOperator::CLASSICAL,
+    )
 }
 
 /// [`HoleFairing::Willmore`] falls back to normal motion when the flow leaves a triangle

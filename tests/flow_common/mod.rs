@@ -182,3 +182,32 @@ pub fn test_meshes_dir(test: &str) -> Option<std::path::PathBuf> {
         }
     }
 }
+
+/// `sphere` and its mirror image across the plane through the middle of its edge `(a, b)`
+/// facing +x, the two sharing that edge: it has four faces (non-manifold), and `a`, `b` are
+/// where the sheets meet. The mirror's faces are reversed so that it faces outward too.
+pub fn spheres_sharing_an_edge(sphere: &TriMesh) -> (TriMesh, [usize; 2]) {
+    let n = sphere.num_vertices();
+    let mid = |e: &[usize; 2]| sphere.positions[e[0]].x + sphere.positions[e[1]].x;
+    let [a, b] = *Topology::build(sphere)
+        .edges
+        .iter()
+        .max_by(|e, f| mid(e).total_cmp(&mid(f)))
+        .unwrap();
+    let mirror_x = mid(&[a, b]) / 2.0;
+    let copy = |v: usize| if v == a || v == b { v } else { n + v };
+    let mut mesh = sphere.clone();
+    mesh.positions.extend(
+        sphere
+            .positions
+            .iter()
+            .map(|p| Vec3::new(2.0 * mirror_x - p.x, p.y, p.z)),
+    );
+    mesh.faces.extend(
+        sphere
+            .faces
+            .iter()
+            .map(|f| [copy(f[0]), copy(f[2]), copy(f[1])]),
+    );
+    (mesh, [a, b])
+}
