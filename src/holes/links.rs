@@ -226,14 +226,7 @@ impl HoleLinks {
 
     /// The ends of the non-manifold edges, sorted and without repeats.
     pub fn non_manifold_vertices(&self) -> Vec<usize> {
-        let mut ends: Vec<usize> = self
-            .non_manifold_edges
-            .iter()
-            .flat_map(|&(edge, _)| edge)
-            .collect();
-        ends.sort_unstable();
-        ends.dedup();
-        ends
+        crate::mesh::topology::edge_ends(self.non_manifold_edges.iter().map(|&(edge, _)| edge))
     }
 
     /// Faces around vertex `v`.

@@ -170,6 +170,14 @@ pub fn compact_faces(faces: &[[usize; 3]]) -> Result<Vec<[u32; 3]>> {
         .collect()
 }
 
+/// The vertices of `edges`, sorted and without repeats.
+pub fn edge_ends(edges: impl Iterator<Item = [usize; 2]>) -> Vec<usize> {
+    let mut ends: Vec<usize> = edges.flatten().collect();
+    ends.sort_unstable();
+    ends.dedup();
+    ends
+}
+
 /// Start and end vertex of half-edge `h`.
 #[inline]
 pub fn halfedge_vertices(faces: &[[usize; 3]], h: usize) -> (usize, usize) {
@@ -366,14 +374,7 @@ impl Topology {
     /// The vertices of the non-manifold edges (edges with more than two faces), sorted and
     /// without repeats.
     pub fn non_manifold_edge_vertices(&self) -> Vec<usize> {
-        let mut vertices: Vec<usize> = self
-            .non_manifold_edges
-            .iter()
-            .flat_map(|&e| self.edges[e])
-            .collect();
-        vertices.sort_unstable();
-        vertices.dedup();
-        vertices
+        edge_ends(self.non_manifold_edges.iter().map(|&e| self.edges[e]))
     }
 
     fn require_manifold_checks(&self, what: &str, edges: bool, vertices: bool) -> Result<()> {
