@@ -31,6 +31,7 @@ use crate::flow::{Interrupt, StopReason};
 use crate::mesh::Topology;
 use crate::operators::{cotan_stiffness, intrinsic_delaunay_laplacian, lumped_mass, CsrMatrix};
 use crate::{TriMesh, Vec3};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// How a hole's patch is faired.
@@ -478,6 +479,63 @@ impl PolyharmonicOperator {
     };
 }
 
+/// Free rows per parallel task of [`polyharmonic_system`]: below this many free vertices
+/// the rows are computed on one thread (a task's scratch is of the submesh's size).
+const ROWS_PER_TASK: usize = 512;
+
+/// The lower triangle of a polyharmonic system's matrix as `(row, col, value)` triplets and
+/// its right-hand side (one row each).
+type PolyharmonicSystem = (Vec<(usize, usize, f64)>, Vec<Vec3>);
+
+/// The lower triangle of `A_FF` as `(row, col, value)` in free indices, row by row, and the
+/// right-hand side `−A_FH x_H`, for `A = S (M⁻¹ S)^{order−1}` (see [`polyharmonic_fair`]).
+/// Rows are independent: blocks of [`ROWS_PER_TASK`] run in parallel and are joined in
+/// order, so the system is the same bits on any number of threads.
+fn polyharmonic_system(
+    mesh: &TriMesh,
+    free: &[bool],
+    free_list: &[usize],
+    free_index: &[usize],
+    order: usize,
+    s: &CsrMatrix,
+    m: &[f64],
+) -> PolyharmonicSystem {
+    let n = mesh.num_vertices();
+    let block = |scratch: &mut RowScratch, first: usize| {
+        let rows = first..(first + ROWS_PER_TASK).min(free_list.len());
+        let mut lower = Vec::new();
+        let mut rhs = vec![Vec3::zeros(); rows.len()];
+        for (fi, r) in rows.zip(rhs.iter_mut()) {
+            scratch.polyharmonic_row(free_list[fi], order, s, m);
+            for &(j, a) in &scratch.row {
+                if free[j] {
+                    if free_index[j] <= fi {
+                        lower.push((fi, free_index[j], a));
+                    }
+                } else {
+                    *r -= mesh.positions[j] * a;
+                }
+            }
+        }
+        (lower, rhs)
+    };
+    let firsts: Vec<usize> = (0..free_list.len()).step_by(ROWS_PER_TASK).collect();
+    let blocks: Vec<PolyharmonicSystem> = firsts
+        .into_par_iter()
+        .map_init(
+            || RowScratch::new(n),
+            |scratch, first| block(scratch, first),
+        )
+        .collect();
+    let mut lower = Vec::with_capacity(blocks.iter().map(|b| b.0.len()).sum());
+    let mut rhs = Vec::with_capacity(free_list.len());
+    for (l, r) in blocks {
+        lower.extend_from_slice(&l);
+        rhs.extend_from_slice(&r);
+    }
+    (lower, rhs)
+}
+
 /// Scratch for the rows of `S (M⁻¹ S)^k`: a dense accumulator and marks of the mesh's
 /// size (all zero between rows), the columns a product touched, and two row buffers.
 struct RowScratch {
@@ -566,22 +624,7 @@ pub fn polyharmonic_fair(
         m.iter_mut()
             .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });
     }
-    let mut scratch = RowScratch::new(n);
-    let mut lower: Vec<(usize, usize, f64)> = Vec::new();
-    let mut rhs = vec![Vec3::zeros(); free_list.len()];
-    for (fi, &i) in free_list.iter().enumerate() {
-        scratch.polyharmonic_row(i, order, &s, &m);
-        for &(j, a) in &scratch.row {
-            if free[j] {
-                let fj = free_index[j];
-                if fj <= fi {
-                    lower.push((fi, fj, a));
-                }
-            } else {
-                rhs[fi] -= mesh.positions[j] * a;
-            }
-        }
-    }
+    let (lower, rhs) = polyharmonic_system(mesh, free, &free_list, &free_index, order, &s, &m);
     // The lower triangle by rows is the upper triangle by columns (diagonal last), the
     // layout of the flow's solver.
     let nf = free_list.len();

@@ -44,11 +44,29 @@ pub fn cotan_stiffness(mesh: &TriMesh) -> CotanStiffness {
 /// no global sort: each row gathers its (neighbour, weight) pairs into a per-thread scratch
 /// buffer, sorts them and merges duplicates. Face indices must be in range.
 pub fn cotan_stiffness_with_boundary(mesh: &TriMesh) -> (CotanStiffness, Vec<bool>) {
-    const CHUNK: usize = 1024;
-    let n = mesh.num_vertices();
     let weights = face_half_cotangents(mesh);
     let degenerate_faces = weights.iter().filter(|w| w.is_none()).count();
-    let (offsets, corners) = vertex_corners(n, &mesh.faces);
+    let (matrix, boundary) =
+        stiffness_from_face_weights(mesh.num_vertices(), &mesh.faces, &weights);
+    let stiffness = CotanStiffness {
+        matrix,
+        degenerate_faces,
+    };
+    (stiffness, boundary)
+}
+
+/// The stiffness matrix of a triangulation `faces` on `n` vertices from each face's half
+/// cotangents (`weights[f][k]` for the edge opposite corner k; `None` for a face left out,
+/// whose edges still count for the boundary flags), and the boundary flags. Rows are
+/// assembled in parallel as [`cotan_stiffness_with_boundary`] describes; an edge from a
+/// vertex to itself (possible in an intrinsic triangulation) contributes nothing.
+pub(crate) fn stiffness_from_face_weights(
+    n: usize,
+    faces: &[[usize; 3]],
+    weights: &[Option<[f64; 3]>],
+) -> (CsrMatrix, Vec<bool>) {
+    const CHUNK: usize = 1024;
+    let (offsets, corners) = vertex_corners(n, faces);
     let blocks: Vec<RowBlock> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map_init(
@@ -58,9 +76,10 @@ pub fn cotan_stiffness_with_boundary(mesh: &TriMesh) -> (CotanStiffness, Vec<boo
                 let mut block = RowBlock::with_capacity(rows.len());
                 for i in rows {
                     star_entries(
+                        i,
                         &corners[offsets[i]..offsets[i + 1]],
-                        &mesh.faces,
-                        &weights,
+                        faces,
+                        weights,
                         scratch,
                     );
                     block.push_row(i, scratch);
@@ -69,12 +88,7 @@ pub fn cotan_stiffness_with_boundary(mesh: &TriMesh) -> (CotanStiffness, Vec<boo
             },
         )
         .collect();
-    let (matrix, boundary) = join_row_blocks(n, blocks);
-    let stiffness = CotanStiffness {
-        matrix,
-        degenerate_faces,
-    };
-    (stiffness, boundary)
+    join_row_blocks(n, blocks)
 }
 
 /// Half cotangents of every face ([`half_cotangents`]); `None` for a zero-area face, which
@@ -97,9 +111,10 @@ fn face_half_cotangents(mesh: &TriMesh) -> Vec<Option<[f64; 3]>> {
 /// whether the face is non-degenerate (only those put the edge into the pattern).
 type StarEntry = (usize, f64, bool);
 
-/// The two star edges of each corner of a vertex (`corners`, as [`vertex_corners`] gives
+/// The two star edges of each corner of vertex `i` (`corners`, as [`vertex_corners`] gives
 /// them) into `scratch`: edge (i, j) is opposite corner k+2, edge (i, l) opposite k+1.
 fn star_entries(
+    i: usize,
     corners: &[usize],
     faces: &[[usize; 3]],
     weights: &[Option<[f64; 3]>],
@@ -110,15 +125,15 @@ fn star_entries(
         let (f, k) = (corner / 3, corner % 3);
         let face = faces[f];
         let (j, l) = (face[(k + 1) % 3], face[(k + 2) % 3]);
-        match weights[f] {
-            Some(w) => {
-                scratch.push((j, w[(k + 2) % 3], true));
-                scratch.push((l, w[(k + 1) % 3], true));
-            }
-            None => {
-                scratch.push((j, 0.0, false));
-                scratch.push((l, 0.0, false));
-            }
+        let (w_ij, w_il) = match weights[f] {
+            Some(w) => ((w[(k + 2) % 3], true), (w[(k + 1) % 3], true)),
+            None => ((0.0, false), (0.0, false)),
+        };
+        if j != i {
+            scratch.push((j, w_ij.0, w_ij.1));
+        }
+        if l != i {
+            scratch.push((l, w_il.0, w_il.1));
         }
     }
 }

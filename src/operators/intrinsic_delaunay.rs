@@ -11,8 +11,9 @@
 //! coordinates; on a mesh whose triangulation is already Delaunay it is the cotan Laplacian.
 //! The vertices do not move: only the connectivity the operator reads changes.
 
+use super::cotan::stiffness_from_face_weights;
 use super::sparse::CsrMatrix;
-use crate::mesh::topology::NONE;
+use crate::mesh::topology::{vertex_corners, NONE};
 use crate::TriMesh;
 
 /// An intrinsic triangulation: faces on the mesh's vertices, each half-edge `3f + k` (from
@@ -24,43 +25,63 @@ struct IntrinsicTriangulation {
 }
 
 impl IntrinsicTriangulation {
-    /// The mesh's own triangulation; twins from a sort of the directed edges, and only
+    /// The mesh's own triangulation; twins from the vertices' corner lists, and only
     /// edges with exactly two oppositely oriented half-edges get one (non-manifold and
     /// inconsistent edges stay unflippable).
     fn of(mesh: &TriMesh) -> IntrinsicTriangulation {
         let faces = mesh.faces.clone();
-        let mut length = vec![0.0; 3 * faces.len()];
-        let mut keys: Vec<(usize, usize, usize)> = Vec::with_capacity(3 * faces.len());
-        for (f, face) in faces.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (face[k], face[(k + 1) % 3]);
-                length[3 * f + k] = (mesh.positions[b] - mesh.positions[a]).norm();
-                keys.push((a.min(b), a.max(b), 3 * f + k));
-            }
-        }
-        keys.sort_unstable();
+        let tail = |h: usize| faces[h / 3][h % 3];
+        let head = |h: usize| faces[h / 3][(h % 3 + 1) % 3];
+        let length: Vec<f64> = (0..3 * faces.len())
+            .map(|h| (mesh.positions[head(h)] - mesh.positions[tail(h)]).norm())
+            .collect();
+        // Half-edge 3f + k leaves the vertex of corner 3f + k.
+        let (offsets, corners) = vertex_corners(mesh.num_vertices(), &faces);
+        let leaving = |a: usize, b: usize| {
+            corners[offsets[a]..offsets[a + 1]]
+                .iter()
+                .copied()
+                .filter(move |&h| head(h) == b)
+        };
         let mut twin = vec![NONE; 3 * faces.len()];
-        let mut start = 0;
-        while start < keys.len() {
-            let mut end = start + 1;
-            while end < keys.len() && keys[end].0 == keys[start].0 && keys[end].1 == keys[start].1 {
-                end += 1;
+        for h in 0..twin.len() {
+            let (a, b) = (tail(h), head(h));
+            if a >= b || leaving(a, b).nth(1).is_some() {
+                continue;
             }
-            if end - start == 2 {
-                let (h, t) = (keys[start].2, keys[start + 1].2);
-                let from = |h: usize| faces[h / 3][h % 3];
-                if from(h) != from(t) {
-                    twin[h] = t;
-                    twin[t] = h;
-                }
+            let mut back = leaving(b, a);
+            if let (Some(t), None) = (back.next(), back.next()) {
+                twin[h] = t;
+                twin[t] = h;
             }
-            start = end;
         }
         IntrinsicTriangulation {
             faces,
             length,
             twin,
         }
+    }
+
+    /// Area of face `f` from its edge lengths.
+    fn area(&self, f: usize) -> f64 {
+        triangle_area(
+            self.length[3 * f],
+            self.length[3 * f + 1],
+            self.length[3 * f + 2],
+        )
+    }
+
+    /// Half cotangents of face `f`'s angles in the layout of
+    /// [`super::cotan::half_cotangents`] (entry k for the angle at corner k), from its
+    /// lengths and `area`; `None` for a face without area, which the assembly leaves out.
+    fn face_half_cotangents(&self, f: usize, area: f64) -> Option<[f64; 3]> {
+        if area <= 0.0 {
+            return None;
+        }
+        // Half-edge 3f + k runs from corner k to k + 1: its opposite angle is at k + 2.
+        let l2 = |k: usize| self.length[3 * f + k % 3].powi(2);
+        let at = |m: usize| (l2(m + 2) + l2(m) - l2(m + 1)) / (8.0 * area);
+        Some([at(0), at(1), at(2)])
     }
 
     /// Half the cotangent of the angle opposite half-edge `h` in its face (0 for a
@@ -193,23 +214,16 @@ pub fn intrinsic_delaunay_laplacian(mesh: &TriMesh) -> (CsrMatrix, Vec<f64>) {
     let mut tri = IntrinsicTriangulation::of(mesh);
     tri.make_delaunay();
     let mut mass = vec![0.0; n];
-    let mut triplets = Vec::with_capacity(4 * tri.length.len());
-    for (f, face) in tri.faces.iter().enumerate() {
-        let area = triangle_area(
-            tri.length[3 * f],
-            tri.length[3 * f + 1],
-            tri.length[3 * f + 2],
-        );
-        for (k, &v) in face.iter().enumerate() {
-            mass[v] += area / 3.0;
-            let (a, b) = (face[k], face[(k + 1) % 3]);
-            let w = tri.half_cot_opposite(3 * f + k);
-            if a != b && w != 0.0 {
-                triplets.extend([(a, b, -w), (b, a, -w), (a, a, w), (b, b, w)]);
+    let weights: Vec<Option<[f64; 3]>> = (0..tri.faces.len())
+        .map(|f| {
+            let area = tri.area(f);
+            for &v in &tri.faces[f] {
+                mass[v] += area / 3.0;
             }
-        }
-    }
-    (CsrMatrix::from_triplets(n, n, &triplets), mass)
+            tri.face_half_cotangents(f, area)
+        })
+        .collect();
+    (stiffness_from_face_weights(n, &tri.faces, &weights).0, mass)
 }
 
 #[cfg(test)]
