@@ -686,13 +686,15 @@ fn refine_patch(
     report.energy_before = Some(patch_energy(hole.mesh, hole.links, hole.lp, &patch));
     if options.refine && remesh_iterations > 0 {
         if options.fairing != HoleFairing::None {
-            // A first linear fairing, so that remeshing works on the smooth surface.
-            let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, &patch, rings);
-            let free = sub.free_mask();
+            // A first linear fairing, so that remeshing works on the smooth surface. Its
+            // rows reach `order` rings, so more held rings would not change it.
             let order = options
                 .fairing
                 .linear_order(options.flow.start_order)
                 .min(ro.remesh_start_order.max(1));
+            let sub_rings = order.max(1).min(rings);
+            let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, &patch, sub_rings);
+            let free = sub.free_mask();
             if polyharmonic_fair(&mut sub.mesh, &free, order, PolyharmonicOperator::CLASSICAL)
                 .is_ok()
             {
