@@ -43,6 +43,7 @@ pub mod fill;
 pub mod links;
 pub mod loops;
 pub mod refine;
+mod size_field;
 pub mod triangulate;
 
 pub use fair_patch::{

@@ -20,9 +20,11 @@
 //! No operation creates an edge that exists already, in the patch or (between two loop
 //! vertices) in the mesh.
 
+use super::size_field::GradedSizeField;
 use super::triangulate::LoopConstraints;
 use crate::Vec3;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 const NO_FACE: u32 = u32::MAX;
 
@@ -76,6 +78,9 @@ pub struct PatchMesh {
     outer: LoopConstraints,
     new_alive: usize,
     gradation: f64,
+    /// The graded size field of the loop vertices, when `gradation > 0` (shared by the
+    /// copies the angle search makes: the loop vertices and their sizes never change).
+    size_field: Option<Arc<GradedSizeField>>,
 }
 
 /// Parameters of the refinement.
@@ -255,6 +260,7 @@ impl PatchMesh {
             outer,
             new_alive: 0,
             gradation: 0.0,
+            size_field: None,
         };
         for f in faces {
             patch.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
@@ -491,18 +497,20 @@ impl PatchMesh {
     /// default) keeps Liepa's sizes (the mean of the corners').
     pub fn set_gradation(&mut self, g: f64) {
         self.gradation = g.max(0.0);
+        self.size_field = (self.gradation > 0.0).then(|| {
+            let k = self.num_fixed;
+            let field =
+                GradedSizeField::new(&self.positions[..k], &self.sizing[..k], self.gradation);
+            Arc::new(field)
+        });
     }
 
     /// The size of a new vertex at `x` whose interpolated size is `interpolated`.
     fn graded_size(&self, x: &Vec3, interpolated: f64) -> f64 {
-        if self.gradation <= 0.0 {
-            return interpolated;
+        match &self.size_field {
+            Some(field) => interpolated.max(field.at(x)),
+            None => interpolated,
         }
-        let g = self.gradation;
-        let graded = (0..self.num_fixed)
-            .map(|i| self.sizing[i] + g * (x - self.positions[i]).norm())
-            .fold(f64::INFINITY, f64::min);
-        interpolated.max(graded)
     }
 
     /// Liepa's density control (see the module documentation).
@@ -1343,6 +1351,7 @@ impl PatchMesh {
         sizing.extend_from_slice(&new_sizing);
         let mut fresh = PatchMesh::new(&positions[..k], &sizing[..k], &[], outer);
         fresh.gradation = self.gradation;
+        fresh.size_field = self.size_field.clone();
         for (p, s) in patch.new_positions.iter().zip(&new_sizing) {
             fresh.add_vertex(*p, *s);
         }
