@@ -143,8 +143,6 @@ impl Default for RefineOptions {
     }
 }
 
-/// Whether quality key `a` is better than `b` ([`PatchMesh::quality_key`]): smaller at the
-/// first difference (beyond rounding), or a prefix of it (fewer bad faces).
 /// The quality key of a set of faces given their cached minimum-angle cosines: the ones
 /// below 30° (cosine above cos 30°), worst first ([`PatchMesh::quality_key`]).
 fn quality_key_of(cosines: impl Iterator<Item = f64>) -> Vec<f64> {
@@ -154,21 +152,21 @@ fn quality_key_of(cosines: impl Iterator<Item = f64>) -> Vec<f64> {
     k
 }
 
-/// The candidate with the best quality key among `candidates` whose key beats `bound`.
-fn best_beating<'m>(
-    bound: &[f64],
-    candidates: impl IntoIterator<Item = &'m PatchMesh>,
-) -> Option<(Vec<f64>, &'m PatchMesh)> {
-    let mut best: Option<(Vec<f64>, &PatchMesh)> = None;
-    for candidate in candidates {
+/// The index and key of the candidate with the best quality key among `candidates` whose
+/// key beats `bound` (the first of equals).
+fn best_beating(bound: &[f64], candidates: &[PatchMesh]) -> Option<(usize, Vec<f64>)> {
+    let mut best: Option<(usize, Vec<f64>)> = None;
+    for (i, candidate) in candidates.iter().enumerate() {
         let k = candidate.quality_key();
-        if k_better(&k, best.as_ref().map_or(bound, |b| &b.0)) {
-            best = Some((k, candidate));
+        if k_better(&k, best.as_ref().map_or(bound, |b| &b.1)) {
+            best = Some((i, k));
         }
     }
     best
 }
 
+/// Whether quality key `a` is better than `b` ([`PatchMesh::quality_key`]): smaller at the
+/// first difference (beyond rounding), or a prefix of it (fewer bad faces).
 fn k_better(a: &[f64], b: &[f64]) -> bool {
     for (x, y) in a.iter().zip(b) {
         if (x - y).abs() > 1e-12 {
@@ -590,12 +588,35 @@ impl PatchMesh {
     /// `keep`, which moves to the midpoint unless it is a loop vertex. Returns whether it
     /// collapsed.
     fn collapse(&mut self, keep: u32, gone: u32, max_len: f64) -> bool {
-        if self.is_fixed(gone) {
-            return false;
-        }
-        let Some([f1, f2]) = self.interior_faces(keep, gone) else {
+        let Some(([f1, f2], target)) = self.collapse_check(keep, gone, max_len) else {
             return false;
         };
+        let s = 0.5 * (self.sizing[keep as usize] + self.sizing[gone as usize]);
+        self.remove_face(f1);
+        self.remove_face(f2);
+        let rest: Vec<u32> = self.vertex_faces[gone as usize].clone();
+        for f in rest {
+            let old = self.faces[f as usize];
+            self.remove_face(f);
+            self.add_face(old.map(|v| if v == gone { keep } else { v }));
+        }
+        if !self.is_fixed(keep) {
+            self.positions[keep as usize] = target;
+            self.refresh_face_cos(keep);
+            self.sizing[keep as usize] = s;
+        }
+        self.vertex_alive[gone as usize] = false;
+        self.new_alive -= 1;
+        true
+    }
+
+    /// The tests of [`PatchMesh::collapse`] without the collapse: the two faces of the
+    /// edge and where `keep` goes, or `None` when it may not collapse.
+    fn collapse_check(&self, keep: u32, gone: u32, max_len: f64) -> Option<([u32; 2], Vec3)> {
+        if self.is_fixed(gone) {
+            return None;
+        }
+        let [f1, f2] = self.interior_faces(keep, gone)?;
         let c = self.opposite(f1, keep, gone);
         let d = self.opposite(f2, keep, gone);
         let nk = self.neighbours(keep);
@@ -603,18 +624,18 @@ impl PatchMesh {
         // Link condition: the common neighbours are exactly c and d.
         let common = nk.iter().filter(|v| ng.contains(v)).count();
         if common != 2 {
-            return false;
+            return None;
         }
         // Free vertices c, d keep at least three faces.
         for v in [c, d] {
             if !self.is_fixed(v) && self.vertex_faces[v as usize].len() <= 3 {
-                return false;
+                return None;
             }
         }
         if !self.is_fixed(keep)
             && self.vertex_faces[keep as usize].len() + self.vertex_faces[gone as usize].len() <= 6
         {
-            return false;
+            return None;
         }
         let target = if self.is_fixed(keep) {
             self.positions[keep as usize]
@@ -629,10 +650,10 @@ impl PatchMesh {
                 && self.is_fixed(x)
                 && self.outer.edge_exists(keep as usize, x as usize)
             {
-                return false;
+                return None;
             }
             if (self.positions[x as usize] - target).norm() > max_len {
-                return false;
+                return None;
             }
         }
         // No face may flip or degenerate.
@@ -657,26 +678,10 @@ impl PatchMesh {
             let n_new = (pb - pa).cross(&(pc - pa));
             let dn = n_new.norm() * n_old.norm();
             if dn <= 0.0 || n_new.dot(&n_old) < 0.5 * dn || min_angle_cos(&pa, &pb, &pc) > 0.9987 {
-                return false;
+                return None;
             }
         }
-        let s = 0.5 * (self.sizing[keep as usize] + self.sizing[gone as usize]);
-        self.remove_face(f1);
-        self.remove_face(f2);
-        let rest: Vec<u32> = self.vertex_faces[gone as usize].clone();
-        for f in rest {
-            let old = self.faces[f as usize];
-            self.remove_face(f);
-            self.add_face(old.map(|v| if v == gone { keep } else { v }));
-        }
-        if !self.is_fixed(keep) {
-            self.positions[keep as usize] = target;
-            self.refresh_face_cos(keep);
-            self.sizing[keep as usize] = s;
-        }
-        self.vertex_alive[gone as usize] = false;
-        self.new_alive -= 1;
-        true
+        Some(([f1, f2], target))
     }
 
     fn target_length(&self, a: u32, b: u32) -> f64 {
@@ -838,9 +843,9 @@ impl PatchMesh {
     /// a small scan hole can need two vertices where one is worse than none
     /// (bunny-scan-bun000's 8-edge hole: 16.7° → 20.5°).
     fn best_edit(&self, face: u32, seeds: &[usize], key: &[f64]) -> Option<PatchMesh> {
-        let candidates = self.edit_candidates(face, seeds);
-        if let Some((_, mesh)) = best_beating(key, &candidates) {
-            return Some(mesh.clone());
+        let mut candidates = self.edit_candidates(face, seeds);
+        if let Some((i, _)) = best_beating(key, &candidates) {
+            return Some(candidates.swap_remove(i));
         }
         if self.num_faces() > LOOKAHEAD_MAX_FACES {
             return None;
@@ -851,10 +856,10 @@ impl PatchMesh {
                 continue;
             };
             let second_seeds = candidate.vertices_of_faces(&[second_face]);
-            let seconds = candidate.edit_candidates(second_face, &second_seeds);
+            let mut seconds = candidate.edit_candidates(second_face, &second_seeds);
             let bound = best.as_ref().map_or(key, |b| &b.0);
-            if let Some((k, mesh)) = best_beating(bound, &seconds) {
-                best = Some((k, mesh.clone()));
+            if let Some((i, k)) = best_beating(bound, &seconds) {
+                best = Some((k, seconds.swap_remove(i)));
             }
         }
         best.map(|(_, mesh)| mesh)
@@ -941,6 +946,12 @@ impl PatchMesh {
                     continue;
                 }
                 let target = self.target_length(keep, gone);
+                if self
+                    .collapse_check(keep, gone, COLLAPSE_MAX_LENGTH * target)
+                    .is_none()
+                {
+                    continue;
+                }
                 let removed = self.positions[gone as usize];
                 let mut c = self.clone();
                 if !c.collapse(keep, gone, COLLAPSE_MAX_LENGTH * target)
