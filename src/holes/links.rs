@@ -355,12 +355,21 @@ impl HoleLinks {
             .collect()
     }
 
-    /// Boundary vertices whose faces form more than one fan, ascending.
+    /// Boundary vertices whose faces form more than one fan, ascending. Most boundary
+    /// vertices are one open fan, which [`one_open_fan`] sees from the vertex's ring without
+    /// building the fans.
     pub fn pinched_boundary_vertices(&self, mesh: &TriMesh) -> Vec<usize> {
         (0..mesh.num_vertices())
             .filter(|&v| self.boundary_vertex[v])
+            .filter(|&v| !one_open_fan(self.ring_of(v)))
             .filter(|&v| self.fans_of(mesh, v).iter().any(|&fan| fan > 0))
             .collect()
+    }
+
+    /// `[next, previous]` vertex of each face around `v`, in the order of
+    /// [`HoleLinks::faces_of`].
+    fn ring_of(&self, v: usize) -> &[[u32; 2]] {
+        &self.rings[self.offsets[v] as usize..self.offsets[v + 1] as usize]
     }
 
     /// Connected component of each vertex (faces joined through shared vertices), as a
@@ -373,6 +382,43 @@ impl HoleLinks {
         }
         (0..mesh.num_vertices()).map(|v| sets.find(v)).collect()
     }
+}
+
+/// Up to this valence [`one_open_fan`] decides; above it the fans are built.
+const OPEN_FAN_MAX_VALENCE: usize = 16;
+
+/// True when the faces of a vertex (its `ring`: `[next, previous]` vertex of each face)
+/// form one consistently oriented open fan: the next vertices are distinct, the previous
+/// ones too, exactly one face's previous vertex is no face's next (the fan's first face),
+/// and walking from it to the face whose previous vertex is the current one's next visits
+/// every face. Each edge at the vertex then has at most two faces, so
+/// [`HoleLinks::fans_of`] finds one fan. False (undecided) above
+/// [`OPEN_FAN_MAX_VALENCE`] faces.
+fn one_open_fan(ring: &[[u32; 2]]) -> bool {
+    let n = ring.len();
+    if n == 0 || n > OPEN_FAN_MAX_VALENCE {
+        return false;
+    }
+    let distinct = |side: usize| (1..n).all(|i| (0..i).all(|j| ring[i][side] != ring[j][side]));
+    if !distinct(0) || !distinct(1) {
+        return false;
+    }
+    let is_next = |x: u32| ring.iter().any(|r| r[0] == x);
+    let mut firsts = (0..n).filter(|&i| !is_next(ring[i][1]));
+    let (Some(first), None) = (firsts.next(), firsts.next()) else {
+        return false;
+    };
+    let mut current = first;
+    for _ in 1..n {
+        let next = ring[current][0];
+        match ring.iter().position(|r| r[1] == next) {
+            Some(j) => current = j,
+            None => return false,
+        }
+    }
+    // n faces visited: the walk cannot come back to a face (previous vertices are
+    // distinct, and the first face's is no face's next), so it has seen them all.
+    true
 }
 
 /// The fast path of [`HoleLinks::classify_edges`]: true when the vertices after `v` in its
@@ -402,4 +448,42 @@ fn closed_simple_fan(ring: &[[u32; 2]]) -> bool {
         let count = |list: &[u32; SMALL]| list.iter().map(|&x| (x == r[0]) as u32).sum::<u32>();
         count(&after) == 1 && count(&before) == 1
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_open_fan_is_told_from_two_fans_a_closed_fan_and_a_fold() {
+        // A ring lists [a, b] for each face (v, a, b). Faces (v,1,2), (v,2,3), (v,3,4): one open fan, in any order.
+        assert!(one_open_fan(&[[1, 2], [2, 3], [3, 4]]));
+        assert!(one_open_fan(&[[3, 4], [1, 2], [2, 3]]));
+        // Two open fans at a pinched vertex: (v,1,2), (v,2,3) and (v,5,6).
+        assert!(!one_open_fan(&[[1, 2], [2, 3], [5, 6]]));
+        // A closed fan (an interior vertex) has no first face.
+        assert!(!one_open_fan(&[[1, 2], [2, 3], [3, 1]]));
+        // An open fan and a closed one touching at v: one first face, but the walk from
+        // it does not reach every face.
+        assert!(!one_open_fan(&[[1, 2], [2, 3], [5, 6], [6, 7], [7, 5]]));
+        // Two faces with the same next vertex (an inconsistently oriented edge).
+        assert!(!one_open_fan(&[[1, 2], [1, 3]]));
+    }
+
+    #[test]
+    fn the_fast_path_finds_the_same_pinched_vertices_as_the_fans() {
+        // Two triangle strips sharing vertex 0 (a bow tie), and an open strip.
+        let positions = (0..9)
+            .map(|i| crate::Vec3::new(i as f64, (i * i % 5) as f64, (i % 3) as f64))
+            .collect();
+        let faces = vec![[0, 1, 2], [0, 2, 3], [0, 4, 5], [0, 5, 6], [6, 7, 8]];
+        let mesh = TriMesh { positions, faces };
+        let links = HoleLinks::build(&mesh);
+        let by_fans: Vec<usize> = (0..mesh.num_vertices())
+            .filter(|&v| links.boundary_vertex[v])
+            .filter(|&v| links.fans_of(&mesh, v).iter().any(|&fan| fan > 0))
+            .collect();
+        assert_eq!(links.pinched_boundary_vertices(&mesh), by_fans);
+        assert_eq!(by_fans, vec![0, 6]);
+    }
 }
