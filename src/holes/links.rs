@@ -356,7 +356,7 @@ impl HoleLinks {
     }
 
     /// Boundary vertices whose faces form more than one fan, ascending. Most boundary
-    /// vertices are one open fan, which [`one_open_fan`] sees from the vertex's ring without
+    /// vertices are one open fan, which `one_open_fan` sees from the vertex's ring without
     /// building the fans.
     pub fn pinched_boundary_vertices(&self, mesh: &TriMesh) -> Vec<usize> {
         (0..mesh.num_vertices())
