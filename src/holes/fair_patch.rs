@@ -10,8 +10,8 @@
 //!
 //! * [`HoleFairing::Triharmonic`], the default, and [`HoleFairing::Biharmonic`], the
 //!   classical baseline (what CGAL, PMP and libigl do): the linear system
-//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed, `A = S³`
-//!   (G², S of the intrinsic Delaunay triangulation and a uniform mass,
+//!   `A_FF x_F = −A_FH x_H` on the free vertices F with the held ones H fixed,
+//!   `A = S M⁻¹ S M⁻¹ S` (G², S and the lumped M of the intrinsic Delaunay triangulation,
 //!   [`PolyharmonicOperator::ROBUST`]) or `S M⁻¹ S` (G¹, the cotan S and the lumped M),
 //!   assembled once on the current patch ([`polyharmonic_fair`]).
 //! * [`HoleFairing::Willmore`]: minimise the cotan Willmore energy
@@ -49,9 +49,9 @@ pub enum HoleFairing {
     /// The linear bi-Laplacian fairing `(S M⁻¹ S) x = 0` on the new vertices (the classical
     /// baseline of CGAL, PMP and libigl; sags on curved holes).
     Biharmonic,
-    /// The linear tri-Laplacian fairing `S³ x = 0` (G² continuation of the surrounding
-    /// curvature; CGAL's `fairing_continuity(2)`) with S of the intrinsic Delaunay
-    /// triangulation and a uniform mass ([`PolyharmonicOperator::ROBUST`]), on three held
+    /// The linear tri-Laplacian fairing `(S M⁻¹ S M⁻¹ S) x = 0` (G² continuation of the
+    /// surrounding curvature; CGAL's `fairing_continuity(2)`) with S and the lumped M of the
+    /// intrinsic Delaunay triangulation ([`PolyharmonicOperator::ROBUST`]), on three held
     /// rings: the default, the closest to the removed surface on real meshes, regular or
     /// decimated (docs/holes.md).
     #[default]
@@ -469,10 +469,10 @@ impl PolyharmonicOperator {
         laplacian: PatchLaplacian::Cotan,
         mass: PatchMass::Lumped,
     };
-    /// The intrinsic Delaunay S with a uniform M: the default of
+    /// The intrinsic Delaunay S with its lumped M: the default of
     /// [`HoleFairing::Triharmonic`]. On 54 holes cut from decimated real meshes its RMS is
-    /// 0.80× CGAL's where the classical operator's is 1.16×, and on 54 holes of the
-    /// originals 0.83× against 0.85× (docs/holes.md, thirteenth round).
+    /// 0.83× CGAL's where the classical operator's is 1.18×, and on 54 holes of the
+    /// originals 0.856× against 0.855× (docs/holes.md, thirteenth round).
     pub const ROBUST: PolyharmonicOperator = PolyharmonicOperator {
         laplacian: PatchLaplacian::IntrinsicDelaunay,
         mass: PatchMass::Lumped,
