@@ -77,9 +77,9 @@ pub struct PatchMesh {
     vertex_faces: Vec<Vec<u32>>,
     outer: LoopConstraints,
     new_alive: usize,
-    gradation: f64,
-    /// The graded size field of the loop vertices, when `gradation > 0` (shared by the
-    /// copies the angle search makes: the loop vertices and their sizes never change).
+    /// The graded size field of the loop vertices when a gradation is set
+    /// ([`PatchMesh::set_gradation`]; shared by the copies the angle search makes: the loop
+    /// vertices and their sizes never change).
     size_field: Option<Arc<GradedSizeField>>,
 }
 
@@ -257,7 +257,6 @@ impl PatchMesh {
             vertex_faces: vec![Vec::new(); points.len()],
             outer,
             new_alive: 0,
-            gradation: 0.0,
             size_field: None,
         };
         for f in faces {
@@ -494,12 +493,13 @@ impl PatchMesh {
     /// hole is filled with O(perimeter · log) vertices instead of O(area). 0 (the
     /// default) keeps Liepa's sizes (the mean of the corners').
     pub fn set_gradation(&mut self, g: f64) {
-        self.gradation = g.max(0.0);
-        self.size_field = (self.gradation > 0.0).then(|| {
+        self.size_field = (g > 0.0).then(|| {
             let k = self.num_fixed;
-            let field =
-                GradedSizeField::new(&self.positions[..k], &self.sizing[..k], self.gradation);
-            Arc::new(field)
+            Arc::new(GradedSizeField::new(
+                &self.positions[..k],
+                &self.sizing[..k],
+                g,
+            ))
         });
     }
 
@@ -543,7 +543,7 @@ impl PatchMesh {
                 if !splits(sc) {
                     continue;
                 }
-                if self.gradation > 0.0 {
+                if self.size_field.is_some() {
                     if graded_size.is_nan() {
                         *graded_size = self.graded_size(&c, sc);
                     }
@@ -588,9 +588,16 @@ impl PatchMesh {
     /// `keep`, which moves to the midpoint unless it is a loop vertex. Returns whether it
     /// collapsed.
     fn collapse(&mut self, keep: u32, gone: u32, max_len: f64) -> bool {
-        let Some(([f1, f2], target)) = self.collapse_check(keep, gone, max_len) else {
+        let Some(checked) = self.collapse_check(keep, gone, max_len) else {
             return false;
         };
+        self.apply_collapse(keep, gone, checked);
+        true
+    }
+
+    /// The collapse of edge (keep, gone) that [`PatchMesh::collapse_check`] allowed, with
+    /// the edge's two faces and `keep`'s new position it returned.
+    fn apply_collapse(&mut self, keep: u32, gone: u32, ([f1, f2], target): ([u32; 2], Vec3)) {
         let s = 0.5 * (self.sizing[keep as usize] + self.sizing[gone as usize]);
         self.remove_face(f1);
         self.remove_face(f2);
@@ -607,7 +614,6 @@ impl PatchMesh {
         }
         self.vertex_alive[gone as usize] = false;
         self.new_alive -= 1;
-        true
     }
 
     /// The tests of [`PatchMesh::collapse`] without the collapse: the two faces of the
@@ -946,17 +952,14 @@ impl PatchMesh {
                     continue;
                 }
                 let target = self.target_length(keep, gone);
-                if self
-                    .collapse_check(keep, gone, COLLAPSE_MAX_LENGTH * target)
-                    .is_none()
-                {
+                let Some(checked) = self.collapse_check(keep, gone, COLLAPSE_MAX_LENGTH * target)
+                else {
                     continue;
-                }
+                };
                 let removed = self.positions[gone as usize];
                 let mut c = self.clone();
-                if !c.collapse(keep, gone, COLLAPSE_MAX_LENGTH * target)
-                    || c.distance_to_star(keep, &removed) > COLLAPSE_MAX_DEVIATION * target
-                {
+                c.apply_collapse(keep, gone, checked);
+                if c.distance_to_star(keep, &removed) > COLLAPSE_MAX_DEVIATION * target {
                     continue;
                 }
                 let mut seeds: Vec<usize> = c
@@ -1361,7 +1364,6 @@ impl PatchMesh {
         let mut sizing = self.sizing[..k].to_vec();
         sizing.extend_from_slice(&new_sizing);
         let mut fresh = PatchMesh::new(&positions[..k], &sizing[..k], &[], outer);
-        fresh.gradation = self.gradation;
         fresh.size_field = self.size_field.clone();
         for (p, s) in patch.new_positions.iter().zip(&new_sizing) {
             fresh.add_vertex(*p, *s);
