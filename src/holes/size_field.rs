@@ -62,9 +62,13 @@ impl GradedSizeField {
         if self.nodes.is_empty() {
             return best;
         }
-        let mut stack = vec![0usize];
-        while let Some(id) = stack.pop() {
-            let node = &self.nodes[id];
+        // Depth-first without allocating: the stack holds at most one pending sibling per
+        // level and the two children just pushed, and a median split has at most 64 levels.
+        let mut stack = [0usize; 2 * usize::BITS as usize];
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let node = &self.nodes[stack[len]];
             if self.lower_bound(node, x) >= best {
                 continue;
             }
@@ -81,11 +85,10 @@ impl GradedSizeField {
                         self.lower_bound(&self.nodes[a], x),
                         self.lower_bound(&self.nodes[b], x),
                     );
-                    if la <= lb {
-                        stack.extend([b, a]);
-                    } else {
-                        stack.extend([a, b]);
-                    }
+                    let (first, second) = if la <= lb { (a, b) } else { (b, a) };
+                    stack[len] = second;
+                    stack[len + 1] = first;
+                    len += 2;
                 }
             }
         }
