@@ -78,9 +78,9 @@ impl IntrinsicTriangulation {
         if area <= 0.0 {
             return None;
         }
-        // Half-edge 3f + k runs from corner k to k + 1: its opposite angle is at k + 2.
-        let l2 = |k: usize| self.length[3 * f + k % 3].powi(2);
-        let at = |m: usize| (l2(m + 2) + l2(m) - l2(m + 1)) / (8.0 * area);
+        // The angle at corner m is opposite half-edge 3f + m + 1 (from corner m + 1 to m + 2).
+        let l = |k: usize| self.length[3 * f + k % 3];
+        let at = |m: usize| half_cot(l(m + 1), l(m + 2), l(m), area);
         Some([at(0), at(1), at(2)])
     }
 
@@ -95,7 +95,7 @@ impl IntrinsicTriangulation {
         );
         let area = triangle_area(a, b, c);
         if area > 0.0 {
-            (b * b + c * c - a * a) / (8.0 * area)
+            half_cot(a, b, c, area)
         } else {
             0.0
         }
@@ -184,6 +184,12 @@ impl IntrinsicTriangulation {
             }
         }
     }
+}
+
+/// Half the cotangent of the angle opposite side `a` of a triangle with sides `a`, `b`, `c`
+/// and area `area` > 0: `(b² + c² − a²) / 8A`.
+fn half_cot(a: f64, b: f64, c: f64, area: f64) -> f64 {
+    (b * b + c * c - a * a) / (8.0 * area)
 }
 
 /// The angle between sides `b` and `c` of a triangle whose third side is `a`.
