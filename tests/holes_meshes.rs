@@ -7,24 +7,11 @@ mod holes_support;
 use fair::holes::{fill_holes, FillOptions};
 use fair::mesh::Topology;
 use holes_support::*;
-use std::path::PathBuf;
-
-fn mesh_dir() -> Option<PathBuf> {
-    match std::env::var_os("FAIR_TEST_MESHES") {
-        Some(d) => Some(PathBuf::from(d)),
-        None => {
-            println!("note: FAIR_TEST_MESHES is not set; skipping the real-mesh hole tests");
-            None
-        }
-    }
-}
 
 fn fill_file(name: &str, expected_holes: usize) {
-    let Some(dir) = mesh_dir() else { return };
-    let path = dir.join(name);
-    let before = fair::io::read_mesh(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .mesh;
+    let Some(before) = read_test_mesh(name, "the real-mesh hole tests") else {
+        return;
+    };
     let t = Topology::build(&before);
     assert_eq!(t.num_boundary_loops(), expected_holes, "{name}");
     let mut mesh = before.clone();
@@ -75,9 +62,9 @@ fn raw_scan_with_pinched_vertices_keeps_its_outer_borders() {
     // A single range scan: bow-tie vertices where holes touch, and an outer border per
     // piece. Split the pinched vertices, keep each piece's largest boundary open, fill the
     // rest: manifold, and the only boundary left is one loop per component.
-    let Some(dir) = mesh_dir() else { return };
-    let path = dir.join("bunny-scan-bun000.obj");
-    let mut mesh = fair::io::read_mesh(&path).unwrap().mesh;
+    let Some(mut mesh) = read_test_mesh("bunny-scan-bun000.obj", "the raw scan test") else {
+        return;
+    };
     let before = mesh.clone();
     let report = fill_holes(
         &mut mesh,

@@ -19,14 +19,7 @@ use holes_support::*;
 
 /// The cut mesh and its holes, or `None` (with a note) without `FAIR_TEST_MESHES`.
 fn cut_bob() -> Option<(TriMesh, Vec<CutHole>, f64)> {
-    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
-        println!("note: FAIR_TEST_MESHES is not set; skipping the real-mesh accuracy test");
-        return None;
-    };
-    let path = std::path::Path::new(&dir).join("bob_tri.obj");
-    let mesh = fair::io::read_mesh(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .mesh;
+    let mesh = read_test_mesh("bob_tri.obj", "the real-mesh accuracy test")?;
     let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
     let (cut, holes) = cut_holes(&mesh, &[0.03, 0.01], 1004).expect("two disc holes");
     Some((cut, holes, edge))
@@ -217,14 +210,7 @@ fn the_fan_bound_is_the_best_flat_fan() {
 /// bunny-scan-bun000 as read, then filled with the default options (`None` with a note
 /// when `FAIR_TEST_MESHES` is not set): the input, the filled mesh and the report.
 fn filled_scan(test: &str) -> Option<(TriMesh, TriMesh, FillReport)> {
-    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
-        println!("note: FAIR_TEST_MESHES is not set; skipping {test}");
-        return None;
-    };
-    let path = std::path::Path::new(&dir).join("bunny-scan-bun000.obj");
-    let input = fair::io::read_mesh(&path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .mesh;
+    let input = read_test_mesh("bunny-scan-bun000.obj", test)?;
     let mut mesh = input.clone();
     let report = fill_holes(&mut mesh, &FillOptions::default()).expect("fill");
     Some((input, mesh, report))
@@ -278,13 +264,11 @@ fn a_small_scan_hole_gets_no_sliver_it_does_not_force() {
 
 #[test]
 fn a_non_delaunay_tessellation_around_the_holes_does_not_throw_the_fill_off() {
-    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
-        println!("note: FAIR_TEST_MESHES is not set; skipping the real-mesh accuracy test");
-        return;
-    };
     for name in ["bob_tri", "spot"] {
-        let path = std::path::Path::new(&dir).join(format!("{name}.obj"));
-        let clean = fair::io::read_mesh(&path).unwrap().mesh;
+        let test = "the non-Delaunay tessellation test";
+        let Some(clean) = read_test_mesh(&format!("{name}.obj"), test) else {
+            return;
+        };
         // Nearly the same surface, with 30 % of its edges flipped: negative cotan weights
         // across every flip, as on a decimated or remeshed-by-hand scan.
         let mesh = with_flips(&clean, 0.3, 7);

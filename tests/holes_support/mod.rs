@@ -5,6 +5,19 @@ use fair::mesh::validate::count_warnings;
 use fair::mesh::Topology;
 use fair::TriMesh;
 
+/// The mesh `file` from the folder in `FAIR_TEST_MESHES` (CI: ../shared/meshes), or `None`
+/// with a note naming `test` when the variable is not set. Panics, naming the file, when it
+/// cannot be read.
+pub fn read_test_mesh(file: &str, test: &str) -> Option<TriMesh> {
+    let Some(dir) = std::env::var_os("FAIR_TEST_MESHES") else {
+        println!("note: FAIR_TEST_MESHES is not set; skipping {test}");
+        return None;
+    };
+    let path = std::path::Path::new(&dir).join(file);
+    let read = fair::io::read_mesh(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Some(read.mesh)
+}
+
 /// Assert that `after` kept `before`'s vertices bitwise and in order, kept its faces as a
 /// prefix, and only appended.
 pub fn assert_only_appended(before: &TriMesh, after: &TriMesh) {
