@@ -456,7 +456,8 @@ mod tests {
 
     #[test]
     fn one_open_fan_is_told_from_two_fans_a_closed_fan_and_a_fold() {
-        // A ring lists [a, b] for each face (v, a, b). Faces (v,1,2), (v,2,3), (v,3,4): one open fan, in any order.
+        // A ring lists [a, b] for each face (v, a, b). Faces (v,1,2), (v,2,3), (v,3,4): one
+        // open fan, in any order.
         assert!(one_open_fan(&[[1, 2], [2, 3], [3, 4]]));
         assert!(one_open_fan(&[[3, 4], [1, 2], [2, 3]]));
         // Two open fans at a pinched vertex: (v,1,2), (v,2,3) and (v,5,6).
