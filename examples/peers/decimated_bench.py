@@ -11,14 +11,14 @@ Distances: every vertex to the decimated clean mesh (trimesh, exact point–tria
     python3 examples/peers/decimated_bench.py target/release/fair \\
         [--meshes rocker-arm:3000,fandisk:3000:keep] [--noise 0.3,1.0] [--folder DIR]
 
-A mesh `name:faces` is decimated to about that many vertices (2× the faces); `:keep` keeps
-the vertices in place (no optimal placement: the quadric optimum of a flat region can lie
-far outside the part). Needs pymeshlab, trimesh and numpy.
+A mesh `name:faces` is decimated to about that many vertices (2× the faces); `:keep` uses
+planar quadrics and keeps the topology (the quadric optimum of a flat region can otherwise
+lie far outside a CAD part). Needs pymeshlab, trimesh and numpy.
 
     python3 examples/peers/decimated_bench.py --write-decimated DIR
 
-writes the decimated copies of the hole benchmark's six closed meshes (every vertex kept in
-place) under their own names, for `FAIR_TEST_MESHES=DIR cargo run --release --example
+writes the decimated copies of the hole benchmark's six closed meshes (`:keep`) under
+their own names, for `FAIR_TEST_MESHES=DIR cargo run --release --example
 holes_real` (docs/holes.md, thirteenth round).
 """
 
@@ -36,21 +36,42 @@ import trimesh
 DEFAULT_MESHES = "rocker-arm:3000,bob_tri:2000,spot:1500,fertility:3000,fandisk:3000:keep"
 
 
+def read_obj(path):
+    """Positions and triangles of an OBJ (polygons fanned), without its texture
+    coordinates: pymeshlab splits the mesh at UV seams when it reads them, and the seams
+    then stop the decimation."""
+    positions, faces = [], []
+    for line in open(path):
+        if line.startswith("v "):
+            positions.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("f "):
+            idx = [int(t.split("/")[0]) for t in line.split()[1:]]
+            idx = [i - 1 if i > 0 else len(positions) + i for i in idx]
+            faces.extend([idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1))
+    return np.array(positions, dtype=float), np.array(faces, dtype=np.int32)
+
+
 def decimate(source, vertices, keep, out):
+    """Quadric edge collapse of `source` to about `vertices` vertices, written to `out`.
+
+    `keep` asks for planar quadrics and preserved topology. (Until 2026-12-24 it also
+    turned off the optimal placement and set the quality threshold to 0, and the mesh was
+    read with its texture coordinates; either of those stops pymeshlab 2025.7's collapse
+    early, so the "decimated" meshes kept 75-98 % of their vertices: spot 2,505 of 2,930
+    for a target of 1,200.)"""
     ms = pymeshlab.MeshSet()
-    ms.load_new_mesh(str(source))
+    positions, faces = read_obj(source)
+    ms.add_mesh(pymeshlab.Mesh(positions, faces))
     ms.meshing_decimation_quadric_edge_collapse(
         targetfacenum=2 * vertices,
-        qualitythr=0.0,
         preservenormal=True,
-        optimalplacement=not keep,
         planarquadric=keep,
         preservetopology=keep,
     )
-    ms.save_current_mesh(
-        str(out), save_vertex_normal=False, save_wedge_texcoord=False, save_vertex_color=False
-    )
-    return trimesh.load(str(out), process=False)
+    m = ms.current_mesh()
+    result = trimesh.Trimesh(m.vertex_matrix(), m.face_matrix(), process=False)
+    result.export(str(out))
+    return result
 
 
 def distances(clean, points, edge):
