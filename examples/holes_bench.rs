@@ -3,9 +3,10 @@
 //! Willmore and biharmonic fairings (levels 6 and 7 are graded holes), the Stanford
 //! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
 //!
-//!     cargo run --release --example holes_bench [-- --quick]
+//!     cargo run --release --example holes_bench [-- --quick] [--flattening T]
 //!
-//! `--quick` stops after the sphere caps at levels 4–5.
+//! `--quick` stops after the sphere caps at levels 4–5; `--flattening T` sets
+//! `FillOptions::operator_flattening`.
 
 use fair::holes::{fill_holes, FillOptions, HoleFairing};
 use fair::mesh::Topology;
@@ -76,10 +77,13 @@ fn run(
     repeats: usize,
 ) -> Row {
     let before = input.num_vertices();
-    let options = FillOptions {
+    let mut options = FillOptions {
         fairing,
         ..Default::default()
     };
+    if let Some(t) = flag_value("--flattening") {
+        options.operator_flattening = t;
+    }
     // Best of `repeats` runs (the machine is shared).
     let mut best = f64::INFINITY;
     let mut best_cpu = f64::INFINITY;
@@ -188,4 +192,11 @@ fn main() {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("Load average during the run: {}", load.trim());
     }
+}
+
+/// The value after `flag` on the command line, parsed.
+fn flag_value<T: std::str::FromStr>(flag: &str) -> Option<T> {
+    let args: Vec<String> = std::env::args().collect();
+    let i = args.iter().position(|a| a == flag)?;
+    args.get(i + 1)?.parse().ok()
 }

@@ -9,8 +9,10 @@
 //! coarse triangulation sets the connectivity the refinement and the fairing start from,
 //! and on real meshes the fill is sensitive to it: the restriction takes single holes of
 //! the real-mesh benchmark up to 2× closer to the removed surface or 2× farther, and moves
-//! the sum over 54 holes by under 1 % (docs/holes.md, ninth round), so it is not the
-//! default.
+//! the sum over 54 holes by under 1 % (docs/holes.md, ninth round). Together with the
+//! flattened operator of the final solve it is the default: the two take 432 held-out cut
+//! holes from 209.8 to 197.7 summed RMS, each alone only to 204.9 and 205.5 (fifteenth
+//! round).
 //!
 //! A triangle is a Delaunay face when some sphere through its three corners has no other
 //! point inside ([`has_empty_sphere`]). The centres of the spheres through the corners lie

@@ -277,7 +277,7 @@ pub fn fair_free_vertices(
 ) -> std::result::Result<FairingOutcome, String> {
     let energy_before = cotan_willmore_energy(mesh, energy_vertices);
     let mut outcome =
-        fair_free_vertices_unmeasured(mesh, free, energy_vertices, (method, operator), flow)?;
+        fair_free_vertices_unmeasured(mesh, free, energy_vertices, (method, operator), flow, None)?;
     outcome.energy_before = energy_before;
     outcome.energy_after = cotan_willmore_energy(mesh, energy_vertices);
     Ok(outcome)
@@ -285,12 +285,17 @@ pub fn fair_free_vertices(
 
 /// [`fair_free_vertices`] without evaluating the energy before and after (both NaN in the
 /// outcome): the hole filler reports the energies of its patch on a one-ring submesh.
+///
+/// `operator_positions`, when given, are the positions (one per submesh vertex) on which
+/// the tri-Laplacian's S and M are assembled instead of the current ones
+/// ([`polyharmonic_fair_on`]); the other fairings ignore them.
 pub(crate) fn fair_free_vertices_unmeasured(
     mesh: &mut TriMesh,
     free: &[bool],
     energy_vertices: &[usize],
     (method, operator): (HoleFairing, PolyharmonicOperator),
     flow: &PatchFlowOptions,
+    operator_positions: Option<&[Vec3]>,
 ) -> std::result::Result<FairingOutcome, String> {
     let mut steps = 0;
     let mut used = method;
@@ -299,7 +304,9 @@ pub(crate) fn fair_free_vertices_unmeasured(
     match method {
         HoleFairing::None => {}
         HoleFairing::Biharmonic => biharmonic_fair(mesh, free)?,
-        HoleFairing::Triharmonic => polyharmonic_fair(mesh, free, 3, operator)?,
+        HoleFairing::Triharmonic => {
+            polyharmonic_fair_on(mesh, operator_positions, free, 3, operator)?
+        }
         HoleFairing::Willmore => {
             flow_start(mesh, free, flow)?;
             let start = mesh.positions.clone();
@@ -479,6 +486,14 @@ impl PolyharmonicOperator {
     };
 }
 
+/// S and the lumped M of `laplacian` on `mesh`.
+fn patch_operator(mesh: &TriMesh, laplacian: PatchLaplacian) -> (CsrMatrix, Vec<f64>) {
+    match laplacian {
+        PatchLaplacian::Cotan => (cotan_stiffness(mesh).matrix, lumped_mass(mesh)),
+        PatchLaplacian::IntrinsicDelaunay => intrinsic_delaunay_laplacian(mesh),
+    }
+}
+
 /// Free rows per parallel task of [`polyharmonic_system`]: below this many free vertices
 /// the rows are computed on one thread (a task's scratch is of the submesh's size).
 const ROWS_PER_TASK: usize = 512;
@@ -604,7 +619,25 @@ pub fn polyharmonic_fair(
     order: usize,
     operator: PolyharmonicOperator,
 ) -> std::result::Result<(), String> {
+    polyharmonic_fair_on(mesh, None, free, order, operator)
+}
+
+/// [`polyharmonic_fair`] with S and M assembled on `operator_positions` (one per vertex of
+/// `mesh`, same faces) instead of the current positions when given; the held positions
+/// of the right-hand side are always the mesh's. The hole filler assembles its final
+/// solve on the patch moved part of the way onto the loop's flat triangulation
+/// ([`super::FillOptions::operator_flattening`]).
+pub fn polyharmonic_fair_on(
+    mesh: &mut TriMesh,
+    operator_positions: Option<&[Vec3]>,
+    free: &[bool],
+    order: usize,
+    operator: PolyharmonicOperator,
+) -> std::result::Result<(), String> {
     let n = mesh.num_vertices();
+    if operator_positions.is_some_and(|p| p.len() != n) {
+        return Err("the operator positions do not match the submesh".into());
+    }
     let mut free_index = vec![usize::MAX; n];
     let mut free_list = Vec::new();
     for v in 0..n {
@@ -616,10 +649,8 @@ pub fn polyharmonic_fair(
     if free_list.is_empty() {
         return Ok(());
     }
-    let (s, mut m) = match operator.laplacian {
-        PatchLaplacian::Cotan => (cotan_stiffness(mesh).matrix, lumped_mass(mesh)),
-        PatchLaplacian::IntrinsicDelaunay => intrinsic_delaunay_laplacian(mesh),
-    };
+    let geometry = operator_positions.map(|p| TriMesh::new(p.to_vec(), mesh.faces.clone()));
+    let (s, mut m) = patch_operator(geometry.as_ref().unwrap_or(mesh), operator.laplacian);
     if operator.mass == PatchMass::Uniform {
         m.iter_mut()
             .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });

@@ -33,6 +33,16 @@ pub struct FillOptions {
     pub fairing: HoleFairing,
     /// The operator of the triharmonic solve (default [`PolyharmonicOperator::ROBUST`]).
     pub triharmonic_operator: PolyharmonicOperator,
+    /// Where the final triharmonic solve assembles its S and M: each new vertex of the
+    /// refined, first-faired patch is moved this fraction of the way to its closest point
+    /// on the loop's triangulation without new vertices (0: on the patch as it is; 1: on
+    /// that flat triangulation, as CGAL's fairing of its flat refined patch does). The
+    /// solve's weights then carry less of the first solve's bulge or sag. Default 0.5, the
+    /// best of 0, 0.3, 0.5, 0.7 and 1 on 432 held-out cut holes (docs/holes.md, fifteenth
+    /// round). Graded holes (the large ones, [`RefineOptions::grade_above_vertices`]) keep
+    /// the patch's own geometry: their middle lies many edge lengths off the flat
+    /// triangulation, and the level-7 sphere cap was 4.5e-2 off instead of 7.2e-3.
+    pub operator_flattening: f64,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
     pub refine: bool,
@@ -70,6 +80,7 @@ impl Default for FillOptions {
             pinched: PinchedPolicy::Split,
             fairing: HoleFairing::Triharmonic,
             triharmonic_operator: PolyharmonicOperator::ROBUST,
+            operator_flattening: 0.5,
             refine: true,
             refine_options: RefineOptions::default(),
             triangulation: TriangulationOptions::default(),
@@ -573,7 +584,6 @@ fn fill_one(
     options: &FillOptions,
     report: &mut HoleReport,
 ) -> Option<Patch> {
-    let hole = Hole { mesh, links, lp };
     let ctx = loop_context(mesh, links, lp, options.refine_options.size_factor);
     let geometry = LoopGeometry {
         points: &ctx.points,
@@ -586,6 +596,13 @@ fn fill_one(
             report.status = HoleStatus::Failed(e);
             return None;
         }
+    };
+    let triangulation = PointToMesh::new(&ctx.points, &faces);
+    let hole = Hole {
+        mesh,
+        links,
+        lp,
+        triangulation: &triangulation,
     };
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
     let rings = options
@@ -603,7 +620,7 @@ fn fill_one(
         report,
     );
     if options.smooth_slivers {
-        if let Some(coarse) = coarse_if_better(&ctx, &faces, &patch) {
+        if let Some(coarse) = coarse_if_better(&ctx, &faces, &triangulation, &patch) {
             patch = coarse;
             report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
         }
@@ -620,14 +637,18 @@ fn fill_one(
 /// between edges of unequal lengths, whose sizing asks for vertices the fairing cannot
 /// place well). The distance test runs first: it rejects a hole with real shape at its
 /// first new vertex off the triangulation, before any flip.
-fn coarse_if_better(ctx: &LoopContext, faces: &[[usize; 3]], patch: &Patch) -> Option<Patch> {
+fn coarse_if_better(
+    ctx: &LoopContext,
+    faces: &[[usize; 3]],
+    triangulation: &PointToMesh,
+    patch: &Patch,
+) -> Option<Patch> {
     let fine = patch.min_angle_deg(&ctx.points)?;
     if patch.new_positions.is_empty() || fine >= SLIVER_DEG {
         return None;
     }
     let mean = ctx.sizing.iter().sum::<f64>() / ctx.sizing.len() as f64;
     let tolerance = COARSE_MAX_DEVIATION * mean;
-    let triangulation = PointToMesh::new(&ctx.points, faces);
     if !patch
         .new_positions
         .iter()
@@ -645,11 +666,13 @@ fn coarse_if_better(ctx: &LoopContext, faces: &[[usize; 3]], patch: &Patch) -> O
 /// from the triangulation without new vertices for [`coarse_if_better`] to prefer it.
 const COARSE_MAX_DEVIATION: f64 = 0.1;
 
-/// One hole: the mesh, its links and the loop's vertices.
+/// One hole: the mesh, its links, the loop's vertices and the loop's triangulation
+/// without new vertices (for distances to it).
 struct Hole<'a> {
     mesh: &'a TriMesh,
     links: &'a HoleLinks,
     lp: &'a [usize],
+    triangulation: &'a PointToMesh,
 }
 
 /// Refine the loop's triangulation `faces` (in `pm`): Liepa's refinement within a budget,
@@ -768,6 +791,24 @@ fn fair_with_classical_fallback(
     }
 }
 
+/// The submesh's positions with each free vertex moved the fraction `t` of the way to
+/// its closest point on `triangulation` ([`FillOptions::operator_flattening`]).
+fn flattened_positions(
+    mesh: &TriMesh,
+    free: &[bool],
+    triangulation: &PointToMesh,
+    t: f64,
+) -> Vec<Vec3> {
+    mesh.positions
+        .iter()
+        .zip(free)
+        .map(|(p, &is_free)| match triangulation.closest_point(p) {
+            Some(q) if is_free => p + (q - p) * t,
+            _ => *p,
+        })
+        .collect()
+}
+
 /// Fair the new vertices of `patch` on a submesh of `rings` held rings around the hole,
 /// then flip (and repair slivers) on the faired positions; the fairing's steps, note and
 /// energy after go to `report`. A failed fairing leaves the refined positions (status
@@ -784,12 +825,24 @@ fn fair_refined_patch(
     let free = sub.free_mask();
     let energy_vertices = sub.energy_vertices();
     let backup = sub.mesh.positions.clone();
+    let operator_positions = (options.fairing == HoleFairing::Triharmonic
+        && options.operator_flattening != 0.0
+        && !pm.is_graded())
+    .then(|| {
+        flattened_positions(
+            &sub.mesh,
+            &free,
+            hole.triangulation,
+            options.operator_flattening,
+        )
+    });
     match fair_free_vertices_unmeasured(
         &mut sub.mesh,
         &free,
         &energy_vertices,
         (options.fairing, options.triharmonic_operator),
         &options.flow,
+        operator_positions.as_deref(),
     ) {
         Ok(outcome) => {
             report.fairing_steps = outcome.steps;
@@ -837,6 +890,34 @@ fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
 mod tests {
     use super::*;
 
+    /// The operator positions move each free vertex the given fraction of the way to the
+    /// flat triangulation (here the plane z = 0) and leave the held ones where they are.
+    #[test]
+    fn flattened_positions_move_free_vertices_part_way_to_the_triangulation() {
+        let corners = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.0, 2.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+        ];
+        let triangulation = PointToMesh::new(&corners, &[[0, 1, 2], [0, 2, 3]]);
+        let mut positions = corners.to_vec();
+        positions[0].z = 0.4;
+        positions.push(Vec3::new(1.0, 0.5, 0.8));
+        positions.push(Vec3::new(0.5, 1.5, -0.2));
+        let mesh = TriMesh::new(positions.clone(), vec![[0, 1, 4], [1, 2, 4], [2, 3, 5]]);
+        let free = [false, false, false, false, true, true];
+        for t in [0.0, 0.5, 1.0] {
+            let moved = flattened_positions(&mesh, &free, &triangulation, t);
+            assert_eq!(moved[..4], positions[..4]);
+            for v in 4..6 {
+                let p = positions[v];
+                let expected = Vec3::new(p.x, p.y, (1.0 - t) * p.z);
+                assert!((moved[v] - expected).norm() < 1e-15, "{t}: {}", moved[v]);
+            }
+        }
+    }
+
     /// A flat quadrilateral hole filled around one new vertex (19.9° at best, see
     /// `holes::refine`'s collapse test) is replaced by its two triangles on the better
     /// diagonal (44.6°); not when the vertex stands 0.3 target lengths off them (it
@@ -863,14 +944,16 @@ mod tests {
             faces: (0..4).map(|k| [k, (k + 1) % 4, 4]).collect(),
         };
         let worse_diagonal = [[0, 1, 3], [1, 2, 3]];
+        let triangulation = PointToMesh::new(&points, &worse_diagonal);
         let flat = fan(centre);
         assert!(flat.min_angle_deg(&points).unwrap() < SLIVER_DEG);
-        let coarse = coarse_if_better(&ctx, &worse_diagonal, &flat).expect("coarse");
+        let coarse =
+            coarse_if_better(&ctx, &worse_diagonal, &triangulation, &flat).expect("coarse");
         assert!(coarse.new_positions.is_empty());
         let angle = coarse.min_angle_deg(&points).unwrap();
         assert!((angle - 44.57).abs() < 0.05, "{angle}");
         let lifted = fan(centre + Vec3::new(0.0, 0.0, 0.15));
-        assert!(coarse_if_better(&ctx, &worse_diagonal, &lifted).is_none());
+        assert!(coarse_if_better(&ctx, &worse_diagonal, &triangulation, &lifted).is_none());
         let good = Patch {
             num_loop_vertices: 4,
             new_positions: vec![],
@@ -881,7 +964,7 @@ mod tests {
             ..good.clone()
         };
         assert!(good.min_angle_deg(&points).unwrap() > SLIVER_DEG);
-        assert!(coarse_if_better(&ctx, &worse_diagonal, &with_vertex).is_none());
+        assert!(coarse_if_better(&ctx, &worse_diagonal, &triangulation, &with_vertex).is_none());
     }
 
     /// The face-by-face energy of the report equals the matrix one on the one-ring

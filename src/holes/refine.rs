@@ -503,6 +503,11 @@ impl PatchMesh {
         });
     }
 
+    /// Whether the target sizes grow away from the loop ([`PatchMesh::set_gradation`]).
+    pub fn is_graded(&self) -> bool {
+        self.size_field.is_some()
+    }
+
     /// The size of a new vertex at `x` whose interpolated size is `interpolated`.
     fn graded_size(&self, x: &Vec3, interpolated: f64) -> f64 {
         match &self.size_field {

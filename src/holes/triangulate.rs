@@ -90,9 +90,11 @@ pub struct TriangulationOptions {
     /// For a loop the dynamic program takes whole (at most `dp_max_vertices`), search the
     /// faces of the Delaunay tetrahedralisation of its vertices first, and all triangles
     /// only when those hold no triangulation or only ones with a degenerate triangle
-    /// (CGAL's default; [`super::delaunay`]). Off by default, and always for the pieces of
-    /// longer loops: on the real-mesh benchmark it moves single holes by up to 2× either
-    /// way and the sum by under 1 % (docs/holes.md, ninth round).
+    /// (CGAL's default; [`super::delaunay`]). On by default, off always for the pieces of
+    /// longer loops. Alone it moves single holes by up to 2× either way and the benchmark's
+    /// sum by under 1 % (docs/holes.md, ninth round); with the flattened operator of the
+    /// final solve ([`super::FillOptions::operator_flattening`]) it takes 432 held-out cut
+    /// holes from 209.8 to 197.7 summed RMS (fifteenth round).
     pub delaunay_search_space: bool,
 }
 
@@ -101,7 +103,7 @@ impl Default for TriangulationOptions {
         TriangulationOptions {
             dp_max_vertices: 300,
             long_loop_piece_vertices: 20,
-            delaunay_search_space: false,
+            delaunay_search_space: true,
         }
     }
 }

@@ -132,6 +132,13 @@ impl PointToMesh {
         (best.0.sqrt(), best.1)
     }
 
+    /// The point of the mesh nearest to `p` (`None` for an empty mesh).
+    pub fn closest_point(&self, p: &Vec3) -> Option<Vec3> {
+        let (_, f) = self.closest(p);
+        let [a, b, c] = self.triangles.get(f)?;
+        Some(closest_point_on_triangle(p, a, b, c))
+    }
+
     /// Distance from `p` to the mesh (∞ for an empty mesh).
     pub fn distance(&self, p: &Vec3) -> f64 {
         self.closest(p).0
@@ -328,6 +335,9 @@ mod tests {
                 assert!((d - brute).abs() <= 1e-12 * (1.0 + brute), "{d} vs {brute}");
                 assert!((brute_triangle(p, &triangles[f]) - d).abs() <= 1e-12 * (1.0 + d));
                 assert_eq!(d_batch, d);
+                let q = tree.closest_point(p).expect("a point");
+                assert!(((q - p).norm() - d).abs() <= 1e-12 * (1.0 + d));
+                assert!(brute_triangle(&q, &triangles[f]) <= 1e-12 * (1.0 + d));
             }
         }
     }
@@ -369,5 +379,6 @@ mod tests {
     fn empty_mesh_is_infinitely_far() {
         let tree = PointToMesh::new(&[], &[]);
         assert_eq!(tree.closest(&Vec3::zeros()), (f64::INFINITY, usize::MAX));
+        assert_eq!(tree.closest_point(&Vec3::zeros()), None);
     }
 }
