@@ -31,49 +31,102 @@ use crate::Vec3;
 const SLACK: f64 = 1e-9;
 
 /// Whether some sphere through `p[a]`, `p[b]`, `p[c]` has none of the other points `p`
-/// strictly inside (within a relative slack of 1e-9 of the squared circumradius): the triangle is a face of the Delaunay
-/// tetrahedralisation of `p` (in general position). A degenerate triangle (collinear
-/// corners) has no circumcircle and is reported as a face, so the dynamic program's own
-/// rule for degenerate triangles decides.
+/// strictly inside (within a relative slack of 1e-9 of the squared circumradius): the
+/// triangle is a face of the Delaunay tetrahedralisation of `p` (in general position). A
+/// degenerate triangle (collinear corners) has no circumcircle and is reported as a face,
+/// so the dynamic program's own rule for degenerate triangles decides.
 pub fn has_empty_sphere(p: &[Vec3], a: usize, b: usize, c: usize) -> bool {
-    let (u, v) = (p[b] - p[a], p[c] - p[a]);
-    let normal = u.cross(&v);
-    let n2 = normal.norm_squared();
-    let scale = u.norm_squared().max(v.norm_squared());
-    // Also true for NaN coordinates (no ordering): the program rejects those itself.
-    if n2.partial_cmp(&(1e-24 * scale * scale)) != Some(std::cmp::Ordering::Greater) {
+    has_empty_sphere_testing_first(p, a, b, c, &[])
+}
+
+/// [`has_empty_sphere`], testing the points `first` (indices into `p`) before the scan of
+/// all of them: a point that rules the triangle out is usually near it (a polygon
+/// neighbour of a corner), and the answer is the same whatever is tested first (the
+/// bounds are exact minima and maxima).
+pub fn has_empty_sphere_testing_first(
+    p: &[Vec3],
+    a: usize,
+    b: usize,
+    c: usize,
+    first: &[usize],
+) -> bool {
+    let Some(family) = SphereFamily::new(p, a, b, c) else {
         return true;
+    };
+    let mut bounds = (f64::NEG_INFINITY, f64::INFINITY);
+    let inside = first.iter().fold(false, |inside, &k| {
+        inside | family.bound(&p[k], &mut bounds)
+    });
+    if inside || bounds.0 > bounds.1 {
+        return false;
     }
-    // Circumcentre relative to p[a]: ((|u|²v − |v|²u) × (u × v)) / (2|u × v|²).
-    let offset = (v * u.norm_squared() - u * v.norm_squared()).cross(&normal) / (2.0 * n2);
-    let centre = p[a] + offset;
-    let r2 = offset.norm_squared();
-    let unit = normal / n2.sqrt();
-    let slack = SLACK * r2;
-    let flat = 1e-12 * r2.sqrt();
-    let (mut low, mut high) = (f64::NEG_INFINITY, f64::INFINITY);
     // Branch-free over chunks (the corners themselves give alpha = slack > 0 and beta ≈ 0,
     // no bound), with an early exit between chunks.
     for chunk in p.chunks(8) {
-        let mut inside = false;
-        for point in chunk {
-            // Outside s(t) when alpha + beta·t ≥ 0.
-            let alpha = (centre - point).norm_squared() - r2 + slack;
-            let beta = -2.0 * unit.dot(&(point - p[a]));
-            let bound = -alpha / beta;
-            low = low.max(if beta > flat {
-                bound
-            } else {
-                f64::NEG_INFINITY
-            });
-            high = high.min(if beta < -flat { bound } else { f64::INFINITY });
-            inside |= beta.abs() <= flat && alpha < 0.0;
-        }
-        if inside || low > high {
+        let inside = chunk.iter().fold(false, |inside, point| {
+            inside | family.bound(point, &mut bounds)
+        });
+        if inside || bounds.0 > bounds.1 {
             return false;
         }
     }
     true
+}
+
+/// The spheres through three points: centres `c₀ + t·n` on the line through the
+/// circumcentre along the unit normal, squared radii `R₀² + t²`.
+struct SphereFamily {
+    corner: Vec3,
+    centre: Vec3,
+    r2: f64,
+    unit: Vec3,
+    slack: f64,
+    flat: f64,
+}
+
+impl SphereFamily {
+    /// `None` for a degenerate triangle (or NaN coordinates).
+    fn new(p: &[Vec3], a: usize, b: usize, c: usize) -> Option<Self> {
+        let (u, v) = (p[b] - p[a], p[c] - p[a]);
+        let normal = u.cross(&v);
+        let n2 = normal.norm_squared();
+        let scale = u.norm_squared().max(v.norm_squared());
+        // Also `None` for NaN coordinates (no ordering): the program rejects those itself.
+        if n2.partial_cmp(&(1e-24 * scale * scale)) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        // Circumcentre relative to p[a]: ((|u|²v − |v|²u) × (u × v)) / (2|u × v|²).
+        let offset = (v * u.norm_squared() - u * v.norm_squared()).cross(&normal) / (2.0 * n2);
+        let r2 = offset.norm_squared();
+        Some(SphereFamily {
+            corner: p[a],
+            centre: p[a] + offset,
+            r2,
+            unit: normal / n2.sqrt(),
+            slack: SLACK * r2,
+            flat: 1e-12 * r2.sqrt(),
+        })
+    }
+
+    /// Narrow `(low, high)`, the range of t whose sphere has no point inside, by `point`
+    /// (outside `s(t)` when `alpha + beta·t ≥ 0`); true when the point is inside every
+    /// sphere of the family (in the triangle's plane, inside its circumcircle).
+    fn bound(&self, point: &Vec3, (low, high): &mut (f64, f64)) -> bool {
+        let alpha = (self.centre - point).norm_squared() - self.r2 + self.slack;
+        let beta = -2.0 * self.unit.dot(&(point - self.corner));
+        let bound = -alpha / beta;
+        *low = low.max(if beta > self.flat {
+            bound
+        } else {
+            f64::NEG_INFINITY
+        });
+        *high = high.min(if beta < -self.flat {
+            bound
+        } else {
+            f64::INFINITY
+        });
+        beta.abs() <= self.flat && alpha < 0.0
+    }
 }
 
 #[cfg(test)]

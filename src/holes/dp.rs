@@ -14,7 +14,7 @@
 //! in order of `m` with the lowest (badness, area), as in the plain program (the test
 //! `matches_the_scalar_program` compares the triangulations).
 
-use super::delaunay::has_empty_sphere;
+use super::delaunay::{has_empty_sphere, has_empty_sphere_testing_first};
 use super::triangulate::LoopConstraints;
 use crate::Vec3;
 
@@ -199,6 +199,14 @@ impl Program<'_> {
         }
     }
 
+    /// Whether the triangle (i, m, j) is a face of the polygon's Delaunay
+    /// tetrahedralisation, testing the corners' polygon neighbours first.
+    fn is_delaunay_face(&self, i: usize, m: usize, j: usize) -> bool {
+        let n = self.p.len();
+        let first = [(i + n - 1) % n, i + 1, m - 1, m + 1, j - 1, (j + 1) % n];
+        has_empty_sphere_testing_first(&self.p, i, m, j, &first)
+    }
+
     /// Fill cell (i, j): the first apex in order of `m` with the lowest value, skipping
     /// apexes whose face the mesh has (`face_exists`) or that are outside the search space;
     /// `survivors` is scratch.
@@ -213,7 +221,7 @@ impl Program<'_> {
         let n = self.t.n;
         let excluded = |m: usize| {
             face_exists(m)
-                || (self.space == SearchSpace::Delaunay && !has_empty_sphere(&self.p, i, m, j))
+                || (self.space == SearchSpace::Delaunay && !self.is_delaunay_face(i, m, j))
         };
         // The bound: the better of the neighbouring cells' apexes, if valid here.
         let mut bound = Value::INFEASIBLE;
