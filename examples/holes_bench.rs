@@ -3,10 +3,11 @@
 //! Willmore and biharmonic fairings (levels 6 and 7 are graded holes), the Stanford
 //! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
 //!
-//!     cargo run --release --example holes_bench [-- --quick] [--flattening T]
+//!     cargo run --release --example holes_bench [-- --quick] [--flattening T] [--no-delaunay]
 //!
 //! `--quick` stops after the sphere caps at levels 4–5; `--flattening T` sets
-//! `FillOptions::operator_flattening`.
+//! `FillOptions::operator_flattening`, `--no-delaunay` turns off
+//! `TriangulationOptions::delaunay_search_space`.
 
 use fair::holes::{fill_holes, FillOptions, HoleFairing};
 use fair::mesh::Topology;
@@ -83,6 +84,9 @@ fn run(
     };
     if let Some(t) = flag_value("--flattening") {
         options.operator_flattening = t;
+    }
+    if std::env::args().any(|a| a == "--no-delaunay") {
+        options.triangulation.delaunay_search_space = false;
     }
     // Best of `repeats` runs (the machine is shared).
     let mut best = f64::INFINITY;

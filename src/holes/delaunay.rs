@@ -129,6 +129,44 @@ impl SphereFamily {
     }
 }
 
+/// Whether all points lie on one sphere, or in one plane on one circle (within the
+/// relative slack of [`has_empty_sphere`]): the loop of a sphere cap, the rim of a drilled
+/// hole. Then every triangle on them is a (degenerate) Delaunay face, and the Delaunay
+/// search space is all triangles; testing each of the k³/6 would scan all k points with no
+/// early exit. The sphere is the one through three points a third of the list apart and
+/// the point farthest from their plane.
+pub fn all_on_one_sphere(p: &[Vec3]) -> bool {
+    let k = p.len();
+    if k < 5 {
+        return true;
+    }
+    let Some(family) = SphereFamily::new(p, 0, k / 3, 2 * k / 3) else {
+        return false;
+    };
+    // alpha + beta·t: the power of q with respect to the family's sphere s(t).
+    let power = |q: &Vec3| {
+        let alpha = (family.centre - q).norm_squared() - family.r2;
+        let beta = -2.0 * family.unit.dot(&(q - family.corner));
+        (alpha, beta)
+    };
+    let farthest = p
+        .iter()
+        .map(power)
+        .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
+        .expect("k ≥ 5");
+    // In the plane (every |beta| at most the farthest's): the circle, t = 0.
+    let t = if farthest.1.abs() <= family.flat {
+        0.0
+    } else {
+        -farthest.0 / farthest.1
+    };
+    let slack = SLACK * (family.r2 + t * t);
+    p.iter().all(|q| {
+        let (alpha, beta) = power(q);
+        (alpha + beta * t).abs() <= slack
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -169,6 +207,47 @@ mod tests {
 
     /// A thin rhombus: the short diagonal's two triangles are Delaunay, the long one's are
     /// not (its circumcircle holds the other two corners).
+    /// Points of a circle and points of a sphere (the sphere cap's jagged loop) are
+    /// recognised as such, and no set with one point moved 1e-6 off the circle in its
+    /// plane, or off the sphere.
+    #[test]
+    fn points_on_one_circle_or_sphere_are_recognised() {
+        let circle: Vec<Vec3> = (0..40)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 40.0;
+                Vec3::new(0.3 + 2.0 * a.cos(), -1.0 + 2.0 * a.sin(), 0.7)
+            })
+            .collect();
+        let sphere: Vec<Vec3> = (0..40)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 40.0;
+                let z = 0.7 + 0.05 * (3.0 * a).sin();
+                let r = (1.0 - z * z).sqrt();
+                Vec3::new(1.5 + 3.0 * r * a.cos(), 3.0 * r * a.sin(), 3.0 * z)
+            })
+            .collect();
+        let moved = |points: &[Vec3], offset: Vec3| {
+            let mut moved = points.to_vec();
+            moved[17] += offset;
+            moved
+        };
+        let (radial, axial) = (Vec3::new(1e-6, 0.0, 0.0), Vec3::new(0.0, 0.0, 1e-6));
+        assert!(all_on_one_sphere(&circle));
+        assert!(!all_on_one_sphere(&moved(&circle, radial)));
+        // A circle and one point off its plane lie on one sphere.
+        assert!(all_on_one_sphere(&moved(&circle, axial)));
+        assert!(all_on_one_sphere(&sphere));
+        assert!(!all_on_one_sphere(&moved(&sphere, radial)));
+        assert!(!all_on_one_sphere(&moved(&sphere, axial)));
+        assert!(!all_on_one_sphere(&[
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.5, 1.5, 0.1),
+            Vec3::new(0.0, 2.0, 0.0),
+        ]));
+    }
+
     #[test]
     fn a_rhombus_keeps_its_short_diagonal() {
         let p = [

@@ -14,7 +14,7 @@
 //! in order of `m` with the lowest (badness, area), as in the plain program (the test
 //! `matches_the_scalar_program` compares the triangulations).
 
-use super::delaunay::{has_empty_sphere, has_empty_sphere_testing_first};
+use super::delaunay::{all_on_one_sphere, has_empty_sphere, has_empty_sphere_testing_first};
 use super::triangulate::LoopConstraints;
 use crate::Vec3;
 
@@ -290,15 +290,18 @@ pub(super) enum SearchSpace {
 
 /// Liepa's dynamic program on the polygon `poly` (loop-local indices, loop order) over
 /// the Delaunay search space, or over all triangles when that space holds no
-/// triangulation of it (as CGAL does) or only ones with a degenerate triangle;
-/// `neighbours[e]` is the unit normal of the face beyond polygon edge `e → e+1`.
+/// triangulation of it (as CGAL does) or only ones with a degenerate triangle, or when
+/// the polygon's vertices lie on one sphere or circle (every triangle is a Delaunay face
+/// then: [`all_on_one_sphere`]); `neighbours[e]` is the unit normal of the face beyond polygon
+/// edge `e → e+1`.
 pub(super) fn liepa_dp_delaunay_first(
     points: &[Vec3],
     poly: &[usize],
     neighbours: &[Option<Vec3>],
     constraints: &LoopConstraints,
 ) -> std::result::Result<Vec<[usize; 3]>, String> {
-    if !every_edge_on_a_delaunay_face(points, poly) {
+    let corners: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
+    if all_on_one_sphere(&corners) || !every_edge_on_a_delaunay_face(points, poly) {
         return liepa_dp(points, poly, neighbours, constraints, SearchSpace::All);
     }
     liepa_dp(points, poly, neighbours, constraints, SearchSpace::Delaunay)
