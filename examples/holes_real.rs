@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--no-delaunay] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--no-delaunay] [--delaunay-max K] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -241,6 +241,9 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     }
     if std::env::args().any(|a| a == "--no-delaunay") {
         options.triangulation.delaunay_search_space = false;
+    }
+    if let Some(k) = flag_value("--delaunay-max") {
+        options.triangulation.delaunay_max_vertices = k;
     }
     if let Some(t) = flag_value("--flattening") {
         options.operator_flattening = t;

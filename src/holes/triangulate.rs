@@ -87,15 +87,22 @@ pub struct TriangulationOptions {
     /// size of mid-size holes; 20 took bunny-scan-bun000's 1,406-edge border from 10 to
     /// 4 ms; docs/holes.md, sixth round).
     pub long_loop_piece_vertices: usize,
-    /// For a loop the dynamic program takes whole (at most `dp_max_vertices`), search the
-    /// faces of the Delaunay tetrahedralisation of its vertices first, and all triangles
-    /// only when those hold no triangulation or only ones with a degenerate triangle
-    /// (CGAL's default; [`super::delaunay`]). On by default, off always for the pieces of
-    /// longer loops. Alone it moves single holes by up to 2× either way and the benchmark's
+    /// For a loop of at most `delaunay_max_vertices` vertices, search the faces of the
+    /// Delaunay tetrahedralisation of its vertices first, and all triangles only when
+    /// those hold no triangulation or only ones with a degenerate triangle (CGAL's
+    /// default; [`super::delaunay`]). On by default, off always for the pieces of longer
+    /// loops. Alone it moves single holes by up to 2× either way and the benchmark's
     /// sum by under 1 % (docs/holes.md, ninth round); with the flattened operator of the
     /// final solve ([`super::FillOptions::operator_flattening`]) it takes 432 held-out cut
     /// holes from 209.8 to 197.7 summed RMS (fifteenth round).
     pub delaunay_search_space: bool,
+    /// Longest loop (in vertices) searched over the Delaunay faces first (default 100).
+    /// Above it the restricted program took 2–4× the time of the unrestricted one (16
+    /// against 4 ms on a 152-edge loop; the empty-sphere tests are a small part of it, the
+    /// weaker pruning the rest) for fills no closer: over 864 cut holes, a bound of 100
+    /// gives 411.0 / 451.9 summed RMS (vertex / area-weighted) against 409.7 / 452.8 with
+    /// 300 (docs/holes.md, fifteenth round).
+    pub delaunay_max_vertices: usize,
 }
 
 impl Default for TriangulationOptions {
@@ -104,6 +111,7 @@ impl Default for TriangulationOptions {
             dp_max_vertices: 300,
             long_loop_piece_vertices: 20,
             delaunay_search_space: true,
+            delaunay_max_vertices: 100,
         }
     }
 }
@@ -150,7 +158,9 @@ pub fn triangulate_loop(
     };
     // The pieces of a long loop (split at chords) keep all triangles: a piece of a scan's
     // jagged border is nearly collinear, and its Delaunay faces are slivers.
-    let delaunay = options.delaunay_search_space && k <= options.dp_max_vertices.max(3);
+    let delaunay = options.delaunay_search_space
+        && k <= options.dp_max_vertices.max(3)
+        && k <= options.delaunay_max_vertices;
     let program = |poly: &[usize], neigh: &[Option<Vec3>]| {
         if delaunay {
             liepa_dp_delaunay_first(geometry.points, poly, neigh, constraints)
