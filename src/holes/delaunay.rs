@@ -10,8 +10,8 @@
 //! and on real meshes the fill is sensitive to it: the restriction takes single holes of
 //! the real-mesh benchmark up to 2× closer to the removed surface or 2× farther, and moves
 //! the sum over 54 holes by under 1 % (docs/holes.md, ninth round). Together with the
-//! flattened operator of the final solve it is the default: the two take 432 held-out cut
-//! holes from 209.8 to 197.7 summed RMS, each alone only to 204.9 and 205.5 (fifteenth
+//! flattened operator of the final solve it is the default for loops of at most 100
+//! vertices: the two take 432 held-out cut holes from 209.8 to 199.4 summed RMS (fifteenth
 //! round).
 //!
 //! A triangle is a Delaunay face when some sphere through its three corners has no other
@@ -108,12 +108,20 @@ impl SphereFamily {
         })
     }
 
-    /// Narrow `(low, high)`, the range of t whose sphere has no point inside, by `point`
-    /// (outside `s(t)` when `alpha + beta·t ≥ 0`); true when the point is inside every
-    /// sphere of the family (in the triangle's plane, inside its circumcircle).
-    fn bound(&self, point: &Vec3, (low, high): &mut (f64, f64)) -> bool {
-        let alpha = (self.centre - point).norm_squared() - self.r2 + self.slack;
+    /// The power `alpha + beta·t` of `point` with respect to the sphere `s(t)`, as
+    /// `(alpha, beta)`: negative inside.
+    fn power(&self, point: &Vec3) -> (f64, f64) {
+        let alpha = (self.centre - point).norm_squared() - self.r2;
         let beta = -2.0 * self.unit.dot(&(point - self.corner));
+        (alpha, beta)
+    }
+
+    /// Narrow `(low, high)`, the range of t whose sphere has no point inside, by `point`
+    /// (outside `s(t)` when `alpha + slack + beta·t ≥ 0`); true when the point is inside
+    /// every sphere of the family (in the triangle's plane, inside its circumcircle).
+    fn bound(&self, point: &Vec3, (low, high): &mut (f64, f64)) -> bool {
+        let (alpha, beta) = self.power(point);
+        let alpha = alpha + self.slack;
         let bound = -alpha / beta;
         *low = low.max(if beta > self.flat {
             bound
@@ -130,40 +138,35 @@ impl SphereFamily {
 }
 
 /// Whether all points lie on one sphere, or in one plane on one circle (within the
-/// relative slack of [`has_empty_sphere`]): the loop of a sphere cap, the rim of a drilled
-/// hole. Then every triangle on them is a (degenerate) Delaunay face, and the Delaunay
-/// search space is all triangles; testing each of the k³/6 would scan all k points with no
-/// early exit. The sphere is the one through three points a third of the list apart and
-/// the point farthest from their plane.
+/// relative slack of [`has_empty_sphere`], a fraction of the squared circumradius of the
+/// three points below): the loop of a sphere cap, the rim of a drilled hole. Then every
+/// triangle on them is a (degenerate) Delaunay face, and the Delaunay search space is all
+/// triangles; testing each of the k³/6 would scan all k points with no early exit. The
+/// sphere is the one through three points a third of the list apart and the point
+/// farthest from their plane. A nearly flat loop that is not on a circle is not on one
+/// sphere either: the slack does not grow with the (huge) fitted sphere.
 pub fn all_on_one_sphere(p: &[Vec3]) -> bool {
     let k = p.len();
-    if k < 5 {
+    if k < 4 {
         return true;
     }
     let Some(family) = SphereFamily::new(p, 0, k / 3, 2 * k / 3) else {
         return false;
     };
-    // alpha + beta·t: the power of q with respect to the family's sphere s(t).
-    let power = |q: &Vec3| {
-        let alpha = (family.centre - q).norm_squared() - family.r2;
-        let beta = -2.0 * family.unit.dot(&(q - family.corner));
-        (alpha, beta)
-    };
     let farthest = p
         .iter()
-        .map(power)
+        .map(|q| family.power(q))
         .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
-        .expect("k ≥ 5");
+        .expect("k ≥ 4");
     // In the plane (every |beta| at most the farthest's): the circle, t = 0.
     let t = if farthest.1.abs() <= family.flat {
         0.0
     } else {
         -farthest.0 / farthest.1
     };
-    let slack = SLACK * (family.r2 + t * t);
     p.iter().all(|q| {
-        let (alpha, beta) = power(q);
-        (alpha + beta * t).abs() <= slack
+        let (alpha, beta) = family.power(q);
+        (alpha + beta * t).abs() <= family.slack
     })
 }
 
@@ -205,8 +208,6 @@ mod tests {
         }
     }
 
-    /// A thin rhombus: the short diagonal's two triangles are Delaunay, the long one's are
-    /// not (its circumcircle holds the other two corners).
     /// Points of a circle and points of a sphere (the sphere cap's jagged loop) are
     /// recognised as such, and no set with one point moved 1e-6 off the circle in its
     /// plane, or off the sphere.
@@ -246,8 +247,56 @@ mod tests {
             Vec3::new(0.5, 1.5, 0.1),
             Vec3::new(0.0, 2.0, 0.0),
         ]));
+        // A flat trapezoid is on no circle (four points suffice to decide).
+        assert!(!all_on_one_sphere(&[
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(3.0, 0.0, 0.0),
+            Vec3::new(2.0, 1.0, 0.0),
+            Vec3::new(0.5, 1.0, 0.0),
+        ]));
+        // A nearly flat ellipse (heights up to 1e-6, as a flat CAD face written with six
+        // decimals) is on no sphere: the fitted sphere is huge, the slack is not.
+        let ellipse: Vec<Vec3> = (0..20)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 20.0;
+                let h = 1e-6 * ((7 * i) % 11) as f64 / 10.0;
+                Vec3::new(1.0 * a.cos(), 0.5 * a.sin(), h)
+            })
+            .collect();
+        assert!(!all_on_one_sphere(&ellipse));
     }
 
+    /// Testing some points first never changes the answer of the empty-sphere test.
+    #[test]
+    fn testing_points_first_gives_the_same_answer() {
+        let mut rng = crate::util::SplitMix64::new(11);
+        for _ in 0..40 {
+            let p: Vec<Vec3> = (0..12)
+                .map(|_| Vec3::new(rng.symmetric(), rng.symmetric(), 0.3 * rng.symmetric()))
+                .collect();
+            let (mut faces, mut rejected) = (0, 0);
+            for a in 0..12 {
+                for b in a + 1..12 {
+                    for c in b + 1..12 {
+                        let first: Vec<usize> = (0..3)
+                            .map(|_| (rng.uniform() * 12.0) as usize % 12)
+                            .collect();
+                        let plain = has_empty_sphere(&p, a, b, c);
+                        assert_eq!(has_empty_sphere_testing_first(&p, a, b, c, &first), plain);
+                        (faces, rejected) = if plain {
+                            (faces + 1, rejected)
+                        } else {
+                            (faces, rejected + 1)
+                        };
+                    }
+                }
+            }
+            assert!(faces > 0 && rejected > 0);
+        }
+    }
+
+    /// A thin rhombus: the short diagonal's two triangles are Delaunay, the long one's are
+    /// not (its circumcircle holds the other two corners).
     #[test]
     fn a_rhombus_keeps_its_short_diagonal() {
         let p = [

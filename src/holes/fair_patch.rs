@@ -682,3 +682,35 @@ pub fn polyharmonic_fair_on(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Assembling on the current positions given explicitly is the same solve, bit for
+    /// bit; positions of the wrong length are refused; other positions give other
+    /// weights and so another (still finite) solution.
+    #[test]
+    fn operator_positions_default_to_the_current_ones() {
+        let mesh = crate::scenes::icosphere(3);
+        let free: Vec<bool> = mesh.positions.iter().map(|p| p.z > 0.6).collect();
+        assert!(free.iter().any(|&f| f));
+        let solve = |positions: Option<&[Vec3]>| {
+            let mut m = mesh.clone();
+            polyharmonic_fair_on(&mut m, positions, &free, 3, PolyharmonicOperator::ROBUST)
+                .map(|()| m.positions)
+        };
+        let plain = solve(None).expect("solve");
+        assert_eq!(solve(Some(&mesh.positions)).expect("solve"), plain);
+        assert!(solve(Some(&mesh.positions[1..])).is_err());
+        let flat: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .zip(&free)
+            .map(|(p, &f)| if f { Vec3::new(p.x, p.y, 0.6) } else { *p })
+            .collect();
+        let other = solve(Some(&flat)).expect("solve");
+        assert_ne!(other, plain);
+        assert!(other.iter().flatten().all(|c| c.is_finite()));
+    }
+}

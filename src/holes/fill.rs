@@ -41,7 +41,8 @@ pub struct FillOptions {
     /// best of 0, 0.3, 0.5, 0.7 and 1 on 432 held-out cut holes (docs/holes.md, fifteenth
     /// round). Graded holes (the large ones, [`RefineOptions::grade_above_vertices`]) keep
     /// the patch's own geometry: their middle lies many edge lengths off the flat
-    /// triangulation, and the level-7 sphere cap was 4.5e-2 off instead of 7.2e-3.
+    /// triangulation, and the level-7 sphere cap was 4.5e-2 off instead of 7.2e-3. In
+    /// [0, 1]; [`fill_holes`] refuses other values.
     pub operator_flattening: f64,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
@@ -238,6 +239,12 @@ pub const ZERO_AREA_LOOP_REASON: &str = "the loop encloses no area (a slit whose
 /// open; the call fails only on unusable input.
 pub fn fill_holes(mesh: &mut TriMesh, options: &FillOptions) -> Result<FillReport> {
     let start = Instant::now();
+    if !(0.0..=1.0).contains(&options.operator_flattening) {
+        return Err(Error::BadInput(format!(
+            "hole filling: the operator flattening must be in [0, 1], not {}",
+            options.operator_flattening
+        )));
+    }
     crate::mesh::validate::check(mesh, "hole filling")?;
     let mut links = HoleLinks::build(mesh);
     require_consistent_orientation(&links)?;
@@ -802,10 +809,12 @@ fn flattened_positions(
     mesh.positions
         .iter()
         .zip(free)
-        .map(|(p, &is_free)| match triangulation.closest_point(p) {
-            Some(q) if is_free => p + (q - p) * t,
-            _ => *p,
-        })
+        .map(
+            |(p, &is_free)| match is_free.then(|| triangulation.closest_point(p)) {
+                Some(Some(q)) => p + (q - p) * t,
+                _ => *p,
+            },
+        )
         .collect()
 }
 
@@ -889,6 +898,23 @@ fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An operator flattening outside [0, 1] (or NaN) is refused as bad input, before any
+    /// hole is touched.
+    #[test]
+    fn an_operator_flattening_outside_the_unit_interval_is_refused() {
+        for t in [-0.1, 1.5, f64::NAN] {
+            let mut mesh = crate::scenes::sphere_without_cap(2, 0.7);
+            let before = mesh.clone();
+            let options = FillOptions {
+                operator_flattening: t,
+                ..FillOptions::default()
+            };
+            let err = fill_holes(&mut mesh, &options).expect_err("refused");
+            assert!(matches!(err, Error::BadInput(_)), "{t}: {err}");
+            assert_eq!(mesh.positions, before.positions);
+        }
+    }
 
     /// The operator positions move each free vertex the given fraction of the way to the
     /// flat triangulation (here the plane z = 0) and leave the held ones where they are.

@@ -93,15 +93,16 @@ pub struct TriangulationOptions {
     /// default; [`super::delaunay`]). On by default, off always for the pieces of longer
     /// loops. Alone it moves single holes by up to 2× either way and the benchmark's
     /// sum by under 1 % (docs/holes.md, ninth round); with the flattened operator of the
-    /// final solve ([`super::FillOptions::operator_flattening`]) it takes 432 held-out cut
-    /// holes from 209.8 to 197.7 summed RMS (fifteenth round).
+    /// final solve ([`super::FillOptions::operator_flattening`]) and the bound
+    /// `delaunay_max_vertices` it takes 432 held-out cut holes from 209.8 to 199.4 summed
+    /// RMS (fifteenth round).
     pub delaunay_search_space: bool,
     /// Longest loop (in vertices) searched over the Delaunay faces first (default 100).
     /// Above it the restricted program took 2–4× the time of the unrestricted one (16
     /// against 4 ms on a 152-edge loop; the empty-sphere tests are a small part of it, the
-    /// weaker pruning the rest) for fills no closer: over 864 cut holes, a bound of 100
-    /// gives 411.0 / 451.9 summed RMS (vertex / area-weighted) against 409.7 / 452.8 with
-    /// 300 (docs/holes.md, fifteenth round).
+    /// weaker pruning the rest), and over 864 cut holes a bound of 100 fills about as
+    /// closely: 411.0 / 451.9 summed RMS (vertex / area-weighted) against 409.7 / 452.8
+    /// with 300 (docs/holes.md, fifteenth round).
     pub delaunay_max_vertices: usize,
 }
 

@@ -132,7 +132,8 @@ impl PointToMesh {
         (best.0.sqrt(), best.1)
     }
 
-    /// The point of the mesh nearest to `p` (`None` for an empty mesh).
+    /// The point of the mesh nearest to `p` (`None` for an empty mesh or a query with a
+    /// NaN coordinate).
     pub fn closest_point(&self, p: &Vec3) -> Option<Vec3> {
         let (_, f) = self.closest(p);
         let [a, b, c] = self.triangles.get(f)?;
