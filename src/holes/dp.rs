@@ -301,21 +301,20 @@ pub(super) fn liepa_dp_delaunay_first(
     constraints: &LoopConstraints,
 ) -> std::result::Result<Vec<[usize; 3]>, String> {
     let corners: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
-    if all_on_one_sphere(&corners) || !every_edge_on_a_delaunay_face(points, poly) {
+    if all_on_one_sphere(&corners) || !every_edge_on_a_delaunay_face(&corners) {
         return liepa_dp(points, poly, neighbours, constraints, SearchSpace::All);
     }
     liepa_dp(points, poly, neighbours, constraints, SearchSpace::Delaunay)
         .or_else(|_| liepa_dp(points, poly, neighbours, constraints, SearchSpace::All))
 }
 
-/// Whether every edge of the polygon `poly` lies on some Delaunay face
-/// ([`has_empty_sphere`]) with a third polygon vertex: a necessary condition for the
-/// Delaunay space to hold a triangulation (each polygon edge is a side of one of its
-/// triangles). The candidates are tried nearest first along the polygon, so an edge that
-/// passes usually costs a few tests.
-fn every_edge_on_a_delaunay_face(points: &[Vec3], poly: &[usize]) -> bool {
-    let n = poly.len();
-    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
+/// Whether every edge of the polygon with corners `p` (in loop order) lies on some
+/// Delaunay face ([`has_empty_sphere`]) with a third polygon vertex: a necessary condition
+/// for the Delaunay space to hold a triangulation (each polygon edge is a side of one of
+/// its triangles). The candidates are tried nearest first along the polygon, so an edge
+/// that passes usually costs a few tests.
+fn every_edge_on_a_delaunay_face(p: &[Vec3]) -> bool {
+    let n = p.len();
     (0..n).all(|i| {
         let j = (i + 1) % n;
         (1..n - 1).any(|d| {
@@ -326,7 +325,7 @@ fn every_edge_on_a_delaunay_face(points: &[Vec3], poly: &[usize]) -> bool {
             } else {
                 (i + n - step) % n
             };
-            m != i && m != j && has_empty_sphere(&p, i, j, m)
+            m != i && m != j && has_empty_sphere(p, i, j, m)
         })
     })
 }
