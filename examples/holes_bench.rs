@@ -4,11 +4,17 @@
 //! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
 //!
 //!     cargo run --release --example holes_bench [-- --quick] [--flattening T] [--no-delaunay]
+//!         [--delaunay-max K]
 //!
 //! `--quick` stops after the sphere caps at levels 4–5; `--flattening T` sets
 //! `FillOptions::operator_flattening`, `--no-delaunay` turns off
-//! `TriangulationOptions::delaunay_search_space`.
+//! `TriangulationOptions::delaunay_search_space`, `--delaunay-max K` sets its
+//! `delaunay_max_vertices`.
 
+#[path = "support/args.rs"]
+mod args;
+
+use args::apply_triangulation_flags;
 use fair::holes::{fill_holes, FillOptions, HoleFairing};
 use fair::mesh::Topology;
 use fair::scenes::{self, TorusParams};
@@ -82,12 +88,7 @@ fn run(
         fairing,
         ..Default::default()
     };
-    if let Some(t) = flag_value("--flattening") {
-        options.operator_flattening = t;
-    }
-    if std::env::args().any(|a| a == "--no-delaunay") {
-        options.triangulation.delaunay_search_space = false;
-    }
+    apply_triangulation_flags(&mut options);
     // Best of `repeats` runs (the machine is shared).
     let mut best = f64::INFINITY;
     let mut best_cpu = f64::INFINITY;
@@ -196,11 +197,4 @@ fn main() {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("Load average during the run: {}", load.trim());
     }
-}
-
-/// The value after `flag` on the command line, parsed.
-fn flag_value<T: std::str::FromStr>(flag: &str) -> Option<T> {
-    let args: Vec<String> = std::env::args().collect();
-    let i = args.iter().position(|a| a == flag)?;
-    args.get(i + 1)?.parse().ok()
 }

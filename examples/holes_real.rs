@@ -16,8 +16,12 @@
 //! faces and the smallest angle the loop forces (between two consecutive loop edges).
 //! Times are medians of `--runs` fills of the whole mesh (default 3), for both tools.
 
+#[path = "support/args.rs"]
+mod args;
 #[path = "support/cut_holes.rs"]
 mod cut_holes;
+
+use args::{apply_triangulation_flags, flag_value};
 
 use cut_holes::{cut_holes, fan_forced_angle_deg, forced_angle_deg};
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PatchLaplacian, PatchMass};
@@ -217,13 +221,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// The value after the command-line flag `name`, parsed.
-fn flag_value<T: std::str::FromStr>(name: &str) -> Option<T> {
-    let args: Vec<String> = std::env::args().collect();
-    let i = args.iter().position(|a| a == name)?;
-    args.get(i + 1)?.parse().ok()
-}
-
 /// Fill with `fair` `runs` times; the last result and the median time.
 fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     let mut options = FillOptions {
@@ -239,15 +236,7 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     if std::env::args().any(|a| a == "--no-sliver-smoothing") {
         options.smooth_slivers = false;
     }
-    if std::env::args().any(|a| a == "--no-delaunay") {
-        options.triangulation.delaunay_search_space = false;
-    }
-    if let Some(k) = flag_value("--delaunay-max") {
-        options.triangulation.delaunay_max_vertices = k;
-    }
-    if let Some(t) = flag_value("--flattening") {
-        options.operator_flattening = t;
-    }
+    apply_triangulation_flags(&mut options);
     if std::env::args().any(|a| a == "--no-refine") {
         options.refine = false;
     }
