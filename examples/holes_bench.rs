@@ -4,12 +4,12 @@
 //! bunny (with `FAIR_TEST_MESHES` set), and a 2M-face torus with 80 scattered holes.
 //!
 //!     cargo run --release --example holes_bench [-- --quick] [--flattening T] [--no-delaunay]
-//!         [--delaunay-max K]
+//!         [--delaunay-max K] [--graded-remesh N]
 //!
 //! `--quick` stops after the sphere caps at levels 4–5; `--flattening T` sets
 //! `FillOptions::operator_flattening`, `--no-delaunay` turns off
 //! `TriangulationOptions::delaunay_search_space`, `--delaunay-max K` sets its
-//! `delaunay_max_vertices`.
+//! `delaunay_max_vertices`, `--graded-remesh N` the remeshing rounds of graded holes.
 
 #[path = "support/args.rs"]
 mod args;

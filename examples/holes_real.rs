@@ -57,7 +57,6 @@ struct Settings {
     held_rings: Option<usize>,
     start_order: Option<usize>,
     remesh: Option<usize>,
-    graded_remesh: Option<usize>,
     dp_max: Option<usize>,
     gradation: Option<f64>,
     /// Base seed of the cut holes (mesh i gets `seed + i`; default 1000, the figures of
@@ -105,7 +104,6 @@ fn settings() -> Settings {
         held_rings: value("--rings").and_then(|r| r.parse().ok()),
         start_order: value("--start").and_then(|r| r.parse().ok()),
         remesh: value("--remesh").and_then(|r| r.parse().ok()),
-        graded_remesh: value("--graded-remesh").and_then(|r| r.parse().ok()),
         dp_max: value("--dp-max").and_then(|r| r.parse().ok()),
         gradation: value("--gradation").and_then(|r| r.parse().ok()),
         seed: value("--seed").and_then(|r| r.parse().ok()).unwrap_or(1000),
@@ -248,9 +246,6 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     }
     if let Some(f) = flag_value("--settle") {
         options.refine_options.remesh_settle = f;
-    }
-    if let Some(r) = s.graded_remesh {
-        options.refine_options.graded_remesh_iterations = r;
     }
     if let Some(g) = s.gradation {
         options.refine_options.gradation = g;

@@ -15,8 +15,9 @@ pub fn has_flag(flag: &str) -> bool {
 }
 
 /// `--no-delaunay` (`TriangulationOptions::delaunay_search_space` off),
-/// `--delaunay-max K` (`delaunay_max_vertices`) and `--flattening T`
-/// (`FillOptions::operator_flattening`).
+/// `--delaunay-max K` (`delaunay_max_vertices`), `--flattening T`
+/// (`FillOptions::operator_flattening`) and `--graded-remesh N`
+/// (`RefineOptions::graded_remesh_iterations`).
 pub fn apply_triangulation_flags(options: &mut FillOptions) {
     if has_flag("--no-delaunay") {
         options.triangulation.delaunay_search_space = false;
@@ -26,5 +27,8 @@ pub fn apply_triangulation_flags(options: &mut FillOptions) {
     }
     if let Some(t) = flag_value("--flattening") {
         options.operator_flattening = t;
+    }
+    if let Some(n) = flag_value("--graded-remesh") {
+        options.refine_options.graded_remesh_iterations = n;
     }
 }
