@@ -631,6 +631,10 @@ fn fill_one(
             patch = coarse;
             report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
         }
+        let fan = fan_if_better(&hole, options, &ctx, &faces, &patch, rings, report);
+        if let Some((fan, fan_report)) = fan {
+            (patch, *report) = (fan, fan_report);
+        }
     }
     describe_patch(report, &ctx.points, &patch);
     Some(patch)
@@ -668,6 +672,65 @@ fn coarse_if_better(
     let coarse = pm.to_patch();
     (coarse.min_angle_deg(&ctx.points)? > fine).then_some(coarse)
 }
+
+/// The fan of the loop around one new vertex, with its report, instead of `patch` when
+/// `patch` keeps a triangle below [`SLIVER_DEG`], the loop has 4 to [`FAN_MAX_LOOP`]
+/// vertices and the fan's smallest angle is larger. The vertex is faired (its height),
+/// placed in its plane by [`PatchMesh::place_fan_centre`], then flipped around and
+/// repaired like any faired patch ([`flip_faired_patch`]). A scan's dropout between two
+/// scan lines is a thin loop (two long edges beside two short ones): its triangulation
+/// alone makes needles at a diagonal, and refining it to the mesh's edge length puts
+/// vertices along its long edges, slivers the angle search does not repair; one vertex
+/// near its middle does better (docs/holes.md, sixteenth round).
+fn fan_if_better(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    ctx: &LoopContext,
+    faces: &[[usize; 3]],
+    patch: &Patch,
+    rings: usize,
+    report: &HoleReport,
+) -> Option<(Patch, HoleReport)> {
+    let k = ctx.points.len();
+    let current = patch.min_angle_deg(&ctx.points)?;
+    if !(4..=FAN_MAX_LOOP).contains(&k) || current >= SLIVER_DEG {
+        return None;
+    }
+    // The triangulation runs along the loop as the mesh does: any of its loop edges says
+    // in which direction.
+    let forward = faces
+        .iter()
+        .any(|f| (0..3).any(|m| (f[m] + 1) % k == f[(m + 1) % 3]));
+    let centre = ctx.points.iter().sum::<Vec3>() / k as f64;
+    let size = ctx.sizing.iter().sum::<f64>() / k as f64;
+    let mut pm = PatchMesh::fan(
+        &ctx.points,
+        &ctx.sizing,
+        (centre, size),
+        forward,
+        ctx.constraints.clone(),
+    );
+    let mut fan = pm.to_patch();
+    let mut fan_report = report.clone();
+    fan_report.energy_before = Some(patch_energy(hole.mesh, hole.links, hole.lp, &fan));
+    let unflipped = FillOptions {
+        post_flips: false,
+        ..options.clone()
+    };
+    fair_refined_patch(hole, &unflipped, &mut pm, &mut fan, rings, &mut fan_report);
+    if fan_report.status != HoleStatus::Filled {
+        return None;
+    }
+    pm.set_new_positions(&fan.new_positions);
+    pm.place_fan_centre();
+    let placed = pm.to_patch();
+    let fan = flip_faired_patch(&mut pm, &placed, true);
+    fan_report.energy_after = Some(patch_energy(hole.mesh, hole.links, hole.lp, &fan));
+    (fan.min_angle_deg(&ctx.points)? > current).then_some((fan, fan_report))
+}
+
+/// Longest loop (vertices) for which [`fan_if_better`] tries the fan around one vertex.
+const FAN_MAX_LOOP: usize = 8;
 
 /// Largest distance, in the loop's mean target lengths, of a faired patch's new vertex
 /// from the triangulation without new vertices for [`coarse_if_better`] to prefer it.

@@ -39,6 +39,10 @@ pub const CAP_DEG: f64 = 120.0;
 /// Smoothing steps of a vertex [`PatchMesh::smooth_slivers`] inserts into a cap.
 const SPLIT_SMOOTHING: usize = 3;
 
+/// Grid points on either side of the start along each axis in
+/// [`PatchMesh::place_fan_centre`].
+const FAN_GRID: i32 = 12;
+
 /// Compass-search steps of [`PatchMesh::optimise_vertex`] (moves and step halvings).
 const OPTIMISE_STEPS: usize = 24;
 
@@ -176,6 +180,17 @@ fn k_better(a: &[f64], b: &[f64]) -> bool {
     a.len() < b.len()
 }
 
+/// Two unit vectors spanning the plane normal to the unit vector `n`.
+fn tangent_basis(n: &Vec3) -> (Vec3, Vec3) {
+    let seed = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let t1 = n.cross(&seed).normalize();
+    (t1, n.cross(&t1))
+}
+
 #[inline]
 fn key(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
@@ -261,6 +276,26 @@ impl PatchMesh {
         };
         for f in faces {
             patch.add_face([f[0] as u32, f[1] as u32, f[2] as u32]);
+        }
+        patch
+    }
+
+    /// The fan of the loop `points` (held, sizes `sizing`) around one new vertex at
+    /// `centre` with size `centre_size`: faces `(i, i + 1, c)`, or `(i + 1, i, c)` when
+    /// `forward` is false, so that they run along the loop as the mesh's faces do.
+    pub fn fan(
+        points: &[Vec3],
+        sizing: &[f64],
+        (centre, centre_size): (Vec3, f64),
+        forward: bool,
+        outer: LoopConstraints,
+    ) -> PatchMesh {
+        let mut patch = PatchMesh::new(points, sizing, &[], outer);
+        let c = patch.add_vertex(centre, centre_size);
+        let k = points.len() as u32;
+        for i in 0..k {
+            let j = (i + 1) % k;
+            patch.add_face(if forward { [i, j, c] } else { [j, i, c] });
         }
         patch
     }
@@ -1075,13 +1110,7 @@ impl PatchMesh {
         let Some(n) = normal.try_normalize(0.0) else {
             return false;
         };
-        let seed = if n.x.abs() < 0.9 {
-            Vec3::x()
-        } else {
-            Vec3::y()
-        };
-        let t1 = n.cross(&seed).normalize();
-        let t2 = n.cross(&t1);
+        let (t1, t2) = tangent_basis(&n);
         let neighbours = self.neighbours(v as u32);
         let mean_len = neighbours
             .iter()
@@ -1120,6 +1149,61 @@ impl PatchMesh {
         self.positions[v] = pos;
         self.refresh_face_cos(v as u32);
         true
+    }
+
+    /// Place the one new vertex of a fan ([`PatchMesh::fan`]) where the smallest angle of
+    /// its faces is largest, at its height: the best of a grid of
+    /// (2·[`FAN_GRID`] + 1)² points over the plane through it normal to the loop's area
+    /// vector, as wide as the loop, then [`PatchMesh::optimise_vertex`] from there. No face
+    /// may turn more than 60° from the area vector. A thin loop's best centre is far from
+    /// where the fairing puts it, past kinks of the smallest angle where the compass search
+    /// alone stops.
+    pub fn place_fan_centre(&mut self) {
+        let v = self.num_fixed;
+        if self.positions.len() != v + 1 {
+            return;
+        }
+        let start = self.positions[v];
+        let centroid = self.positions[..v].iter().sum::<Vec3>() / v as f64;
+        let area_vector: Vec3 = self.vertex_faces[v]
+            .iter()
+            .map(|&f| {
+                let [a, b, c] = self.faces[f as usize].map(|w| {
+                    if w as usize == v {
+                        centroid
+                    } else {
+                        self.positions[w as usize]
+                    }
+                });
+                (b - a).cross(&(c - a))
+            })
+            .sum();
+        let Some(n) = area_vector.try_normalize(0.0) else {
+            return;
+        };
+        let reference = vec![n; self.vertex_faces[v].len()];
+        let (t1, t2) = tangent_basis(&n);
+        let reach = self.positions[..v]
+            .iter()
+            .map(|p| (p - start).norm())
+            .fold(0.0, f64::max);
+        let step = reach / FAN_GRID as f64;
+        let mut best = (
+            self.star_worst_cos(v, &start, &reference, f64::INFINITY),
+            start,
+        );
+        for i in -FAN_GRID..=FAN_GRID {
+            for j in -FAN_GRID..=FAN_GRID {
+                let p = start + (t1 * i as f64 + t2 * j as f64) * step;
+                let c = self.star_worst_cos(v, &p, &reference, best.0);
+                if c < best.0 {
+                    best = (c, p);
+                }
+            }
+        }
+        self.positions[v] = best.1;
+        self.refresh_face_cos(v as u32);
+        self.optimise_vertex(v);
     }
 
     /// The worst (largest) [`min_angle_cos`] of the faces of vertex `v` with `v` at `p`,
@@ -1594,6 +1678,44 @@ mod tests {
         let after = pm.to_patch().min_angle_deg(&points).unwrap();
         assert!(after > 20.0, "{before} → {after}");
         assert_eq!(&pm.positions[..4], &points[..]);
+    }
+
+    /// A thin quadrilateral (a dropout between two scan lines): the fan around one vertex,
+    /// placed by the grid search, has a larger smallest angle than either diagonal and
+    /// than the fan around the centroid; the best of a fine grid over the quadrilateral is
+    /// 8.93° (the diagonals 8.03° and 8.13°, the centroid 7.73°).
+    #[test]
+    fn the_fan_centre_of_a_thin_quadrilateral_beats_its_diagonals() {
+        let points = [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(4.0, 0.0, 0.0),
+            Vec3::new(3.4, 0.6, 0.0),
+            Vec3::new(0.5, 0.5, 0.0),
+        ];
+        let angle = |faces: &[[usize; 3]]| {
+            let mut pm = PatchMesh::new(&points, &[1.0; 4], faces, LoopConstraints::none());
+            pm.to_patch().min_angle_deg(&points).unwrap()
+        };
+        let diagonals = angle(&[[0, 1, 2], [0, 2, 3]]).max(angle(&[[0, 1, 3], [1, 2, 3]]));
+        let centroid: Vec3 = points.iter().sum::<Vec3>() / 4.0;
+        let fan = || {
+            PatchMesh::fan(
+                &points,
+                &[1.0; 4],
+                (centroid, 1.0),
+                true,
+                LoopConstraints::none(),
+            )
+        };
+        let at_centroid = fan().to_patch().min_angle_deg(&points).unwrap();
+        let mut placed = fan();
+        placed.place_fan_centre();
+        let placed = placed.to_patch();
+        let best = placed.min_angle_deg(&points).unwrap();
+        assert!(best > 8.8 && best < 8.94, "{best}");
+        assert!(best > diagonals + 0.5, "{best} against {diagonals}");
+        assert!(best > at_centroid + 1.0, "{best} against {at_centroid}");
+        assert_eq!(placed.new_positions[0].z, 0.0);
     }
 
     /// A flat quadrilateral whose vertex positions leave one new vertex no good place (the
