@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--no-delaunay] [--delaunay-max K] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--no-delaunay] [--delaunay-max K] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S] [--plane-cuts F [--plane-axis x|y|z]]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -10,10 +10,14 @@
 //! `triangulate_refine_and_fair_hole` (biharmonic, its default) through the driver
 //! `$FAIR_CGAL_BENCH` (default `/tmp/peers/cgal_bench`; skipped with a note when missing).
 //! The published holes of stanford-bunny, camelhead and bunny-scan-bun000 are filled too.
+//! `--plane-cuts F` cuts each closed mesh below a plane instead (the lowest fraction F of
+//! its vertices along `--plane-axis`, default its longest axis): long loops across the
+//! model's features, whose truth is the whole removed part.
 //!
 //! Per hole: RMS and max distance of the new vertices to the removed surface (exact
 //! point–triangle distance) in mean edge lengths of the mesh, the smallest angle of the new
-//! faces and the smallest angle the loop forces (between two consecutive loop edges).
+//! faces and the smallest angle the loop forces (between two consecutive loop edges), and
+//! the patch's cotan Willmore energy after fairing (`energy_after` of the report).
 //! Times are medians of `--runs` fills of the whole mesh (default 3), for both tools.
 
 #[path = "support/args.rs"]
@@ -23,7 +27,7 @@ mod cut_holes;
 
 use args::{apply_triangulation_flags, flag_value};
 
-use cut_holes::{cut_holes, fan_forced_angle_deg, forced_angle_deg};
+use cut_holes::{cut_below_plane, cut_holes, fan_forced_angle_deg, forced_angle_deg};
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, PatchLaplacian, PatchMass};
 use fair::mesh::measures::{mean_edge_length, triangle_angles};
 use fair::mesh::union_find::UnionFind;
@@ -62,6 +66,11 @@ struct Settings {
     /// Base seed of the cut holes (mesh i gets `seed + i`; default 1000, the figures of
     /// docs/holes.md); other seeds cut other holes, a check against tuning to one set.
     seed: u64,
+    /// `--plane-cuts F`: instead of the seeded discs, cut each closed mesh below a plane
+    /// at the fraction F of its vertices along an axis (`cut_holes::cut_below_plane`).
+    plane_cut: Option<f64>,
+    /// `--plane-axis x|y|z` for `--plane-cuts` (default: the bounding box's longest).
+    plane_axis: Option<usize>,
 }
 
 fn settings() -> Settings {
@@ -107,6 +116,8 @@ fn settings() -> Settings {
         dp_max: value("--dp-max").and_then(|r| r.parse().ok()),
         gradation: value("--gradation").and_then(|r| r.parse().ok()),
         seed: value("--seed").and_then(|r| r.parse().ok()).unwrap_or(1000),
+        plane_cut: value("--plane-cuts").and_then(|r| r.parse().ok()),
+        plane_axis: value("--plane-axis").and_then(|a| "xyz".find(a.as_str())),
     }
 }
 
@@ -489,7 +500,11 @@ fn run_cut_mesh(
     let path = dir.join(format!("{name}.obj"));
     let mesh = load(&path, name)?;
     let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
-    let (cut, holes) = match cut_holes(&mesh, &FRACTIONS, seed) {
+    let cut = match s.plane_cut {
+        Some(fraction) => cut_below_plane(&mesh, fraction, s.plane_axis),
+        None => cut_holes(&mesh, &FRACTIONS, seed),
+    };
+    let (cut, holes) = match cut {
         Ok(c) => c,
         Err(e) => {
             println!("{name}: skipped ({e})");
@@ -531,8 +546,8 @@ fn run_cut_mesh(
         "\n### {name} ({} vertices, mean edge {edge:.4})\n",
         mesh.num_vertices()
     );
-    println!("| hole | loop edges | forced angle | new vertices fair / CGAL | RMS fair / CGAL | max fair / CGAL | min angle fair / CGAL | fair time | fair fairing |");
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("| hole | loop edges | forced angle | new vertices fair / CGAL | RMS fair / CGAL | max fair / CGAL | min angle fair / CGAL | fair time | fair fairing | fair W_cot after |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut summary = Summary::new(name, &report, fair_time, cgal.as_ref().map(|c| c.seconds));
     for (h, hole) in holes.iter().enumerate() {
         let f = fair_results[h];
@@ -543,7 +558,7 @@ fn run_cut_mesh(
             .iter()
             .find(|r| r.loop_vertices.contains(&hole.loop_vertices[0]));
         println!(
-            "| {:.0} % | {} | {forced:.1}° | {} / {} | {} / {} | {} / {} | {}° / {}° | {:.3} s | {} |",
+            "| {:.0} % | {} | {forced:.1}° | {} / {} | {} / {} | {} / {} | {}° / {}° | {:.3} s | {} | {} |",
             100.0 * hole.fraction,
             hole.loop_vertices.len(),
             f.new_vertices,
@@ -556,6 +571,7 @@ fn run_cut_mesh(
             fmt(c.min_angle, 1),
             fair_hole.map_or(0.0, |r| r.seconds),
             fair_hole.map_or("–".into(), |r| r.fairing.name().to_string()),
+            fmt(fair_hole.and_then(|r| r.energy_after), 6),
         );
         summary.fair_rms = Some(summary.fair_rms.unwrap_or(0.0) + f.rms.unwrap_or(0.0));
         if cgal_results.is_some() {

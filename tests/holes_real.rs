@@ -10,7 +10,9 @@
 mod cut_holes;
 mod holes_support;
 
-use cut_holes::{cut_holes, fan_bound_deg, fan_forced_angle_deg, forced_angle_deg, CutHole};
+use cut_holes::{
+    cut_below_plane, cut_holes, fan_bound_deg, fan_forced_angle_deg, forced_angle_deg, CutHole,
+};
 use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
@@ -133,6 +135,40 @@ fn cut_holes_in_bob_are_filled_close_to_the_truth_without_slivers() {
     }
     let (sum, sum_b): (f64, f64) = (rms.iter().sum(), rms_b.iter().sum());
     assert!(sum < 0.8 * sum_b, "triharmonic {sum} vs biharmonic {sum_b}");
+}
+
+/// A long loop across the model: spot cut below a plane through the lowest tenth of its
+/// vertices along its longest axis (a 64-edge loop, 14 % of the area). Filled closed and
+/// bitwise unchanged elsewhere, no sliver the loop does not force, and close to the removed
+/// surface: measured 0.741 mean edge lengths RMS (CGAL 1.195 in `holes_real --plane-cuts
+/// 0.1`).
+#[test]
+fn a_plane_cut_across_spot_is_filled_close_to_the_truth() {
+    let Some(mesh) = read_test_mesh("spot.obj", "the plane-cut test") else {
+        return;
+    };
+    let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
+    let (cut, holes) = cut_below_plane(&mesh, 0.1, None).expect("simple loops");
+    assert_eq!(holes.len(), 1);
+    assert!(
+        (0.05..0.3).contains(&holes[0].fraction),
+        "{}",
+        holes[0].fraction
+    );
+    let (filled, report) = fill(&cut, FillOptions::default().fairing);
+    assert_eq!((report.holes_found, report.holes_filled), (1, 1));
+    assert_only_appended(&cut, &filled);
+    assert_closed_manifold(&filled);
+    let h = &report.holes[0];
+    let forced = forced_angle_deg(&cut, &h.loop_vertices);
+    let angle = h.min_angle_deg.expect("angle");
+    assert!(angle >= 20.0_f64.min(forced), "a {angle:.1}° sliver");
+    let rms = rms_per_hole(&cut, &filled, &report, &holes, edge)[0];
+    println!(
+        "plane cut: {} edges, RMS {rms:.3} mean edge lengths",
+        h.loop_length
+    );
+    assert!(rms < 0.9, "RMS {rms} mean edge lengths");
 }
 
 /// The smallest angle of the flat fan triangle with spokes `l0`, `l1` around angle `phi`

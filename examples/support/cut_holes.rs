@@ -285,6 +285,74 @@ pub fn cut_holes(
     Ok((cut, holes))
 }
 
+/// Cut a closed mesh below a plane: the faces whose centroid lies in the lowest `fraction`
+/// of the vertices' coordinates along `axis` (0, 1, 2; `None`: the bounding box's longest
+/// axis) go, and with them
+/// every component of the rest but the largest. Each boundary loop left (mesh on its left)
+/// is a hole whose ground truth is the whole removed surface. Unlike the discs of
+/// [`cut_holes`] these are long loops across the model's features (a figure's feet, a
+/// part's base), the kind of hole a scan's open underside leaves. `Err` when two loops
+/// touch or a loop touches itself.
+pub fn cut_below_plane(
+    mesh: &TriMesh,
+    fraction: f64,
+    axis: Option<usize>,
+) -> Result<(TriMesh, Vec<CutHole>), String> {
+    let (lo, hi) = mesh.bounding_box();
+    let extent = hi - lo;
+    let longest = (0..3).max_by(|&a, &b| extent[a].total_cmp(&extent[b]));
+    let axis = axis.or(longest).unwrap_or(2).min(2);
+    let mut coordinates: Vec<f64> = mesh.positions.iter().map(|p| p[axis]).collect();
+    coordinates.sort_by(f64::total_cmp);
+    let level = coordinates[(fraction * (coordinates.len() - 1) as f64) as usize];
+    let below: Vec<bool> = (0..mesh.num_faces())
+        .map(|f| centroid(mesh, f)[axis] <= level)
+        .collect();
+    let topology = Topology::build(mesh);
+    let mut components = UnionFind::new(mesh.num_faces());
+    for f in (0..mesh.num_faces()).filter(|&f| !below[f]) {
+        for g in face_neighbours(&topology, f).filter(|&g| !below[g]) {
+            components.union(f, g);
+        }
+    }
+    let mut sizes: HashMap<usize, usize> = HashMap::new();
+    for f in (0..mesh.num_faces()).filter(|&f| !below[f]) {
+        *sizes.entry(components.find(f)).or_default() += 1;
+    }
+    let largest = sizes
+        .iter()
+        .max_by_key(|&(&root, &size)| (size, Reverse(root)))
+        .map(|(&root, _)| root)
+        .ok_or("nothing is left above the plane")?;
+    let removed: Vec<bool> = (0..mesh.num_faces())
+        .map(|f| below[f] || components.find(f) != largest)
+        .collect();
+    let truth_faces: Vec<[usize; 3]> = (0..mesh.num_faces())
+        .filter(|&f| removed[f])
+        .map(|f| mesh.faces[f])
+        .collect();
+    let removed_area: f64 = (0..mesh.num_faces())
+        .filter(|&f| removed[f])
+        .map(|f| mesh.face_area(f))
+        .sum();
+    let mut cut = mesh.clone();
+    cut.retain_faces(|f| !removed[f]);
+    let loops = Topology::build(&cut).boundary_loops(&cut);
+    let mut seen = HashSet::new();
+    if !loops.iter().flatten().all(|&v| seen.insert(v)) {
+        return Err("the plane cut leaves loops that touch".into());
+    }
+    let holes = loops
+        .into_iter()
+        .map(|loop_vertices| CutHole {
+            fraction: removed_area / mesh.area(),
+            truth: PointToMesh::new(&mesh.positions, &truth_faces),
+            loop_vertices,
+        })
+        .collect();
+    Ok((cut, holes))
+}
+
 /// The two loop edges at each corner of a closed loop, as vectors from the corner to its
 /// previous and next vertex.
 fn loop_corners<'a>(mesh: &'a TriMesh, lp: &'a [usize]) -> impl Iterator<Item = (Vec3, Vec3)> + 'a {
