@@ -16,6 +16,10 @@
 use super::loops::SplitVertex;
 use crate::mesh::union_find::UnionFind;
 use crate::TriMesh;
+use rayon::prelude::*;
+
+/// Vertices per task of the parallel fan test in `HoleLinks::classify_edges`.
+const CLASSIFY_BLOCK: usize = 4096;
 
 /// Half-edge `h = 3f + k` of face `f` runs from corner `k` to corner `k + 1 (mod 3)`.
 #[inline]
@@ -182,14 +186,21 @@ impl HoleLinks {
     /// is on the boundary when it is the only one and no corner has `b → a`; the edges
     /// `(a, b)` with `b > a` whose faces are not one each way are recorded as problems.
     fn classify_edges(&mut self) {
+        // Every edge (a, b) of a closed simple fan has one face each way: nothing to
+        // record. The test is most of the work and independent per vertex; the rest, in
+        // vertex order, runs on the few other vertices.
+        let n = self.offsets.len() - 1;
+        let ring_of =
+            |a: usize| &self.rings[self.offsets[a] as usize..self.offsets[a + 1] as usize];
+        let simple: Vec<bool> = (0..n)
+            .into_par_iter()
+            .with_min_len(CLASSIFY_BLOCK)
+            .map(|a| closed_simple_fan(ring_of(a)))
+            .collect();
         let mut problems: Vec<(usize, usize, usize)> = Vec::new();
-        for a in 0..self.offsets.len() - 1 {
+        for a in (0..n).filter(|&a| !simple[a]) {
             let range = self.offsets[a] as usize..self.offsets[a + 1] as usize;
             let ring = &self.rings[range.clone()];
-            if closed_simple_fan(ring) {
-                // Every edge (a, b) has one face each way: nothing to record.
-                continue;
-            }
             let count = |b: u32, side: usize| ring.iter().filter(|r| r[side] == b).count();
             for (slot, r) in range.clone().zip(ring) {
                 let b = r[0];
