@@ -778,26 +778,35 @@ fn refine_patch(
     let mut patch = pm.to_patch();
     report.energy_before = Some(patch_energy(hole.mesh, hole.links, hole.lp, &patch));
     if options.refine && remesh_iterations > 0 {
-        if options.fairing != HoleFairing::None {
-            // A first linear fairing, so that remeshing works on the smooth surface. Its
-            // rows reach `order` rings, so more held rings would not change it.
-            let order = options
-                .fairing
-                .linear_order(options.flow.start_order)
-                .min(ro.remesh_start_order.max(1));
-            let sub_rings = order.max(1).min(rings);
-            let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, &patch, sub_rings);
-            let free = sub.free_mask();
-            if polyharmonic_fair(&mut sub.mesh, &free, order, PolyharmonicOperator::CLASSICAL)
-                .is_ok()
-            {
-                pm.set_new_positions(sub.new_positions());
-            }
-        }
+        first_fairing(hole, options, &patch, pm, rings);
         pm.remesh(remesh_iterations, max_new, ro.remesh_settle);
         patch = pm.to_patch();
     }
     patch
+}
+
+/// A first linear fairing of the refined `patch` (in `pm`), so that remeshing works on the
+/// smooth surface; its rows reach `order` rings, so more held rings would not change it.
+fn first_fairing(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    patch: &Patch,
+    pm: &mut PatchMesh,
+    rings: usize,
+) {
+    if options.fairing == HoleFairing::None {
+        return;
+    }
+    let order = options
+        .fairing
+        .linear_order(options.flow.start_order)
+        .min(options.refine_options.remesh_start_order.max(1));
+    let sub_rings = order.max(1).min(rings);
+    let mut sub = LocalSubmesh::build(hole.mesh, hole.links, hole.lp, patch, sub_rings);
+    let free = sub.free_mask();
+    if polyharmonic_fair(&mut sub.mesh, &free, order, PolyharmonicOperator::CLASSICAL).is_ok() {
+        pm.set_new_positions(sub.new_positions());
+    }
 }
 
 /// [`fair_refined_patch`] with the options' triharmonic operator and, when that is not the
