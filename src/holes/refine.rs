@@ -1152,9 +1152,9 @@ impl PatchMesh {
     }
 
     /// Place the one new vertex of a fan ([`PatchMesh::fan`]) where the smallest angle of
-    /// its faces is largest, at its height: the best of a grid of
-    /// (2·[`FAN_GRID`] + 1)² points over the plane through it normal to the loop's area
-    /// vector, as wide as the loop, then [`PatchMesh::optimise_vertex`] from there. No face
+    /// its faces is largest, at its height: the best of a grid of 25 × 25 points over the
+    /// plane through it normal to the loop's area vector, as wide as the loop, then the
+    /// compass search of the angle repair (`optimise_vertex`) from there. No face
     /// may turn more than 60° from the area vector. A thin loop's best centre is far from
     /// where the fairing puts it, past kinks of the smallest angle where the compass search
     /// alone stops.
