@@ -117,7 +117,8 @@ fn settings() -> Settings {
         gradation: value("--gradation").and_then(|r| r.parse().ok()),
         seed: value("--seed").and_then(|r| r.parse().ok()).unwrap_or(1000),
         plane_cut: value("--plane-cuts").and_then(|r| r.parse().ok()),
-        plane_axis: value("--plane-axis").and_then(|a| "xyz".find(a.as_str())),
+        plane_axis: value("--plane-axis")
+            .and_then(|a| ["x", "y", "z"].iter().position(|&x| x == a)),
     }
 }
 

@@ -304,7 +304,7 @@ pub fn cut_below_plane(
     let axis = axis.or(longest).unwrap_or(2).min(2);
     let mut coordinates: Vec<f64> = mesh.positions.iter().map(|p| p[axis]).collect();
     coordinates.sort_by(f64::total_cmp);
-    let level = coordinates[(fraction * (coordinates.len() - 1) as f64) as usize];
+    let level = coordinates[(fraction.clamp(0.0, 1.0) * (coordinates.len() - 1) as f64) as usize];
     let below: Vec<bool> = (0..mesh.num_faces())
         .map(|f| centroid(mesh, f)[axis] <= level)
         .collect();

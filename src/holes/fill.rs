@@ -711,8 +711,11 @@ fn fan_if_better(
         ctx.constraints.clone(),
     );
     let mut fan = pm.to_patch();
-    let mut fan_report = report.clone();
-    fan_report.energy_before = Some(patch_energy(hole.mesh, hole.links, hole.lp, &fan));
+    // The report keeps the refined patch's energy before fairing; the rest is the fan's.
+    let mut fan_report = HoleReport {
+        status: HoleStatus::Filled,
+        ..report.clone()
+    };
     let unflipped = FillOptions {
         post_flips: false,
         ..options.clone()
@@ -722,11 +725,33 @@ fn fan_if_better(
         return None;
     }
     pm.set_new_positions(&fan.new_positions);
-    pm.place_fan_centre();
+    if !pm.place_fan_centre() {
+        return None;
+    }
     let placed = pm.to_patch();
-    let fan = flip_faired_patch(&mut pm, &placed, true);
+    let fan = if options.post_flips {
+        flip_faired_patch(&mut pm, &placed, true)
+    } else {
+        placed
+    };
+    if folds_against(&fan, &ctx.points, faces) {
+        return None;
+    }
     fan_report.energy_after = Some(patch_energy(hole.mesh, hole.links, hole.lp, &fan));
     (fan.min_angle_deg(&ctx.points)? > current).then_some((fan, fan_report))
+}
+
+/// Whether a face of `patch` turns against the loop's triangulation `faces` (their normal
+/// and the triangulation's area vector have a non-positive dot product), or the
+/// triangulation has no area vector: the smallest angle does not see a folded triangle.
+fn folds_against(patch: &Patch, points: &[Vec3], faces: &[[usize; 3]]) -> bool {
+    let cross = |[a, b, c]: [Vec3; 3]| (b - a).cross(&(c - a));
+    let area_vector: Vec3 = faces.iter().map(|f| cross(f.map(|v| points[v]))).sum();
+    area_vector.norm_squared() == 0.0
+        || patch
+            .faces
+            .iter()
+            .any(|f| cross(f.map(|v| patch.point(points, v))).dot(&area_vector) <= 0.0)
 }
 
 /// Longest loop (vertices) for which [`fan_if_better`] tries the fan around one vertex.
@@ -970,6 +995,39 @@ fn describe_patch(report: &mut HoleReport, points: &[Vec3], patch: &Patch) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A crescent-shaped hexagon (both arcs bulging the same way): the fan around its
+    /// centroid folds three triangles over, which the smallest angle does not see and
+    /// `folds_against` does; the centre `place_fan_centre` finds (a small kernel near the
+    /// arcs' middle vertices) folds none.
+    #[test]
+    fn a_folded_fan_is_told_apart_and_not_placed() {
+        let deg = |a: f64| a.to_radians();
+        let outer =
+            [20.0, 90.0, 160.0].map(|a| Vec3::new(2.0 * deg(a).cos(), 2.0 * deg(a).sin(), 0.0));
+        let inner = [150.0, 90.0, 30.0]
+            .map(|a| Vec3::new(1.6 * deg(a).cos(), 1.6 * deg(a).sin() + 0.2, 0.0));
+        let points: Vec<Vec3> = outer.iter().chain(&inner).copied().collect();
+        let centroid = points.iter().sum::<Vec3>() / 6.0;
+        let fan = || {
+            PatchMesh::fan(
+                &points,
+                &[1.0; 6],
+                (centroid, 1.0),
+                true,
+                LoopConstraints::none(),
+            )
+        };
+        // Any fan of loop vertices has the loop's area vector.
+        let triangulation: Vec<[usize; 3]> = (1..5).map(|i| [0, i, i + 1]).collect();
+        let at_centroid = fan().to_patch();
+        assert!(folds_against(&at_centroid, &points, &triangulation));
+        let mut placed = fan();
+        assert!(placed.place_fan_centre());
+        let placed = placed.to_patch();
+        assert!(!folds_against(&placed, &points, &triangulation));
+        assert_eq!(placed.new_positions.len(), 1);
+    }
 
     /// An operator flattening outside [0, 1] (or NaN) is refused as bad input, before any
     /// hole is touched.

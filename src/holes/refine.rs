@@ -1153,15 +1153,18 @@ impl PatchMesh {
 
     /// Place the one new vertex of a fan ([`PatchMesh::fan`]) where the smallest angle of
     /// its faces is largest, at its height: the best of a grid of 25 × 25 points over the
-    /// plane through it normal to the loop's area vector, as wide as the loop, then the
-    /// compass search of the angle repair (`optimise_vertex`) from there. No face
+    /// plane through it normal to the loop's area vector, as wide as the loop, and of the
+    /// centroids of every pair and triple of loop vertices (a thin loop's valid centres can
+    /// lie between the grid's points), then the compass search of the angle repair
+    /// (`optimise_vertex`) from there. Returns whether a position was found where no face
+    /// folds; otherwise the vertex stays where it was. No face
     /// may turn more than 60° from the area vector. A thin loop's best centre is far from
     /// where the fairing puts it, past kinks of the smallest angle where the compass search
     /// alone stops.
-    pub fn place_fan_centre(&mut self) {
+    pub fn place_fan_centre(&mut self) -> bool {
         let v = self.num_fixed;
         if self.positions.len() != v + 1 {
-            return;
+            return false;
         }
         let start = self.positions[v];
         let centroid = self.positions[..v].iter().sum::<Vec3>() / v as f64;
@@ -1179,7 +1182,7 @@ impl PatchMesh {
             })
             .sum();
         let Some(n) = area_vector.try_normalize(0.0) else {
-            return;
+            return false;
         };
         let reference = vec![n; self.vertex_faces[v].len()];
         let (t1, t2) = tangent_basis(&n);
@@ -1192,18 +1195,33 @@ impl PatchMesh {
             self.star_worst_cos(v, &start, &reference, f64::INFINITY),
             start,
         );
-        for i in -FAN_GRID..=FAN_GRID {
-            for j in -FAN_GRID..=FAN_GRID {
-                let p = start + (t1 * i as f64 + t2 * j as f64) * step;
-                let c = self.star_worst_cos(v, &p, &reference, best.0);
-                if c < best.0 {
-                    best = (c, p);
-                }
+        let grid = (-FAN_GRID..=FAN_GRID).flat_map(|i| {
+            (-FAN_GRID..=FAN_GRID).map(move |j| start + (t1 * i as f64 + t2 * j as f64) * step)
+        });
+        let loop_points = &self.positions[..v];
+        let pairs = (0..v).flat_map(|a| (a + 1..v).map(move |b| (a, b)));
+        let centroids = pairs.flat_map(|(a, b)| {
+            let pair = 0.5 * (loop_points[a] + loop_points[b]);
+            let triples =
+                (b + 1..v).map(move |c| (loop_points[a] + loop_points[b] + loop_points[c]) / 3.0);
+            std::iter::once(pair).chain(triples)
+        });
+        // Onto the plane through the vertex, normal to the area vector.
+        let on_plane = |p: Vec3| p - n * n.dot(&(p - start));
+        let candidates: Vec<Vec3> = grid.chain(centroids.map(on_plane)).collect();
+        for p in candidates {
+            let c = self.star_worst_cos(v, &p, &reference, best.0);
+            if c < best.0 {
+                best = (c, p);
             }
+        }
+        if !best.0.is_finite() {
+            return false;
         }
         self.positions[v] = best.1;
         self.refresh_face_cos(v as u32);
         self.optimise_vertex(v);
+        true
     }
 
     /// The worst (largest) [`min_angle_cos`] of the faces of vertex `v` with `v` at `p`,
@@ -1709,7 +1727,7 @@ mod tests {
         };
         let at_centroid = fan().to_patch().min_angle_deg(&points).unwrap();
         let mut placed = fan();
-        placed.place_fan_centre();
+        assert!(placed.place_fan_centre());
         let placed = placed.to_patch();
         let best = placed.min_angle_deg(&points).unwrap();
         assert!(best > 8.8 && best < 8.94, "{best}");
