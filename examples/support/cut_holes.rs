@@ -342,11 +342,14 @@ pub fn cut_below_plane(
     if !loops.iter().flatten().all(|&v| seen.insert(v)) {
         return Err("the plane cut leaves loops that touch".into());
     }
+    // Every loop shares the one truth: build its hierarchy once.
+    let truth = PointToMesh::new(&mesh.positions, &truth_faces);
+    let fraction = removed_area / mesh.area();
     let holes = loops
         .into_iter()
         .map(|loop_vertices| CutHole {
-            fraction: removed_area / mesh.area(),
-            truth: PointToMesh::new(&mesh.positions, &truth_faces),
+            fraction,
+            truth: truth.clone(),
             loop_vertices,
         })
         .collect();

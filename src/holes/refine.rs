@@ -1167,19 +1167,10 @@ impl PatchMesh {
             return false;
         }
         let start = self.positions[v];
-        let centroid = self.positions[..v].iter().sum::<Vec3>() / v as f64;
+        // The loop's area vector: the sum of the fan's face normals, wherever its vertex is.
         let area_vector: Vec3 = self.vertex_faces[v]
             .iter()
-            .map(|&f| {
-                let [a, b, c] = self.faces[f as usize].map(|w| {
-                    if w as usize == v {
-                        centroid
-                    } else {
-                        self.positions[w as usize]
-                    }
-                });
-                (b - a).cross(&(c - a))
-            })
+            .map(|&f| self.face_cross(&self.faces[f as usize]))
             .sum();
         let Some(n) = area_vector.try_normalize(0.0) else {
             return false;
