@@ -1199,8 +1199,7 @@ impl PatchMesh {
         });
         // Onto the plane through the vertex, normal to the area vector.
         let on_plane = |p: Vec3| p - n * n.dot(&(p - start));
-        let candidates: Vec<Vec3> = grid.chain(centroids.map(on_plane)).collect();
-        for p in candidates {
+        for p in grid.chain(centroids.map(on_plane)) {
             let c = self.star_worst_cos(v, &p, &reference, best.0);
             if c < best.0 {
                 best = (c, p);
