@@ -309,34 +309,44 @@ fn a_non_delaunay_tessellation_around_the_holes_does_not_throw_the_fill_off() {
         // across every flip, as on a decimated or remeshed-by-hand scan.
         let mesh = with_flips(&clean, 0.3, 7);
         let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
-        let classical = FillOptions {
-            triharmonic_operator: fair::holes::PolyharmonicOperator::CLASSICAL,
+        // The operator's effect is measured on the linear fill alone: the implicit
+        // continuation projects either fill onto the same surface where it applies.
+        let linear = FillOptions {
+            implicit_continuation: false,
             ..FillOptions::default()
         };
-        let (mut sum, mut sum_classical) = (0.0, 0.0);
+        let classical = FillOptions {
+            triharmonic_operator: fair::holes::PolyharmonicOperator::CLASSICAL,
+            ..linear.clone()
+        };
+        let (mut sum, mut sum_linear, mut sum_classical) = (0.0, 0.0, 0.0);
         for seed in [1004, 1005, 1006] {
             let (cut, holes) = cut_holes(&mesh, &[0.03, 0.01], seed).expect("two disc holes");
             let mut rms = Vec::new();
-            for options in [FillOptions::default(), classical.clone()] {
+            for options in [FillOptions::default(), linear.clone(), classical.clone()] {
                 let mut filled = cut.clone();
                 let report = fill_holes(&mut filled, &options).expect("fill");
                 assert_eq!(report.holes_filled, 2);
                 rms.push(rms_per_hole(&cut, &filled, &report, &holes, edge));
             }
             println!(
-                "{name} seed {seed}: RMS {:.3?}, classical {:.3?}",
-                rms[0], rms[1]
+                "{name} seed {seed}: RMS {:.3?}, linear {:.3?}, classical {:.3?}",
+                rms[0], rms[1], rms[2]
             );
-            for &r in &rms[0] {
+            for &r in rms[0].iter().chain(&rms[1]) {
                 assert!(r < 0.4, "{name} seed {seed}: RMS {r} mean edge lengths");
             }
             sum += rms[0].iter().sum::<f64>();
-            sum_classical += rms[1].iter().sum::<f64>();
+            sum_linear += rms[1].iter().sum::<f64>();
+            sum_classical += rms[2].iter().sum::<f64>();
         }
-        // Measured bob 0.488 against 2.371, spot 0.364 against 2.377.
+        println!("{name}: RMS sums {sum:.3}, linear {sum_linear:.3}, classical {sum_classical:.3}");
+        // Measured bob 0.268 against 2.044, spot 0.327 against 2.302; with the continuation
+        // 0.185 and 0.292.
         assert!(
-            sum < 0.5 * sum_classical,
-            "{name}: {sum} vs classical {sum_classical}"
+            sum_linear < 0.5 * sum_classical,
+            "{name}: {sum_linear} vs classical {sum_classical}"
         );
+        assert!(sum <= sum_linear, "{name}: {sum} vs linear {sum_linear}");
     }
 }

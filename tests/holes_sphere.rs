@@ -140,3 +140,29 @@ fn a_large_cap_is_graded_remeshed_and_stays_on_the_sphere() {
         "new vertices up to {max_err} off the sphere"
     );
 }
+
+/// The default fill continues the surrounding surface into the hole
+/// (`FillOptions::implicit_continuation`): its quadratic part reproduces a sphere exactly,
+/// so the level-5 cap's new vertices land on the sphere but for the sliver repair's small
+/// tangential moves (measured 1.8e-4 against the linear triharmonic fill's 2.5e-3 and
+/// CGAL's 4.6e-2).
+#[test]
+fn the_default_fill_continues_a_sphere_cap_onto_the_sphere() {
+    let (before, continued, _) = fill(5, HoleFairing::Triharmonic);
+    let mut linear = before.clone();
+    fill_holes(
+        &mut linear,
+        &FillOptions {
+            implicit_continuation: false,
+            ..Default::default()
+        },
+    )
+    .expect("fill");
+    let radial = |p: &fair::Vec3| (p.norm() - 1.0).abs();
+    let (max_c, _) = errors(&continued, before.num_vertices(), radial);
+    let (max_l, _) = errors(&linear, before.num_vertices(), radial);
+    println!("level-5 cap: continued {max_c:.2e}, linear {max_l:.2e}");
+    assert_only_appended(&before, &continued);
+    assert!(max_c <= 1e-3, "new vertices up to {max_c} off the sphere");
+    assert!(max_c <= 0.2 * max_l, "continued {max_c} vs linear {max_l}");
+}

@@ -29,7 +29,8 @@ fn torus_with_hole_becomes_closed_genus_one() {
     let before = scenes::torus_with_hole(&params, 0.8);
     assert_eq!(Topology::build(&before).num_boundary_loops(), 1);
     let mut mesh = before.clone();
-    // The Willmore flow (the default is the triharmonic solve, docs/holes.md: 9.8e-3 here).
+    // The Willmore flow (the default triharmonic fill is 2.7e-3 off here with its implicit
+    // continuation, 1.4e-2 without; the Willmore fill 1.9e-3: docs/holes.md, eighteenth round).
     let willmore = FillOptions {
         fairing: HoleFairing::Willmore,
         ..Default::default()

@@ -39,7 +39,8 @@ use std::time::Instant;
 pub enum HoleFairing {
     /// The crate's implicit Willmore flow ([`crate::flow::fair`], issue 4) on the cotan
     /// Willmore energy, run to convergence with every existing vertex held, starting from
-    /// the biharmonic solution (the most accurate on sphere caps and tori).
+    /// the biharmonic solution (the most accurate on tori; on sphere caps the default
+    /// triharmonic fill with its implicit continuation is as close).
     Willmore,
     /// The same flow restricted to normal motion ([`crate::flow::FlowOptions::normal_only`]):
     /// vertices move along their normals only, which keeps the

@@ -1,5 +1,6 @@
 //! The hole-filling pipeline: [`fill_holes`].
 
+use super::continuation::{fit_around_loop, project_patch, ImplicitSurface};
 use super::fair_patch::{
     cotan_willmore_energy, fair_free_vertices_unmeasured, polyharmonic_fair, HoleFairing,
     LocalSubmesh, PatchFlowOptions, PolyharmonicOperator,
@@ -44,6 +45,16 @@ pub struct FillOptions {
     /// triangulation, and the level-7 sphere cap was 4.5e-2 off instead of 7.2e-3. In
     /// [0, 1]; [`fill_holes`] refuses other values.
     pub operator_flattening: f64,
+    /// After the triharmonic solve, project the new vertices onto the implicit
+    /// continuation of the surrounding surface ([`super::continuation`]: a cubic radial
+    /// basis function with a quadratic part, fitted to up to three rings around the loop
+    /// and their normals), for loops of at most
+    /// [`super::continuation::CONTINUATION_MAX_LOOP`] vertices; a projection that fails,
+    /// folds a face or raises the patch's energy leaves the linear fill. Default true: on
+    /// 144 cut holes 0.67× CGAL's summed RMS distance against 0.82× without, at 1.2–1.9×
+    /// the fill time (docs/holes.md, eighteenth round). Other fairings never get it (the
+    /// Willmore flow's minimiser is the truth on spheres and tori).
+    pub implicit_continuation: bool,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
     pub refine: bool,
@@ -82,6 +93,7 @@ impl Default for FillOptions {
             fairing: HoleFairing::Triharmonic,
             triharmonic_operator: PolyharmonicOperator::ROBUST,
             operator_flattening: 0.5,
+            implicit_continuation: true,
             refine: true,
             refine_options: RefineOptions::default(),
             triangulation: TriangulationOptions::default(),
@@ -605,11 +617,16 @@ fn fill_one(
         }
     };
     let triangulation = PointToMesh::new(&ctx.points, &faces);
+    let continuation = (options.implicit_continuation
+        && options.fairing == HoleFairing::Triharmonic)
+        .then(|| fit_around_loop(mesh, links, lp))
+        .flatten();
     let hole = Hole {
         mesh,
         links,
         lp,
         triangulation: &triangulation,
+        continuation: continuation.as_ref(),
     };
     let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, &faces, ctx.constraints.clone());
     let rings = options
@@ -761,13 +778,15 @@ const FAN_MAX_LOOP: usize = 8;
 /// from the triangulation without new vertices for [`coarse_if_better`] to prefer it.
 const COARSE_MAX_DEVIATION: f64 = 0.1;
 
-/// One hole: the mesh, its links, the loop's vertices and the loop's triangulation
-/// without new vertices (for distances to it).
+/// One hole: the mesh, its links, the loop's vertices, the loop's triangulation without
+/// new vertices (for distances to it) and the implicit continuation of the surface around
+/// it with its offset, when there is one.
 struct Hole<'a> {
     mesh: &'a TriMesh,
     links: &'a HoleLinks,
     lp: &'a [usize],
     triangulation: &'a PointToMesh,
+    continuation: Option<&'a (ImplicitSurface, f64)>,
 }
 
 /// Refine the loop's triangulation `faces` (in `pm`): Liepa's refinement within a budget,
@@ -895,6 +914,67 @@ fn fair_with_classical_fallback(
     }
 }
 
+/// Finish the faired `patch` ([`finish_patch`]) with its new vertices on the hole's implicit
+/// continuation ([`continued_positions`]) when that projection succeeds and does not raise
+/// the patch's energy above `energy_before` (its energy before fairing: on small scan
+/// holes the continuation of a noisy surround can bend more than the fill), otherwise at
+/// the linear fill's positions `linear`; the patch's energy.
+fn finish_continued_or_linear(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    pm: &mut PatchMesh,
+    patch: &mut Patch,
+    linear: Vec<Vec3>,
+    energy_before: f64,
+) -> f64 {
+    let continued = continued_positions(hole, patch, &linear).and_then(|positions| {
+        let mut trial = pm.clone();
+        let (finished, energy) = finish_patch(hole, options, &mut trial, patch, positions);
+        (energy <= energy_before).then_some((trial, finished, energy))
+    });
+    let (finished, energy) = match continued {
+        Some((trial, finished, energy)) => {
+            *pm = trial;
+            (finished, energy)
+        }
+        None => finish_patch(hole, options, pm, patch, linear),
+    };
+    *patch = finished;
+    energy
+}
+
+/// The new vertices `linear` of `patch` projected onto the hole's implicit continuation,
+/// when it has one, the patch has new vertices and the projection succeeds
+/// ([`project_patch`]).
+fn continued_positions(hole: &Hole<'_>, patch: &Patch, linear: &[Vec3]) -> Option<Vec<Vec3>> {
+    let (surface, offset) = hole.continuation?;
+    if linear.is_empty() {
+        return None;
+    }
+    let points: Vec<Vec3> = hole.lp.iter().map(|&v| hole.mesh.positions[v]).collect();
+    project_patch(surface, *offset, &points, &patch.faces, linear)
+}
+
+/// `patch` with its new vertices at `positions`, flipped and repaired in `pm` when the
+/// options ask for it ([`flip_faired_patch`]), and its energy.
+fn finish_patch(
+    hole: &Hole<'_>,
+    options: &FillOptions,
+    pm: &mut PatchMesh,
+    patch: &Patch,
+    positions: Vec<Vec3>,
+) -> (Patch, f64) {
+    let mut finished = Patch {
+        new_positions: positions,
+        ..patch.clone()
+    };
+    if options.post_flips {
+        finished = flip_faired_patch(pm, &finished, options.smooth_slivers);
+    }
+    let energy = patch_energy(hole.mesh, hole.links, hole.lp, &finished);
+    (finished, energy)
+}
+
 /// The submesh's positions with each free vertex moved the fraction `t` of the way to
 /// its closest point on `triangulation` ([`FillOptions::operator_flattening`]).
 fn flattened_positions(
@@ -963,11 +1043,11 @@ fn fair_refined_patch(
                 )),
                 None => outcome.note,
             };
-            patch.new_positions = sub.new_positions().to_vec();
-            if options.post_flips {
-                *patch = flip_faired_patch(pm, patch, options.smooth_slivers);
-            }
-            report.energy_after = Some(patch_energy(hole.mesh, hole.links, hole.lp, patch));
+            let linear = sub.new_positions().to_vec();
+            let energy_before = report.energy_before.unwrap_or(f64::INFINITY);
+            let energy =
+                finish_continued_or_linear(hole, options, pm, patch, linear, energy_before);
+            report.energy_after = Some(energy);
         }
         Err(e) => {
             sub.mesh.positions = backup;

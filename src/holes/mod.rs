@@ -28,6 +28,10 @@
 //!    the cotan Willmore flow ([`crate::flow::fair`], from the linear solution, falling back
 //!    to normal-only motion where free tangential motion degenerates triangles) is the most
 //!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
+//!    triharmonic fill's new vertices are then projected onto the implicit continuation of
+//!    the surrounding surface ([`continuation`]: a cubic radial basis function with a
+//!    quadratic part, fitted to the loop, its first ring and their normals), unless that
+//!    fails, folds a face or raises the patch's energy. The faired
 //!    patch then gets angle-improving flips, and the new vertices of triangles still below
 //!    20° are smoothed within their tangent planes. Holes whose uniform refinement would
 //!    add thousands of vertices get sizes graded away from the loop and two remeshing
@@ -36,6 +40,7 @@
 //!    once (and patched around the split vertices after splitting pinched ones); holes are
 //!    independent and filled in parallel (rayon), each touching only its own neighbourhood.
 
+pub mod continuation;
 pub mod delaunay;
 mod dp;
 pub mod fair_patch;
