@@ -1,7 +1,7 @@
 //! Real-mesh hole benchmark, side by side with CGAL 5.5 in the same run.
 //!
 //!     cargo run --release --example holes_real [-- --runs N --only spot,fandisk --no-cgal]
-//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-refine] [--no-delaunay] [--delaunay-max K] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S] [--plane-cuts F [--plane-axis x|y|z]]
+//!         [--fairing willmore|willmore-normal|biharmonic|triharmonic|none] [--rings R] [--start 2|3] [--remesh N] [--graded-remesh N] [--settle F] [--remesh-start 2|3] [--dp-max K] [--piece K] [--gradation G] [--grade-above N] [--size F] [--no-flips] [--no-sliver-smoothing] [--no-continuation] [--no-refine] [--no-delaunay] [--delaunay-max K] [--flattening T] [--laplacian cotan|intrinsic] [--mass lumped|uniform] [--seed S] [--plane-cuts F [--plane-axis x|y|z]]
 //!
 //! Cuts three seeded holes of about 1 %, 3 % and 8 % of the area (each a disc with a simple
 //! boundary loop, the mesh staying one component, the holes apart) from the closed meshes
@@ -245,6 +245,9 @@ fn fill_fair(input: &TriMesh, s: &Settings) -> (TriMesh, FillReport, f64) {
     }
     if std::env::args().any(|a| a == "--no-sliver-smoothing") {
         options.smooth_slivers = false;
+    }
+    if std::env::args().any(|a| a == "--no-continuation") {
+        options.implicit_continuation = false;
     }
     apply_triangulation_flags(&mut options);
     if std::env::args().any(|a| a == "--no-refine") {

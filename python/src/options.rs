@@ -44,6 +44,7 @@ pub const FILL: &[&str] = &[
     "max_hole_edges",
     "keep_largest_boundary",
     "hole_fairing",
+    "no_hole_continuation",
     "pinched",
     "time_limit",
 ];
@@ -281,6 +282,7 @@ pub fn fill_options(kw: &Kwargs<'_>) -> PyResult<FillOptions> {
         max_hole_edges: kw.get("max_hole_edges")?,
         keep_largest_boundary: kw.flag("keep_largest_boundary")?,
         fairing: kw.choice("hole_fairing", &fairings)?.unwrap_or(d.fairing),
+        implicit_continuation: !kw.flag("no_hole_continuation")?,
         pinched: kw
             .choice(
                 "pinched",

@@ -64,6 +64,22 @@ def test_fill_equals_the_cli_bit_for_bit(scene, tmp_path, name):
     assert strip_seconds(report) == strip_seconds(cli_report)
 
 
+@pytest.mark.parametrize("name", FILL_SCENES)
+def test_the_linear_fill_without_continuation_equals_the_cli(scene, tmp_path, name):
+    out = tmp_path / name
+    cli_json(scene(name), "-o", out, "--fill-holes", "--no-hole-continuation")
+    doc = meshfair.read(scene(name))
+    vertices, faces, _ = meshfair.fill_holes(doc.vertices, doc.faces, no_hole_continuation=True)
+    continued, _, _ = meshfair.fill_holes(doc.vertices, doc.faces)
+    written = meshfair.read(out)
+    assert np.array_equal(bits(vertices), bits(written.vertices))
+    assert np.array_equal(faces, written.faces)
+    # The continuation moves the new vertices, never the input's.
+    n = len(doc.vertices)
+    assert np.array_equal(bits(continued[:n]), bits(vertices[:n]))
+    assert not np.array_equal(bits(continued[n:]), bits(vertices[n:]))
+
+
 def test_written_through_the_document_equals_the_cli_output_byte_for_byte(scene, tmp_path):
     # An OBJ with texture coordinates: the document keeps them.
     lines = scene("noisy-sphere-4.obj").read_text().splitlines()

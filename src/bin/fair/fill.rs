@@ -62,6 +62,11 @@ pub struct FillArgs {
         requires = "fill_holes"
     )]
     pub hole_fairing: HoleFairingArg,
+    /// Keep the linear triharmonic fill: do not project its new vertices onto the implicit
+    /// continuation of the surrounding surface (a cubic radial basis function fitted to
+    /// the loop and its first ring).
+    #[arg(long, requires = "fill_holes")]
+    pub no_hole_continuation: bool,
     /// Pinched (bow-tie) boundary vertices where holes touch.
     #[arg(long, value_enum, default_value_t = PinchedArg::Split, requires = "fill_holes")]
     pub pinched: PinchedArg,
@@ -80,6 +85,7 @@ impl FillArgs {
                 HoleFairingArg::Triharmonic => HoleFairing::Triharmonic,
                 HoleFairingArg::None => HoleFairing::None,
             },
+            implicit_continuation: !self.no_hole_continuation,
             pinched: match self.pinched {
                 PinchedArg::Split => PinchedPolicy::Split,
                 PinchedArg::Refuse => PinchedPolicy::Refuse,
