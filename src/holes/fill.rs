@@ -50,7 +50,8 @@ pub struct FillOptions {
     /// basis function with a quadratic part, fitted to up to three rings around the loop
     /// and their normals), for loops of at most
     /// [`super::continuation::CONTINUATION_MAX_LOOP`] vertices; a projection that fails,
-    /// folds a face or raises the patch's energy leaves the linear fill. Default true: on
+    /// folds a face, raises the patch's energy or leaves a smaller angle below 20° than
+    /// the linear fill leaves the linear fill. Default true: on
     /// 144 cut holes 0.67× CGAL's summed RMS distance against 0.82× without, at 1.2–1.9×
     /// the fill time (docs/holes.md, eighteenth round). Other fairings never get it (the
     /// Willmore flow's minimiser is the truth on spheres and tori).
@@ -917,8 +918,9 @@ fn fair_with_classical_fallback(
 /// Finish the faired `patch` ([`finish_patch`]) with its new vertices on the hole's implicit
 /// continuation ([`continued_positions`]) when that projection succeeds and does not raise
 /// the patch's energy above `energy_before` (its energy before fairing: on small scan
-/// holes the continuation of a noisy surround can bend more than the fill), otherwise at
-/// the linear fill's positions `linear`; the patch's energy.
+/// holes the continuation of a noisy surround can bend more than the fill), and, when it
+/// leaves a triangle below [`SLIVER_DEG`], does not leave a smaller angle than the linear
+/// fill; otherwise at the linear fill's positions `linear`. Returns the patch's energy.
 fn finish_continued_or_linear(
     hole: &Hole<'_>,
     options: &FillOptions,
@@ -927,15 +929,28 @@ fn finish_continued_or_linear(
     linear: Vec<Vec3>,
     energy_before: f64,
 ) -> f64 {
+    let points: Vec<Vec3> = hole.lp.iter().map(|&v| hole.mesh.positions[v]).collect();
+    let angle = |p: &Patch| p.min_angle_deg(&points).unwrap_or(0.0);
     let continued = continued_positions(hole, patch, &linear).and_then(|positions| {
         let mut trial = pm.clone();
         let (finished, energy) = finish_patch(hole, options, &mut trial, patch, positions);
         (energy <= energy_before).then_some((trial, finished, energy))
     });
     let (finished, energy) = match continued {
-        Some((trial, finished, energy)) => {
+        Some((trial, finished, energy)) if angle(&finished) >= SLIVER_DEG => {
             *pm = trial;
             (finished, energy)
+        }
+        Some((trial, finished, energy)) => {
+            // A sliver is left: keep the continuation only if the linear fill's repair
+            // does no better.
+            let (plain, plain_energy) = finish_patch(hole, options, pm, patch, linear);
+            if angle(&finished) >= angle(&plain) {
+                *pm = trial;
+                (finished, energy)
+            } else {
+                (plain, plain_energy)
+            }
         }
         None => finish_patch(hole, options, pm, patch, linear),
     };
