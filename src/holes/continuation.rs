@@ -15,7 +15,7 @@
 //! patch it is solving for, so a first fill that bulges or sags keeps part of that in its
 //! weights. The quadratic part reproduces any quadric exactly (spheres, cylinders). The
 //! new vertices of the linear fill are projected onto `f = 0` by Newton steps along `∇f`
-//! ([`project_patch`]); the fill's connectivity stays, only its shape changes.
+//! ([`Continuation::project_patch`]); the fill's connectivity stays, only its shape changes.
 //!
 //! On 144 cut holes of `examples/holes_real.rs` (seeds 1000–8000) the summed RMS distance
 //! of the new vertices to the removed surface goes from 0.82× CGAL's to 0.68×
@@ -76,6 +76,9 @@ pub struct ImplicitSurface {
     polynomial: [f64; POLYNOMIAL_TERMS],
     origin: Vec3,
     scale: f64,
+    /// The residual at which [`ImplicitSurface::project`] stops, in the scaled
+    /// coordinates ([`NEWTON_TOLERANCE`] offsets).
+    tolerance: f64,
 }
 
 impl ImplicitSurface {
@@ -130,6 +133,7 @@ impl ImplicitSurface {
             polynomial,
             origin,
             scale,
+            tolerance: NEWTON_TOLERANCE * offset / scale,
         })
     }
 
@@ -169,8 +173,8 @@ impl ImplicitSurface {
 
     /// The zero of `f` that Newton's method along `∇f` reaches from `x`, if it gets there
     /// (residual below [`NEWTON_TOLERANCE`] offsets) within [`NEWTON_STEPS`].
-    pub fn project(&self, x: &Vec3, offset: f64) -> Option<Vec3> {
-        let tolerance = NEWTON_TOLERANCE * offset / self.scale;
+    pub fn project(&self, x: &Vec3) -> Option<Vec3> {
+        let tolerance = self.tolerance;
         let mut y = (x - self.origin) / self.scale;
         for _ in 0..NEWTON_STEPS {
             let (value, gradient) = self.value_gradient(&y);
@@ -365,68 +369,72 @@ fn smooth_normal(mesh: &TriMesh, links: &HoleLinks, v: usize) -> Option<Vec3> {
         .then_some(normal)
 }
 
+/// The implicit continuation of the surface around a loop, with the largest move
+/// ([`MAX_MOVE`] loop radii) its projection may make.
+#[derive(Clone, Debug)]
+pub struct Continuation {
+    /// The fitted function.
+    pub surface: ImplicitSurface,
+    /// [`MAX_MOVE`] times the loop's radius (its perimeter over 2π).
+    pub move_limit: f64,
+}
+
 /// The implicit continuation of the surface around loop `lp` (`None` for a loop longer
-/// than [`CONTINUATION_MAX_LOOP`] or when the fit fails), with its offset ε.
-pub fn fit_around_loop(
-    mesh: &TriMesh,
-    links: &HoleLinks,
-    lp: &[usize],
-) -> Option<(ImplicitSurface, f64)> {
+/// than [`CONTINUATION_MAX_LOOP`] or when the fit fails).
+pub fn fit_around_loop(mesh: &TriMesh, links: &HoleLinks, lp: &[usize]) -> Option<Continuation> {
     if lp.len() < 3 || lp.len() > CONTINUATION_MAX_LOOP {
         return None;
     }
-    let perimeter = loop_perimeter(mesh, lp);
+    let perimeter: f64 = (0..lp.len())
+        .map(|i| (mesh.positions[lp[(i + 1) % lp.len()]] - mesh.positions[lp[i]]).norm())
+        .sum();
     let offset = OFFSET * perimeter / lp.len() as f64;
     let (points, normals) = loop_samples(mesh, links, lp);
-    ImplicitSurface::fit(&points, &normals, offset).map(|s| (s, offset))
+    let surface = ImplicitSurface::fit(&points, &normals, offset)?;
+    Some(Continuation {
+        surface,
+        move_limit: MAX_MOVE * perimeter / std::f64::consts::TAU,
+    })
 }
 
-/// The loop's length.
-fn loop_perimeter(mesh: &TriMesh, lp: &[usize]) -> f64 {
-    (0..lp.len())
-        .map(|i| (mesh.positions[lp[(i + 1) % lp.len()]] - mesh.positions[lp[i]]).norm())
-        .sum()
-}
-
-/// `new_positions` projected onto the continuation `surface` ([`ImplicitSurface::project`]),
-/// then untangled ([`UNTANGLE_ROUNDS`]); `None` (keep them) when a projection fails, moves a
-/// vertex more than [`MAX_MOVE`] loop radii, or leaves a face of the patch (`faces` over
-/// the loop's `points` then the new vertices) turned against its normal before the
-/// projection.
-pub fn project_patch(
-    surface: &ImplicitSurface,
-    offset: f64,
-    points: &[Vec3],
-    faces: &[[usize; 3]],
-    new_positions: &[Vec3],
-) -> Option<Vec<Vec3>> {
-    let k = points.len();
-    let perimeter: f64 = (0..k)
-        .map(|i| (points[(i + 1) % k] - points[i]).norm())
-        .sum();
-    let limit = MAX_MOVE * perimeter / std::f64::consts::TAU;
-    let within = |x: &Vec3, y: Vec3| ((y - x).norm() <= limit).then_some(y);
-    let mut projected: Vec<Vec3> = new_positions
-        .par_iter()
-        .map(|x| within(x, surface.project(x, offset)?))
-        .collect::<Option<_>>()?;
-    let patch = PatchView { points, faces };
-    for _ in 0..UNTANGLE_ROUNDS {
-        let folded = patch.folded_vertices(new_positions, &projected);
-        if folded.is_empty() {
-            return Some(projected);
+impl Continuation {
+    /// `new_positions` projected onto the surface ([`ImplicitSurface::project`]), then
+    /// untangled ([`UNTANGLE_ROUNDS`]); `None` (keep them) when a projection fails, moves a
+    /// vertex more than [`Continuation::move_limit`], or leaves a face of the patch
+    /// (`faces` over the loop's `points` then the new vertices) turned against its normal
+    /// before the projection.
+    pub fn project_patch(
+        &self,
+        points: &[Vec3],
+        faces: &[[usize; 3]],
+        new_positions: &[Vec3],
+    ) -> Option<Vec<Vec3>> {
+        let onto = |from: &Vec3, start: &Vec3| {
+            let y = self.surface.project(start)?;
+            ((y - from).norm() <= self.move_limit).then_some(y)
+        };
+        let mut projected: Vec<Vec3> = new_positions
+            .par_iter()
+            .map(|x| onto(x, x))
+            .collect::<Option<_>>()?;
+        let patch = PatchView { points, faces };
+        for _ in 0..UNTANGLE_ROUNDS {
+            let folded = patch.folded_vertices(new_positions, &projected);
+            if folded.is_empty() {
+                return Some(projected);
+            }
+            for (v, centre) in patch.neighbour_centres(&projected, &folded) {
+                projected[v] = onto(&new_positions[v], &centre)?;
+            }
         }
-        for (v, centre) in patch.neighbour_centres(&projected, &folded) {
-            projected[v] = within(&new_positions[v], surface.project(&centre, offset)?)?;
-        }
+        patch
+            .folded_vertices(new_positions, &projected)
+            .is_empty()
+            .then_some(projected)
     }
-    patch
-        .folded_vertices(new_positions, &projected)
-        .is_empty()
-        .then_some(projected)
 }
 
-/// Rounds of [`project_patch`]'s untangling: the new vertices of folded faces move to the
+/// Rounds of [`Continuation::project_patch`]'s untangling: the new vertices of folded faces move to the
 /// centre of their neighbours, projected back onto the surface.
 pub const UNTANGLE_ROUNDS: usize = 5;
 
@@ -554,7 +562,7 @@ mod tests {
         let (points, normals) = sphere_band(2, 24);
         let surface = ImplicitSurface::fit(&points, &normals, 0.05).expect("fit");
         let y = surface
-            .project(&Vec3::new(0.05, 0.02, 0.8), 0.05)
+            .project(&Vec3::new(0.05, 0.02, 0.8))
             .expect("projects");
         // Newton stops within its tolerance of the zero set.
         assert!(
@@ -567,7 +575,7 @@ mod tests {
         let moved: Vec<Vec3> = points.iter().map(|p| centre + 3.0 * p).collect();
         let surface = ImplicitSurface::fit(&moved, &normals, 0.1).expect("fit");
         let y = surface
-            .project(&(centre + Vec3::new(0.1, 0.0, 2.5)), 0.1)
+            .project(&(centre + Vec3::new(0.1, 0.0, 2.5)))
             .expect("projects");
         let radius = (y - centre).norm();
         assert!(
@@ -583,9 +591,7 @@ mod tests {
             .collect();
         let up = vec![Some(Vec3::z()); flat.len()];
         let plane = ImplicitSurface::fit(&flat, &up, 0.1).expect("fit");
-        let y = plane
-            .project(&Vec3::new(0.1, 0.3, 0.7), 0.1)
-            .expect("projects");
+        let y = plane.project(&Vec3::new(0.1, 0.3, 0.7)).expect("projects");
         assert!((y.z - 0.2).abs() < 2.0 * NEWTON_TOLERANCE * 0.1, "{}", y.z);
     }
 
@@ -616,7 +622,7 @@ mod tests {
         }
         let surface = ImplicitSurface::fit(&points, &normals, 0.02).expect("fit");
         let y = surface
-            .project(&Vec3::new(1.3, 0.05, 0.05), 0.02)
+            .project(&Vec3::new(1.3, 0.05, 0.05))
             .expect("projects");
         let tube = (Vec3::new(y.x, y.y, 0.0).normalize() * big - y).norm();
         assert!((tube - small).abs() < 0.01 * small, "{tube}");

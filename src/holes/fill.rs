@@ -1,6 +1,6 @@
 //! The hole-filling pipeline: [`fill_holes`].
 
-use super::continuation::{fit_around_loop, project_patch, ImplicitSurface};
+use super::continuation::{fit_around_loop, Continuation};
 use super::fair_patch::{
     cotan_willmore_energy, fair_free_vertices_unmeasured, polyharmonic_fair, HoleFairing,
     LocalSubmesh, PatchFlowOptions, PolyharmonicOperator,
@@ -626,6 +626,7 @@ fn fill_one(
         mesh,
         links,
         lp,
+        points: &ctx.points,
         triangulation: &triangulation,
         continuation: continuation.as_ref(),
     };
@@ -635,15 +636,7 @@ fn fill_one(
         .max(1)
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = refine_patch(&hole, options, &ctx, &faces, &mut pm, rings, report);
-    fair_with_classical_fallback(
-        &hole,
-        options,
-        &ctx.points,
-        &mut pm,
-        &mut patch,
-        rings,
-        report,
-    );
+    fair_with_classical_fallback(&hole, options, &mut pm, &mut patch, rings, report);
     if options.smooth_slivers {
         if let Some(coarse) = coarse_if_better(&ctx, &faces, &triangulation, &patch) {
             patch = coarse;
@@ -779,15 +772,16 @@ const FAN_MAX_LOOP: usize = 8;
 /// from the triangulation without new vertices for [`coarse_if_better`] to prefer it.
 const COARSE_MAX_DEVIATION: f64 = 0.1;
 
-/// One hole: the mesh, its links, the loop's vertices, the loop's triangulation without
-/// new vertices (for distances to it) and the implicit continuation of the surface around
-/// it with its offset, when there is one.
+/// One hole: the mesh, its links, the loop's vertices and their positions, the loop's
+/// triangulation without new vertices (for distances to it) and the implicit continuation
+/// of the surface around it, when there is one.
 struct Hole<'a> {
     mesh: &'a TriMesh,
     links: &'a HoleLinks,
     lp: &'a [usize],
+    points: &'a [Vec3],
     triangulation: &'a PointToMesh,
-    continuation: Option<&'a (ImplicitSurface, f64)>,
+    continuation: Option<&'a Continuation>,
 }
 
 /// Refine the loop's triangulation `faces` (in `pm`): Liepa's refinement within a budget,
@@ -870,7 +864,6 @@ fn first_fairing(
 fn fair_with_classical_fallback(
     hole: &Hole<'_>,
     options: &FillOptions,
-    points: &[Vec3],
     pm: &mut PatchMesh,
     patch: &mut Patch,
     rings: usize,
@@ -903,7 +896,7 @@ fn fair_with_classical_fallback(
         rings,
         &mut report_b,
     );
-    let angle = |p: &Patch| p.min_angle_deg(points).unwrap_or(0.0);
+    let angle = |p: &Patch| p.min_angle_deg(hole.points).unwrap_or(0.0);
     let energy = |r: &HoleReport| r.energy_after.unwrap_or(f64::INFINITY);
     let take_classical = if raised(report) {
         energy(&report_b) < energy(report)
@@ -929,8 +922,7 @@ fn finish_continued_or_linear(
     linear: Vec<Vec3>,
     energy_before: f64,
 ) -> f64 {
-    let points: Vec<Vec3> = hole.lp.iter().map(|&v| hole.mesh.positions[v]).collect();
-    let angle = |p: &Patch| p.min_angle_deg(&points).unwrap_or(0.0);
+    let angle = |p: &Patch| p.min_angle_deg(hole.points).unwrap_or(0.0);
     let continued = continued_positions(hole, patch, &linear).and_then(|positions| {
         let mut trial = pm.clone();
         let (finished, energy) = finish_patch(hole, options, &mut trial, patch, positions);
@@ -960,14 +952,13 @@ fn finish_continued_or_linear(
 
 /// The new vertices `linear` of `patch` projected onto the hole's implicit continuation,
 /// when it has one, the patch has new vertices and the projection succeeds
-/// ([`project_patch`]).
+/// ([`Continuation::project_patch`]).
 fn continued_positions(hole: &Hole<'_>, patch: &Patch, linear: &[Vec3]) -> Option<Vec<Vec3>> {
-    let (surface, offset) = hole.continuation?;
+    let continuation = hole.continuation?;
     if linear.is_empty() {
         return None;
     }
-    let points: Vec<Vec3> = hole.lp.iter().map(|&v| hole.mesh.positions[v]).collect();
-    project_patch(surface, *offset, &points, &patch.faces, linear)
+    continuation.project_patch(hole.points, &patch.faces, linear)
 }
 
 /// `patch` with its new vertices at `positions`, flipped and repaired in `pm` when the

@@ -30,8 +30,9 @@
 //!    accurate on spheres and tori; the bi-Laplacian is the classical baseline. The faired
 //!    triharmonic fill's new vertices are then projected onto the implicit continuation of
 //!    the surrounding surface ([`continuation`]: a cubic radial basis function with a
-//!    quadratic part, fitted to the loop, its first ring and their normals), unless that
-//!    fails, folds a face or raises the patch's energy. The faired
+//!    quadratic part, fitted to up to three rings around the loop and their normals),
+//!    unless that fails, folds a face, raises the patch's energy or leaves a smaller angle
+//!    below 20° than the linear fill. The faired
 //!    patch then gets angle-improving flips, and the new vertices of triangles still below
 //!    20° are smoothed within their tangent planes. Holes whose uniform refinement would
 //!    add thousands of vertices get sizes graded away from the loop and two remeshing

@@ -63,8 +63,8 @@ pub struct FillArgs {
     )]
     pub hole_fairing: HoleFairingArg,
     /// Keep the linear triharmonic fill: do not project its new vertices onto the implicit
-    /// continuation of the surrounding surface (a cubic radial basis function fitted to
-    /// the loop and its first ring).
+    /// continuation of the surrounding surface (a cubic radial basis function with a
+    /// quadratic part, fitted to up to three rings around the loop).
     #[arg(long, requires = "fill_holes")]
     pub no_hole_continuation: bool,
     /// Pinched (bow-tie) boundary vertices where holes touch.
