@@ -25,8 +25,10 @@ use crate::holes::links::HoleLinks;
 use crate::{TriMesh, Vec3};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::lblt;
-use faer::{Conj, Mat, MatMut, Par};
+use faer::linalg::cholesky::{lblt, llt};
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 use rayon::prelude::*;
 
 /// Longest loop (vertices) that gets the implicit continuation: the fit is a dense
@@ -47,6 +49,15 @@ pub const MAX_SAMPLES: usize = 320;
 /// The off-surface offset ε, in mean loop edge lengths. The fit is not sensitive to it
 /// (0.2–0.5 gave the same fills within 3 %).
 pub const OFFSET: f64 = 0.3;
+
+/// One in this many samples off the loop gets an off-surface point (every loop vertex
+/// does): the offsets fix the sign and scale of `f`, which the loop's offsets already do
+/// near the hole, so the rings need few. With one in three the fit has about a third
+/// fewer unknowns (a quarter of the factorisation's time) for the same fills: summed RMS
+/// 67.85 against 67.99 on the 144 cut holes, 36.66 against 37.34 on the plane cuts,
+/// 20.46 and 14.26 against 20.46 and 14.18 on the decimated sets; offsets at the loop
+/// alone gave 68.52 and 38.59 (docs/holes.md, nineteenth round).
+pub const RING_OFFSET_STRIDE: usize = 3;
 
 /// Largest angle (degrees) between a vertex's normal and the normal of a face around it
 /// for the vertex to get an off-surface point.
@@ -198,66 +209,198 @@ const LANES: usize = 4;
 /// Terms of the quadratic polynomial part: 1, x, y, z, x², y², z², xy, yz, zx.
 const POLYNOMIAL_TERMS: usize = 10;
 
+/// The penalty `μ` of [`solve_range_space`], for centres scaled into the unit box (where
+/// the kernel's entries are at most `(2√3)³ ≈ 42`). The factorisation of `A + μ P Pᵀ`
+/// failed on the same 3 of the benchmark's 48 fits for every `μ` from 10 to 10⁴ (nearly
+/// singular systems, which the Bunch–Kaufman solve then takes), and on all of them at 1.
+const RANGE_SPACE_PENALTY: f64 = 100.0;
+
 /// The weights and the quadratic part of the cubic interpolant of `values` at `centres`:
-/// the symmetric saddle-point system `[A P; Pᵀ 0] [w; c] = [values; 0]` with
-/// `A_ij = |c_i − c_j|³` and `P_ik` the basis function k at `c_i`, solved by a
-/// Bunch–Kaufman factorisation. The quadratic part reproduces any quadric exactly: a
-/// sphere's samples and its offset points lie on one, `(|x − m|² − ρ²) / (ρ(2 + ε/ρ))`,
-/// so the weights vanish and the continuation is the sphere.
+/// the solution of the symmetric saddle-point system `[A P; Pᵀ 0] [w; c] = [values; 0]`
+/// with `A_ij = |c_i − c_j|³` and `P_ik` the basis function k at `c_i`, by
+/// [`solve_range_space`] or, when that fails, [`solve_saddle_point`]. The quadratic part
+/// reproduces any quadric exactly: a sphere's samples and its offset points lie on one,
+/// `(|x − m|² − ρ²) / (ρ(2 + ε/ρ))`, so the weights vanish and the continuation is the
+/// sphere.
 fn solve_interpolation(
     centres: &[Vec3],
     values: &[f64],
 ) -> Option<(Vec<f64>, [f64; POLYNOMIAL_TERMS])> {
-    let n = centres.len();
     let bases: Vec<[f64; POLYNOMIAL_TERMS]> =
         centres.iter().map(|c| polynomial_basis(c).0).collect();
     let terms = determined_terms(&bases)?;
-    let size = n + terms.len();
-    // The factorisation reads the lower triangle only.
-    let mut system = Mat::<f64>::zeros(size, size);
-    for j in 0..n {
-        for i in j..n {
-            let r2 = (centres[i] - centres[j]).norm_squared();
-            system[(i, j)] = r2 * r2.sqrt();
-        }
-        for (m, &k) in terms.iter().enumerate() {
-            system[(n + m, j)] = bases[j][k];
-        }
-    }
-    let mut rhs = Mat::<f64>::from_fn(size, 1, |i, _| if i < n { values[i] } else { 0.0 });
-    solve_symmetric_indefinite(system, rhs.as_mut());
-    let solution: Vec<f64> = (0..size).map(|i| rhs[(i, 0)]).collect();
-    if !solution.iter().all(|v| v.is_finite()) {
+    let p = Mat::<f64>::from_fn(centres.len(), terms.len(), |i, m| bases[i][terms[m]]);
+    let (weights, coefficients) = solve_range_space(centres, p.as_ref(), values)
+        .or_else(|| solve_saddle_point(centres, p.as_ref(), values))?;
+    if !weights.iter().chain(&coefficients).all(|v| v.is_finite()) {
         return None;
     }
     let mut polynomial = [0.0; POLYNOMIAL_TERMS];
-    for (m, &k) in terms.iter().enumerate() {
-        polynomial[k] = solution[n + m];
+    for (&k, &c) in terms.iter().zip(&coefficients) {
+        polynomial[k] = c;
     }
-    Some((solution[..n].to_vec(), polynomial))
+    Some((weights, polynomial))
 }
 
-/// The polynomial terms the samples determine (sorted): those of the column-pivoted QR of
-/// the samples' basis values above a relative tolerance. Samples on two parallel planes
-/// (a flat surround with one-sided offsets) do not determine the square of the normal
-/// coordinate, for one; a system with it would be singular. `None` when fewer samples
-/// than terms.
+/// The lower triangle of the kernel matrix `A_ij = |c_i − c_j|³` into the square `a`.
+fn kernel_lower_triangle(centres: &[Vec3], mut a: MatMut<'_, f64>) {
+    let n = centres.len();
+    let xs: Vec<f64> = centres.iter().map(|c| c.x).collect();
+    let ys: Vec<f64> = centres.iter().map(|c| c.y).collect();
+    let zs: Vec<f64> = centres.iter().map(|c| c.z).collect();
+    for j in 0..n {
+        let column = a.rb_mut().col_mut(j).subrows_mut(j, n - j);
+        let (x, y, z) = (xs[j], ys[j], zs[j]);
+        let rows = xs[j..].iter().zip(&ys[j..]).zip(&zs[j..]);
+        for (out, ((&xi, &yi), &zi)) in column.iter_mut().zip(rows) {
+            let r2 = (xi - x) * (xi - x) + (yi - y) * (yi - y) + (zi - z) * (zi - z);
+            *out = r2 * r2.sqrt();
+        }
+    }
+}
+
+/// A thread's memory for the kernel matrix and its factorisation, kept between fits: a
+/// new matrix of a few megabytes costs its page faults on every hole, as much as the
+/// factorisation of a small system.
+#[derive(Default)]
+struct FitScratch {
+    matrix: Vec<f64>,
+    stack: Vec<std::mem::MaybeUninit<u8>>,
+}
+
+thread_local! {
+    static FIT_SCRATCH: std::cell::RefCell<FitScratch> =
+        std::cell::RefCell::new(FitScratch::default());
+}
+
+/// The saddle-point system of [`solve_interpolation`] by the range-space method: the
+/// kernel `r³` is conditionally positive definite of order 2 (Wendland 2005, Thm. 8.16:
+/// `wᵀ A w > 0` for every `w ≠ 0` with `Pᵀ w = 0` once `P` holds the linear terms), so
+/// `M = A + μ P Pᵀ` is positive definite for `μ` large enough ([`RANGE_SPACE_PENALTY`]),
+/// and since `Pᵀ w = 0`, `M w + P c = v`. With `X = M⁻¹ [v P]` by one Cholesky
+/// factorisation: `(Pᵀ M⁻¹ P) c = Pᵀ M⁻¹ v` and `w = M⁻¹ v − M⁻¹ P c`. The Cholesky
+/// factorisation is about 1.6–5× faster than Bunch–Kaufman's pivoted one on these sizes.
+/// `None` when `M` is not numerically positive definite. Returns `(w, c)`.
+fn solve_range_space(
+    centres: &[Vec3],
+    p: MatRef<'_, f64>,
+    values: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (n, terms) = p.shape();
+    let par = Par::Seq;
+    let x = FIT_SCRATCH.with_borrow_mut(|scratch| {
+        if scratch.matrix.len() < n * n {
+            scratch.matrix.resize(n * n, 0.0);
+        }
+        let mut m = MatMut::from_column_major_slice_mut(&mut scratch.matrix[..n * n], n, n);
+        kernel_lower_triangle(centres, m.rb_mut());
+        triangular::matmul(
+            m.rb_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Add,
+            p,
+            BlockStructure::Rectangular,
+            p.transpose(),
+            BlockStructure::Rectangular,
+            RANGE_SPACE_PENALTY,
+            par,
+        );
+        let need = llt::factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
+            .or(llt::solve::solve_in_place_scratch::<f64>(n, terms + 1, par));
+        let bytes = need.size_bytes() + need.align_bytes();
+        if scratch.stack.len() < bytes {
+            scratch.stack.resize(bytes, std::mem::MaybeUninit::uninit());
+        }
+        let stack = MemStack::new(&mut scratch.stack[..bytes]);
+        let regularisation = Default::default();
+        llt::factor::cholesky_in_place(m.rb_mut(), regularisation, par, stack, Default::default())
+            .ok()?;
+        let mut x = Mat::<f64>::from_fn(n, terms + 1, |i, k| match k {
+            0 => values[i],
+            _ => p[(i, k - 1)],
+        });
+        llt::solve::solve_in_place_with_conj(m.rb(), Conj::No, x.as_mut(), par, stack);
+        Some(x)
+    })?;
+    let (mv, mp) = x.as_ref().split_at_col(1);
+    let schur = p.transpose() * mp;
+    let rhs = p.transpose() * mv;
+    let c = faer::linalg::solvers::Solve::solve(&schur.llt(Side::Lower).ok()?, &rhs);
+    let w = mv - mp * &c;
+    Some((
+        w.col(0).iter().copied().collect(),
+        c.col(0).iter().copied().collect(),
+    ))
+}
+
+/// The saddle-point system of [`solve_interpolation`] as it is, by a Bunch–Kaufman
+/// factorisation (the lower triangle of `[A P; Pᵀ 0]`). Returns `(w, c)`.
+fn solve_saddle_point(
+    centres: &[Vec3],
+    p: MatRef<'_, f64>,
+    values: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (n, terms) = p.shape();
+    let size = n + terms;
+    let mut system = Mat::<f64>::zeros(size, size);
+    kernel_lower_triangle(centres, system.as_mut().submatrix_mut(0, 0, n, n));
+    system
+        .as_mut()
+        .submatrix_mut(n, 0, terms, n)
+        .copy_from(p.transpose());
+    let mut rhs = Mat::<f64>::from_fn(size, 1, |i, _| if i < n { values[i] } else { 0.0 });
+    solve_symmetric_indefinite(system, rhs.as_mut());
+    let solution: Vec<f64> = rhs.col(0).iter().copied().collect();
+    Some((solution[..n].to_vec(), solution[n..].to_vec()))
+}
+
+/// The polynomial terms the samples determine (sorted): those a column-pivoted
+/// Gram–Schmidt of the samples' basis values (each column orthogonalised twice) finds
+/// above a relative tolerance, as a column-pivoted QR would. Samples on two parallel
+/// planes (a flat surround with one-sided offsets) do not determine the square of the
+/// normal coordinate, for one; a system with it would be singular. `None` when fewer
+/// samples than terms.
 fn determined_terms(bases: &[[f64; POLYNOMIAL_TERMS]]) -> Option<Vec<usize>> {
     if bases.len() < POLYNOMIAL_TERMS {
         return None;
     }
-    let values = Mat::<f64>::from_fn(bases.len(), POLYNOMIAL_TERMS, |i, k| bases[i][k]);
-    let qr = values.col_piv_qr();
-    let r = qr.R();
-    let tolerance = 1e-9 * r[(0, 0)].abs();
-    let rank = (0..POLYNOMIAL_TERMS)
-        .take_while(|&k| r[(k, k)].abs() > tolerance)
-        .count();
-    let (forward, _) = qr.P().arrays();
-    let mut terms: Vec<usize> = forward[..rank].to_vec();
+    let mut columns: Vec<Vec<f64>> = (0..POLYNOMIAL_TERMS)
+        .map(|k| bases.iter().map(|b| b[k]).collect())
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut remaining: Vec<usize> = (0..POLYNOMIAL_TERMS).collect();
+    let mut terms = Vec::with_capacity(POLYNOMIAL_TERMS);
+    let mut largest = None;
+    while !remaining.is_empty() {
+        let (slot, norm) = remaining
+            .iter()
+            .map(|&k| dot(&columns[k], &columns[k]).sqrt())
+            .enumerate()
+            .fold((0, -1.0), |best, c| if c.1 > best.1 { c } else { best });
+        let largest = *largest.get_or_insert(norm);
+        if norm <= DETERMINED_TOLERANCE * largest || norm.is_nan() {
+            break;
+        }
+        let k = remaining.swap_remove(slot);
+        let q: Vec<f64> = columns[k].iter().map(|v| v / norm).collect();
+        for &other in &remaining {
+            for _ in 0..2 {
+                let d = dot(&q, &columns[other]);
+                columns[other]
+                    .iter_mut()
+                    .zip(&q)
+                    .for_each(|(v, qi)| *v -= d * qi);
+            }
+        }
+        terms.push(k);
+    }
     terms.sort_unstable();
     Some(terms)
 }
+
+/// Relative size, against the largest basis column, below which [`determined_terms`]
+/// takes a polynomial term for undetermined.
+const DETERMINED_TOLERANCE: f64 = 1e-9;
 
 /// Solve `A x = rhs` in place for the symmetric indefinite `a` (its lower triangle) by a
 /// Bunch–Kaufman factorisation in place, on the calling thread: the fills already run
@@ -316,10 +459,11 @@ fn polynomial_basis(y: &Vec3) -> ([f64; POLYNOMIAL_TERMS], [Vec3; POLYNOMIAL_TER
     (values, gradients)
 }
 
-/// The samples of the surface around loop `lp`: the loop's vertices and their first ring
-/// (every neighbour not on the loop), then the second and third rings while the samples
-/// stay within [`MAX_SAMPLES`], each with its area-weighted normal when it is smooth there
-/// ([`SMOOTH_NORMAL_DEG`]).
+/// The samples of the surface around loop `lp`, sorted by vertex index: the loop's
+/// vertices and their first ring (every neighbour not on the loop), then the second and
+/// third rings while the samples stay within [`MAX_SAMPLES`]. Each loop vertex, and every
+/// [`RING_OFFSET_STRIDE`]-th sample off the loop, has its area-weighted normal when the
+/// surface is smooth there ([`SMOOTH_NORMAL_DEG`]); the others have none.
 pub fn loop_samples(
     mesh: &TriMesh,
     links: &HoleLinks,
@@ -343,10 +487,16 @@ pub fn loop_samples(
         vertices.sort_unstable();
         front = next;
     }
+    let mut on_loop = lp.to_vec();
+    on_loop.sort_unstable();
     let points = vertices.iter().map(|&v| mesh.positions[v]).collect();
     let normals = vertices
         .iter()
-        .map(|&v| smooth_normal(mesh, links, v))
+        .enumerate()
+        .map(|(i, &v)| {
+            let offset = on_loop.binary_search(&v).is_ok() || i % RING_OFFSET_STRIDE == 0;
+            offset.then(|| smooth_normal(mesh, links, v)).flatten()
+        })
         .collect();
     (points, normals)
 }
@@ -532,6 +682,41 @@ mod tests {
             let y = (p + 0.05 * n.unwrap() - surface.origin) / surface.scale;
             let v = surface.value_gradient(&y).0 * surface.scale;
             assert!((v - 0.05).abs() < 1e-9, "{v}");
+        }
+    }
+
+    #[test]
+    fn the_range_space_solve_agrees_with_the_saddle_point_solve() {
+        // An irregular band of a torus (no quadric through it), with offsets.
+        let (big, small) = (1.0, 0.35);
+        let mut centres = Vec::new();
+        let mut values = Vec::new();
+        for i in 0..90 {
+            let u = 0.05 * i as f64 + 0.01 * ((7 * i) % 5) as f64;
+            let v = 0.6 * ((3 * i) % 11) as f64;
+            let normal = Vec3::new(v.cos() * u.cos(), v.cos() * u.sin(), v.sin());
+            let point = Vec3::new(big * u.cos(), big * u.sin(), 0.0) + small * normal;
+            centres.push(point);
+            values.push(0.0);
+            if i % 2 == 0 {
+                centres.push(point + 0.05 * normal);
+                values.push(0.05);
+            }
+        }
+        let bases: Vec<_> = centres.iter().map(|c| polynomial_basis(c).0).collect();
+        let terms = determined_terms(&bases).expect("terms");
+        assert_eq!(terms.len(), POLYNOMIAL_TERMS);
+        let p = Mat::<f64>::from_fn(centres.len(), terms.len(), |i, m| bases[i][terms[m]]);
+        let (w1, c1) = solve_range_space(&centres, p.as_ref(), &values).expect("definite");
+        let (w2, c2) = solve_saddle_point(&centres, p.as_ref(), &values).expect("solve");
+        let size = w2.iter().chain(&c2).fold(0.0_f64, |m, v| m.max(v.abs()));
+        for (a, b) in w1.iter().chain(&c1).zip(w2.iter().chain(&c2)) {
+            assert!((a - b).abs() < 1e-7 * size, "{a} vs {b} (largest {size})");
+        }
+        // The weights are orthogonal to the polynomial part.
+        for m in 0..terms.len() {
+            let dot: f64 = (0..centres.len()).map(|i| w1[i] * p[(i, m)]).sum();
+            assert!(dot.abs() < 1e-9 * size, "{dot}");
         }
     }
 
