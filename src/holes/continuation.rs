@@ -21,13 +21,14 @@
 //! of the new vertices to the removed surface goes from 0.82× CGAL's to 0.68×
 //! (docs/holes.md, eighteenth round).
 
+use crate::holes::dense::solve_positive_definite;
 use crate::holes::links::HoleLinks;
 use crate::{TriMesh, Vec3};
 use faer::diag::Diag;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::{lblt, llt};
+use faer::linalg::cholesky::lblt;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::reborrow::ReborrowMut;
 use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 use rayon::prelude::*;
 
@@ -259,20 +260,6 @@ fn kernel_lower_triangle(centres: &[Vec3], mut a: MatMut<'_, f64>) {
     }
 }
 
-/// A thread's memory for the kernel matrix and its factorisation, kept between fits: a
-/// new matrix of a few megabytes costs its page faults on every hole, as much as the
-/// factorisation of a small system.
-#[derive(Default)]
-struct FitScratch {
-    matrix: Vec<f64>,
-    stack: Vec<std::mem::MaybeUninit<u8>>,
-}
-
-thread_local! {
-    static FIT_SCRATCH: std::cell::RefCell<FitScratch> =
-        std::cell::RefCell::new(FitScratch::default());
-}
-
 /// The saddle-point system of [`solve_interpolation`] by the range-space method: the
 /// kernel `r³` is conditionally positive definite of order 2 (Wendland 2005, Thm. 8.16:
 /// `wᵀ A w > 0` for every `w ≠ 0` with `Pᵀ w = 0` once `P` holds the linear terms), so
@@ -287,15 +274,14 @@ fn solve_range_space(
     values: &[f64],
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let (n, terms) = p.shape();
-    let par = Par::Seq;
-    let x = FIT_SCRATCH.with_borrow_mut(|scratch| {
-        if scratch.matrix.len() < n * n {
-            scratch.matrix.resize(n * n, 0.0);
-        }
-        let mut m = MatMut::from_column_major_slice_mut(&mut scratch.matrix[..n * n], n, n);
+    let mut x = Mat::<f64>::from_fn(n, terms + 1, |i, k| match k {
+        0 => values[i],
+        _ => p[(i, k - 1)],
+    });
+    let fill = |mut m: MatMut<'_, f64>| {
         kernel_lower_triangle(centres, m.rb_mut());
         triangular::matmul(
-            m.rb_mut(),
+            m,
             BlockStructure::TriangularLower,
             Accum::Add,
             p,
@@ -303,25 +289,12 @@ fn solve_range_space(
             p.transpose(),
             BlockStructure::Rectangular,
             RANGE_SPACE_PENALTY,
-            par,
+            Par::Seq,
         );
-        let need = llt::factor::cholesky_in_place_scratch::<f64>(n, par, Default::default())
-            .or(llt::solve::solve_in_place_scratch::<f64>(n, terms + 1, par));
-        let bytes = need.size_bytes() + need.align_bytes();
-        if scratch.stack.len() < bytes {
-            scratch.stack.resize(bytes, std::mem::MaybeUninit::uninit());
-        }
-        let stack = MemStack::new(&mut scratch.stack[..bytes]);
-        let regularisation = Default::default();
-        llt::factor::cholesky_in_place(m.rb_mut(), regularisation, par, stack, Default::default())
-            .ok()?;
-        let mut x = Mat::<f64>::from_fn(n, terms + 1, |i, k| match k {
-            0 => values[i],
-            _ => p[(i, k - 1)],
-        });
-        llt::solve::solve_in_place_with_conj(m.rb(), Conj::No, x.as_mut(), par, stack);
-        Some(x)
-    })?;
+    };
+    if !solve_positive_definite(n, fill, x.as_mut()) {
+        return None;
+    }
     let (mv, mp) = x.as_ref().split_at_col(1);
     let schur = p.transpose() * mp;
     let rhs = p.transpose() * mv;

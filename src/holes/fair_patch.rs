@@ -24,6 +24,7 @@
 //! The energy reported before and after is `W_cot` summed over the vertices whose terms
 //! depend on the free positions (the loop and the new vertices).
 
+use super::dense::solve_positive_definite;
 use super::links::HoleLinks;
 use super::refine::{FastMap, Patch};
 use crate::flow::solver::SparseCholesky;
@@ -657,24 +658,7 @@ pub fn polyharmonic_fair_on(
             .for_each(|a| *a = if *a > 0.0 { 1.0 } else { 0.0 });
     }
     let (lower, rhs) = polyharmonic_system(mesh, free, &free_list, &free_index, order, &s, &m);
-    // The lower triangle by rows is the upper triangle by columns (diagonal last), the
-    // layout of the flow's solver.
-    let nf = free_list.len();
-    let a = CsrMatrix::from_triplets(nf, nf, &lower);
-    let not_spd = |e: crate::Error| format!("the fairing system is not positive definite ({e})");
-    let mut solver =
-        SparseCholesky::new(nf, a.row_offsets, a.col_indices, false).map_err(not_spd)?;
-    solver.factorize(&a.values).map_err(not_spd)?;
-    let mut b = vec![0.0; 3 * nf];
-    for (i, r) in rhs.iter().enumerate() {
-        for c in 0..3 {
-            b[c * nf + i] = r[c];
-        }
-    }
-    solver.solve_in_place(&mut b, 3).map_err(not_spd)?;
-    let x: Vec<Vec3> = (0..nf)
-        .map(|i| Vec3::new(b[i], b[nf + i], b[2 * nf + i]))
-        .collect();
+    let x = solve_free_positions(free_list.len(), &lower, &rhs)?;
     if !x.iter().all(|p| p.iter().all(|c| c.is_finite())) {
         return Err("the fairing solve produced non-finite positions".into());
     }
@@ -682,6 +666,61 @@ pub fn polyharmonic_fair_on(
         mesh.positions[v] = x[fi];
     }
     Ok(())
+}
+
+/// Most free vertices for which [`solve_free_positions`] factorises the system as a dense
+/// matrix: a patch's rows reach three rings, so its small systems are nearly dense, and
+/// below this size the dense factorisation costs less than the sparse one's ordering and
+/// symbolic analysis. Measured (`RAYON_NUM_THREADS=1`, the benchmark's fills, warm, sparse
+/// against dense): 69 free vertices 0.13 / 0.026 ms, 248 0.81 / 0.28 ms, 271 0.91 / 0.37,
+/// 387 1.39 / 0.83, 388 0.81 / 0.91, 817 3.9 / 6.0, 1360 5.2 / 32 (docs/holes.md,
+/// nineteenth round).
+const DENSE_MAX_FREE: usize = 320;
+
+/// The free vertices' positions solving the system of `lower` (the lower triangle of
+/// `A_FF` as `(row, col, value)`, see [`polyharmonic_system`]) with right-hand sides
+/// `rhs`: a dense Cholesky factorisation up to [`DENSE_MAX_FREE`] unknowns, the sparse
+/// one of the flow's solver above.
+fn solve_free_positions(
+    nf: usize,
+    lower: &[(usize, usize, f64)],
+    rhs: &[Vec3],
+) -> std::result::Result<Vec<Vec3>, String> {
+    let not_spd = |e: String| format!("the fairing system is not positive definite ({e})");
+    if nf <= DENSE_MAX_FREE {
+        let mut b = faer::Mat::<f64>::from_fn(nf, 3, |i, c| rhs[i][c]);
+        let fill = |mut a: faer::MatMut<'_, f64>| {
+            for &(i, j, v) in lower {
+                a[(i, j)] += v;
+            }
+        };
+        if !solve_positive_definite(nf, fill, b.as_mut()) {
+            return Err(not_spd("dense Cholesky factorisation failed".into()));
+        }
+        return Ok((0..nf)
+            .map(|i| Vec3::new(b[(i, 0)], b[(i, 1)], b[(i, 2)]))
+            .collect());
+    }
+    // The lower triangle by rows is the upper triangle by columns (diagonal last), the
+    // layout of the flow's solver.
+    let a = CsrMatrix::from_triplets(nf, nf, lower);
+    let mut solver = SparseCholesky::new(nf, a.row_offsets, a.col_indices, false)
+        .map_err(|e| not_spd(e.to_string()))?;
+    solver
+        .factorize(&a.values)
+        .map_err(|e| not_spd(e.to_string()))?;
+    let mut b = vec![0.0; 3 * nf];
+    for (i, r) in rhs.iter().enumerate() {
+        for c in 0..3 {
+            b[c * nf + i] = r[c];
+        }
+    }
+    solver
+        .solve_in_place(&mut b, 3)
+        .map_err(|e| not_spd(e.to_string()))?;
+    Ok((0..nf)
+        .map(|i| Vec3::new(b[i], b[nf + i], b[2 * nf + i]))
+        .collect())
 }
 
 #[cfg(test)]

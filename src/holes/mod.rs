@@ -43,6 +43,7 @@
 
 pub mod continuation;
 pub mod delaunay;
+mod dense;
 mod dp;
 pub mod fair_patch;
 pub mod fill;
