@@ -18,18 +18,10 @@ use faer::linalg::cholesky::lblt;
 use faer::{Mat, Par};
 use fair::holes::continuation::ImplicitSurface;
 use fair::Vec3;
-use std::time::Instant;
+use timing::best_of;
 
-/// Best wall-clock time of `reps` runs of `f`, in seconds.
-fn best(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
+#[path = "support/timing.rs"]
+mod timing;
 
 /// `count` points of an irregular band of the torus of radii 1 and 0.35, with their
 /// normals at every third point.
@@ -79,17 +71,17 @@ fn main() {
         let (points, normals) = torus_band(count);
         let unknowns = count + normals.iter().flatten().count();
         let offset = 0.05;
-        let fit = best(7, || {
+        let fit = best_of(7, || {
             std::hint::black_box(ImplicitSurface::fit(&points, &normals, offset));
         });
         let kernel = Mat::<f64>::from_fn(unknowns, unknowns, |i, j| {
             let (p, q) = (points[i % count], points[j % count]);
             (p - q).norm().powi(3) + if i == j { 1e-3 } else { 0.0 }
         });
-        let factor = best(7, || bunch_kaufman(kernel.clone()));
+        let factor = best_of(7, || bunch_kaufman(kernel.clone()));
         let surface = ImplicitSurface::fit(&points, &normals, offset).expect("fit");
         let starts: Vec<Vec3> = points.iter().map(|p| p * 1.01).collect();
-        let project = best(3, || {
+        let project = best_of(3, || {
             for s in &starts {
                 std::hint::black_box(surface.project(s));
             }

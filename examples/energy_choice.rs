@@ -38,6 +38,8 @@
 
 #[path = "../tests/support/flat_cap.rs"]
 mod flat_cap;
+#[path = "support/timing.rs"]
+mod timing;
 
 use fair::energy::cotan_willmore::CotanWillmore;
 use fair::energy::willmore::{willmore_energy, WillmoreOptions};
@@ -54,17 +56,7 @@ use fair::scenes::{add_noise, icosphere, jittered_icosphere, NoiseKind};
 use fair::{TriMesh, Vec3};
 use flat_cap::{cap_error, flattened_cap};
 use std::time::Instant;
-
-/// Best wall-clock seconds of `reps` runs of `f`.
-fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
-    (0..reps)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
+use timing::best_of;
 
 /// Times on the icosphere of `level` for the operators `kinds` and exponents `alphas`.
 fn cost(level: u32, kinds: &[LaplacianKind], alphas: &[f64]) {

@@ -442,9 +442,10 @@ pub fn loop_samples(
     links: &HoleLinks,
     lp: &[usize],
 ) -> (Vec<Vec3>, Vec<Option<Vec3>>) {
-    let mut vertices: Vec<usize> = lp.to_vec();
-    vertices.sort_unstable();
-    let mut front = vertices.clone();
+    let mut on_loop: Vec<usize> = lp.to_vec();
+    on_loop.sort_unstable();
+    let mut vertices = on_loop.clone();
+    let mut front = on_loop.clone();
     for ring in 0..MAX_RINGS {
         let mut next = Vec::new();
         for &a in &front {
@@ -460,8 +461,6 @@ pub fn loop_samples(
         vertices.sort_unstable();
         front = next;
     }
-    let mut on_loop = lp.to_vec();
-    on_loop.sort_unstable();
     let points = vertices.iter().map(|&v| mesh.positions[v]).collect();
     let normals = vertices
         .iter()

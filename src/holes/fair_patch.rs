@@ -686,7 +686,8 @@ fn solve_free_positions(
     lower: &[(usize, usize, f64)],
     rhs: &[Vec3],
 ) -> std::result::Result<Vec<Vec3>, String> {
-    let not_spd = |e: String| format!("the fairing system is not positive definite ({e})");
+    let not_spd =
+        |e: &dyn std::fmt::Display| format!("the fairing system is not positive definite ({e})");
     if nf <= DENSE_MAX_FREE {
         let mut b = faer::Mat::<f64>::from_fn(nf, 3, |i, c| rhs[i][c]);
         let fill = |mut a: faer::MatMut<'_, f64>| {
@@ -695,7 +696,7 @@ fn solve_free_positions(
             }
         };
         if !solve_positive_definite(nf, fill, b.as_mut()) {
-            return Err(not_spd("dense Cholesky factorisation failed".into()));
+            return Err(not_spd(&"dense Cholesky factorisation failed"));
         }
         return Ok((0..nf)
             .map(|i| Vec3::new(b[(i, 0)], b[(i, 1)], b[(i, 2)]))
@@ -704,20 +705,16 @@ fn solve_free_positions(
     // The lower triangle by rows is the upper triangle by columns (diagonal last), the
     // layout of the flow's solver.
     let a = CsrMatrix::from_triplets(nf, nf, lower);
-    let mut solver = SparseCholesky::new(nf, a.row_offsets, a.col_indices, false)
-        .map_err(|e| not_spd(e.to_string()))?;
-    solver
-        .factorize(&a.values)
-        .map_err(|e| not_spd(e.to_string()))?;
+    let mut solver =
+        SparseCholesky::new(nf, a.row_offsets, a.col_indices, false).map_err(|e| not_spd(&e))?;
+    solver.factorize(&a.values).map_err(|e| not_spd(&e))?;
     let mut b = vec![0.0; 3 * nf];
     for (i, r) in rhs.iter().enumerate() {
         for c in 0..3 {
             b[c * nf + i] = r[c];
         }
     }
-    solver
-        .solve_in_place(&mut b, 3)
-        .map_err(|e| not_spd(e.to_string()))?;
+    solver.solve_in_place(&mut b, 3).map_err(|e| not_spd(&e))?;
     Ok((0..nf)
         .map(|i| Vec3::new(b[i], b[nf + i], b[2 * nf + i]))
         .collect())

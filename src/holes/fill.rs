@@ -52,9 +52,10 @@ pub struct FillOptions {
     /// [`super::continuation::CONTINUATION_MAX_LOOP`] vertices; a projection that fails,
     /// folds a face, raises the patch's energy or leaves a smaller angle below 20° than
     /// the linear fill leaves the linear fill. Default true: on
-    /// 144 cut holes 0.67× CGAL's summed RMS distance against 0.82× without, at 1.2–1.9×
-    /// the fill time (docs/holes.md, eighteenth round). Other fairings never get it (the
-    /// Willmore flow's minimiser is the truth on spheres and tori).
+    /// 144 cut holes 0.67× CGAL's summed RMS distance against 0.82× without (docs/holes.md,
+    /// eighteenth round), adding 0–48 % to the fill time (nineteenth round). Other
+    /// fairings never get it (the Willmore flow's minimiser is the truth on spheres and
+    /// tori).
     pub implicit_continuation: bool,
     /// Refine the patch to the surrounding edge length (default true); without it the
     /// patch is the bare triangulation of the loop.
