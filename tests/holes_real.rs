@@ -3,7 +3,8 @@
 //! with the default pipeline. The new triangles must not be slivers (no angle below 20°
 //! unless the loop forces it) and the new vertices must lie close to the removed surface;
 //! and bunny-scan-bun000's jagged 1,406-edge border, filled with no angle below what its
-//! loop forces. Skipped, with a note, when the variable is not set. The full comparison with CGAL is
+//! loop forces; and sixty holes of one to eight faces cut from rocker-arm. Skipped, with a
+//! note, when the variable is not set. The full comparison with CGAL is
 //! `examples/holes_real.rs` (docs/holes.md).
 
 #[path = "../examples/support/cut_holes.rs"]
@@ -349,4 +350,59 @@ fn a_non_delaunay_tessellation_around_the_holes_does_not_throw_the_fill_off() {
         );
         assert!(sum <= sum_linear, "{name}: {sum} vs linear {sum_linear}");
     }
+}
+
+/// Sixty holes of one to eight faces cut from rocker-arm (seeded, each a disc, three rings
+/// apart), the kind a genus-3 model with a hundred small defects has: every one is filled,
+/// with no new angle below min(20°, the angle its loop forces) and its new vertices (where
+/// it has any) within a fifth of a mean edge of the removed surface. The published holes
+/// that miss the angle are scan loops with long edges beside short ones (docs/holes.md,
+/// twentieth round); a regular triangulation's small holes must not.
+#[test]
+fn many_small_holes_in_a_regular_mesh_get_no_sliver_they_do_not_force() {
+    let Some(mesh) = read_test_mesh("rocker-arm.obj", "the small-holes test") else {
+        return;
+    };
+    let edge = mean_edge_length(&mesh, &Topology::build(&mesh));
+    let face = 1.0 / mesh.num_faces() as f64;
+    let fractions: Vec<f64> = (0..60).map(|i| (1 + i % 8) as f64 * face).collect();
+    let (cut, holes) = cut_holes(&mesh, &fractions, 2026).expect("sixty small disc holes");
+    let (filled, report) = fill(&cut, FillOptions::default().fairing);
+    assert_eq!((report.holes_found, report.holes_filled), (60, 60));
+    assert_only_appended(&cut, &filled);
+    assert_closed_manifold(&filled);
+    let rms = rms_per_hole(&cut, &filled, &report, &holes, edge);
+    let mut slivers = Vec::new();
+    for h in &report.holes {
+        let hole = holes
+            .iter()
+            .position(|c| h.loop_vertices.contains(&c.loop_vertices[0]))
+            .expect("the report's loop is a cut hole");
+        let forced = forced_angle_deg(&cut, &h.loop_vertices);
+        let angle = h.min_angle_deg.expect("filled");
+        if angle < forced.min(20.0) - 1e-9 {
+            slivers.push((h.loop_length, forced, angle));
+        }
+        assert!(
+            h.new_vertices == 0 || rms[hole] <= 0.2,
+            "{}-edge hole: new vertices {:.3} mean edges off the removed surface",
+            h.loop_length,
+            rms[hole]
+        );
+    }
+    let worst = report
+        .holes
+        .iter()
+        .filter_map(|h| h.min_angle_deg)
+        .fold(180.0, f64::min);
+    let farthest = rms
+        .iter()
+        .copied()
+        .filter(|r| r.is_finite())
+        .fold(0.0, f64::max);
+    println!("60 small holes: smallest new angle {worst:.1}°, largest RMS {farthest:.3} ē");
+    assert!(
+        slivers.is_empty(),
+        "(loop edges, forced°, smallest°): {slivers:?}"
+    );
 }
