@@ -435,8 +435,10 @@ fn closed_meshes_and_bad_input() {
             other => panic!("{other:?}"),
         })
         .collect();
+    // Each reason names the non-manifold edge, whether the walk passed through its ends or
+    // broke off at it.
     assert!(
-        reasons.iter().any(|r| r.contains("non-manifold edge")),
+        reasons.iter().all(|r| r.contains("non-manifold edge")),
         "{reasons:?}"
     );
     assert_eq!(fan, before);
@@ -490,4 +492,46 @@ fn closed_meshes_and_bad_input() {
     assert_eq!((r.holes_found, r.holes_filled), (1, 0));
     assert!(matches!(r.holes[0].status, HoleStatus::Failed(_)));
     assert_eq!(m, tri);
+}
+
+/// A dangling triangle on an interior edge (a non-manifold fin) beside a hole elsewhere:
+/// the hole is filled, the fin's boundary is left open with a reason that names the
+/// non-manifold edge, and the mesh's own vertices are kept.
+#[test]
+fn a_dangling_triangle_is_left_open_and_the_other_hole_filled() {
+    let sphere = scenes::icosphere(3);
+    let mut mesh = sphere.clone();
+    // A hole: the star of vertex 0 removed.
+    mesh.faces.retain(|f| !f.contains(&0));
+    // A fin on an interior edge of a face far from vertex 0.
+    let far = (0..mesh.num_faces())
+        .max_by(|&a, &b| {
+            let d = |f: usize| (mesh.triangle(f)[0] - sphere.positions[0]).norm();
+            d(a).total_cmp(&d(b))
+        })
+        .expect("faces");
+    let [a, b, _] = mesh.faces[far];
+    let tip = mesh.positions[a] * 1.5;
+    mesh.positions.push(tip);
+    mesh.faces.push([b, a, mesh.num_vertices() - 1]);
+    let before = mesh.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!(report.holes_filled, 1);
+    let skipped: Vec<&String> = report
+        .holes
+        .iter()
+        .filter_map(|h| match &h.status {
+            HoleStatus::Skipped(reason) => Some(reason),
+            _ => None,
+        })
+        .collect();
+    assert!(!skipped.is_empty());
+    assert!(
+        skipped.iter().all(|r| r.contains("non-manifold edge")),
+        "{skipped:?}"
+    );
+    assert_eq!(
+        &mesh.positions[..before.num_vertices()],
+        &before.positions[..]
+    );
 }

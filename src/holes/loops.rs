@@ -61,7 +61,11 @@ impl std::fmt::Display for SkipReason {
                 f,
                 "largest boundary of its component, kept open (--keep-largest-boundary)"
             ),
-            SkipReason::OpenWalk => write!(f, "the boundary walk did not close"),
+            SkipReason::OpenWalk => write!(
+                f,
+                "the boundary walk did not close (it runs into a non-manifold edge, such as a \
+                 dangling triangle's)"
+            ),
             SkipReason::NonManifoldEdge { vertex } => write!(
                 f,
                 "the loop passes through vertex {vertex} of a non-manifold edge (more than two \
