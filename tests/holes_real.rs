@@ -14,7 +14,7 @@ mod holes_support;
 use cut_holes::{
     cut_below_plane, cut_holes, fan_bound_deg, fan_forced_angle_deg, forced_angle_deg, CutHole,
 };
-use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing};
+use fair::holes::{fill_holes, FillOptions, FillReport, HoleFairing, HoleReport};
 use fair::mesh::measures::mean_edge_length;
 use fair::mesh::Topology;
 use fair::TriMesh;
@@ -68,6 +68,14 @@ fn with_flips(mesh: &TriMesh, fraction: f64, seed: u64) -> TriMesh {
     out
 }
 
+/// The index among `holes` of the cut hole that report `h` filled.
+fn cut_hole_of(holes: &[CutHole], h: &HoleReport) -> usize {
+    holes
+        .iter()
+        .position(|c| h.loop_vertices.contains(&c.loop_vertices[0]))
+        .expect("the report's loop is a cut hole")
+}
+
 /// RMS distance (mean edge lengths) of each hole's new vertices to its removed surface;
 /// the new vertices are appended hole by hole in the report's order.
 fn rms_per_hole(
@@ -82,10 +90,7 @@ fn rms_per_hole(
     for h in &report.holes {
         let new = &filled.positions[next..next + h.new_vertices];
         next += h.new_vertices;
-        let i = holes
-            .iter()
-            .position(|c| h.loop_vertices.contains(&c.loop_vertices[0]))
-            .expect("the report's loop is a cut hole");
+        let i = cut_hole_of(holes, h);
         let d = holes[i].truth.distances(new);
         rms[i] = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt() / edge;
     }
@@ -374,10 +379,7 @@ fn many_small_holes_in_a_regular_mesh_get_no_sliver_they_do_not_force() {
     let rms = rms_per_hole(&cut, &filled, &report, &holes, edge);
     let mut slivers = Vec::new();
     for h in &report.holes {
-        let hole = holes
-            .iter()
-            .position(|c| h.loop_vertices.contains(&c.loop_vertices[0]))
-            .expect("the report's loop is a cut hole");
+        let hole = cut_hole_of(&holes, h);
         let forced = forced_angle_deg(&cut, &h.loop_vertices);
         let angle = h.min_angle_deg.expect("filled");
         if angle < forced.min(20.0) - 1e-9 {
