@@ -323,8 +323,9 @@ fn solve_saddle_point(
         .copy_from(p.transpose());
     let mut rhs = Mat::<f64>::from_fn(size, 1, |i, _| if i < n { values[i] } else { 0.0 });
     solve_symmetric_indefinite(system, rhs.as_mut());
-    let solution: Vec<f64> = rhs.col(0).iter().copied().collect();
-    Some((solution[..n].to_vec(), solution[n..].to_vec()))
+    let mut weights: Vec<f64> = rhs.col(0).iter().copied().collect();
+    let coefficients = weights.split_off(n);
+    Some((weights, coefficients))
 }
 
 /// The polynomial terms the samples determine (sorted): those a column-pivoted
