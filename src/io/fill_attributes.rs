@@ -32,27 +32,32 @@ pub(crate) fn fill_patches(result: &TriMesh, old: usize) -> Vec<FillPatch> {
         sets.union(f[0], f[1]);
         sets.union(f[1], f[2]);
     }
-    let mut index: HashMap<usize, usize> = HashMap::new();
+    // Patch numbers by union–find root and by vertex, in vectors over the vertices: the
+    // corner scan below looks up every input corner (a hash map's lookups were half the
+    // cost of writing a filled scan).
+    const NONE: usize = usize::MAX;
+    let mut index = vec![NONE; result.num_vertices()];
     let mut patches: Vec<FillPatch> = Vec::new();
-    let mut on_patch: HashMap<usize, usize> = HashMap::new();
+    let mut on_patch = vec![NONE; result.num_vertices()];
     for (i, f) in result.faces.iter().enumerate().skip(old) {
         let root = sets.find(f[0]);
-        let p = *index.entry(root).or_insert_with(|| {
+        if index[root] == NONE {
+            index[root] = patches.len();
             patches.push(FillPatch {
                 faces: Vec::new(),
                 corners: Vec::new(),
             });
-            patches.len() - 1
-        });
+        }
+        let p = index[root];
         patches[p].faces.push(i);
         for &v in f {
-            on_patch.insert(v, p);
+            on_patch[v] = p;
         }
     }
     for (t, f) in result.faces[..old].iter().enumerate() {
-        for (c, v) in f.iter().enumerate() {
-            if let Some(&p) = on_patch.get(v) {
-                patches[p].corners.push((t, c));
+        for (c, &v) in f.iter().enumerate() {
+            if on_patch[v] != NONE {
+                patches[on_patch[v]].corners.push((t, c));
             }
         }
     }
