@@ -1028,8 +1028,9 @@ fn self_touching_hole_loop() {
     let v = nearest(&mesh, Vec3::new(0.0, 0.0, 1.0));
     let r = ring(&mesh, &t, v);
     let k = r.len();
-    // Two opposite faces of v's fan and the faces beyond their outer edges: the boundary
-    // is one closed walk of 8 edges passing twice through v (a pinched boundary vertex).
+    // Two opposite faces of v's fan and the faces beyond their outer edges: two 4-edge
+    // holes touching at v, whose boundary is one closed walk of 8 edges passing twice
+    // through v (a pinched boundary vertex).
     let mut remove = Vec::new();
     for i in [0, k / 2] {
         let (x, y) = (r[i], r[(i + 1) % k]);
@@ -1063,25 +1064,33 @@ fn self_touching_hole_loop() {
         faired.positions[v].map(f64::to_bits),
         holed.positions[v].map(f64::to_bits)
     );
-    // Default policy: v split into one vertex per fan (a copy appended), then the loop is
-    // an ordinary one and is filled; the result is closed, manifold and oriented.
+    // Default policy: the walk is cut at v into the two holes, each filled on its own
+    // through v; nothing is split (both holes join v's two fans), and v ends up with one
+    // closed fan. The result is closed, manifold and oriented, and no new vertex sits on v
+    // (a copy of v there used to carry one patch across both holes).
     assert!(r.fill.ok());
     let j = r.fill.json.as_ref().unwrap();
-    assert_eq!(count(j, "split_vertices"), 1);
+    assert_eq!(count(j, "split_vertices"), 0);
     let holes = fill_report(&r.fill);
-    assert_eq!(holes.len(), 1);
-    assert_eq!(holes[0]["status"], "filled");
+    assert_eq!(holes.len(), 2);
+    for h in &holes {
+        assert_eq!(h["status"], "filled");
+        assert_eq!(count(h, "loop_length"), 4);
+    }
     let filled = r.fill.output.as_ref().unwrap();
-    assert_eq!(filled.positions[holed.num_vertices()], holed.positions[v]);
+    assert!(filled.positions[holed.num_vertices()..]
+        .iter()
+        .all(|p| (p - holed.positions[v]).norm() > 1e-9));
     let tf = Topology::build(filled);
     assert!(tf.is_closed() && tf.is_manifold() && tf.is_consistently_oriented());
+    assert!(tf.pinched_vertices.is_empty());
     let text = run(
         dir.path(),
         "touching",
         &[input.to_str().unwrap(), "-o", "text.obj", "--fill-holes"],
         Some(&dir.path().join("text.obj")),
     );
-    assert_stderr(&text, "split 1 pinched boundary vertex(es)");
+    assert!(!text.stderr.contains("split"), "{}", text.stderr);
     // --pinched refuse names the vertex and writes nothing.
     let refuse = run(
         dir.path(),

@@ -151,13 +151,13 @@ fn links_agree_with_the_topology_on_the_shared_meshes() {
 }
 
 /// Patching the links around split pinched vertices gives what a fresh build of the split
-/// mesh gives (a pinched sphere, and bunny-scan-bun000 with its pinched border vertices
-/// when `FAIR_TEST_MESHES` is set).
+/// mesh gives (two spheres touching at a vertex, and bunny-scan-bun000 with its pinched
+/// border vertices when `FAIR_TEST_MESHES` is set).
 #[test]
 fn links_after_splits_equal_a_fresh_build() {
     let mut meshes = vec![(
-        "pinched sphere".to_string(),
-        holes_support::pinched_sphere().0,
+        "spheres touching at a vertex".to_string(),
+        holes_support::spheres_touching_at_a_vertex().0,
     )];
     match std::env::var("FAIR_TEST_MESHES") {
         Ok(dir) => {

@@ -311,7 +311,7 @@ fn the_dynamic_program_avoids_existing_edges() {
 }
 
 #[test]
-fn pinched_boundary_vertices_are_split_or_refused() {
+fn holes_touching_at_a_vertex_are_filled_apart_or_refused() {
     let (before, v) = pinched_sphere();
     let t = Topology::build(&before);
     assert_eq!(t.pinched_vertices, vec![v]);
@@ -333,12 +333,44 @@ fn pinched_boundary_vertices_are_split_or_refused() {
     );
     assert_eq!(refused, before, "a refused mesh is unchanged");
 
+    // Two holes of one surface touch at v: each is filled on its own through v, nothing is
+    // split, and v ends up with one closed fan (it used to be split, and the two copies
+    // spanned one patch across the surface: a fin of coincident triangles).
     let mut mesh = before.clone();
     let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert!(
+        report.split_vertices.is_empty(),
+        "{:?}",
+        report.split_vertices
+    );
+    assert_eq!((report.holes_found, report.holes_filled), (2, 2));
+    for hole in &report.holes {
+        assert_eq!(hole.loop_length, 3);
+        assert!(hole.loop_vertices.contains(&v));
+    }
+    assert_eq!(
+        mesh.positions.len(),
+        before.positions.len(),
+        "no vertex added"
+    );
+    assert_eq!(mesh.positions, before.positions);
+    let t = Topology::build(&mesh);
+    assert!(t.is_closed() && t.is_manifold() && t.is_consistently_oriented());
+    assert!(t.pinched_vertices.is_empty());
+}
+
+#[test]
+fn separate_sheets_touching_at_a_vertex_get_a_copy_of_it() {
+    let (before, v) = spheres_touching_at_a_vertex();
+    let t = Topology::build(&before);
+    assert_eq!(t.pinched_vertices, vec![v]);
+    let mut mesh = before.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    // Each sphere's hole closes its own sheet: filled as they are, the two closed fans
+    // would meet at v, so the second sheet gets a copy.
+    assert_eq!((report.holes_found, report.holes_filled), (2, 2));
     assert_eq!(report.split_vertices.len(), 1);
     assert_eq!(report.split_vertices[0].original, v);
-    assert_eq!(report.holes_filled, report.holes_found);
-    // Existing vertices unchanged; the copy sits where the pinched vertex is.
     for (a, b) in before.positions.iter().zip(&mesh.positions) {
         assert_eq!(a, b);
     }
@@ -348,6 +380,7 @@ fn pinched_boundary_vertices_are_split_or_refused() {
     );
     let t = Topology::build(&mesh);
     assert!(t.is_closed() && t.is_manifold() && t.is_consistently_oriented());
+    assert_eq!(t.num_components, 2);
 }
 
 #[test]

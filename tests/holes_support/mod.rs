@@ -90,6 +90,40 @@ pub fn assert_one_hole_filled_json(report: &serde_json::Value) -> &serde_json::V
     h
 }
 
+/// Two icospheres touching at one vertex, each with one face at that vertex removed: the
+/// vertex is pinched between two separate sheets, each with its own hole there. Returns
+/// the mesh and the shared vertex.
+pub fn spheres_touching_at_a_vertex() -> (TriMesh, usize) {
+    let a = fair::scenes::icosphere(2);
+    let v = 0;
+    let n = a.positions.len();
+    let mut mesh = a.clone();
+    // The second sphere is the first reflected through the plane tangent at v, so that it
+    // touches the first only at v; its copy of v is v itself.
+    let p = a.positions[v];
+    let normal = p.normalize();
+    for q in &a.positions {
+        mesh.positions
+            .push(q - normal * (2.0 * (q - p).dot(&normal)));
+    }
+    let renumber = |w: usize| if w == v { v } else { w + n };
+    // Reflection reverses orientation: swap two corners to keep the faces outward.
+    for f in &a.faces {
+        mesh.faces
+            .push([renumber(f[0]), renumber(f[2]), renumber(f[1])]);
+    }
+    let first_at_v = |from: usize| {
+        (from..mesh.faces.len())
+            .find(|&f| mesh.faces[f].contains(&v))
+            .expect("a face at v")
+    };
+    let (fa, fb) = (first_at_v(0), first_at_v(a.faces.len()));
+    // Dropping the faces also drops the reflected copy of v, which no face uses; v keeps
+    // its index (the vertices before the copy keep theirs).
+    mesh.retain_faces(|f| f != fa && f != fb);
+    (mesh, v)
+}
+
 /// An icosphere with two faces around one vertex removed, not sharing an edge: the vertex
 /// becomes pinched (two fans), the two holes touch there.
 pub fn pinched_sphere() -> (TriMesh, usize) {

@@ -67,7 +67,9 @@ pub struct FillArgs {
     /// quadratic part, fitted to up to three rings around the loop).
     #[arg(long, requires = "fill_holes")]
     pub no_hole_continuation: bool,
-    /// Pinched (bow-tie) boundary vertices where holes touch.
+    /// Pinched (bow-tie) boundary vertices where holes touch: `split` fills each hole on
+    /// its own and gives each further sheet of surface meeting at the vertex a copy of it;
+    /// `refuse` stops with an error.
     #[arg(long, value_enum, default_value_t = PinchedArg::Split, requires = "fill_holes")]
     pub pinched: PinchedArg,
 }
@@ -102,8 +104,8 @@ pub fn fill_step(mesh: &mut TriMesh, options: &FillOptions, quiet: bool) -> Resu
     if !quiet {
         if !report.split_vertices.is_empty() {
             eprintln!(
-                "fair: split {} pinched boundary vertex(es) into one vertex per fan (copies \
-                 appended)",
+                "fair: split {} pinched boundary vertex(es) where separate sheets meet (one copy \
+                 per further sheet, appended)",
                 report.split_vertices.len()
             );
         }
