@@ -128,6 +128,22 @@ impl Builder {
         self.push("accessors", a)
     }
 
+    /// An unsigned short SCALAR vertex accessor (not normalised), its elements 4 bytes apart
+    /// (vertex attribute elements must be aligned to 4 bytes).
+    fn ushorts(&mut self, values: &[u16]) -> usize {
+        let bytes: Vec<u8> = values
+            .iter()
+            .flat_map(|v| [v.to_le_bytes(), [0, 0]].concat())
+            .collect();
+        let view = self.view(&bytes, Some(34962));
+        self.json["bufferViews"][view]["byteStride"] = json!(4);
+        self.push(
+            "accessors",
+            json!({"bufferView": view, "componentType": 5123, "count": values.len(),
+                   "type": "SCALAR"}),
+        )
+    }
+
     fn indices(&mut self, faces: &[[usize; 3]]) -> usize {
         let bytes: Vec<u8> = faces
             .iter()
@@ -911,4 +927,163 @@ fn attribute_count_mismatch_is_an_error() {
         "{e}"
     );
     assert!(!d.join("out.glb").exists());
+}
+
+/// The sphere (with a hole at ring 6, segment 5 when `hole`) with `POSITION`,
+/// `TEXCOORD_0` and two application-specific attributes, which glTF 2.0 allows when
+/// their names start with `_`: `_TEMPERATURE` (f32, a smooth function of the position)
+/// and `_ID` (u16, not normalised: the vertex's number).
+fn custom_attribute_sphere(hole: bool) -> Builder {
+    let mut b = Builder {
+        json: json!({"asset": {"version": "2.0"}, "scene": 0,
+                     "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}]}),
+        bin: Vec::new(),
+    };
+    let (positions, uvs, faces) = sphere(hole.then_some(5));
+    let flat: Vec<f64> = positions.iter().flatten().copied().collect();
+    let uv: Vec<f64> = uvs.iter().flatten().copied().collect();
+    let temperature: Vec<f64> = positions.iter().map(|p| temperature(*p)).collect();
+    let ids: Vec<u16> = (0..positions.len() as u16).collect();
+    let pos = b.floats(&flat, 3, true);
+    let tex = b.floats(&uv, 2, false);
+    let temp = b.floats(&temperature, 1, false);
+    let id = b.ushorts(&ids);
+    let indices = b.indices(&faces);
+    b.json["meshes"] = json!([{"primitives": [{
+        "attributes": {"POSITION": pos, "TEXCOORD_0": tex, "_TEMPERATURE": temp, "_ID": id},
+        "indices": indices}]}]);
+    b
+}
+
+fn temperature(p: [f64; 3]) -> f64 {
+    20.0 + 10.0 * p[2] + 5.0 * p[0]
+}
+
+/// The u16 values of accessor `a` (tightly packed).
+fn ushorts(json: &Value, bin: &[u8], a: usize) -> Vec<u16> {
+    let acc = &json["accessors"][a];
+    assert_eq!(acc["componentType"], 5123, "accessor {a} is not u16: {acc}");
+    let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
+    let start = view["byteOffset"].as_u64().unwrap_or(0) as usize
+        + acc["byteOffset"].as_u64().unwrap_or(0) as usize;
+    let stride = view["byteStride"].as_u64().unwrap_or(2) as usize;
+    (0..acc["count"].as_u64().unwrap() as usize)
+        .map(|e| u16::from_le_bytes(bin[start + e * stride..][..2].try_into().unwrap()))
+        .collect()
+}
+
+/// Application-specific attributes (`_TEMPERATURE`, `_ID`) are read, not refused as
+/// invalid semantics. Hole filling keeps their values for the input's vertices, gives the
+/// new vertices `_TEMPERATURE` interpolated inside the loop's range and `_ID` copied from a
+/// loop vertex (an integer attribute that is not normalised); `fair convert` to GLB and
+/// plain fairing keep both attributes' values.
+#[test]
+fn custom_attributes_survive_filling_fairing_and_conversion() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("holed.glb"), custom_attribute_sphere(true).glb()).unwrap();
+    std::fs::write(d.join("noisy.glb"), custom_attribute_sphere(false).glb()).unwrap();
+    assert_valid(&d.join("holed.glb"));
+    let info = fair(d, &["info", "holed.glb", "--json"]);
+    let info: Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["boundary_loops"], 1, "{info}");
+
+    let out = fair(d, &["holed.glb", "-o", "filled.glb", "--fill-holes"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!e.contains("seam"), "{e}");
+    assert_valid(&d.join("filled.glb"));
+    let (before, bin_before) = read_glb(&d.join("holed.glb"));
+    let (after, bin) = read_glb(&d.join("filled.glb"));
+    let t_before = floats(
+        &before,
+        &bin_before,
+        attribute(&before, 0, 0, "_TEMPERATURE"),
+    );
+    let t_after = floats(&after, &bin, attribute(&after, 0, 0, "_TEMPERATURE"));
+    let id_before = ushorts(&before, &bin_before, attribute(&before, 0, 0, "_ID"));
+    let id_after = ushorts(&after, &bin, attribute(&after, 0, 0, "_ID"));
+    let n = t_before.len();
+    let n_after = floats(&after, &bin, attribute(&after, 0, 0, "POSITION")).len() / 3;
+    assert!(n_after > n, "no vertices added");
+    assert_eq!(t_after.len(), n_after);
+    assert_eq!(id_after.len(), n_after);
+    assert_eq!(t_after[..n], t_before[..], "existing _TEMPERATURE changed");
+    assert_eq!(id_after[..n], id_before[..], "existing _ID changed");
+    // The loop: the vertices of the removed star's edges used once, by position (the UV
+    // seam's copies are not a boundary).
+    let (positions, _, faces) = sphere(Some(5));
+    let key = |v: usize| positions[v].map(f64::to_bits);
+    let mut uses = std::collections::HashMap::new();
+    for f in &faces {
+        for k in 0..3 {
+            let (a, b) = (key(f[k]), key(f[(k + 1) % 3]));
+            *uses.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let on_loop: Vec<usize> = (0..positions.len())
+        .filter(|&v| {
+            uses.iter()
+                .any(|(&(a, b), &k)| k == 1 && (a == key(v) || b == key(v)))
+        })
+        .collect();
+    assert_eq!(
+        on_loop.len(),
+        6,
+        "the hole's loop is the star of one vertex"
+    );
+    let loop_t: Vec<f64> = on_loop.iter().map(|&v| t_before[v]).collect();
+    let lo = loop_t.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = loop_t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for (k, t) in t_after.iter().enumerate().skip(n) {
+        assert!(
+            (lo - 1e-4..=hi + 1e-4).contains(t),
+            "new vertex {k}: _TEMPERATURE {t} outside the loop's [{lo}, {hi}]"
+        );
+        assert!(
+            on_loop.contains(&(id_after[k] as usize)),
+            "new vertex {k}: _ID {} is not a loop vertex's",
+            id_after[k]
+        );
+    }
+    assert!(
+        t_after[n..].iter().any(|t| !loop_t.contains(t)),
+        "every new _TEMPERATURE is a copy of a loop vertex's: not interpolated"
+    );
+
+    fair(d, &["convert", "holed.glb", "-o", "converted.glb"]);
+    assert_valid(&d.join("converted.glb"));
+    let (conv, bin_conv) = read_glb(&d.join("converted.glb"));
+    assert_eq!(
+        floats(&conv, &bin_conv, attribute(&conv, 0, 0, "_TEMPERATURE")),
+        t_before
+    );
+    assert_eq!(
+        ushorts(&conv, &bin_conv, attribute(&conv, 0, 0, "_ID")),
+        id_before
+    );
+
+    fair(
+        d,
+        &["noisy.glb", "-o", "faired.glb", "--method", "implicit"],
+    );
+    assert_valid(&d.join("faired.glb"));
+    let (noisy, bin_noisy) = read_glb(&d.join("noisy.glb"));
+    let (faired, bin_faired) = read_glb(&d.join("faired.glb"));
+    let pos = |json: &Value, bin: &[u8]| floats(json, bin, attribute(json, 0, 0, "POSITION"));
+    assert_ne!(
+        pos(&faired, &bin_faired),
+        pos(&noisy, &bin_noisy),
+        "nothing moved"
+    );
+    for semantic in ["_TEMPERATURE", "TEXCOORD_0"] {
+        assert_eq!(
+            floats(&faired, &bin_faired, attribute(&faired, 0, 0, semantic)),
+            floats(&noisy, &bin_noisy, attribute(&noisy, 0, 0, semantic)),
+            "{semantic} changed by fairing"
+        );
+    }
+    assert_eq!(
+        ushorts(&faired, &bin_faired, attribute(&faired, 0, 0, "_ID")),
+        ushorts(&noisy, &bin_noisy, attribute(&noisy, 0, 0, "_ID"))
+    );
 }
