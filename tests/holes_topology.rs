@@ -568,3 +568,86 @@ fn a_dangling_triangle_is_left_open_and_the_other_hole_filled() {
         &before.positions[..]
     );
 }
+
+/// A crack: the `n × n` grid with the vertices of row `n / 2` between columns 1 and n − 1
+/// doubled, the copies `width` below their originals and used by the faces below the row.
+/// The crack is one hole, a slit `width` wide with edges of length 1.
+fn cracked_grid(n: usize, width: f64) -> TriMesh {
+    let mut mesh = grid(n);
+    let row = n / 2;
+    let idx = |i: usize, j: usize| i * (n + 1) + j;
+    let mut copy_of = HashMap::new();
+    for j in 2..n - 1 {
+        let p = mesh.positions[idx(row, j)] - Vec3::new(0.0, width, 0.0);
+        mesh.positions.push(p);
+        copy_of.insert(idx(row, j), mesh.positions.len() - 1);
+    }
+    for f in 0..mesh.faces.len() {
+        let face = mesh.faces[f];
+        let centroid_y = face.iter().map(|&v| mesh.positions[v].y).sum::<f64>() / 3.0;
+        if centroid_y < row as f64 {
+            mesh.faces[f] = face.map(|v| copy_of.get(&v).copied().unwrap_or(v));
+        }
+    }
+    mesh
+}
+
+#[test]
+fn a_crack_far_narrower_than_its_edges_is_closed_without_a_spike() {
+    // Cracks 1e-5 … 1e-8 wide with unit edges (narrower ones are skipped as enclosing no
+    // area): the refinement of such a slit is all
+    // sliver triangles, whose operator weights once sent the fairing's new vertices
+    // hundreds of edge lengths off the surface. Whatever the fill, every new vertex stays
+    // within the crack's own reach, the result is closed where the crack was, and the
+    // report says when the fairing was given up.
+    for width in [1e-5, 1e-6, 1e-7, 1e-8] {
+        let before = cracked_grid(12, width);
+        let mut mesh = before.clone();
+        let options = FillOptions {
+            keep_largest_boundary: true,
+            ..FillOptions::default()
+        };
+        let report = fill_holes(&mut mesh, &options).unwrap();
+        let crack: Vec<_> = report
+            .holes
+            .iter()
+            .filter(|h| h.status.is_filled())
+            .collect();
+        assert_eq!(crack.len(), 1, "width {width}: one crack filled");
+        for p in &mesh.positions[before.positions.len()..] {
+            assert!(
+                p.z.abs() <= 1.0 && (1.0..=11.0).contains(&p.x) && (p.y - 6.0).abs() <= 1.0,
+                "width {width}: new vertex {p:?} off the crack"
+            );
+        }
+        let energy = crack[0].energy_after.unwrap();
+        assert!(
+            energy.is_finite() && energy < 4.0 * std::f64::consts::PI,
+            "width {width}: {energy}"
+        );
+        let t = Topology::build(&mesh);
+        assert_eq!(
+            t.boundary_component_lengths,
+            vec![48],
+            "width {width}: only the border open"
+        );
+    }
+}
+
+#[test]
+fn coordinates_near_the_floating_point_range_never_give_non_finite_vertices() {
+    // At 1e80 the fairing's squared areas overflow and its solve fails; the fill falls back
+    // to the loop's triangulation instead of appending NaN positions.
+    let mut before = scenes::sphere_without_cap(3, 0.5);
+    for p in &mut before.positions {
+        *p *= 1e80;
+    }
+    let mut mesh = before.clone();
+    let report = fill_holes(&mut mesh, &FillOptions::default()).unwrap();
+    assert_eq!(report.holes_filled, 1);
+    assert!(mesh
+        .positions
+        .iter()
+        .all(|p| p.iter().all(|c| c.is_finite())));
+    assert!(Topology::build(&mesh).is_closed());
+}

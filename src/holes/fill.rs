@@ -638,6 +638,11 @@ fn fill_one(
         .max(options.fairing.rings_needed(options.flow.start_order));
     let mut patch = refine_patch(&hole, options, &ctx, &faces, &mut pm, rings, report);
     fair_with_classical_fallback(&hole, options, &mut pm, &mut patch, rings, report);
+    if fairing_broke_down(&ctx.points, &patch, report) {
+        patch = triangulation_only(&ctx, &faces);
+        report.energy_after = Some(patch_energy(mesh, links, lp, &patch));
+        report.fairing_note = Some(ESCAPED_NOTE.to_string());
+    }
     if options.smooth_slivers {
         if let Some(coarse) = coarse_if_better(&ctx, &faces, &triangulation, &patch) {
             patch = coarse;
@@ -650,6 +655,58 @@ fn fill_one(
     }
     describe_patch(report, &ctx.points, &patch);
     Some(patch)
+}
+
+/// The report's note when [`fairing_broke_down`] replaced a patch by the loop's
+/// triangulation.
+const ESCAPED_NOTE: &str = "the fairing broke down (a nearly degenerate loop, such as a crack \
+    far narrower than its edges): the loop's triangulation is kept";
+
+/// How many times its energy before fairing a faired patch may reach, plus 4π (a round
+/// sphere's Willmore energy, so that a flat hole's zero does not count), before
+/// [`fairing_broke_down`] calls it broken. Fills of real holes stay near their energy before
+/// (bunny-scan-bun000's 107-edge loop: 116 → 126); the fairing of a crack a ten-millionth of
+/// its edges wide raises it 2,000 times.
+const BREAKDOWN_ENERGY_FACTOR: f64 = 10.0;
+
+/// Whether the fairing of `patch` broke down: a new vertex is not finite or far outside the
+/// loop ([`escapes_the_loop`]), or the energy after fairing in `report` exceeds
+/// [`BREAKDOWN_ENERGY_FACTOR`] times the energy before plus 4π.
+fn fairing_broke_down(points: &[Vec3], patch: &Patch, report: &HoleReport) -> bool {
+    let energy_exploded = match (report.energy_before, report.energy_after) {
+        (Some(before), Some(after)) => {
+            after > BREAKDOWN_ENERGY_FACTOR * before + 4.0 * std::f64::consts::PI
+        }
+        _ => false,
+    };
+    energy_exploded || escapes_the_loop(points, patch)
+}
+
+/// Whether a new vertex of `patch` is not finite, or lies farther from the bounding box of
+/// the loop `points` than the box's diagonal. No fill of a loop rises that far (a
+/// hemisphere on a round loop rises half the diagonal of its box), so the fairing broke
+/// down: on a nearly degenerate loop, such as a crack a millionth of its edges wide, the
+/// sliver triangles of its refinement give the operators meaningless weights, and on
+/// coordinates near the floating-point range the solve overflows.
+fn escapes_the_loop(points: &[Vec3], patch: &Patch) -> bool {
+    let (mut lo, mut hi) = (points[0], points[0]);
+    for p in points {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    let reach = (hi - lo).norm();
+    patch.new_positions.iter().any(|p| {
+        // `sup` is a maximum that skips NaN: test finiteness first.
+        let outside = (lo - p).sup(&(p - hi)).sup(&Vec3::zeros());
+        !p.iter().all(|c| c.is_finite()) || outside.norm() > reach
+    })
+}
+
+/// The loop's triangulation `faces` without new vertices, flipped to better angles.
+fn triangulation_only(ctx: &LoopContext, faces: &[[usize; 3]]) -> Patch {
+    let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, faces, ctx.constraints.clone());
+    pm.relax();
+    pm.to_patch()
 }
 
 /// The loop's triangulation without new vertices (`faces`, flipped to better angles)
@@ -679,9 +736,7 @@ fn coarse_if_better(
     {
         return None;
     }
-    let mut pm = PatchMesh::new(&ctx.points, &ctx.sizing, faces, ctx.constraints.clone());
-    pm.relax();
-    let coarse = pm.to_patch();
+    let coarse = triangulation_only(ctx, faces);
     (coarse.min_angle_deg(&ctx.points)? > fine).then_some(coarse)
 }
 
