@@ -200,3 +200,49 @@ fn bad_usage_exits_2_before_any_work() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(!out.exists());
 }
+
+#[test]
+fn a_manifest_output_stays_in_the_output_folder_and_failures_name_their_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let folder = inputs(dir.path(), false);
+    let out = dir.path().join("out");
+    for name in ["../escape.obj", "/tmp/escape.obj", "sub/x.obj", ".."] {
+        let manifest = dir.path().join("manifest.jsonl");
+        let line = serde_json::json!({"input": "in/sphere-cap-4.obj", "output": name});
+        std::fs::write(&manifest, format!("{line}\n")).unwrap();
+        let run = fair(&["batch", "--manifest", s(&manifest), "-o", s(&out)], &[]);
+        assert_eq!(run.status.code(), Some(2), "{name}");
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            stderr.contains("must be a file name inside -o DIR"),
+            "{stderr}"
+        );
+        assert!(!dir.path().join("escape.obj").exists());
+    }
+    // A mesh the pipeline refuses (two faces turned the other way: hole filling needs a
+    // consistent orientation) fails with its file's path at the start of the message.
+    let text = std::fs::read_to_string(folder.join("sphere-cap-4.obj")).unwrap();
+    let mut flipped = false;
+    let turned: Vec<String> = text
+        .lines()
+        .map(|l| match l.strip_prefix("f ") {
+            Some(rest) if !flipped => {
+                flipped = true;
+                let v: Vec<&str> = rest.split_whitespace().collect();
+                format!("f {} {} {}", v[0], v[2], v[1])
+            }
+            _ => l.to_string(),
+        })
+        .collect();
+    let bad = folder.join("turned.obj");
+    std::fs::write(&bad, turned.join("\n") + "\n").unwrap();
+    let run = fair(
+        &["batch", s(&bad), "-o", s(&out), "-q", "--", "--fill-holes"],
+        &[],
+    );
+    assert_eq!(run.status.code(), Some(1));
+    let report = lines(&run.stdout);
+    let message = report["turned.obj"]["error"]["message"].as_str().unwrap();
+    assert!(message.starts_with(s(&bad)), "{message}");
+    assert!(message.contains("oriented"), "{message}");
+}

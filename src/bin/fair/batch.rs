@@ -34,7 +34,7 @@ pub struct BatchArgs {
     pub inputs: Vec<String>,
     /// A manifest: one mesh path per line, or JSON lines {"input": PATH, "output": NAME,
     /// OPTION: VALUE…} with options of `fair IN -o OUT` for that mesh (paths relative to the
-    /// manifest's folder; # comments).
+    /// manifest's folder; NAME a bare file name inside the output folder; # comments).
     #[arg(long, value_name = "FILE")]
     pub manifest: Option<PathBuf>,
     /// Output folder (created if missing); each output has its input's file name.
@@ -218,6 +218,14 @@ fn collect_items(args: &BatchArgs, out_dir: &Path) -> Result<Vec<Item>> {
     Ok(items)
 }
 
+/// Whether `name` is a bare file name (one normal path component: no folder, no `..`, not
+/// absolute), so that a manifest's output stays inside the output folder.
+fn is_file_name(name: &str) -> bool {
+    let mut components = Path::new(name).components();
+    matches!(components.next(), Some(std::path::Component::Normal(_)))
+        && components.next().is_none()
+}
+
 fn item_for(input: PathBuf, name: Option<&str>, options: Vec<String>, out_dir: &Path) -> Item {
     let name = name
         .map(PathBuf::from)
@@ -293,7 +301,12 @@ fn read_manifest(manifest: &Path, out_dir: &Path) -> Result<Vec<Item>> {
             .ok_or_else(|| at("no \"input\" path".into()))?;
         let name = match map.get("output") {
             None => None,
-            Some(Value::String(s)) => Some(s.as_str()),
+            Some(Value::String(s)) if is_file_name(s) => Some(s.as_str()),
+            Some(Value::String(s)) => {
+                return Err(at(format!(
+                    "\"output\" must be a file name inside -o DIR, not {s:?}"
+                )))
+            }
             Some(_) => return Err(at("\"output\" must be a file name".into())),
         };
         let mut options = Vec::new();
@@ -378,7 +391,7 @@ fn process(item: &Item, args: &BatchArgs, (shard, count): (usize, usize)) -> Val
         Err(e) => (
             "failed",
             Value::Null,
-            json!({ "message": e.to_string(), "exit_code": e.exit_code() }),
+            json!({ "message": with_input(&item.input, &e), "exit_code": e.exit_code() }),
         ),
     };
     json!({
@@ -390,6 +403,18 @@ fn process(item: &Item, args: &BatchArgs, (shard, count): (usize, usize)) -> Val
         "report": report,
         "error": error,
     })
+}
+
+/// The message of `error` on `input`, beginning with the input's path as the readers'
+/// messages do (the pipeline's, such as an orientation refusal, do not name the file).
+fn with_input(input: &Path, error: &Error) -> String {
+    let message = error.to_string();
+    let path = input.display().to_string();
+    if message.starts_with(&path) {
+        message
+    } else {
+        format!("{path}: {message}")
+    }
 }
 
 /// Read, fair or fill, write; the command's `--json` object.
