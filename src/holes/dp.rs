@@ -25,6 +25,40 @@ const DEGENERATE: f64 = 4.0;
 /// (`1 − cos 150°`).
 const BOUNDARY_CAP: f64 = 1.866_025_403_784_438_6;
 
+/// Badness above which a triangle on a loop edge is folded onto the mesh face there
+/// (`1 − cos 170°`).
+const FOLD: f64 = 1.984_807_753_012_208;
+
+/// The penalty per folded loop edge added to a candidate's area: more than the area of
+/// any triangulation of the polygon (each of its n − 2 triangles spans less than half the
+/// squared diagonal of the polygon's bounding box), so that among the triangulations of
+/// the least largest dihedral the program takes the fewest triangles folded onto the mesh
+/// faces along the loop, then the least area. The capped maximum does not see such a
+/// fold once a larger angle elsewhere sets it: a jagged loop's mesh ears (faces with two
+/// loop edges) got the patch's ear laid on top of them (plane cuts of subdivided meshes,
+/// 1–6 inverted triangles a mesh). Where every triangulation folds alike (a flat sheet's
+/// border filled on top of the sheet), the counts tie and the area decides as before; where
+/// none folds, the areas are the same numbers as without it.
+fn fold_penalty(p: &[Vec3]) -> f64 {
+    let (mut lo, mut hi) = (p[0], p[0]);
+    for q in p {
+        lo = lo.inf(q);
+        hi = hi.sup(q);
+    }
+    (p.len() as f64 + 1.0) * (hi - lo).norm_squared()
+}
+
+/// Folded loop edges of a triangle with unit normal `normal` against the mesh normals
+/// `on_loop` of its loop edges (the dihedrals the program reads there).
+#[inline]
+fn folds(normal: &Vec3, on_loop: [Option<&Option<Vec3>>; 3]) -> u32 {
+    on_loop
+        .iter()
+        .flatten()
+        .filter(|m| m.as_ref().is_some_and(|m| dihedral(normal, m) > FOLD))
+        .count() as u32
+}
+
 /// The program's cells: `[i * n + j]` holds the sub-polygon `i..=j`, and the transposed
 /// arrays hold it at `[j * n + i]`. Badness is the largest `1 − cos(dihedral)` (infinite
 /// when infeasible); the normal is that of the cell's triangle on edge (i, j) (zero when
@@ -112,6 +146,8 @@ struct Program<'a> {
     space: SearchSpace,
     neighbours: &'a [Option<Vec3>],
     t: Tables,
+    /// [`fold_penalty`] of the polygon.
+    fold_penalty: f64,
 }
 
 impl Program<'_> {
@@ -126,11 +162,24 @@ impl Program<'_> {
         let p = &self.p;
         let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
         let len = c.norm();
-        let area = t.area[left] + t.area_t[right] + 0.5 * len;
+        let mut area = t.area[left] + t.area_t[right] + 0.5 * len;
         let d2 = |a: usize, b: usize| (p[a] - p[b]).norm_squared();
         let longest = d2(m, j).max(d2(i, j)).max(d2(i, m));
         let bad = if len > 1e-300 && len.is_finite() && len > 1e-10 * longest {
-            self.dihedrals(&(c * (1.0 / len)), i, m, j, closing)
+            let normal = c * (1.0 / len);
+            let nb = self.neighbours;
+            let folded = folds(
+                &normal,
+                [
+                    (m == i + 1).then(|| &nb[i]),
+                    (j == m + 1).then(|| &nb[m]),
+                    closing.then(|| &nb[n - 1]),
+                ],
+            );
+            if folded > 0 {
+                area += self.fold_penalty * folded as f64;
+            }
+            self.dihedrals(&normal, i, m, j, closing)
         } else {
             DEGENERATE
         };
@@ -344,8 +393,10 @@ pub(super) fn liepa_dp(
     if n < 3 {
         return Ok(Vec::new());
     }
+    let p: Vec<Vec3> = poly.iter().map(|&v| points[v]).collect();
     let mut program = Program {
-        p: poly.iter().map(|&v| points[v]).collect(),
+        fold_penalty: fold_penalty(&p),
+        p,
         space,
         neighbours,
         t: Tables::new(n),
@@ -478,6 +529,7 @@ mod tests {
         // triangle meets it at 180°); capping the loop's dihedrals at 150° keeps interior
         // folds, which are worse, distinguishable.
         let boundary = |t: &Vec3, nb: &Option<Vec3>| dihedral(t, nb).min(BOUNDARY_CAP);
+        let penalty = fold_penalty(&p);
         for gap in 2..n {
             for i in 0..n - gap {
                 let j = i + gap;
@@ -506,13 +558,22 @@ mod tests {
                     let c = (p[m] - p[j]).cross(&(p[i] - p[j]));
                     let len = c.norm();
                     let area = 0.5 * len;
-                    let total_area = left.area + right.area + area;
+                    let mut total_area = left.area + right.area + area;
                     let longest = d2[idx(m, j)].max(chord).max(d2[idx(i, m)]);
                     let (normal, mut bad) = match unit_of(c, len) {
                         Some(t) if len > 1e-10 * longest => (t, 0.0),
                         _ => (Vec3::zeros(), DEGENERATE),
                     };
                     if bad == 0.0 {
+                        let on_loop = [
+                            (m == i + 1).then(|| &neighbours[i]),
+                            (j == m + 1).then(|| &neighbours[m]),
+                            closing.then(|| &neighbours[n - 1]),
+                        ];
+                        let folded = folds(&normal, on_loop);
+                        if folded > 0 {
+                            total_area += penalty * folded as f64;
+                        }
                         let bl = if m == i + 1 {
                             boundary(&normal, &neighbours[i])
                         } else {
@@ -597,6 +658,128 @@ mod tests {
             })
             .collect();
         (points, normals)
+    }
+
+    /// Every triangulation of the polygon `0..n` (faces `[j, m, i]` as the program makes).
+    fn all_triangulations(i: usize, j: usize) -> Vec<Vec<[usize; 3]>> {
+        if j < i + 2 {
+            return vec![Vec::new()];
+        }
+        let mut out = Vec::new();
+        for m in i + 1..j {
+            for left in all_triangulations(i, m) {
+                for right in all_triangulations(m, j) {
+                    let mut faces = vec![[j, m, i]];
+                    faces.extend(left.iter().copied());
+                    faces.extend(right.iter().copied());
+                    out.push(faces);
+                }
+            }
+        }
+        out
+    }
+
+    /// (largest badness, folded loop edges, area) of a triangulation, measured afresh: every
+    /// interior edge's dihedral, every loop edge's against the mesh (capped), a degenerate
+    /// triangle as [`DEGENERATE`].
+    fn measure(p: &[Vec3], normals: &[Option<Vec3>], faces: &[[usize; 3]]) -> (f64, u32, f64) {
+        let n = p.len();
+        let unit = |f: &[usize; 3]| {
+            let c = (p[f[1]] - p[f[0]]).cross(&(p[f[2]] - p[f[0]]));
+            (c.norm() > 1e-12).then(|| c.normalize())
+        };
+        let (mut bad, mut folded, mut area) = (0.0f64, 0u32, 0.0);
+        for (a, f) in faces.iter().enumerate() {
+            area += 0.5 * (p[f[1]] - p[f[0]]).cross(&(p[f[2]] - p[f[0]])).norm();
+            let Some(nf) = unit(f) else {
+                bad = bad.max(DEGENERATE);
+                continue;
+            };
+            for e in 0..3 {
+                let (u, v) = (f[e], f[(e + 1) % 3]);
+                if u == (v + 1) % n {
+                    if let Some(m) = &normals[v] {
+                        let d = 1.0 - nf.dot(m);
+                        bad = bad.max(d.min(BOUNDARY_CAP));
+                        folded += u32::from(d > FOLD);
+                    }
+                } else if let Some(g) = faces[a + 1..]
+                    .iter()
+                    .find(|g| (0..3).any(|k| g[k] == v && g[(k + 1) % 3] == u))
+                {
+                    if let Some(ng) = unit(g) {
+                        bad = bad.max(1.0 - nf.dot(&ng));
+                    }
+                }
+            }
+        }
+        (bad, folded, area)
+    }
+
+    /// Among the triangulations of the least largest dihedral the program takes one with
+    /// the fewest triangles folded onto the mesh faces along the loop: checked against all
+    /// triangulations of small jagged loops whose mesh faces point up or down at random
+    /// (which makes some folds unavoidable and others not). Without the fold penalty, the
+    /// least area picks more folds on some of these loops.
+    #[test]
+    fn the_fewest_folds_among_the_least_largest_dihedral() {
+        let mut state = 12345u64;
+        let mut rand = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut traded = 0;
+        for case in 0..300 {
+            let n = 5 + case % 3;
+            let p: Vec<Vec3> = (0..n)
+                .map(|i| {
+                    let t = -std::f64::consts::TAU * i as f64 / n as f64;
+                    let r = 1.0 + 0.8 * rand();
+                    Vec3::new(r * t.cos(), r * t.sin(), 0.3 * rand())
+                })
+                .collect();
+            let normals: Vec<Option<Vec3>> = (0..n)
+                .map(|_| {
+                    let up = if rand() < 0.2 { -1.0 } else { 1.0 };
+                    Some(Vec3::new(0.3 * rand(), 0.3 * rand(), up).normalize())
+                })
+                .collect();
+            let poly: Vec<usize> = (0..n).collect();
+            let got = liepa_dp(
+                &p,
+                &poly,
+                &normals,
+                &LoopConstraints::none(),
+                SearchSpace::All,
+            )
+            .unwrap();
+            let (bad, folded, _) = measure(&p, &normals, &got);
+            let all: Vec<(f64, u32, f64)> = all_triangulations(0, n - 1)
+                .iter()
+                .map(|t| measure(&p, &normals, t))
+                .collect();
+            let least_bad = all.iter().map(|m| m.0).fold(f64::INFINITY, f64::min);
+            assert!(
+                (bad - least_bad).abs() < 1e-9,
+                "case {case}: {bad} vs {least_bad}"
+            );
+            let ties: Vec<&(f64, u32, f64)> = all
+                .iter()
+                .filter(|m| (m.0 - least_bad).abs() < 1e-9)
+                .collect();
+            let fewest = ties.iter().map(|m| m.1).min().unwrap();
+            assert_eq!(folded, fewest, "case {case}");
+            // Would the least area alone have folded more?
+            let by_area = ties
+                .iter()
+                .min_by(|a, b| a.2.total_cmp(&b.2))
+                .map(|m| m.1)
+                .unwrap();
+            traded += usize::from(by_area > fewest);
+        }
+        assert!(traded > 0, "no loop where the least area folds more");
     }
 
     /// The structure-of-arrays program gives the scalar one's triangulations, on loops
