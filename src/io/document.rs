@@ -23,6 +23,7 @@
 //! Writing to the input's own format keeps the document; writing to another format writes
 //! the welded geometry and warns, naming every kind of data the target does not get.
 
+use super::fan::Apices;
 use super::{obj, obj_document, off, ply_document, stl, write_atomically, write_mesh, Format};
 use crate::mesh::union_find::UnionFind;
 use crate::mesh::validate::{
@@ -590,19 +591,17 @@ fn added_vertex_sources(update: &Update) -> Vec<usize> {
 
 /// Where corner `c` (0–2) of triangle `t` lies in its polygon, for fan-triangulated
 /// polygons whose first triangles are `first_triangle` (ascending): (polygon, corner).
-/// Triangle k of a polygon has the polygon's corners 0, k, k + 1.
-pub(crate) fn polygon_corner(first_triangle: &[usize], t: usize, c: usize) -> (usize, usize) {
+/// Triangle k of a polygon has the polygon's corners 0, k, k + 1, or apex, apex + k,
+/// apex + k + 1 for the polygons in `apices` (see [`super::fan`]).
+pub(crate) fn polygon_corner(
+    first_triangle: &[usize],
+    apices: &Apices,
+    t: usize,
+    c: usize,
+) -> (usize, usize) {
     let polygon = first_triangle.partition_point(|&f| f <= t) - 1;
-    (polygon, fan_corner(t - first_triangle[polygon] + 1, c))
-}
-
-/// The polygon corner of corner `c` of fan triangle `k` (corners 0, k, k + 1).
-pub(crate) fn fan_corner(k: usize, c: usize) -> usize {
-    if c == 0 {
-        0
-    } else {
-        k + c - 1
-    }
+    let first = first_triangle[polygon];
+    (polygon, apices.corner(first, t - first + 1, c))
 }
 
 /// A hash of `values`' bit patterns (for attribute keys).

@@ -8,6 +8,7 @@
 
 mod atomic;
 pub mod document;
+mod fan;
 mod fill_attributes;
 mod float_text;
 pub mod gltf;

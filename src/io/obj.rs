@@ -1,11 +1,13 @@
 //! Wavefront OBJ. Reads `v` and `f` lines (`f v`, `v/vt`, `v//vn`, `v/vt/vn`, negative
-//! relative indices), fan-triangulates polygons, ignores everything else (a missing `.mtl`
+//! relative indices), fan-triangulates polygons (around a corner that draws no zero-area
+//! triangle where one does: see [`super::fan`]), ignores everything else (a missing `.mtl`
 //! is not an error), and keeps the file's vertex order and its unreferenced vertices.
 //!
 //! Hand-written rather than through tobj, because tobj renumbers vertices in order of use
 //! and drops unreferenced ones (see the dependency notes), and fairing must write the
 //! input's numbering back.
 
+use super::fan::Runs;
 use super::float_text::write_triple;
 pub use super::obj_document::ObjDocument;
 use super::obj_document::{vertex_rest, ObjChunk, ReadStart, STATE_KEYWORDS};
@@ -32,11 +34,13 @@ pub fn read_document(bytes: Vec<u8>, source: &str) -> Result<(TriMesh, ObjDocume
 /// Bytes per chunk of the parallel parse, at least (smaller files are one chunk).
 const MIN_CHUNK_BYTES: usize = 1 << 20;
 
-/// One chunk's mesh part: its vertices, its triangles (file vertex indices) and the largest
-/// positive face index with its line (forward references are checked once all are read).
+/// One chunk's mesh part: its vertices, its triangles (file vertex indices; polygons
+/// fanned from corner 0, noted in `runs`) and the largest positive face index with its line
+/// (forward references are checked, and the fans' apices chosen, once all are read).
 struct ChunkMesh {
     positions: Vec<Vec3>,
     faces: Vec<[usize; 3]>,
+    runs: Runs,
     max_index: (usize, usize),
 }
 
@@ -103,11 +107,25 @@ fn parse_in_chunks(
             ),
         ));
     }
-    let (positions, faces) = rayon::join(
-        || concat(meshes.iter().map(|m| &m.positions[..])),
-        || concat(meshes.iter().map(|m| &m.faces[..])),
-    );
-    let doc = record.then(|| ObjDocument::join(docs, vertices));
+    let positions = concat(meshes.iter().map(|m| &m.positions[..]));
+    // Each chunk's polygons fanned around their apices, and the rotated ones (first
+    // triangle in the file, apex, corners).
+    let rotated: Vec<Vec<(usize, usize, usize)>> = meshes
+        .par_iter_mut()
+        .map(|m| m.runs.refan(&positions, &mut m.faces))
+        .collect();
+    let faces = concat(meshes.iter().map(|m| &m.faces[..]));
+    let doc = record.then(|| {
+        let mut doc = ObjDocument::join(docs, vertices);
+        let mut offset = 0;
+        for (mesh, rotated) in meshes.iter().zip(rotated) {
+            for (first, apex, n) in rotated {
+                doc.rotate_fan(offset + first, apex, n);
+            }
+            offset += mesh.faces.len();
+        }
+        doc
+    });
     Ok((TriMesh::new(positions, faces), doc))
 }
 
@@ -215,6 +233,7 @@ fn parse_chunk(
     let mut mesh = ChunkMesh {
         positions: Vec::with_capacity(chunk.len() / 64),
         faces: Vec::with_capacity(chunk.len() / 32),
+        runs: Runs::default(),
         max_index: (0, 0),
     };
     let mut polygon: Vec<usize> = Vec::with_capacity(8);
@@ -248,6 +267,7 @@ fn parse_chunk(
                 let slashes =
                     parse_polygon(tokens, vertices, line_no, &mut mesh.max_index, &mut polygon)
                         .map_err(bad)?;
+                mesh.runs.polygon(mesh.faces.len(), polygon.len());
                 for k in 1..polygon.len() - 1 {
                     mesh.faces.push([polygon[0], polygon[k], polygon[k + 1]]);
                 }
@@ -467,6 +487,40 @@ mod tests {
             assert!(whole.starts_with("t.obj:"), "{whole}");
             assert_chunking_invisible(&bytes);
         }
+    }
+
+    /// Merged quads (a hexagon) and a T-junction pentagon whose faces come before their
+    /// vertices, a clean quad, and a `vt`/`vn` per corner: at vertex v (0-based), `vt`
+    /// 10 − v and `vn` v % 3 (0-based).
+    const COLLINEAR: &str = "vt 0 0\nvt 0 0.1\nvt 0 0.2\nvt 0 0.3\nvt 0 0.4\nvt 0 0.5\n\
+        vt 0 0.6\nvt 0 0.7\nvt 0 0.8\nvt 0 0.9\nvt 0 1\nvn 0 0 1\nvn 0 0 -1\nvn 1 0 0\n\
+        f 1/11/1 2/10/2 3/9/3 4/8/1 5/7/2 6/6/3\nf 7/5/1 8/4/2 9/3/3 10/2/1 11/1/2\n\
+        f 1/11/1 3/9/3 4/8/1 6/6/3\n\
+        v 0 0 0\nv 1 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 0 1 0\n\
+        v 3 0 0\nv 3.5 0 0\nv 4 0 0\nv 4 1 0\nv 3 1 0\n";
+
+    #[test]
+    fn rotated_fans_keep_each_corners_vt_and_vn() {
+        let (mesh, doc) = read_document(COLLINEAR.as_bytes().to_vec(), "t.obj").unwrap();
+        assert_eq!(mesh.faces.len(), 4 + 3 + 2);
+        // The hexagon around a midpoint corner, the pentagon around its T-junction corner,
+        // the quad from its first corner.
+        assert_eq!(mesh.faces[0], [1, 2, 3]);
+        assert_eq!(mesh.faces[4][0], 7);
+        assert_eq!(mesh.faces[7..], [[0, 2, 3], [0, 3, 5]]);
+        for t in 0..mesh.faces.len() {
+            let [a, b, c] = mesh.triangle(t);
+            assert!((b - a).cross(&(c - a)).z > 0.0, "face {t}");
+            for (c, &v) in mesh.faces[t].iter().enumerate() {
+                let corner = 3 * t + c;
+                assert_eq!(doc.corner_vt_of(corner) as usize, 10 - v, "{t} {c}");
+                assert_eq!(doc.corner_vn_of(corner) as usize, v % 3, "{t} {c}");
+            }
+        }
+        assert_eq!(doc.apices.corner(0, 1, 0), 1);
+        assert_eq!(doc.apices.corner(4, 3, 2), 0);
+        assert_eq!(doc.apices.corner(7, 2, 2), 3);
+        assert_chunking_invisible(COLLINEAR.as_bytes());
     }
 
     #[test]

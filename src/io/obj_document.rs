@@ -4,7 +4,8 @@
 //! output's folder when it differs from the input's (the `.mtl` and its textures stay where
 //! they are and remain found). Vertices and faces added by hole filling are appended.
 
-use super::document::{fan_corner, hash_bits, recompute_normals, relative_path, Update};
+use super::document::{hash_bits, recompute_normals, relative_path, Update};
+use super::fan::Apices;
 use super::float_text::push_triple;
 use crate::{TriMesh, Vec3};
 use rayon::prelude::*;
@@ -90,9 +91,12 @@ pub struct ObjDocument {
     /// Per triangle: its combination (index into `states`).
     pub(super) triangle_state: Vec<u32>,
     /// Per triangle: its `f` line (a line index) and its place k in the fan
-    /// (corners 0, k, k + 1 of the polygon).
+    /// (corners 0, k, k + 1 of the polygon, or apex, apex + k, apex + k + 1 for the
+    /// polygons in `apices`).
     triangle_line: Vec<u32>,
     triangle_fan: Vec<u32>,
+    /// The polygons fanned around another corner than their first (see [`super::fan`]).
+    pub(super) apices: Apices,
     /// Statements by keyword (for the conversion warnings).
     keywords: BTreeMap<String, usize>,
     /// `v` lines with more than `x y z [w]`: colours.
@@ -416,6 +420,18 @@ impl ObjDocument {
 }
 
 impl ObjDocument {
+    /// Fan the n-gon whose first triangle is `first` (read fanned from corner 0) around
+    /// `apex`: its corners' `vt`/`vn` indices follow the reader's triangles.
+    pub(super) fn rotate_fan(&mut self, first: usize, apex: usize, n: usize) {
+        let corners = 3 * first..3 * (first + n - 2);
+        for list in [&mut self.corner_vt, &mut self.corner_vn] {
+            if !list.is_empty() {
+                super::fan::rotate_fan(&mut list[corners.clone()], apex);
+            }
+        }
+        self.apices.insert(first, apex, n);
+    }
+
     /// Number of lines recorded.
     fn line_count(&self) -> usize {
         self.line_starts.len()
@@ -569,7 +585,7 @@ impl ObjDocument {
         let mut changed: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
         for &(t, c, v) in &update.corner_changes {
             let k = self.triangle_fan[t] as usize;
-            let j = fan_corner(k, c);
+            let j = self.apices.corner(t + 1 - k, k, c);
             changed
                 .entry(self.triangle_line[t] as usize)
                 .or_default()

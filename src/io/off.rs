@@ -3,7 +3,8 @@
 //! Reads the ASCII format: an optional header keyword (`OFF` and its variants `COFF`,
 //! `NOFF`, `CNOFF`, `STOFF`, `4OFF`, `nOFF`, ...), the counts `vertices faces [edges]`
 //! (on the keyword's line or the next one), one vertex per line and one polygon per line
-//! (`n i₁ … iₙ`, 0-based, fan-triangulated). `#` starts a comment; blank lines and CRLF
+//! (`n i₁ … iₙ`, 0-based, fan-triangulated around a corner that draws no zero-area
+//! triangle where one does: see [`super::fan`]). `#` starts a comment; blank lines and CRLF
 //! line endings are accepted. Extra values on a vertex line (normals, colours, texture
 //! coordinates) or after a polygon's indices (a face colour) are skipped, so every variant
 //! reads the same way; `4OFF` coordinates are homogeneous and divided by `w`.
@@ -12,6 +13,7 @@
 //!
 //! Writes `OFF` with full-precision coordinates (shortest round-trip formatting).
 
+use super::fan::{choose_apex, push_fan};
 use super::float_text::write_triple;
 use crate::{Error, Result, TriMesh, Vec3};
 use std::io::Write;
@@ -108,7 +110,7 @@ fn parse(bytes: &[u8], source: &str, mut doc: Option<&mut OffDocument>) -> Resul
     };
     let header = parse_header(&mut lines, source, doc.as_deref_mut())?;
     let positions = parse_vertices(&mut lines, source, &header, doc.as_deref_mut())?;
-    let faces = parse_faces(&mut lines, source, &header, doc)?;
+    let faces = parse_faces(&mut lines, source, &header, &positions, doc)?;
     Ok(TriMesh::new(positions, faces))
 }
 
@@ -301,11 +303,13 @@ fn parse_vertices(
     Ok(positions)
 }
 
-/// The header's face lines, fanned into triangles.
+/// The header's face lines, fanned into triangles ([`choose_apex`] over `positions`; `doc`
+/// gets the rotated fans).
 fn parse_faces(
     lines: &mut Lines<'_>,
     source: &str,
     header: &OffHeader,
+    positions: &[Vec3],
     mut doc: Option<&mut OffDocument>,
 ) -> Result<Vec<[usize; 3]>> {
     let (nv, nf) = (header.vertices, header.faces);
@@ -318,12 +322,12 @@ fn parse_faces(
             )));
         };
         face_indices(text, k, nv, &mut polygon).map_err(|msg| bad_line(source, no, msg))?;
-        for j in 1..polygon.len() - 1 {
-            faces.push([polygon[0], polygon[j], polygon[j + 1]]);
-        }
+        let apex = choose_apex(positions, &polygon);
         if let Some(doc) = doc.as_deref_mut() {
             doc.faces.push(span(lines.bytes, text));
+            doc.apices.insert(faces.len(), apex, polygon.len());
         }
+        push_fan(&mut faces, &polygon, apex);
     }
     Ok(faces)
 }

@@ -7,6 +7,7 @@
 //! majority face.
 
 use super::document::{hash_bits, polygon_corner, Update};
+use super::fan::Apices;
 use super::fill_attributes::{fill_patches, loop_rows, majority};
 use std::io::Write;
 
@@ -22,6 +23,8 @@ pub struct OffDocument {
     pub(super) coordinates: Vec<(usize, usize, usize)>,
     /// Per polygon: the span of its line's content.
     pub(super) faces: Vec<(usize, usize)>,
+    /// The polygons fanned around another corner than their first.
+    pub(super) apices: Apices,
 }
 
 impl OffDocument {
@@ -83,7 +86,7 @@ impl OffDocument {
             Default::default();
         let first_triangle = self.first_triangles();
         for &(t, c, v) in &update.corner_changes {
-            let (line, corner) = polygon_corner(&first_triangle, t, c);
+            let (line, corner) = polygon_corner(&first_triangle, &self.apices, t, c);
             by_line.entry(line).or_default().push((corner, v));
         }
         by_line
@@ -163,7 +166,7 @@ impl OffDocument {
         let mut first_with: std::collections::HashMap<String, usize> = Default::default();
         for patch in fill_patches(update.result, old) {
             let chosen = majority(patch.corners.iter().map(|&(t, c)| {
-                let line = polygon_corner(&first_triangle, t, c).0;
+                let line = polygon_corner(&first_triangle, &self.apices, t, c).0;
                 *first_with.entry(extra_of(line)).or_insert(line)
             }));
             if let Some(line) = chosen {
@@ -178,7 +181,7 @@ impl OffDocument {
         out
     }
 
-    /// The first triangle of each polygon line (fan triangulation).
+    /// The first triangle of each polygon line (fan triangulation: n − 2 triangles).
     fn first_triangles(&self) -> Vec<usize> {
         let mut first_triangle = Vec::with_capacity(self.faces.len());
         let mut t = 0;

@@ -5,7 +5,8 @@
 //! int16 uint16 int32 uint32 float32 float64` aliases). The `vertex` element gives the
 //! positions from its `x y z` properties (other vertex properties are skipped); the `face`
 //! element gives polygons from its `vertex_indices` (or `vertex_index`) list property, any
-//! count and index types, fan-triangulated. Every other element is skipped, list
+//! count and index types, fan-triangulated (around a corner that draws no zero-area
+//! triangle where one does: see [`super::fan`]). Every other element is skipped, list
 //! properties included.
 //!
 //! Before anything is allocated, each element's claimed count is checked against the bytes
@@ -15,6 +16,7 @@
 //! Writes binary little endian: `double x y z`, optionally `uchar red green blue` and
 //! `float nx ny nz`, and faces as `list uchar int vertex_indices`.
 
+use super::fan::{Apices, Runs};
 use super::VertexAttributes;
 use crate::{Error, Result, TriMesh, Vec3};
 use std::collections::HashSet;
@@ -450,6 +452,11 @@ fn coordinate_slot(name: &str) -> Option<usize> {
 
 /// Parse a PLY file (ASCII or binary); `source` names the file in messages.
 pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    Ok(read_fans(bytes, source)?.0)
+}
+
+/// [`read`], with the polygons fanned around another corner than their first.
+pub(super) fn read_fans(bytes: &[u8], source: &str) -> Result<(TriMesh, Apices)> {
     let header = parse_header(bytes, source)?;
     let encoding = header.encoding;
     let body = &bytes[header.body_start..];
@@ -465,6 +472,7 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
         positions: Vec::with_capacity(num_vertices),
         faces: Vec::with_capacity(num_faces),
         polygon: Vec::with_capacity(16),
+        runs: Runs::default(),
         strips: face.is_some_and(|f| f.name == "tristrips"),
     };
     match encoding {
@@ -485,7 +493,12 @@ pub fn read(bytes: &[u8], source: &str) -> Result<TriMesh> {
             },
         )?,
     }
-    Ok(TriMesh::new(reader.positions, reader.faces))
+    // The faces may come before the vertices: the apices are chosen once all are read.
+    let mut apices = Apices::default();
+    for (first, apex, n) in reader.runs.refan(&reader.positions, &mut reader.faces) {
+        apices.insert(first, apex, n);
+    }
+    Ok((TriMesh::new(reader.positions, reader.faces), apices))
 }
 
 /// The `vertex` element; an error when there is none or it lacks a scalar x, y or z.
@@ -581,6 +594,8 @@ struct Reader<'s> {
     positions: Vec<Vec3>,
     faces: Vec<[usize; 3]>,
     polygon: Vec<usize>,
+    /// The polygons of more than three corners, fanned from corner 0 until all are read.
+    runs: Runs,
     /// The faces are a `tristrips` element (there is no `face` element).
     strips: bool,
 }
@@ -751,6 +766,7 @@ impl Reader<'_> {
                             ));
                         }
                         let poly = &self.polygon;
+                        self.runs.polygon(self.faces.len(), poly.len());
                         for j in 1..poly.len() - 1 {
                             self.faces.push([poly[0], poly[j], poly[j + 1]]);
                         }

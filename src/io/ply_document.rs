@@ -9,6 +9,7 @@
 //! `-1`-separated triangles.
 
 use super::document::{hash_bits, polygon_corner, recompute_normals, Update};
+use super::fan::Apices;
 use super::fill_attributes::{fill_patches, loop_rows, majority};
 use super::ply::{
     parse_header, Ascii, Binary, Element, Encoding, Kind, Scalar, ValueError, Values,
@@ -54,6 +55,8 @@ pub struct PlyDocument {
     header: String,
     elements: Vec<Element>,
     columns: Vec<Vec<Column>>,
+    /// The polygons fanned around another corner than their first.
+    apices: Apices,
 }
 
 fn read_columns<V: Values>(
@@ -85,7 +88,7 @@ fn read_columns<V: Values>(
 
 /// Parse a PLY file into its mesh ([`super::ply::read`]) and its document.
 pub fn read_document(bytes: &[u8], source: &str) -> Result<(crate::TriMesh, PlyDocument)> {
-    let mesh = super::ply::read(bytes, source)?;
+    let (mesh, apices) = super::ply::read_fans(bytes, source)?;
     let header = parse_header(bytes, source)?;
     let body = &bytes[header.body_start..];
     let columns = match header.encoding {
@@ -115,6 +118,7 @@ pub fn read_document(bytes: &[u8], source: &str) -> Result<(crate::TriMesh, PlyD
             header: text,
             elements: header.elements,
             columns,
+            apices,
         },
     ))
 }
@@ -382,12 +386,9 @@ impl PlyDocument {
         let old = update.file_faces.len();
         let mut out = vec![None; update.new_faces.len()];
         for patch in fill_patches(update.result, old) {
-            let chosen = majority(
-                patch
-                    .corners
-                    .iter()
-                    .map(|&(t, c)| representative(polygon_corner(&first_triangle, t, c).0)),
-            );
+            let chosen = majority(patch.corners.iter().map(|&(t, c)| {
+                representative(polygon_corner(&first_triangle, &self.apices, t, c).0)
+            }));
             for &i in &patch.faces {
                 out[i - old] = chosen;
             }
@@ -438,9 +439,10 @@ fn is_integer(t: Scalar) -> bool {
 
 /// Where the corners of the document's triangles are in a polygon `face` column: entry →
 /// (item, new vertex) for each changed corner (fan triangulation: triangle k of a polygon
-/// has items 0, k, k + 1).
+/// has items 0, k, k + 1, or apex, apex + k, apex + k + 1 for the polygons in `apices`).
 fn polygon_changes(
     column: &Column,
+    apices: &Apices,
     changes: &[(usize, usize, usize)],
 ) -> std::collections::HashMap<usize, Vec<(usize, usize)>> {
     let mut out: std::collections::HashMap<usize, Vec<(usize, usize)>> = Default::default();
@@ -454,7 +456,7 @@ fn polygon_changes(
         t += (w[1] - w[0]).saturating_sub(2);
     }
     for &(t, c, v) in changes {
-        let (entry, item) = polygon_corner(&first_triangle, t, c);
+        let (entry, item) = polygon_corner(&first_triangle, apices, t, c);
         out.entry(entry).or_default().push((item, v));
     }
     out
@@ -507,7 +509,7 @@ impl<'a> Rows<'a> {
                 .properties
                 .iter()
                 .position(|p| matches!(p.name.as_str(), "vertex_indices" | "vertex_index"))
-                .map(|j| polygon_changes(&doc.columns[e][j], &update.corner_changes))
+                .map(|j| polygon_changes(&doc.columns[e][j], &doc.apices, &update.corner_changes))
                 .unwrap_or_default(),
             _ => Default::default(),
         };

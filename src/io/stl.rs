@@ -281,7 +281,8 @@ impl<'s> AsciiParser<'s> {
         Ok(())
     }
 
-    /// End the current facet: check its loop and fan it into triangles.
+    /// End the current facet: check its loop and fan it into triangles (around a corner
+    /// that draws no zero-area triangle where one does: [`super::fan::choose_apex`]).
     fn close_facet(&mut self) -> Result<()> {
         let polygon: &[usize] = &self.polygon;
         if polygon.len() < 3 {
@@ -300,9 +301,8 @@ impl<'s> AsciiParser<'s> {
                     .into(),
             ));
         }
-        for j in 1..polygon.len() - 1 {
-            self.faces.push([polygon[0], polygon[j], polygon[j + 1]]);
-        }
+        let apex = super::fan::choose_apex(&self.welder.positions, polygon);
+        super::fan::push_fan(&mut self.faces, polygon, apex);
         Ok(())
     }
 
