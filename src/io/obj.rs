@@ -1,6 +1,6 @@
 //! Wavefront OBJ. Reads `v` and `f` lines (`f v`, `v/vt`, `v//vn`, `v/vt/vn`, negative
 //! relative indices), fan-triangulates polygons (around a corner that draws no zero-area
-//! triangle where one does: see [`super::fan`]), ignores everything else (a missing `.mtl`
+//! triangle where one does: see `src/io/fan.rs`), ignores everything else (a missing `.mtl`
 //! is not an error), and keeps the file's vertex order and its unreferenced vertices.
 //!
 //! Hand-written rather than through tobj, because tobj renumbers vertices in order of use

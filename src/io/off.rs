@@ -4,7 +4,7 @@
 //! `NOFF`, `CNOFF`, `STOFF`, `4OFF`, `nOFF`, ...), the counts `vertices faces [edges]`
 //! (on the keyword's line or the next one), one vertex per line and one polygon per line
 //! (`n i₁ … iₙ`, 0-based, fan-triangulated around a corner that draws no zero-area
-//! triangle where one does: see [`super::fan`]). `#` starts a comment; blank lines and CRLF
+//! triangle where one does: see `src/io/fan.rs`). `#` starts a comment; blank lines and CRLF
 //! line endings are accepted. Extra values on a vertex line (normals, colours, texture
 //! coordinates) or after a polygon's indices (a face colour) are skipped, so every variant
 //! reads the same way; `4OFF` coordinates are homogeneous and divided by `w`.

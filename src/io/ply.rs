@@ -6,7 +6,7 @@
 //! positions from its `x y z` properties (other vertex properties are skipped); the `face`
 //! element gives polygons from its `vertex_indices` (or `vertex_index`) list property, any
 //! count and index types, fan-triangulated (around a corner that draws no zero-area
-//! triangle where one does: see [`super::fan`]). Every other element is skipped, list
+//! triangle where one does: see `src/io/fan.rs`). Every other element is skipped, list
 //! properties included.
 //!
 //! Before anything is allocated, each element's claimed count is checked against the bytes
