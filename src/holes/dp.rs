@@ -40,11 +40,7 @@ const FOLD: f64 = 1.984_807_753_012_208;
 /// border filled on top of the sheet), the counts tie and the area decides as before; where
 /// none folds, the areas are the same numbers as without it.
 fn fold_penalty(p: &[Vec3]) -> f64 {
-    let (mut lo, mut hi) = (p[0], p[0]);
-    for q in p {
-        lo = lo.inf(q);
-        hi = hi.sup(q);
-    }
+    let (lo, hi) = crate::mesh::bounding_box_of(p);
     (p.len() as f64 + 1.0) * (hi - lo).norm_squared()
 }
 

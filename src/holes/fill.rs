@@ -689,11 +689,7 @@ fn fairing_broke_down(points: &[Vec3], patch: &Patch, report: &HoleReport) -> bo
 /// sliver triangles of its refinement give the operators meaningless weights, and on
 /// coordinates near the floating-point range the solve overflows.
 fn escapes_the_loop(points: &[Vec3], patch: &Patch) -> bool {
-    let (mut lo, mut hi) = (points[0], points[0]);
-    for p in points {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
+    let (lo, hi) = crate::mesh::bounding_box_of(points);
     let reach = (hi - lo).norm();
     patch.new_positions.iter().any(|p| {
         // `sup` is a maximum that skips NaN: test finiteness first.

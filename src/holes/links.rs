@@ -352,18 +352,7 @@ impl HoleLinks {
                 sets.union(*s, *t);
             }
         }
-        let mut fan_of_root = vec![usize::MAX; valence];
-        let mut next = 0;
-        (0..valence)
-            .map(|slot| {
-                let r = sets.find(slot);
-                if fan_of_root[r] == usize::MAX {
-                    fan_of_root[r] = next;
-                    next += 1;
-                }
-                fan_of_root[r]
-            })
-            .collect()
+        sets.numbered_sets(0..valence)
     }
 
     /// Boundary vertices whose faces form more than one fan, ascending. Most boundary

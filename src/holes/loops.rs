@@ -208,18 +208,7 @@ fn sheets_at(mesh: &TriMesh, links: &HoleLinks, v: usize, passes: &[(usize, usiz
             sets.union(a, b);
         }
     }
-    let mut sheet_of_root = vec![usize::MAX; fans];
-    let mut next = 0;
-    fan.iter()
-        .map(|&f| {
-            let r = sets.find(f);
-            if sheet_of_root[r] == usize::MAX {
-                sheet_of_root[r] = next;
-                next += 1;
-            }
-            sheet_of_root[r]
-        })
-        .collect()
+    sets.numbered_sets(fan.iter().copied())
 }
 
 /// A closed walk cut into simple cycles at the vertices it passes more than once: a

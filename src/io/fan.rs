@@ -11,23 +11,14 @@
 //! [`Runs`] and rotate the degenerate ones afterwards ([`Runs::refan`]); documents keep the
 //! rotated polygons in [`Apices`] to map a triangle corner back to its polygon corner.
 
-use crate::mesh::validate::ZERO_AREA_RELATIVE;
+// The zero-area test `fair info` counts with.
+use crate::mesh::validate::is_zero_area_triangle as zero_area;
 use crate::Vec3;
 use std::collections::BTreeMap;
 
 /// Triangles the search for an apex may test for one polygon: a long polygon whose fans
 /// all fail keeps the best apex found so far (corner 0 if none) instead of costing n².
 const SEARCH_BUDGET: usize = 1 << 20;
-
-/// True when triangle (a, b, c) has zero area as `fair info` counts it
-/// ([`crate::mesh::validate::is_zero_area`], the same arithmetic).
-pub(crate) fn zero_area(a: &Vec3, b: &Vec3, c: &Vec3) -> bool {
-    let longest = (b - a)
-        .norm_squared()
-        .max((c - b).norm_squared())
-        .max((a - c).norm_squared());
-    (b - a).cross(&(c - a)).norm() <= ZERO_AREA_RELATIVE * longest
-}
 
 /// The polygon corner (0 … n − 1) of corner `c` (0–2) of triangle `k` (1 … n − 2) of the
 /// fan of an n-gon around `apex`: corners apex, apex + k, apex + k + 1 (mod n).

@@ -268,9 +268,7 @@ fn parse_chunk(
                     parse_polygon(tokens, vertices, line_no, &mut mesh.max_index, &mut polygon)
                         .map_err(bad)?;
                 mesh.runs.polygon(mesh.faces.len(), polygon.len());
-                for k in 1..polygon.len() - 1 {
-                    mesh.faces.push([polygon[0], polygon[k], polygon[k + 1]]);
-                }
+                super::fan::push_fan(&mut mesh.faces, &polygon, 0);
                 if let Some(doc) = doc.as_mut() {
                     doc.fan_corners(line, &polygon, vertices, slashes);
                 }

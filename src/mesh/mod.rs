@@ -123,16 +123,7 @@ impl TriMesh {
 
     /// Axis-aligned bounding box `(min, max)` of the vertices (zeros for an empty mesh).
     pub fn bounding_box(&self) -> (Vec3, Vec3) {
-        if self.positions.is_empty() {
-            return (Vec3::zeros(), Vec3::zeros());
-        }
-        let mut lo = Vec3::repeat(f64::INFINITY);
-        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
-        for p in &self.positions {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        (lo, hi)
+        bounding_box_of(&self.positions)
     }
 
     /// Keep only the faces for which `keep(face_index)` is true, then drop the vertices no
@@ -186,4 +177,18 @@ pub fn vertex_normals_into(positions: &[Vec3], faces: &[[usize; 3]], normals: &m
             *n /= len;
         }
     }
+}
+
+/// Axis-aligned bounding box `(min, max)` of `points` (zeros when there are none).
+pub fn bounding_box_of(points: &[Vec3]) -> (Vec3, Vec3) {
+    if points.is_empty() {
+        return (Vec3::zeros(), Vec3::zeros());
+    }
+    let mut lo = Vec3::repeat(f64::INFINITY);
+    let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (lo, hi)
 }

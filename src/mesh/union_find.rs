@@ -32,6 +32,23 @@ impl UnionFind {
             .count()
     }
 
+    /// The set of each of `elements`, numbered 0, 1, … in order of first appearance.
+    pub fn numbered_sets(&mut self, elements: impl IntoIterator<Item = usize>) -> Vec<usize> {
+        let mut number_of_root = vec![usize::MAX; self.parent.len()];
+        let mut next = 0;
+        elements
+            .into_iter()
+            .map(|x| {
+                let r = self.find(x);
+                if number_of_root[r] == usize::MAX {
+                    number_of_root[r] = next;
+                    next += 1;
+                }
+                number_of_root[r]
+            })
+            .collect()
+    }
+
     /// Representative of the set holding `x`.
     pub fn find(&mut self, mut x: usize) -> usize {
         while self.parent[x] as usize != x {

@@ -2,7 +2,7 @@
 //! range, faces with a repeated vertex, no faces) and counted warnings (zero-area faces,
 //! duplicate faces, unreferenced vertices, duplicate vertices) with an opt-in repair.
 
-use crate::{Error, Result, TriMesh};
+use crate::{Error, Result, TriMesh, Vec3};
 use rayon::prelude::*;
 use std::collections::HashSet;
 
@@ -81,6 +81,12 @@ impl RepairOptions {
 /// True when face `f` has zero area up to [`ZERO_AREA_RELATIVE`].
 pub fn is_zero_area(mesh: &TriMesh, f: usize) -> bool {
     let [a, b, c] = mesh.triangle(f);
+    is_zero_area_triangle(&a, &b, &c)
+}
+
+/// True when the triangle (a, b, c) has zero area up to [`ZERO_AREA_RELATIVE`]:
+/// `|(b−a)×(c−a)| ≤ ZERO_AREA_RELATIVE · (longest edge)²`.
+pub fn is_zero_area_triangle(a: &Vec3, b: &Vec3, c: &Vec3) -> bool {
     let longest = (b - a)
         .norm_squared()
         .max((c - b).norm_squared())
